@@ -1,0 +1,21 @@
+# Source this: the environment for running GBC from this checkout (venv + ROS + install/).
+# `source scripts/env.sh --no-install` skips the workspace overlay (used before building).
+_gbc_root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+_gbc_venv="${GBC_VENV:-$_gbc_root/.venv}"
+set +u
+if [ -f /opt/ros/jazzy/setup.bash ]; then
+  source /opt/ros/jazzy/setup.bash
+fi
+source "$_gbc_venv/bin/activate"
+if [ ! -f /opt/ros/jazzy/setup.bash ]; then
+  # The venv is the ROS install prefix when ROS comes from wheels.
+  export AMENT_PREFIX_PATH="$_gbc_venv${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
+  export CMAKE_PREFIX_PATH="$_gbc_venv${CMAKE_PREFIX_PATH:+:$CMAKE_PREFIX_PATH}"
+  export LD_LIBRARY_PATH="$_gbc_venv/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
+fi
+export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
+if [ "${1:-}" != "--no-install" ] && [ -f "$_gbc_root/install/setup.bash" ]; then
+  COLCON_CURRENT_PREFIX="$_gbc_root/install" source "$_gbc_root/install/setup.bash"
+fi
+set -u 2>/dev/null || true
+unset _gbc_root _gbc_venv

@@ -1,0 +1,58 @@
+"""Options and output helpers shared by every `gbc` subcommand."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gbc_common.meshio import load_mesh, scaled, unit_scale
+from gbc_common.model import ObjectMesh
+
+
+def add_mesh_options(parser: argparse.ArgumentParser, png: bool = True) -> None:
+    """MESH, --json, --units and (optionally) --png, the same for every stage command."""
+    parser.add_argument("mesh", metavar="MESH", help="mesh file: PLY, OBJ, STL (or labelled NPZ)")
+    parser.add_argument("--json", action="store_true", help="print machine-readable JSON")
+    parser.add_argument(
+        "--units", choices=("m", "mm"), default="m",
+        help="units of the input mesh; outputs are reported in the same units (default m)",
+    )
+    if png:
+        parser.add_argument("--png", metavar="OUT", type=Path, help="write a picture of the result")
+
+
+def load_input_mesh(args: argparse.Namespace) -> tuple[ObjectMesh, float]:
+    """The input mesh in metres, and the factor that turns metres back into input units."""
+    to_metres = unit_scale(args.units)
+    mesh = load_mesh(args.mesh)
+    return scaled(mesh, to_metres), 1.0 / to_metres
+
+
+def to_jsonable(value: Any) -> Any:
+    """numpy arrays and scalars to lists and Python numbers; NaN and inf to null."""
+    if isinstance(value, dict):
+        return {str(k): to_jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [to_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return to_jsonable(value.tolist())
+    if isinstance(value, np.generic):
+        return to_jsonable(value.item())
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def emit(args: argparse.Namespace, payload: dict[str, Any], summary: str) -> None:
+    """Print JSON when --json was given, else the human summary."""
+    if getattr(args, "json", False):
+        json.dump(to_jsonable(payload), sys.stdout)
+        sys.stdout.write("\n")
+    else:
+        print(summary)
