@@ -1,0 +1,1 @@
+"""Composition root of GBC: the gbc command line, the full-grasp service, the suite launcher, bags, launch files, parameters and RViz config."""

@@ -1,0 +1,26 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>gbc_bringup</name>
+  <version>0.1.0</version>
+  <description>Composition root of GBC: the gbc command line, the full-grasp service, the suite launcher, bags, launch files, parameters and RViz config.</description>
+  <maintainer email="gbc-maintainers@example.com">GBC maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>gbc_common</exec_depend>
+  <exec_depend>gbc_interfaces</exec_depend>
+  <exec_depend>gbc_segmentation</exec_depend>
+  <exec_depend>gbc_superquadric</exec_depend>
+  <exec_depend>gbc_handle</exec_depend>
+  <exec_depend>gbc_grasp</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>visualization_msgs</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

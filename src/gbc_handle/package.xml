@@ -1,0 +1,21 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>gbc_handle</name>
+  <version>0.1.0</version>
+  <description>Neural-network choice of the natural grasping component (handle) of an object (paper section 5).</description>
+  <maintainer email="gbc-maintainers@example.com">GBC maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>gbc_common</exec_depend>
+  <exec_depend>gbc_interfaces</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-torch</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

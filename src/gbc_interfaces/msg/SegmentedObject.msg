@@ -1,0 +1,10 @@
+# An object split into parts, filled in stage by stage (segmentation, superquadric, handle).
+int32 NO_HANDLE = -1
+
+std_msgs/Header header       # copied from the input mesh
+string object_id
+ObjectMesh mesh              # the input mesh
+int32[] face_labels          # part label of each face, in mesh triangle order
+Part[] parts
+int32 handle_part            # label of the chosen handle, NO_HANDLE before the handle stage
+Status status

@@ -1,0 +1,27 @@
+from setuptools import find_packages, setup
+
+package_name = "gbc_segmentation"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    package_data={package_name: ["**/*.json", "**/*.pt", "**/*.npz"]},
+    include_package_data=True,
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=False,
+    maintainer="GBC maintainers",
+    maintainer_email="gbc-maintainers@example.com",
+    description="Part segmentation of object meshes at deep concavities (paper section 4.1) and point cloud to mesh reconstruction.",
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+            "segmentation_node = gbc_segmentation.node:main_segmentation",
+            "cloud_to_mesh_node = gbc_segmentation.node:main_cloud_to_mesh",
+        ],
+    },
+)
