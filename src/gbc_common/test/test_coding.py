@@ -1,0 +1,47 @@
+"""Object coding (section 5.1): invariances and the handling of missing fits."""
+
+import numpy as np
+
+from gbc_common.coding import normalise_sizes, object_coding, superquadric_code
+from gbc_common.model import ObjectMesh, Part, SegmentedObject, Superquadric
+
+
+def _segmented(superquadrics):
+    mesh = ObjectMesh(np.eye(3), np.zeros((len(superquadrics), 3), dtype=int))
+    parts = [Part(label=i, superquadric=sq) for i, sq in enumerate(superquadrics)]
+    return SegmentedObject(mesh, np.arange(len(superquadrics)), parts)
+
+
+def test_sizes_are_divided_by_the_largest_size_in_the_object():
+    body = Superquadric(a1=0.04, a2=0.04, a3=0.05, e1=0.1, e2=1.0)
+    handle = Superquadric(a1=0.005, a2=0.01, a3=0.03, e1=0.5, e2=0.5, bend=2.0)
+    codes = object_coding(_segmented([body, handle]))
+    np.testing.assert_allclose(codes[0, :3], [0.8, 0.8, 1.0])
+    np.testing.assert_allclose(codes[1, :3], [0.1, 0.2, 0.6])
+    np.testing.assert_allclose(codes[1, 3:], [0.5, 0.5, 0.0, 0.0, 2.0])
+
+
+def test_coding_is_invariant_to_pose_and_scale():
+    first = Superquadric(a1=1.0, a2=2.0, a3=3.0, kx=0.2, ky=-0.1, bend=0.3)
+    second = Superquadric(a1=0.5, a2=0.5, a3=1.0)
+    moved = Superquadric(
+        a1=10.0, a2=20.0, a3=30.0, kx=0.2, ky=-0.1, bend=0.3,
+        position=np.array([1.0, -2.0, 3.0]), orientation=np.array([0.3, 0.1, 0.2, 0.9]),
+    )
+    np.testing.assert_allclose(
+        object_coding(_segmented([first, second])),
+        object_coding(_segmented([moved, Superquadric(a1=5.0, a2=5.0, a3=10.0)])),
+    )
+
+
+def test_frame_signs_are_canonical():
+    upright = Superquadric(kx=0.3, ky=0.1, bend=0.4)
+    flipped = Superquadric(kx=-0.3, ky=-0.1, bend=-0.4)
+    np.testing.assert_array_equal(superquadric_code(upright), superquadric_code(flipped))
+
+
+def test_missing_fit_gives_nan_row_and_does_not_spoil_the_others():
+    codes = object_coding(_segmented([Superquadric(a1=2.0, a2=1.0, a3=4.0), None]))
+    assert np.isnan(codes[1]).all()
+    np.testing.assert_allclose(codes[0, :3], [0.5, 0.25, 1.0])
+    assert np.isnan(normalise_sizes(np.full((2, 8), np.nan))).all()
