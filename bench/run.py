@@ -85,7 +85,7 @@ def load(path: Path) -> Any:
 
 def machine() -> dict[str, Any]:
     return {
-        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
         "python": platform.python_version(),
         "cpu_count": os.cpu_count(),
         "platform": platform.platform(),
@@ -102,10 +102,15 @@ def write(results: dict[str, Any]) -> None:
         "the machine is shared and noisy.",
         "",
     ]
-    for name, entry in results["benchmarks"].items():
-        lines += [f"## {entry['title']}", "", f"_run {entry['machine']['date']}, "
-                  f"{entry['machine']['cpu_count']} cores, {entry['wall_s']:.0f} s"
-                  f"{', quick mode' if entry['quick'] else ''}_", ""]
+    for entry in results["benchmarks"].values():
+        lines += [
+            f"## {entry['title']}",
+            "",
+            f"_run {entry['machine']['date']}, "
+            f"{entry['machine']['cpu_count']} cores, {entry['wall_s']:.0f} s"
+            f"{', quick mode' if entry['quick'] else ''}_",
+            "",
+        ]
         for block in entry["markdown"]:
             lines += [block, ""]
     MARKDOWN_PATH.write_text("\n".join(lines))

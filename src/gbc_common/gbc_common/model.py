@@ -167,8 +167,7 @@ class SegmentedObject:
         if self.face_labels.shape[0] != self.mesh.face_count:
             raise GbcError(
                 ErrorCode.INVALID_INPUT,
-                f"face_labels has {self.face_labels.shape[0]} entries for "
-                f"{self.mesh.face_count} faces",
+                f"face_labels has {self.face_labels.shape[0]} entries for {self.mesh.face_count} faces",
             )
 
     @property

@@ -20,7 +20,9 @@ def add_mesh_options(parser: argparse.ArgumentParser, png: bool = True) -> None:
     parser.add_argument("mesh", metavar="MESH", help="mesh file: PLY, OBJ, STL (or labelled NPZ)")
     parser.add_argument("--json", action="store_true", help="print machine-readable JSON")
     parser.add_argument(
-        "--units", choices=("m", "mm"), default="m",
+        "--units",
+        choices=("m", "mm"),
+        default="m",
         help="units of the input mesh; outputs are reported in the same units (default m)",
     )
     if png:

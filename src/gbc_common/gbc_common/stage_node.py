@@ -1,0 +1,171 @@
+"""What every GBC stage node shares: parameters from StageParams, one output per input.
+
+A stage node subscribes to one input topic and publishes exactly one message on its output
+topic for every input: the result, or the same message type carrying a failure Status
+(header and object id copied from the input). Exceptions never escape a callback, so a bad
+message is logged and answered while the node keeps running.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+import traceback
+from collections.abc import Callable
+from typing import Any
+
+import rclpy
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    SetParametersResult,
+)
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from gbc_common.errors import ErrorCode, GbcError
+from gbc_common.model import Status
+from gbc_common.params import StageParams
+
+# Reliable with a deep queue: a burst of objects must not drop any (one output per input).
+PIPELINE_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
+_BIG = 1e300
+
+
+def declare_stage_parameters(node: Node, params_type: type[StageParams], prefix: str = "") -> StageParams:
+    """Declare one ROS parameter per StageParams field (description + range) and read them.
+
+    Later `ros2 param set` calls are validated by the same StageParams.validate().
+    """
+    values: dict[str, Any] = {}
+    for row in params_type.describe():
+        descriptor = ParameterDescriptor(description=row["description"])
+        low, high, default = row["low"], row["high"], row["default"]
+        if row.get("choices"):
+            descriptor.additional_constraints = f"one of {', '.join(row['choices'])}"
+        if isinstance(default, bool):
+            pass
+        elif isinstance(default, int) and (low is not None or high is not None):
+            descriptor.integer_range = [
+                IntegerRange(
+                    from_value=int(low if low is not None else -(2**62)),
+                    to_value=int(high if high is not None else 2**62),
+                    step=1,
+                )
+            ]
+        elif isinstance(default, float) and (low is not None or high is not None):
+            descriptor.floating_point_range = [
+                FloatingPointRange(
+                    from_value=float(low if low is not None else -_BIG),
+                    to_value=float(high if high is not None else _BIG),
+                    step=0.0,
+                )
+            ]
+        name = prefix + row["name"]
+        values[row["name"]] = node.declare_parameter(name, default, descriptor).value
+    params = params_type(**values).validate()
+
+    def on_set(parameters: list) -> SetParametersResult:
+        changes = {p.name[len(prefix) :]: p.value for p in parameters if p.name.startswith(prefix)}
+        known = {f.name for f in dataclasses.fields(params_type)}
+        changes = {k: v for k, v in changes.items() if k in known}
+        try:
+            current = getattr(node, "_gbc_params", params)
+            node._gbc_params = dataclasses.replace(current, **changes).validate()
+        except (GbcError, TypeError) as error:
+            return SetParametersResult(successful=False, reason=str(error))
+        return SetParametersResult(successful=True)
+
+    node._gbc_params = params
+    node.add_on_set_parameters_callback(on_set)
+    return params
+
+
+def current_params(node: Node) -> StageParams:
+    """The node's StageParams as last validated (including later `param set` changes)."""
+    return node._gbc_params
+
+
+class StageNode(Node):
+    """Base of the stage nodes: subscribe, process, publish exactly one output per input.
+
+    Subclasses implement `process(msg, params) -> output message` (raise GbcError on bad
+    input) and `failure(msg, status) -> output message`.
+    """
+
+    stage = "stage"
+
+    def __init__(
+        self,
+        name: str,
+        params_type: type[StageParams],
+        input_type: type,
+        input_topic: str,
+        output_type: type,
+        output_topic: str,
+    ) -> None:
+        super().__init__(name)
+        declare_stage_parameters(self, params_type)
+        self.publisher = self.create_publisher(output_type, output_topic, PIPELINE_QOS)
+        self.subscription = self.create_subscription(input_type, input_topic, self._on_input, PIPELINE_QOS)
+        self.get_logger().info(f"{self.stage}: {input_topic} -> {output_topic}")
+
+    @property
+    def params(self) -> StageParams:
+        return current_params(self)
+
+    def process(self, msg: Any, params: StageParams) -> Any:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def failure(self, msg: Any, status: Status) -> Any:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def _on_input(self, msg: Any) -> None:
+        start = time.perf_counter()
+        try:
+            output = self.process(msg, self.params)
+        except GbcError as error:
+            output = self._failure_output(msg, error, start)
+            self.get_logger().warning(f"{self.stage} failed for {_object_id(msg)!r}: {error}")
+        except Exception as error:  # a bug must not take the node down
+            self.get_logger().error(
+                f"{self.stage} crashed for {_object_id(msg)!r}:\n{traceback.format_exc()}"
+            )
+            output = self._failure_output(
+                msg, GbcError(ErrorCode.INTERNAL_ERROR, f"{type(error).__name__}: {error}"), start
+            )
+        self.publisher.publish(output)
+
+    def _failure_output(self, msg: Any, error: GbcError, start: float) -> Any:
+        timings = upstream_timings(msg)
+        timings[self.stage] = time.perf_counter() - start
+        return self.failure(msg, Status.failure(error, timings))
+
+
+def upstream_timings(msg: Any) -> dict[str, float]:
+    """Per-stage timings carried by an input message's status, if any."""
+    status = getattr(msg, "status", None)
+    if status is None:
+        return {}
+    return {t.stage: float(t.seconds) for t in status.timings}
+
+
+def _object_id(msg: Any) -> str:
+    return getattr(msg, "object_id", "")
+
+
+def spin_node(factory: Callable[[], Node], args: list[str] | None = None) -> None:
+    """The Jazzy main() idiom: init, spin, clean shutdown on Ctrl-C or SIGTERM."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = factory()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
