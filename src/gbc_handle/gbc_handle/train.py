@@ -1,0 +1,155 @@
+"""Training the pair classifier by backpropagation, and the paper's 10-fold validation.
+
+Training data are ordered pairs of part codes, `pairs` (N, 2, 8), with `first_is_handle`
+(N,) saying whether part 0 of the pair is the one a person grasps. Every pair is used in
+both orders. Training is full-batch Adam on the logistic loss in float64 on one thread,
+seeded, so the same data and config give bit-identical weights.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from gbc_common.coding import CODE_LENGTH
+from gbc_common.errors import ErrorCode, GbcError
+from gbc_handle.model import HandleModel, pair_inputs
+from gbc_handle.network import PairMLP
+
+Progress = Callable[[int, int], None]
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    hidden_units: int = 5
+    epochs: int = 2000
+    learning_rate: float = 0.02
+    weight_decay: float = 1e-4
+    seed: int = 0
+
+    def as_dict(self) -> dict[str, float | int]:
+        return dataclasses.asdict(self)
+
+
+def _check(pairs: np.ndarray, first_is_handle: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    pairs = np.asarray(pairs, dtype=np.float64)
+    labels = np.asarray(first_is_handle, dtype=np.float64).reshape(-1)
+    if pairs.ndim != 3 or pairs.shape[1:] != (2, CODE_LENGTH) or pairs.shape[0] != labels.size:
+        raise GbcError(ErrorCode.INVALID_INPUT, f"pairs must be (N, 2, 8) with N labels, got "
+                       f"{pairs.shape} and {labels.size} labels")
+    if pairs.shape[0] == 0:
+        raise GbcError(ErrorCode.INVALID_INPUT, "no training pairs")
+    if not set(np.unique(labels)) <= {0.0, 1.0}:
+        raise GbcError(ErrorCode.INVALID_INPUT, "labels must be 0 or 1")
+    return pairs, labels
+
+
+def _both_orders(
+    pairs: np.ndarray, labels: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    a, b = pair_inputs(pairs[:, 0], pairs[:, 1])
+    return np.concatenate([a, b]), np.concatenate([b, a]), np.concatenate([labels, 1.0 - labels])
+
+
+def train(
+    pairs: np.ndarray,
+    first_is_handle: np.ndarray,
+    config: TrainConfig = TrainConfig(),
+    progress: Progress | None = None,
+    metadata: dict | None = None,
+) -> HandleModel:
+    """Fit the antisymmetric 16-h-1 network; returns the numpy inference model."""
+    pairs, labels = _check(pairs, first_is_handle)
+    codes_a, codes_b, targets = _both_orders(pairs, labels)
+    every_code = np.concatenate([codes_a, codes_b])
+    mean = every_code.mean(axis=0)
+    scale = every_code.std(axis=0)
+    scale[scale < 1e-9] = 1.0  # a constant feature (e.g. no bending anywhere) stays constant
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        torch.manual_seed(config.seed)
+        net = PairMLP(config.hidden_units, mean, scale)
+        optimiser = torch.optim.Adam(
+            net.parameters(), lr=config.learning_rate, weight_decay=config.weight_decay
+        )
+        loss_fn = torch.nn.BCEWithLogitsLoss()
+        ta, tb = torch.from_numpy(codes_a), torch.from_numpy(codes_b)
+        ty = torch.from_numpy(targets)
+        for epoch in range(config.epochs):
+            optimiser.zero_grad()
+            loss = loss_fn(net(ta, tb), ty)
+            loss.backward()
+            optimiser.step()
+            if progress is not None and (epoch + 1) % 50 == 0:
+                progress(epoch + 1, config.epochs)
+        info = {"train_config": config.as_dict(), "final_loss": float(loss.item())}
+        return net.to_model({**info, **(metadata or {})})
+    finally:
+        torch.set_num_threads(threads)
+
+
+def accuracy(model: HandleModel, pairs: np.ndarray, first_is_handle: np.ndarray) -> float:
+    """Fraction of pairs (in both orders) whose handle the model picks."""
+    pairs, labels = _check(pairs, first_is_handle)
+    codes_a, codes_b, targets = _both_orders(pairs, labels)
+    predicted = model.pair_score(codes_a, codes_b) > 0.0
+    return float(np.mean(predicted == (targets > 0.5)))
+
+
+@dataclass
+class CrossValidation:
+    train_accuracy: list[float]
+    test_accuracy: list[float]
+    fold_of_example: np.ndarray
+    wrong_test_examples: list[int]
+
+    @property
+    def mean_train(self) -> float:
+        return float(np.mean(self.train_accuracy))
+
+    @property
+    def mean_test(self) -> float:
+        return float(np.mean(self.test_accuracy))
+
+
+def cross_validate(
+    pairs: np.ndarray,
+    first_is_handle: np.ndarray,
+    config: TrainConfig = TrainConfig(),
+    folds: int = 10,
+    seed: int = 0,
+    groups: np.ndarray | None = None,
+    progress: Progress | None = None,
+) -> CrossValidation:
+    """k-fold cross-validation: examples split at random into `folds` parts (seeded).
+
+    With `groups` (one integer per example), each group is one fold instead (e.g. leave one
+    archetype out), and `folds` is ignored.
+    """
+    pairs, labels = _check(pairs, first_is_handle)
+    count = labels.size
+    if groups is not None:
+        _, fold_of_example = np.unique(np.asarray(groups), return_inverse=True)
+    else:
+        if not 2 <= folds <= count:
+            raise GbcError(ErrorCode.INVALID_PARAMETER, f"folds must be in [2, {count}]")
+        order = np.random.default_rng(seed).permutation(count)
+        fold_of_example = np.empty(count, dtype=np.int64)
+        fold_of_example[order] = np.arange(count) % folds
+    fold_count = int(fold_of_example.max()) + 1
+    train_accuracy, test_accuracy, wrong = [], [], []
+    for fold in range(fold_count):
+        test = fold_of_example == fold
+        model = train(pairs[~test], labels[~test], config)
+        train_accuracy.append(accuracy(model, pairs[~test], labels[~test]))
+        test_accuracy.append(accuracy(model, pairs[test], labels[test]))
+        picked = model.pair_score(*pair_inputs(pairs[test, 0], pairs[test, 1])) > 0
+        wrong.extend(np.flatnonzero(test)[picked != (labels[test] > 0.5)].tolist())
+        if progress is not None:
+            progress(fold + 1, fold_count)
+    return CrossValidation(train_accuracy, test_accuracy, fold_of_example, sorted(wrong))

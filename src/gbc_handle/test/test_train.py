@@ -1,0 +1,53 @@
+"""Training: learns a rule it was not told, deterministically; cross-validation bookkeeping."""
+
+import numpy as np
+
+from gbc_handle.train import TrainConfig, accuracy, cross_validate, train
+
+FAST = TrainConfig(hidden_units=5, epochs=400, learning_rate=0.05, seed=3)
+
+
+def _thinner_is_handle(random_codes, count: int, seed: int):
+    """Pairs where the part with the smaller cross-section (a1 * a2) relative to its length
+    is the handle: a stand-in for "the elongated part" that the net must discover."""
+    a, b = random_codes(count, seed), random_codes(count, seed + 100)
+    slenderness = lambda c: c[:, 2] / np.sqrt(c[:, 0] * c[:, 1])  # noqa: E731
+    return np.stack([a, b], axis=1), (slenderness(a) > slenderness(b)).astype(float)
+
+
+def test_training_learns_a_held_out_rule(make_codes):
+    pairs, labels = _thinner_is_handle(make_codes, 1000, 0)
+    test_pairs, test_labels = _thinner_is_handle(make_codes, 300, 50)
+    model = train(pairs, labels, FAST)
+    assert accuracy(model, pairs, labels) > 0.93
+    assert accuracy(model, test_pairs, test_labels) > 0.9
+
+
+def test_training_is_deterministic_for_a_seed_and_differs_across_seeds(make_codes):
+    pairs, labels = _thinner_is_handle(make_codes, 100, 1)
+    config = TrainConfig(epochs=50, seed=11)
+    first, second = train(pairs, labels, config), train(pairs, labels, config)
+    np.testing.assert_array_equal(first.hidden_weight, second.hidden_weight)
+    assert first.output_bias == second.output_bias
+    other = train(pairs, labels, TrainConfig(epochs=50, seed=12))
+    assert not np.array_equal(first.hidden_weight, other.hidden_weight)
+    assert first.metadata["train_config"]["seed"] == 11
+
+
+def test_cross_validation_tests_every_example_exactly_once(make_codes):
+    pairs, labels = _thinner_is_handle(make_codes, 60, 2)
+    result = cross_validate(pairs, labels, TrainConfig(epochs=30), folds=10, seed=4)
+    assert len(result.test_accuracy) == 10
+    assert np.bincount(result.fold_of_example).tolist() == [6] * 10
+    # per-fold test accuracy is over both orders of 6 examples: wrong count must agree
+    wrong_from_folds = sum(round((1 - acc) * 12) for acc in result.test_accuracy)
+    assert wrong_from_folds == 2 * len(result.wrong_test_examples)
+
+
+def test_grouped_cross_validation_holds_out_whole_groups(make_codes):
+    pairs, labels = _thinner_is_handle(make_codes, 30, 3)
+    groups = np.repeat([5, 9, 2], 10)
+    result = cross_validate(pairs, labels, TrainConfig(epochs=20), groups=groups)
+    assert len(result.test_accuracy) == 3
+    for group in (5, 9, 2):
+        assert len(set(result.fold_of_example[groups == group])) == 1
