@@ -1,0 +1,133 @@
+"""The offline pipeline: segmentation -> superquadrics -> handle -> grasp, in one process.
+
+The composition root of the stage libraries: the command line, the full-grasp service and
+the benchmarks all run objects through `run_pipeline`, so every path gives the same result
+for the same input, parameters and seed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from gbc_common.errors import ErrorCode, GbcError
+from gbc_common.model import Grasp, ObjectMesh, SegmentedObject, Status
+
+# Stage names as they appear in Status timings, JSON `timings` and the README.
+STAGES = ("segmentation", "superquadric", "handle", "grasp")
+UNTIL = {"segment": 1, "fit": 2, "handle": 3, "grasp": 4}
+
+
+def _default(module: str, name: str) -> Any:
+    return getattr(__import__(module, fromlist=[name]), name)()
+
+
+@dataclass
+class PipelineConfig:
+    """Parameters of every stage, and the seed every random choice derives from."""
+
+    segmentation: Any = field(default_factory=lambda: _default("gbc_segmentation", "SegmentationParams"))
+    cloud: Any = field(default_factory=lambda: _default("gbc_segmentation", "CloudToMeshParams"))
+    fit: Any = field(default_factory=lambda: _default("gbc_superquadric", "FitParams"))
+    handle: Any = field(default_factory=lambda: _default("gbc_handle", "HandleParams"))
+    grasp: Any = field(default_factory=lambda: _default("gbc_grasp", "GraspParams"))
+    seed: int = 0
+
+    def seeded(self, params: Any) -> Any:
+        """`params` with its seed field (if any) set from the pipeline seed."""
+        if any(f.name == "seed" for f in dataclasses.fields(params)):
+            return dataclasses.replace(params, seed=self.seed)
+        return params
+
+    def validate(self) -> PipelineConfig:
+        for params in (self.segmentation, self.cloud, self.fit, self.handle, self.grasp):
+            params.validate()
+        return self
+
+
+@dataclass
+class PipelineResult:
+    status: Status
+    segmented: SegmentedObject | None = None
+    grasp: Grasp | None = None
+    mesh: ObjectMesh | None = None
+
+    @property
+    def timings(self) -> dict[str, float]:
+        return self.status.timings
+
+
+def run_pipeline(
+    mesh: ObjectMesh,
+    config: PipelineConfig | None = None,
+    until: str = "grasp",
+    time_budget: float | None = None,
+) -> PipelineResult:
+    """Run the stages up to `until` (segment, fit, handle, grasp) on one mesh.
+
+    Never raises for bad input: failures come back as a Status naming the problem, with
+    the results of the stages that did run. `time_budget` (s) caps the whole run; the
+    grasp search gets what the earlier stages left.
+    """
+    if until not in UNTIL:
+        raise GbcError(ErrorCode.INVALID_PARAMETER, f"until must be one of {sorted(UNTIL)}, got {until!r}")
+    start = time.perf_counter()
+    timings: dict[str, float] = {}
+    result = PipelineResult(status=Status(timings=timings), mesh=mesh)
+    try:
+        config = (config or PipelineConfig()).validate()
+        mesh.validate()
+        from gbc_segmentation import segment
+
+        result.segmented = _timed(timings, "segmentation", segment, mesh, config.seeded(config.segmentation))
+        if UNTIL[until] >= 2:
+            from gbc_superquadric import fit_parts
+
+            result.segmented = _timed(
+                timings, "superquadric", fit_parts, result.segmented, config.seeded(config.fit)
+            )
+        if UNTIL[until] >= 3:
+            from gbc_handle import choose_handle
+
+            result.segmented = _timed(
+                timings, "handle", choose_handle, result.segmented, config.seeded(config.handle)
+            )
+        if UNTIL[until] >= 4:
+            from gbc_grasp import plan_grasp
+
+            grasp_params = config.seeded(config.grasp)
+            if time_budget is not None:
+                remaining = time_budget - (time.perf_counter() - start)
+                if remaining <= 0:
+                    raise GbcError(
+                        ErrorCode.TIMEOUT, f"time budget of {time_budget:.3g} s used up before grasping"
+                    )
+                grasp_params = dataclasses.replace(
+                    grasp_params, time_budget=min(grasp_params.time_budget, remaining)
+                )
+            result.grasp = _timed(timings, "grasp", plan_grasp, result.segmented, grasp_params)
+    except GbcError as error:
+        result.status = Status.failure(error, timings)
+    timings["total"] = time.perf_counter() - start
+    return result
+
+
+def mesh_from_cloud(
+    points: np.ndarray, normals: np.ndarray | None, config: PipelineConfig, timings: dict[str, float]
+) -> ObjectMesh:
+    """Scanner front end: a point cloud to a mesh (timed as `cloud_to_mesh`)."""
+    from gbc_segmentation import cloud_to_mesh
+
+    return _timed(timings, "cloud_to_mesh", cloud_to_mesh, points, normals, config.seeded(config.cloud))
+
+
+def _timed(timings: dict[str, float], stage: str, function: Any, *args: Any) -> Any:
+    start = time.perf_counter()
+    try:
+        return function(*args)
+    finally:
+        timings[stage] = time.perf_counter() - start
