@@ -1,5 +1,5 @@
 # A triangle mesh of one object. Bulk geometry as flat arrays (fast in rclpy).
-std_msgs/Header header
+std_msgs/Header header       # stamp and frame of the source (scanner or caller), copied downstream
 string object_id       # stable id carried through every derived message
 float32[] vertices     # x0 y0 z0 x1 y1 z1 ...  (metres, in header.frame_id)
 uint32[] triangles     # i0 j0 k0 i1 j1 k1 ...  (counter-clockwise seen from outside)

@@ -1,5 +1,5 @@
 # Outcome carried by every output, so that each input yields exactly one output.
-uint8 OK = 0
+uint8 OK = 0                   # success
 uint8 INVALID_INPUT = 1        # empty mesh, NaN coordinates, out-of-range indices, ...
 uint8 DEGENERATE_GEOMETRY = 2  # coplanar/collinear points, zero-area part, ...
 uint8 INVALID_PARAMETER = 3    # a parameter outside its documented range
@@ -9,7 +9,7 @@ uint8 TIMEOUT = 6              # the request's time budget ran out
 uint8 UPSTREAM_FAILURE = 7     # an earlier stage failed; its message is carried along
 uint8 INTERNAL_ERROR = 8       # a bug: please report it
 
-bool success
-uint8 code
+bool success                   # false: the output carries only header, object id and this status
+uint8 code                     # one of the constants above
 string message                 # human-readable; names the problem on failure
 StageTiming[] timings          # per-stage wall times accumulated along the pipeline

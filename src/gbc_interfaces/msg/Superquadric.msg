@@ -1,11 +1,11 @@
 # A superquadric (eq. 4 of the paper) with linear tapering and bending, in its pose.
-uint8 BOX = 0
-uint8 CYLINDER = 1
-uint8 SPHERE = 2
-uint8 BENT_BOX = 3
-uint8 BENT_CYLINDER = 4
-uint8 TAPERED_BOX = 5
-uint8 TAPERED_CYLINDER = 6
+uint8 BOX = 0                # model classes (paper section 4.2)
+uint8 CYLINDER = 1           # e1 small, e2 about 1
+uint8 SPHERE = 2             # e1 = e2 = 1, a1 = a2 = a3
+uint8 BENT_BOX = 3           # box with bend != 0
+uint8 BENT_CYLINDER = 4      # cylinder with bend != 0 (e.g. a mug handle)
+uint8 TAPERED_BOX = 5        # box with kx, ky != 0
+uint8 TAPERED_CYLINDER = 6   # cylinder with kx, ky != 0 (e.g. a cone)
 
 float64 a1             # half-size along the canonical x axis (m)
 float64 a2             # half-size along y (m)

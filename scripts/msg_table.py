@@ -1,0 +1,65 @@
+"""Print the README's interface tables from src/gbc_interfaces (msg/*.msg, srv/*.srv).
+
+The README embeds this output between the `<!-- interfaces -->` markers; a test checks
+that it is current. `python scripts/msg_table.py --write` updates README.md in place.
+"""
+
+from __future__ import annotations
+
+import re
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+INTERFACES = ROOT / "src" / "gbc_interfaces"
+BEGIN, END = "<!-- interfaces -->", "<!-- /interfaces -->"
+ORDER = ["ObjectMesh", "SegmentedObject", "Part", "Superquadric", "Grasp", "Contact", "Status", "StageTiming"]
+
+
+def rows(text: str) -> list[tuple[str, str, str]]:
+    """(type, name, comment) for each field or constant line of a .msg section."""
+    out = []
+    for line in text.splitlines():
+        match = re.match(r"\s*([\w/\[\]]+)\s+(\w+)(\s*=\s*[^#]+)?\s*(#\s*(.*))?$", line)
+        if not match:
+            continue
+        kind, name, constant, _, comment = match.groups()
+        if constant:
+            name = f"{name} = {constant.split('=', 1)[1].strip()}"
+        out.append((kind, name, (comment or "").strip().replace("|", "\\|")))
+    return out
+
+
+def table(title: str, fields: list[tuple[str, str, str]]) -> list[str]:
+    lines = [f"**{title}**", "", "| field | type | meaning |", "|---|---|---|"]
+    lines += [f"| `{name}` | `{kind}` | {comment} |" for kind, name, comment in fields]
+    return lines + [""]
+
+
+def render() -> str:
+    lines: list[str] = []
+    for name in ORDER:
+        path = INTERFACES / "msg" / f"{name}.msg"
+        header = path.read_text().splitlines()[0].lstrip("# ").strip()
+        lines += table(f"gbc_interfaces/msg/{name}: {header}", rows(path.read_text()))
+    for path in sorted((INTERFACES / "srv").glob("*.srv")):
+        request, response = path.read_text().split("---")
+        lines += table(f"gbc_interfaces/srv/{path.stem} request", rows(request))
+        lines += table(f"gbc_interfaces/srv/{path.stem} response", rows(response))
+    return "\n".join(lines).strip() + "\n"
+
+
+def main() -> int:
+    text = render()
+    if "--write" in sys.argv:
+        readme = ROOT / "README.md"
+        content = readme.read_text()
+        start, stop = content.index(BEGIN) + len(BEGIN), content.index(END)
+        readme.write_text(content[:start] + "\n" + text + content[stop:])
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
