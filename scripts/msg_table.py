@@ -33,7 +33,7 @@ def rows(text: str) -> list[tuple[str, str, str]]:
 def table(title: str, fields: list[tuple[str, str, str]]) -> list[str]:
     lines = [f"**{title}**", "", "| field | type | meaning |", "|---|---|---|"]
     lines += [f"| `{name}` | `{kind}` | {comment} |" for kind, name, comment in fields]
-    return lines + [""]
+    return [*lines, ""]
 
 
 def render() -> str:
