@@ -1,0 +1,1 @@
+"""Procedural object library (placeholder docstring, completed below)."""
