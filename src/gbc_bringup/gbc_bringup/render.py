@@ -12,40 +12,12 @@ from pathlib import Path
 
 import numpy as np
 
+from gbc_common.colours import CONTACT_COLOUR, SUPERQUADRIC_COLOUR, face_colours
 from gbc_common.geometry import face_normals
 from gbc_common.model import NO_HANDLE, Contact, ObjectMesh, Superquadric
 
 MAX_DRAWN_FACES = 40_000
-HANDLE_COLOUR = (0.08, 0.08, 0.08)
 LIGHT = np.array([0.4, -0.5, 0.77])
-PART_COLOURS = np.array(
-    [
-        (0.65, 0.81, 0.89),
-        (0.70, 0.87, 0.54),
-        (0.99, 0.75, 0.44),
-        (0.79, 0.70, 0.84),
-        (0.98, 0.60, 0.60),
-        (1.00, 1.00, 0.60),
-        (0.55, 0.63, 0.80),
-        (0.90, 0.77, 0.58),
-        (0.60, 0.85, 0.78),
-        (0.85, 0.85, 0.85),
-    ]
-)
-
-
-def part_colour(label: int) -> np.ndarray:
-    return PART_COLOURS[int(label) % len(PART_COLOURS)]
-
-
-def face_colours(face_labels: np.ndarray | None, face_count: int, handle_part: int = NO_HANDLE) -> np.ndarray:
-    """RGB per face: distinct light colours per part, the handle black."""
-    if face_labels is None:
-        return np.tile(PART_COLOURS[0], (face_count, 1))
-    colours = PART_COLOURS[np.mod(face_labels, len(PART_COLOURS))].copy()
-    if handle_part != NO_HANDLE:
-        colours[face_labels == handle_part] = HANDLE_COLOUR
-    return colours
 
 
 def draw_mesh(axes, mesh: ObjectMesh, colours: np.ndarray, alpha: float = 1.0) -> None:
@@ -63,7 +35,7 @@ def draw_mesh(axes, mesh: ObjectMesh, colours: np.ndarray, alpha: float = 1.0) -
     axes.add_collection3d(collection)
 
 
-def draw_superquadric(axes, superquadric: Superquadric, colour=(0.8, 0.1, 0.1)) -> None:
+def draw_superquadric(axes, superquadric: Superquadric, colour=SUPERQUADRIC_COLOUR) -> None:
     from gbc_superquadric import superquadric_mesh
 
     vertices, faces = superquadric_mesh(superquadric)
@@ -81,23 +53,18 @@ def draw_contacts(
     direction the finger pushes), opening with half-angle atan(mu)."""
     from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
+    from gbc_grasp.wrench import friction_cone_edges
+
     mu = 0.5 if friction_coefficient is None else friction_coefficient
     segments = []
     for contact in contacts:
-        inward = -contact.normal / np.linalg.norm(contact.normal)
-        helper = np.array([1.0, 0, 0]) if abs(inward[0]) < 0.9 else np.array([0, 1.0, 0])
-        u = np.cross(inward, helper)
-        u /= np.linalg.norm(u)
-        v = np.cross(inward, u)
-        tip = contact.position
-        for angle in np.linspace(0, 2 * np.pi, 12, endpoint=False):
-            edge = inward + mu * (np.cos(angle) * u + np.sin(angle) * v)
-            edge *= scale / np.linalg.norm(edge)
-            segments.append([tip - edge, tip])
+        for direction in friction_cone_edges(contact.normal, mu, 12):
+            # The cone opens outside the object, around the finger pushing along -normal.
+            segments.append([contact.position - scale * direction, contact.position])
     if segments:
-        axes.add_collection3d(Line3DCollection(segments, colors=[(0.85, 0.1, 0.1)], linewidths=0.8))
+        axes.add_collection3d(Line3DCollection(segments, colors=[CONTACT_COLOUR], linewidths=0.8))
         points = np.array([c.position for c in contacts])
-        axes.scatter(*points.T, color=(0.9, 0.0, 0.0), s=30, depthshade=False, zorder=10)
+        axes.scatter(*points.T, color=CONTACT_COLOUR, s=30, depthshade=False, zorder=10)
 
 
 def render_object(

@@ -228,7 +228,7 @@ def segmented_to_msg(
 
 def segmented_from_msg(msg: SegmentedObjectMsg) -> model.SegmentedObject:
     """Message -> SegmentedObject; raises when the message carries a failure or is malformed."""
-    if not msg.status.success:
+    if msg.status.code != StatusMsg.OK:
         raise GbcError(ErrorCode.UPSTREAM_FAILURE, f"upstream failure: {msg.status.message}")
     mesh = mesh_from_msg(msg.mesh)
     labels = np.frombuffer(msg.face_labels, dtype=np.int32).astype(np.int64)

@@ -28,6 +28,8 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.model import Status
 from gbc_common.params import StageParams
+from gbc_interfaces.msg import StageTiming
+from gbc_interfaces.msg import Status as StatusMsg
 
 # Reliable with a deep queue: a burst of objects must not drop any (one output per input).
 PIPELINE_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
@@ -124,24 +126,31 @@ class StageNode(Node):
 
     def _on_input(self, msg: Any) -> None:
         start = time.perf_counter()
+        upstream = upstream_timings(msg)
         try:
+            if is_failure(msg):
+                # Pass an upstream failure along, so the final topic still gets one output.
+                raise GbcError(ErrorCode.UPSTREAM_FAILURE, f"upstream failure: {msg.status.message}")
             output = self.process(msg, self.params)
         except GbcError as error:
-            output = self._failure_output(msg, error, start)
-            self.get_logger().warning(f"{self.stage} failed for {_object_id(msg)!r}: {error}")
+            output = self.failure(msg, Status.failure(error))
+            if error.code is not ErrorCode.UPSTREAM_FAILURE:
+                self.get_logger().warning(f"{self.stage} failed for {_object_id(msg)!r}: {error}")
         except Exception as error:  # a bug must not take the node down
             self.get_logger().error(
                 f"{self.stage} crashed for {_object_id(msg)!r}:\n{traceback.format_exc()}"
             )
-            output = self._failure_output(
-                msg, GbcError(ErrorCode.INTERNAL_ERROR, f"{type(error).__name__}: {error}"), start
-            )
+            error = GbcError(ErrorCode.INTERNAL_ERROR, f"{type(error).__name__}: {error}")
+            output = self.failure(msg, Status.failure(error))
+        timings = {**upstream, self.stage: time.perf_counter() - start}
+        output.status.timings = [StageTiming(stage=k, seconds=v) for k, v in timings.items()]
         self.publisher.publish(output)
 
-    def _failure_output(self, msg: Any, error: GbcError, start: float) -> Any:
-        timings = upstream_timings(msg)
-        timings[self.stage] = time.perf_counter() - start
-        return self.failure(msg, Status.failure(error, timings))
+
+def is_failure(msg: Any) -> bool:
+    """True when a message carries a failure status (code OK, the default, is success)."""
+    status = getattr(msg, "status", None)
+    return status is not None and status.code != StatusMsg.OK
 
 
 def upstream_timings(msg: Any) -> dict[str, float]:

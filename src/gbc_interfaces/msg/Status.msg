@@ -10,6 +10,7 @@ uint8 UPSTREAM_FAILURE = 7     # an earlier stage failed; its message is carried
 uint8 INTERNAL_ERROR = 8       # a bug: please report it
 
 bool success                   # false: the output carries only header, object id and this status
+                               # (a message whose code is OK, the default, counts as success)
 uint8 code                     # one of the constants above
 string message                 # human-readable; names the problem on failure
 StageTiming[] timings          # per-stage wall times accumulated along the pipeline

@@ -1,0 +1,69 @@
+"""ROS nodes of the segmentation stage: parameters, message conversion, the library call.
+
+- `segmentation`: gbc_interfaces/ObjectMesh on `gbc/mesh` -> SegmentedObject on `gbc/segmented`
+- `cloud_to_mesh`: sensor_msgs/PointCloud2 on `gbc/cloud` -> ObjectMesh on `gbc/mesh`
+  (object id of a cloud: `cloud_<sec>_<nanosec>` of its header stamp, since PointCloud2
+  has no id field)
+"""
+
+from __future__ import annotations
+
+from sensor_msgs.msg import PointCloud2
+
+from gbc_common import convert
+from gbc_common.model import ObjectMesh, Status
+from gbc_common.pointcloud import cloud_to_arrays
+from gbc_common.stage_node import StageNode, spin_node
+from gbc_interfaces.msg import ObjectMesh as ObjectMeshMsg
+from gbc_interfaces.msg import SegmentedObject as SegmentedObjectMsg
+from gbc_segmentation.params import CloudToMeshParams, SegmentationParams
+from gbc_segmentation.segment import segment
+
+
+class SegmentationNode(StageNode):
+    stage = "segmentation"
+
+    def __init__(self) -> None:
+        super().__init__(
+            "segmentation", SegmentationParams, ObjectMeshMsg, "gbc/mesh", SegmentedObjectMsg, "gbc/segmented"
+        )
+
+    def process(self, msg: ObjectMeshMsg, params: SegmentationParams) -> SegmentedObjectMsg:
+        segmented = segment(convert.mesh_from_msg(msg), params)
+        return convert.segmented_to_msg(segmented, msg.header, Status())
+
+    def failure(self, msg: ObjectMeshMsg, status: Status) -> SegmentedObjectMsg:
+        return convert.segmented_to_msg(None, msg.header, status, object_id=msg.object_id)
+
+
+def cloud_object_id(cloud: PointCloud2) -> str:
+    return f"cloud_{cloud.header.stamp.sec}_{cloud.header.stamp.nanosec:09d}"
+
+
+class CloudToMeshNode(StageNode):
+    stage = "cloud_to_mesh"
+
+    def __init__(self) -> None:
+        super().__init__(
+            "cloud_to_mesh", CloudToMeshParams, PointCloud2, "gbc/cloud", ObjectMeshMsg, "gbc/mesh"
+        )
+
+    def process(self, msg: PointCloud2, params: CloudToMeshParams) -> ObjectMeshMsg:
+        from gbc_segmentation.cloud import cloud_to_mesh  # open3d: loaded by this node only
+
+        points, normals = cloud_to_arrays(msg)
+        mesh = cloud_to_mesh(points, normals, params)
+        mesh.object_id, mesh.frame_id = cloud_object_id(msg), msg.header.frame_id
+        return convert.mesh_to_msg(mesh, msg.header)
+
+    def failure(self, msg: PointCloud2, status: Status) -> ObjectMeshMsg:
+        empty = ObjectMesh(vertices=[], faces=[], object_id=cloud_object_id(msg))
+        return convert.mesh_to_msg(empty, msg.header, status)
+
+
+def main_segmentation(args: list[str] | None = None) -> None:
+    spin_node(SegmentationNode, args)
+
+
+def main_cloud_to_mesh(args: list[str] | None = None) -> None:
+    spin_node(CloudToMeshNode, args)
