@@ -1,1 +1,2 @@
-"""Composition root of GBC: the gbc command line, the full-grasp service, the suite launcher, bags, launch files, parameters and RViz config."""
+"""Composition root of GBC: the gbc command line, the offline pipeline, the full-grasp
+service, the suite launcher, bags, launch files, parameters and RViz config."""

@@ -1,1 +1,2 @@
-"""Shared data model, parameters, mesh I/O, message conversions and the procedural object library of GBC."""
+"""Shared data model, parameters, mesh I/O, message conversions and the procedural object
+library of GBC."""

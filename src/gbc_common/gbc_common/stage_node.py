@@ -36,58 +36,60 @@ PIPELINE_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, his
 _BIG = 1e300
 
 
-def declare_stage_parameters(node: Node, params_type: type[StageParams], prefix: str = "") -> StageParams:
-    """Declare one ROS parameter per StageParams field (description + range) and read them.
+class DeclaredParams:
+    """One ROS parameter per StageParams field (description + range), read and kept current.
 
-    Later `ros2 param set` calls are validated by the same StageParams.validate().
+    Later `ros2 param set` calls are validated by the same StageParams.validate() and
+    rejected with its message when out of range.
     """
-    values: dict[str, Any] = {}
-    for row in params_type.describe():
-        descriptor = ParameterDescriptor(description=row["description"])
-        low, high, default = row["low"], row["high"], row["default"]
-        if row.get("choices"):
-            descriptor.additional_constraints = f"one of {', '.join(row['choices'])}"
-        if isinstance(default, bool):
-            pass
-        elif isinstance(default, int) and (low is not None or high is not None):
-            descriptor.integer_range = [
-                IntegerRange(
-                    from_value=int(low if low is not None else -(2**62)),
-                    to_value=int(high if high is not None else 2**62),
-                    step=1,
-                )
-            ]
-        elif isinstance(default, float) and (low is not None or high is not None):
-            descriptor.floating_point_range = [
-                FloatingPointRange(
-                    from_value=float(low if low is not None else -_BIG),
-                    to_value=float(high if high is not None else _BIG),
-                    step=0.0,
-                )
-            ]
-        name = prefix + row["name"]
-        values[row["name"]] = node.declare_parameter(name, default, descriptor).value
-    params = params_type(**values).validate()
 
-    def on_set(parameters: list) -> SetParametersResult:
-        changes = {p.name[len(prefix) :]: p.value for p in parameters if p.name.startswith(prefix)}
-        known = {f.name for f in dataclasses.fields(params_type)}
+    def __init__(self, node: Node, params_type: type[StageParams], prefix: str = "") -> None:
+        self.prefix = prefix
+        values: dict[str, Any] = {}
+        for row in params_type.describe():
+            values[row["name"]] = node.declare_parameter(
+                prefix + row["name"], row["default"], _descriptor(row)
+            ).value
+        self.value = params_type(**values).validate()
+        node.add_on_set_parameters_callback(self._on_set)
+
+    def _on_set(self, parameters: list) -> SetParametersResult:
+        known = {f.name for f in dataclasses.fields(self.value)}
+        changes = {p.name[len(self.prefix) :]: p.value for p in parameters if p.name.startswith(self.prefix)}
         changes = {k: v for k, v in changes.items() if k in known}
+        if not changes:
+            return SetParametersResult(successful=True)
         try:
-            current = getattr(node, "_gbc_params", params)
-            node._gbc_params = dataclasses.replace(current, **changes).validate()
+            self.value = dataclasses.replace(self.value, **changes).validate()
         except (GbcError, TypeError) as error:
             return SetParametersResult(successful=False, reason=str(error))
         return SetParametersResult(successful=True)
 
-    node._gbc_params = params
-    node.add_on_set_parameters_callback(on_set)
-    return params
 
-
-def current_params(node: Node) -> StageParams:
-    """The node's StageParams as last validated (including later `param set` changes)."""
-    return node._gbc_params
+def _descriptor(row: dict[str, Any]) -> ParameterDescriptor:
+    descriptor = ParameterDescriptor(description=row["description"])
+    low, high, default = row["low"], row["high"], row["default"]
+    if row.get("choices"):
+        descriptor.additional_constraints = f"one of {', '.join(row['choices'])}"
+    if isinstance(default, bool) or (low is None and high is None):
+        return descriptor
+    if isinstance(default, int):
+        descriptor.integer_range = [
+            IntegerRange(
+                from_value=int(low if low is not None else -(2**62)),
+                to_value=int(high if high is not None else 2**62),
+                step=1,
+            )
+        ]
+    elif isinstance(default, float):
+        descriptor.floating_point_range = [
+            FloatingPointRange(
+                from_value=float(low if low is not None else -_BIG),
+                to_value=float(high if high is not None else _BIG),
+                step=0.0,
+            )
+        ]
+    return descriptor
 
 
 class StageNode(Node):
@@ -109,14 +111,16 @@ class StageNode(Node):
         output_topic: str,
     ) -> None:
         super().__init__(name)
-        declare_stage_parameters(self, params_type)
+        # Parameters are namespaced by stage (e.g. `grasp.fingers`), the same names the
+        # full-grasp service declares, so one YAML `/**` section configures both alike.
+        self._declared = DeclaredParams(self, params_type, prefix=f"{self.stage}.")
         self.publisher = self.create_publisher(output_type, output_topic, PIPELINE_QOS)
         self.subscription = self.create_subscription(input_type, input_topic, self._on_input, PIPELINE_QOS)
         self.get_logger().info(f"{self.stage}: {input_topic} -> {output_topic}")
 
     @property
     def params(self) -> StageParams:
-        return current_params(self)
+        return self._declared.value
 
     def process(self, msg: Any, params: StageParams) -> Any:  # pragma: no cover - abstract
         raise NotImplementedError

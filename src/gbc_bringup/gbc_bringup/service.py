@@ -1,0 +1,143 @@
+"""The full-grasp service: `gbc/plan_grasp` (gbc_interfaces/srv/PlanGrasp).
+
+A mesh or a scanner cloud in; status, segmented object (parts, superquadrics, handle) and
+the force-closure grasp out. Runs the same `pipeline.run_pipeline` as the command line, so
+for the same input, parameters and seed it returns the same grasp as the topic pipeline.
+Requests run concurrently (a reentrant callback group on a multi-threaded executor);
+each honours its own time budget. Results are also drawn on `gbc/markers`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import rclpy
+from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.node import Node
+from visualization_msgs.msg import MarkerArray
+
+from gbc_bringup.markers_node import object_markers
+from gbc_bringup.pipeline import PipelineConfig, PipelineResult, mesh_from_cloud, run_pipeline
+from gbc_common import convert, markers
+from gbc_common.errors import ErrorCode, GbcError
+from gbc_common.model import Status
+from gbc_common.pointcloud import cloud_to_arrays
+from gbc_common.stage_node import PIPELINE_QOS, DeclaredParams
+from gbc_grasp import GraspParams
+from gbc_handle import HandleParams
+from gbc_interfaces.srv import PlanGrasp
+from gbc_segmentation import CloudToMeshParams, SegmentationParams
+from gbc_superquadric import FitParams
+
+# Parameter namespaces of the service: the node names of the topic pipeline, so one
+# YAML entry per stage configures both.
+STAGE_PARAMS = {
+    "segmentation": SegmentationParams,
+    "cloud_to_mesh": CloudToMeshParams,
+    "superquadric": FitParams,
+    "handle": HandleParams,
+    "grasp": GraspParams,
+}
+
+
+class PlanGraspService(Node):
+    def __init__(self) -> None:
+        super().__init__("plan_grasp_service")
+        self._stage_params = {
+            name: DeclaredParams(self, params_type, prefix=f"{name}.")
+            for name, params_type in STAGE_PARAMS.items()
+        }
+        self.marker_publisher = self.create_publisher(MarkerArray, "gbc/markers", PIPELINE_QOS)
+        self.service = self.create_service(
+            PlanGrasp, "gbc/plan_grasp", self.handle_request, callback_group=ReentrantCallbackGroup()
+        )
+        self.get_logger().info("gbc/plan_grasp ready")
+
+    def config(self, request: PlanGrasp.Request) -> PipelineConfig:
+        """Pipeline parameters: the node's, overridden by the request's non-zero fields."""
+        params = {name: declared.value for name, declared in self._stage_params.items()}
+        grasp = params["grasp"]
+        overrides = {}
+        if request.fingers:
+            overrides["fingers"] = int(request.fingers)
+        if request.friction_coefficient:
+            overrides["friction_coefficient"] = float(request.friction_coefficient)
+        if request.time_budget:
+            overrides["time_budget"] = float(request.time_budget)
+        try:
+            grasp = dataclasses.replace(grasp, **overrides).validate()
+        except GbcError as error:
+            raise GbcError(ErrorCode.INVALID_PARAMETER, f"request: {error}") from None
+        return PipelineConfig(
+            segmentation=params["segmentation"],
+            cloud=params["cloud_to_mesh"],
+            fit=params["superquadric"],
+            handle=params["handle"],
+            grasp=grasp,
+            seed=int(request.seed),
+        )
+
+    def handle_request(self, request: PlanGrasp.Request, response: PlanGrasp.Response) -> PlanGrasp.Response:
+        start = time.perf_counter()
+        header = request.mesh.header if len(request.mesh.triangles) else request.cloud.header
+        object_id = request.mesh.object_id
+        result = plan_from_request(self, request)
+        result.status.timings["service"] = time.perf_counter() - start
+        status = result.status
+        response.status = convert.status_to_msg(status)
+        response.segmented_object = convert.segmented_to_msg(result.segmented, header, status, object_id)
+        response.grasp = convert.grasp_to_msg(result.grasp, header, status, object_id)
+        if result.grasp is not None:
+            response.grasp.hand_name = request.hand_name
+        if status.success:
+            self.get_logger().info(
+                f"{object_id or 'object'}: handle {result.segmented.handle_part}, "
+                f"epsilon {result.grasp.epsilon:.4f}, {status.timings['total']:.3f} s"
+            )
+            if self.marker_publisher.get_subscription_count():
+                drawn = object_markers(result.segmented, result.grasp, header)
+                self.marker_publisher.publish(markers.marker_array(drawn, header))
+        else:
+            self.get_logger().warning(f"{object_id or 'object'}: {status.code.name}: {status.message}")
+        return response
+
+
+def plan_from_request(node: PlanGraspService, request: PlanGrasp.Request) -> PipelineResult:
+    """The request's mesh (or cloud) through the pipeline; never raises."""
+    timings: dict[str, float] = {}
+    try:
+        config = node.config(request)
+        if len(request.mesh.triangles):
+            mesh = convert.mesh_from_msg(request.mesh)
+        elif request.cloud.width * request.cloud.height:
+            points, normals = cloud_to_arrays(request.cloud)
+            mesh = mesh_from_cloud(points, normals, config, timings)
+            mesh.object_id, mesh.frame_id = request.mesh.object_id, request.cloud.header.frame_id
+        else:
+            raise GbcError(ErrorCode.INVALID_INPUT, "request has neither mesh triangles nor cloud points")
+    except GbcError as error:
+        return PipelineResult(status=Status.failure(error, timings))
+    budget = config.grasp.time_budget - sum(timings.values())
+    result = run_pipeline(mesh, config, "grasp", time_budget=budget)
+    result.status.timings = {**timings, **result.status.timings}
+    if "cloud_to_mesh" in timings:
+        result.status.timings["total"] += timings["cloud_to_mesh"]
+    return result
+
+
+def main(args: list[str] | None = None) -> None:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = PlanGraspService()
+        executor = MultiThreadedExecutor(num_threads=4)
+        executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
