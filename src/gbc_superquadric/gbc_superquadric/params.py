@@ -1,0 +1,66 @@
+"""Parameters of superquadric fitting (one frozen dataclass, ranges and descriptions)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from gbc_common.params import StageParams, param
+
+
+@dataclass(frozen=True)
+class FitParams(StageParams):
+    point_count: int = param(
+        1000, "area-weighted surface samples drawn per part (fixed budget per part)", 20, 100000
+    )
+    coarse_points: int = param(
+        256,
+        "points of the subset on which the restarts and the model choice run "
+        "(the chosen model is then refined on all points)",
+        20,
+        100000,
+    )
+    coarse_iterations: int = param(
+        14, "Levenberg-Marquardt iterations of each restart on the subset", 1, 500
+    )
+    refine_iterations: int = param(
+        8, "Levenberg-Marquardt iterations of the chosen model on all points", 0, 500
+    )
+    max_bend: float = param(
+        math.pi, "largest bending angle the fit may use (radians, both signs)", 0.0, 2.0 * math.pi
+    )
+    max_taper: float = param(
+        0.95, "largest |kx|, |ky|; below 1 so the taper factor stays positive on the part", 0.0, 1.0
+    )
+    deformation_gain: float = param(
+        0.25,
+        "a deformed model must reduce the RMS residual of the plain one by at least this "
+        "fraction (complexity penalty of the extra parameters)",
+        0.0,
+        1.0,
+    )
+    noise_floor: float = param(
+        0.002,
+        "RMS residual, as a fraction of the part's RMS radius, below which a fit counts as "
+        "exact and no deformation is added",
+        0.0,
+        1.0,
+    )
+    round_exponent: float = param(
+        0.6,
+        "exponent threshold between square (box-like) and round profiles or sections for "
+        "the model class",
+        0.1,
+        1.9,
+    )
+    min_points: int = param(
+        10, "parts with fewer distinct points are flagged degenerate (best-effort box)", 4, 1000
+    )
+    flatness: float = param(
+        1e-4,
+        "parts whose smallest inertia axis is below this fraction of the largest are "
+        "collinear or coplanar: flagged degenerate (best-effort box)",
+        0.0,
+        0.5,
+    )
+    seed: int = param(0, "seed of the surface samples and subsets", 0, 2**31 - 1)
