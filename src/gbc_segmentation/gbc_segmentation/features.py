@@ -1,0 +1,166 @@
+"""Surface features of section 4.1 at a scale set by the object's size.
+
+Gaussian curvature (eq. 1, angle deficit over area) and concaveness (eq. 2-3, signed
+distance of a point to the area-weighted average plane of its neighbourhood) are computed
+over a neighbourhood of radius `radius_fraction` x bounding-box diagonal, not a fixed number
+of rings. To make them independent of the tessellation, the surface is represented by
+area-weighted samples (a fixed number per neighbourhood area): each sample carries its share
+of area, area-weighted normal and position, and of the vertices' angle deficits spread over
+their incident faces by area. Sums over each sample's neighbourhood are one sparse
+matrix-vector product; faces take the features of their nearest sample (by position and
+normal). By Gauss-Bonnet the deficit sum over a patch is its integrated curvature, so the
+629- and 180,000-vertex versions of an object see the same features.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.spatial import ConvexHull, QhullError, cKDTree
+
+from gbc_common.geometry import face_areas, face_normals, sample_surface
+from gbc_common.model import ObjectMesh
+from gbc_segmentation.cleanup import boundary_vertex_mask
+
+# Samples whose normals differ by more than this (cosine) are on opposite sides of a thin
+# wall and never pool their features, even when close in space.
+NORMAL_COMPATIBILITY = -0.3
+
+
+@dataclass
+class SurfaceFeatures:
+    """Per-face features (dimensionless) and the samples they came from."""
+
+    curvature: np.ndarray  # (M,) Gaussian curvature x radius^2 (eq. 1)
+    concaveness: np.ndarray  # (M,) signed distance to the average plane / radius (eq. 3)
+    radius: float  # neighbourhood radius in mesh units
+    sample_points: np.ndarray  # (S, 3)
+    sample_curvature: np.ndarray  # (S,)
+    sample_concaveness: np.ndarray  # (S,)
+    hull_depth: np.ndarray  # (M,) distance inside the object's convex hull (mesh units)
+
+
+def corner_angles(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Interior angle of each triangle at each of its corners, (M, 3)."""
+    v = vertices[faces]
+    angles = np.empty(faces.shape, dtype=np.float64)
+    for corner in range(3):
+        a = v[:, (corner + 1) % 3] - v[:, corner]
+        b = v[:, (corner + 2) % 3] - v[:, corner]
+        cross = np.linalg.norm(np.cross(a, b), axis=1)
+        angles[:, corner] = np.arctan2(cross, np.einsum("ij,ij->i", a, b))
+    return angles
+
+
+def angle_defects(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """2 pi minus the sum of corner angles at each vertex (0 on open boundaries)."""
+    count = vertices.shape[0]
+    angle_sum = np.bincount(faces.reshape(-1), corner_angles(vertices, faces).reshape(-1), count)
+    defects = 2.0 * math.pi - angle_sum
+    defects[boundary_vertex_mask(faces, count)] = 0.0
+    return defects
+
+
+def face_curvature_density(vertices: np.ndarray, faces: np.ndarray, areas: np.ndarray) -> np.ndarray:
+    """Angle deficit per unit area on each face: each vertex's deficit spread over its
+    incident faces in proportion to their area (eq. 1 with A = the star's area)."""
+    count = vertices.shape[0]
+    star_area = np.bincount(faces.reshape(-1), np.repeat(areas, 3), count)
+    per_area = np.divide(
+        angle_defects(vertices, faces), star_area, out=np.zeros(count), where=star_area > 0
+    )
+    return per_area[faces].sum(axis=1)
+
+
+HULL_POINTS = 1500
+
+
+def hull_depth(points: np.ndarray, seed: int) -> np.ndarray:
+    """Distance of each point inside the convex hull of (a subset of) the points; 0 when
+    the hull is flat (all points coplanar) or the points are outside it."""
+    rng = np.random.default_rng(seed)
+    subset = points if points.shape[0] <= HULL_POINTS else points[
+        rng.choice(points.shape[0], HULL_POINTS, replace=False)
+    ]
+    try:
+        equations = ConvexHull(subset).equations  # outward normals, n.x + d <= 0 inside
+    except QhullError:
+        return np.zeros(points.shape[0])
+    depth = np.empty(points.shape[0])
+    for start in range(0, points.shape[0], 8192):  # chunks bound the memory
+        chunk = points[start : start + 8192]
+        depth[start : start + 8192] = -(chunk @ equations[:, :3].T + equations[:, 3]).max(axis=1)
+    return np.maximum(depth, 0.0)
+
+
+def sample_count(area: float, radius: float, samples_per_neighbourhood: float, cap: int) -> int:
+    """Enough samples that a neighbourhood disc holds `samples_per_neighbourhood` of them."""
+    wanted = samples_per_neighbourhood * area / (math.pi * radius**2)
+    return int(min(max(wanted, 64), cap))
+
+
+def surface_features(
+    vertices: np.ndarray,
+    faces: np.ndarray,
+    radius_fraction: float,
+    samples_per_neighbourhood: float,
+    max_samples: int,
+    seed: int,
+) -> SurfaceFeatures:
+    """Curvature and concaveness per face at radius `radius_fraction` x bbox diagonal."""
+    mesh = ObjectMesh(vertices, faces)
+    areas = face_areas(mesh)
+    normals = face_normals(mesh)
+    total_area = float(areas.sum())
+    radius = radius_fraction * mesh.bounding_box_diagonal()
+
+    count = sample_count(total_area, radius, samples_per_neighbourhood, max_samples)
+    samples = sample_surface(mesh, count, seed)
+    points, sample_normals = samples.points, samples.normals
+    sample_area = total_area / count
+    deficit = face_curvature_density(vertices, faces, areas)[samples.faces] * sample_area
+
+    # Neighbourhood weights: a smooth bump of the distance, zero across thin walls.
+    tree = cKDTree(points)
+    pairs = tree.query_pairs(radius, output_type="ndarray")
+    i, j = pairs[:, 0], pairs[:, 1]
+    distance = np.linalg.norm(points[i] - points[j], axis=1)
+    weight = (1.0 - (distance / radius) ** 2) ** 2
+    weight *= np.einsum("ij,ij->i", sample_normals[i], sample_normals[j]) > NORMAL_COMPATIBILITY
+    diagonal = np.arange(count)
+    rows = np.concatenate([i, j, diagonal])
+    cols = np.concatenate([j, i, diagonal])
+    weights = coo_matrix(
+        (np.concatenate([weight, weight, np.ones(count)]), (rows, cols)), shape=(count, count)
+    ).tocsr()
+
+    columns = np.column_stack([np.ones(count), deficit / sample_area, sample_normals, points])
+    pooled = weights @ columns  # area factors cancel: every sample has the same area
+    pooled_weight = pooled[:, 0]
+    curvature = pooled[:, 1] / pooled_weight * radius**2
+    average_normal = pooled[:, 2:5]
+    length = np.linalg.norm(average_normal, axis=1, keepdims=True)
+    average_normal = np.divide(
+        average_normal, length, out=sample_normals.copy(), where=length > 1e-12
+    )
+    centre = pooled[:, 5:8] / pooled_weight[:, None]
+    concaveness = np.einsum("ij,ij->i", centre - points, average_normal) / radius
+
+    # Each face takes the sample nearest in position and normal (so a face at a crease
+    # reads the sample on its own side).
+    face_centres = vertices[faces].mean(axis=1)
+    normal_scale = 0.5 * radius
+    lookup = cKDTree(np.hstack([points, sample_normals * normal_scale]))
+    _, nearest = lookup.query(np.hstack([face_centres, normals * normal_scale]))
+    return SurfaceFeatures(
+        hull_depth=hull_depth(points, seed)[nearest],
+        curvature=curvature[nearest],
+        concaveness=concaveness[nearest],
+        radius=radius,
+        sample_points=points,
+        sample_curvature=curvature,
+        sample_concaveness=concaveness,
+    )

@@ -1,0 +1,115 @@
+"""Parameters of segmentation and of point-cloud meshing (declared once, see gbc_common.params)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from gbc_common.params import StageParams, param
+
+
+@dataclass(frozen=True)
+class SegmentationParams(StageParams):
+    """Section 4.1: features, boundary test, minima, plateau erosion, region merging."""
+
+    radius_fraction: float = param(
+        0.04,
+        "feature neighbourhood radius as a fraction of the bounding-box diagonal "
+        "(the multi-ring extent; relative to object size so any resolution cuts alike)",
+        0.005,
+        0.3,
+    )
+    samples_per_neighbourhood: float = param(
+        40.0, "surface samples per neighbourhood disc used to pool the features", 8.0, 400.0
+    )
+    max_samples: int = param(
+        40000, "upper bound on surface samples (caps time on very large objects)", 500, 1000000
+    )
+    hyperbolic_threshold: float = param(
+        0.15,
+        "a face is hyperbolic (boundary) when Gaussian curvature x radius^2 < -this",
+        0.0,
+        10.0,
+    )
+    concave_threshold: float = param(
+        0.04,
+        "a face is concave (boundary) when its signed distance to the average plane, "
+        "divided by the radius, exceeds this",
+        0.0,
+        1.0,
+    )
+    min_seed_fraction: float = param(
+        0.005,
+        "non-boundary regions smaller than this fraction of their component's area are "
+        "not minima (they are eroded like plateaus)",
+        0.0,
+        0.5,
+    )
+    crease_penalty: float = param(
+        30.0,
+        "extra erosion cost of crossing a concave crease, in radii per 90 degrees of "
+        "concave turning (makes plateau erosion stop at creases)",
+        0.0,
+        100.0,
+    )
+    min_part_fraction: float = param(
+        0.02,
+        "regions smaller than this fraction of their component's area are merged into "
+        "the neighbour they share the longest boundary with",
+        0.0,
+        0.5,
+    )
+    crease_angle: float = param(
+        40.0,
+        "edges whose concave dihedral turning exceeds this many degrees are creases: they "
+        "separate minima and count as concave boundary",
+        5.0,
+        180.0,
+    )
+    weak_boundary_fraction: float = param(
+        0.5,
+        "two regions merge when less than this share of their shared boundary lies on a "
+        "crease or on concave faces (the cut is not at a concavity)",
+        0.0,
+        1.0,
+    )
+    min_protrusion: float = param(
+        0.15,
+        "two regions merge unless they lie on opposite sides of the plane of their cut, "
+        "each by at least this fraction of the cut's radius (a cavity floor lies in it)",
+        0.0,
+        10.0,
+    )
+    cavity_depth: float = param(
+        0.5,
+        "a region whose mean depth inside the object's convex hull exceeds this times the "
+        "square root of its area is a cavity (the floor inside a cup) and merges into the "
+        "neighbour it shares the longest boundary with",
+        0.0,
+        100.0,
+    )
+    seed: int = param(0, "seed of the surface sampling that pools the features", 0, 2**31 - 1)
+
+
+@dataclass(frozen=True)
+class CloudToMeshParams(StageParams):
+    """Point cloud to object mesh (normal estimation, Poisson, trimming to the cloud)."""
+
+    normal_neighbours: int = param(
+        20, "neighbours used to estimate and orient normals", 5, 200
+    )
+    poisson_depth: int = param(8, "octree depth of the Poisson reconstruction", 5, 12)
+    density_quantile: float = param(
+        0.02,
+        "Poisson vertices whose support density is below this quantile are removed",
+        0.0,
+        0.5,
+    )
+    max_distance_factor: float = param(
+        2.5,
+        "faces farther from the cloud than this many mean point spacings are removed "
+        "(no balloon surfaces where there were no points)",
+        0.5,
+        50.0,
+    )
+    min_points: int = param(20, "fewest points accepted", 4, 1000000)
+    seed: int = param(0, "seed for open3d's randomised steps", 0, 2**31 - 1)

@@ -1,0 +1,269 @@
+"""Minima detection, plateau erosion and region merging on the faces' dual graph.
+
+- Minima: connected sets of non-boundary faces (neither hyperbolic nor concave) big enough
+  to matter each get a label.
+- Plateau erosion: every other face joins the minimum it is closest to, in a metric where
+  walking costs distance plus a penalty per degree of concave turning (one multi-source
+  Dijkstra). The penalty sums dihedral angles, so a sharp union crease and a rounded scan
+  crease cost alike and erosion fronts meet at the crease.
+- Region merging: regions whose shared boundary is not concave, and regions below a size
+  criterion, fold into their neighbours.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components, dijkstra
+
+from gbc_segmentation.params import SegmentationParams
+
+
+@dataclass
+class DualGraph:
+    """Face adjacency with the geometry erosion and merging need."""
+
+    pairs: np.ndarray  # (E, 2) faces sharing an edge
+    edge_length: np.ndarray  # (E,)
+    step: np.ndarray  # (E,) distance between the two face centroids
+    concave_angle: np.ndarray  # (E,) dihedral turning in radians, 0 for convex/flat edges
+    face_count: int
+
+
+def build_dual_graph(
+    vertices: np.ndarray,
+    faces: np.ndarray,
+    pairs: np.ndarray,
+    edges: np.ndarray,
+    normals: np.ndarray,
+) -> DualGraph:
+    centres = vertices[faces].mean(axis=1)
+    a, b = pairs[:, 0], pairs[:, 1]
+    offset = centres[b] - centres[a]
+    cosine = np.clip(np.einsum("ij,ij->i", normals[a], normals[b]), -1.0, 1.0)
+    # Concave when the normals turn towards each other along the step between faces.
+    concave = np.einsum("ij,ij->i", offset, normals[a] - normals[b]) > 0.0
+    return DualGraph(
+        pairs=pairs,
+        edge_length=np.linalg.norm(vertices[edges[:, 0]] - vertices[edges[:, 1]], axis=1),
+        step=np.linalg.norm(offset, axis=1),
+        concave_angle=np.where(concave, np.arccos(cosine), 0.0),
+        face_count=faces.shape[0],
+    )
+
+
+def _symmetric(graph: DualGraph, values: np.ndarray, mask: np.ndarray | None = None):
+    a, b = graph.pairs[:, 0], graph.pairs[:, 1]
+    if mask is not None:
+        a, b, values = a[mask], b[mask], values[mask]
+    n = graph.face_count
+    return coo_matrix(
+        (np.concatenate([values, values]), (np.concatenate([a, b]), np.concatenate([b, a]))),
+        shape=(n, n),
+    ).tocsr()
+
+
+def find_minima(
+    graph: DualGraph,
+    boundary: np.ndarray,
+    areas: np.ndarray,
+    face_component: np.ndarray,
+    min_seed_fraction: float,
+    crease_angle: float,
+) -> np.ndarray:
+    """Seed label per face (-1 for boundary faces and for too-small regions).
+
+    Sharp concave creases (dihedral turning >= crease_angle degrees) also separate minima:
+    on boolean unions they are exactly where parts meet.
+    """
+    inner = ~boundary[graph.pairs[:, 0]] & ~boundary[graph.pairs[:, 1]]
+    inner &= graph.concave_angle < math.radians(crease_angle)
+    _, region = connected_components(
+        _symmetric(graph, np.ones(graph.pairs.shape[0]), inner), directed=False
+    )
+    region = np.where(boundary, -1, region)
+    component_area = np.bincount(face_component, areas)
+    valid = region >= 0
+    region_area = np.bincount(region[valid], areas[valid])
+    # Each region lies in one component: read it from any of its faces.
+    region_component = np.zeros(region_area.shape[0], dtype=np.int64)
+    region_component[region[valid]] = face_component[valid]
+    big = region_area >= min_seed_fraction * component_area[region_component]
+    seeds = np.where(valid, region, -1)
+    seeds[valid & ~big[np.maximum(region, 0)]] = -1
+    _, relabelled = np.unique(seeds, return_inverse=True)
+    relabelled = relabelled.reshape(-1) - (1 if (seeds < 0).any() else 0)
+    return np.where(seeds < 0, -1, relabelled)
+
+
+def erode_plateaus(
+    graph: DualGraph,
+    seeds: np.ndarray,
+    face_component: np.ndarray,
+    radius: float,
+    crease_penalty: float,
+) -> np.ndarray:
+    """Every face gets the label of its nearest seed; seedless components get new labels."""
+    cost = graph.step + crease_penalty * radius * graph.concave_angle / (0.5 * math.pi)
+    cost = np.maximum(cost, 1e-12 * max(radius, 1e-300))  # csgraph drops zero weights
+    labels = np.full(graph.face_count, -1, dtype=np.int64)
+    seed_faces = np.flatnonzero(seeds >= 0)
+    if seed_faces.size:
+        _, _, sources = dijkstra(
+            _symmetric(graph, cost),
+            directed=False,
+            indices=seed_faces,
+            min_only=True,
+            return_predecessors=True,
+        )
+        reached = sources >= 0
+        labels[reached] = seeds[sources[reached]]
+    next_label = int(labels.max()) + 1
+    orphans = labels < 0
+    if orphans.any():
+        _, component_label = np.unique(face_component[orphans], return_inverse=True)
+        labels[orphans] = next_label + component_label.reshape(-1)
+    return labels
+
+
+@dataclass
+class RegionPairs:
+    """Statistics of every pair of adjacent regions (keys[k] = (low, high) labels)."""
+
+    keys: np.ndarray  # (K, 2)
+    length: np.ndarray  # (K,) shared boundary length
+    concave_fraction: np.ndarray  # (K,) share of that length at a crease or concave band
+    protrusion: np.ndarray  # (K,) how far the two sides stand apart across the cut
+
+
+def region_pairs(
+    graph: DualGraph,
+    labels: np.ndarray,
+    concave_edge: np.ndarray,
+    areas: np.ndarray,
+    centres: np.ndarray,
+) -> RegionPairs:
+    a, b = graph.pairs[:, 0], graph.pairs[:, 1]
+    across = np.flatnonzero(labels[a] != labels[b])
+    la, lb = labels[a[across]], labels[b[across]]
+    keys, inverse = np.unique(
+        np.stack([np.minimum(la, lb), np.maximum(la, lb)], axis=1), axis=0, return_inverse=True
+    )
+    inverse = inverse.reshape(-1)
+    pair_count = keys.shape[0]
+    edge_length = graph.edge_length[across]
+    length = np.bincount(inverse, edge_length, pair_count)
+    concave_length = np.bincount(inverse, edge_length * concave_edge[across], pair_count)
+    protrusion = np.array(
+        [
+            _protrusion(labels, areas, centres, key, inverse == k, a[across], b[across], edge_length)
+            for k, key in enumerate(keys)
+        ]
+    )
+    return RegionPairs(keys, length, concave_length / np.maximum(length, 1e-300), protrusion)
+
+
+def _protrusion(
+    labels: np.ndarray,
+    areas: np.ndarray,
+    centres: np.ndarray,
+    key: np.ndarray,
+    on_cut: np.ndarray,
+    a: np.ndarray,
+    b: np.ndarray,
+    edge_length: np.ndarray,
+) -> float:
+    """Separation of two regions across the plane of their cut, over the cut's size.
+
+    The plane is fitted (length-weighted PCA) to the cut's edges. Two parts that meet at a
+    junction lie on opposite sides of it; a cavity floor lies in it (the floor inside a
+    cup), so its mean offset is about zero. Returns min(|offset|) / cut radius, or 0 when
+    both regions lie on the same side.
+    """
+    weight = edge_length[on_cut]
+    midpoint = 0.5 * (centres[a[on_cut]] + centres[b[on_cut]])
+    centre = (weight[:, None] * midpoint).sum(axis=0) / weight.sum()
+    spread = midpoint - centre
+    covariance = (weight[:, None, None] * spread[:, :, None] * spread[:, None, :]).sum(axis=0)
+    eigenvalues, eigenvectors = np.linalg.eigh(covariance / weight.sum())
+    normal = eigenvectors[:, 0]
+    cut_radius = math.sqrt(max(eigenvalues[1] + eigenvalues[2], 1e-300))
+    offsets = []
+    for label in key:
+        inside = labels == label
+        offsets.append(float(areas[inside] @ ((centres[inside] - centre) @ normal)) / areas[inside].sum())
+    if offsets[0] * offsets[1] >= 0.0:
+        return 0.0
+    return min(abs(offsets[0]), abs(offsets[1])) / cut_radius
+
+
+def merge_regions(
+    graph: DualGraph,
+    labels: np.ndarray,
+    areas: np.ndarray,
+    centres: np.ndarray,
+    concave_face: np.ndarray,
+    hull_depth: np.ndarray,
+    face_component: np.ndarray,
+    params: SegmentationParams,
+) -> np.ndarray:
+    """Fold regions into neighbours until every cut is a real part boundary.
+
+    Two regions merge when less than `weak_boundary_fraction` of their cut lies on a
+    concave crease or concave band (they are one smooth part); a region lying deep
+    inside the convex hull for its size (the floor inside a cup) is a cavity and joins its
+    surroundings; then regions below the size criterion join the neighbour with the
+    longest shared boundary.
+    """
+    labels = labels.copy()
+    component_area = np.bincount(face_component, areas)
+    a, b = graph.pairs[:, 0], graph.pairs[:, 1]
+    crease = graph.concave_angle >= math.radians(params.crease_angle)
+    concave_edge = crease | concave_face[a] | concave_face[b]
+    while True:
+        stats = region_pairs(graph, labels, concave_edge, areas, centres)
+        if stats.keys.shape[0] == 0:
+            break
+        weakness = np.maximum(
+            params.weak_boundary_fraction - stats.concave_fraction,
+            params.min_protrusion - stats.protrusion,
+        )
+        worst = int(np.argmax(weakness))
+        if weakness[worst] > 0:
+            keep, drop = stats.keys[worst]
+            labels[labels == drop] = keep
+            continue
+        label_count = int(labels.max()) + 1
+        region_area = np.bincount(labels, areas, label_count)
+        depth = np.bincount(labels, areas * hull_depth, label_count) / np.maximum(
+            region_area, 1e-300
+        )
+        region_component_area = np.zeros(label_count)
+        region_component_area[labels] = component_area[face_component]
+        fraction = region_area / np.maximum(region_component_area, 1e-300)
+        touching = np.unique(stats.keys.reshape(-1))
+        small = touching[
+            (fraction[touching] < params.min_part_fraction)
+            | (depth[touching] > params.cavity_depth * np.sqrt(region_area[touching]))
+        ]
+        if small.size == 0:
+            break
+        drop = int(small[np.argmin(region_area[small])])
+        involved = np.flatnonzero((stats.keys[:, 0] == drop) | (stats.keys[:, 1] == drop))
+        best = involved[np.argmax(stats.length[involved])]
+        keep = stats.keys[best, 0] if stats.keys[best, 1] == drop else stats.keys[best, 1]
+        labels[labels == drop] = keep
+    return labels
+
+
+def order_labels(labels: np.ndarray, areas: np.ndarray) -> np.ndarray:
+    """Relabel 0..P-1 by decreasing area, ties by smallest face index."""
+    unique, first_face, inverse = np.unique(labels, return_index=True, return_inverse=True)
+    region_area = np.bincount(inverse.reshape(-1), areas, unique.shape[0])
+    order = np.lexsort((first_face, -region_area))
+    rank = np.empty_like(order)
+    rank[order] = np.arange(order.shape[0])
+    return rank[inverse.reshape(-1)]
