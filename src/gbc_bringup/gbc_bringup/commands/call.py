@@ -1,0 +1,52 @@
+"""`gbc call MESH`: the full grasp through the running suite's service (`gbc suite`)."""
+
+from __future__ import annotations
+
+import argparse
+
+from gbc_bringup.commands.common import add_mesh_options, emit, load_input_mesh
+from gbc_common.errors import ErrorCode, GbcError
+
+
+def register(subparsers) -> argparse.ArgumentParser:
+    parser = subparsers.add_parser(
+        "call", help="grasp a mesh through the running service (start it with `gbc suite`)"
+    )
+    add_mesh_options(parser)
+    add_request_options(parser)
+    parser.add_argument("--wait", type=float, default=15.0, help="seconds to wait for the service")
+    parser.set_defaults(func=run)
+    return parser
+
+
+def add_request_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--fingers", type=int, default=0, help="number of fingers (default: server's, 4)")
+    parser.add_argument("--mu", type=float, default=0.0, help="friction coefficient (default: server's)")
+    parser.add_argument("--time-budget", type=float, default=0.0, help="seconds (default: server's)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of every random choice")
+
+
+def run(args: argparse.Namespace) -> int:
+    import rclpy
+
+    from gbc_bringup.client import GraspClient, GraspRequest, build_request
+    from gbc_bringup.report import grasp_payload, grasp_summary, render_result
+
+    mesh, to_units = load_input_mesh(args)
+    request = GraspRequest(args.fingers, args.mu, args.time_budget, args.seed)
+    rclpy.init()
+    node = rclpy.create_node("gbc_call")
+    try:
+        client = GraspClient(node)
+        if not client.wait(args.wait):
+            raise GbcError(ErrorCode.TIMEOUT, "service gbc/plan_grasp not found; start it with `gbc suite`")
+        budget = args.time_budget or 30.0
+        result = client.call(build_request(request, mesh), timeout=budget + 60.0)
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    result.mesh = mesh
+    if args.png and result.segmented is not None:
+        render_result(args.png, result)
+    emit(args, grasp_payload(result, to_units), grasp_summary(result, to_units, args.units))
+    return 0 if result.status.success else 1

@@ -1,0 +1,106 @@
+"""How a pipeline result is shown: the JSON payload, the human summary, the picture.
+
+Shared by `gbc grasp` (offline), `gbc call` (through the service) and the demo, so every
+path reports a grasp the same way. Lengths are multiplied by `to_units` (metres -> the
+input's units); contact normals are OUTWARD unit surface normals.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from gbc_bringup.pipeline import PipelineResult
+from gbc_common.model import NO_HANDLE
+
+
+def grasp_payload(result: PipelineResult, to_units: float = 1.0) -> dict[str, Any]:
+    """The JSON of a full-pipeline result (see the README's `gbc grasp` table)."""
+    segmented, grasp, status = result.segmented, result.grasp, result.status
+    payload: dict[str, Any] = {
+        "success": status.success,
+        "message": status.message or "ok",
+        "error_code": status.code.name,
+        "object_id": segmented.object_id if segmented is not None else "",
+        "handle_part": segmented.handle_part if segmented is not None else NO_HANDLE,
+        "face_labels": segmented.face_labels if segmented is not None else [],
+        "parts": [],
+        "mu": None,
+        "fingers": None,
+        "contacts": [],
+        "normals": "outward",
+        "force_closure": False,
+        "epsilon": -1.0,
+        "basis_quality": 0.0,
+        "timings": dict(status.timings),
+    }
+    if segmented is not None:
+        for part in segmented.parts:
+            row = {"id": part.label, "face_count": part.face_count, "area": part.area * to_units**2}
+            row["score"] = part.handle_score
+            if part.superquadric is not None:
+                row["class"] = part.superquadric.model_class.label
+            payload["parts"].append(row)
+    if grasp is not None:
+        payload.update(
+            mu=grasp.friction_coefficient,
+            fingers=len(grasp.contacts),
+            cone_edges=grasp.cone_edges,
+            force_closure=grasp.force_closure,
+            epsilon=grasp.epsilon,
+            basis_quality=grasp.basis_quality,
+            contacts=[
+                {
+                    "finger": c.finger,
+                    "position": c.position * to_units,
+                    "normal": c.normal,
+                    "face": c.face,
+                }
+                for c in grasp.contacts
+            ],
+        )
+    return payload
+
+
+def grasp_summary(result: PipelineResult, to_units: float = 1.0, units: str = "m") -> str:
+    """A few human-readable lines: handle, contacts, force closure, epsilon, timings."""
+    status, segmented, grasp = result.status, result.segmented, result.grasp
+    name = segmented.object_id if segmented is not None else "object"
+    lines = []
+    if segmented is not None:
+        lines.append(f"{name}: {len(segmented.parts)} parts, handle part {segmented.handle_part}")
+    if grasp is not None:
+        lines.append(
+            f"grasp: {len(grasp.contacts)} fingers, mu {grasp.friction_coefficient:g}, "
+            f"force closure {'yes' if grasp.force_closure else 'NO'}, epsilon {grasp.epsilon:.4f}, "
+            f"basis quality {grasp.basis_quality:.3g}"
+        )
+        for c in grasp.contacts:
+            p = c.position * to_units
+            lines.append(
+                f"  finger {c.finger}: ({p[0]:.4g}, {p[1]:.4g}, {p[2]:.4g}) {units}, face {c.face}, "
+                f"normal ({c.normal[0]:+.2f}, {c.normal[1]:+.2f}, {c.normal[2]:+.2f})"
+            )
+    if not status.success:
+        lines.append(f"FAILED [{status.code.name}]: {status.message}")
+    lines.append("timings: " + ", ".join(f"{k} {v * 1e3:.1f} ms" for k, v in status.timings.items()))
+    return "\n".join(lines)
+
+
+def render_result(path: str | Path, result: PipelineResult, title: str = "") -> Path | None:
+    """PNG: parts coloured, handle black, superquadrics, contacts with friction cones."""
+    from gbc_bringup.render import render_object
+
+    mesh = result.segmented.mesh if result.segmented is not None else result.mesh
+    if mesh is None:
+        return None
+    segmented, grasp = result.segmented, result.grasp
+    return render_object(
+        path,
+        mesh,
+        face_labels=segmented.face_labels if segmented is not None else None,
+        handle_part=segmented.handle_part if segmented is not None else NO_HANDLE,
+        contacts=grasp.contacts if grasp is not None else (),
+        friction_coefficient=grasp.friction_coefficient if grasp is not None else None,
+        title=title or (mesh.object_id if mesh is not None else ""),
+    )
