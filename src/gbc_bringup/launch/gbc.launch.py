@@ -1,0 +1,59 @@
+"""Start the GBC suite on a real Jazzy install: `ros2 launch gbc_bringup gbc.launch.py`.
+
+The same executables and parameter YAML as `gbc suite` (which the tests use, since launch
+is not available from PyPI). Arguments: params_file, use_cloud (start cloud_to_mesh),
+rviz (start RViz with the saved config).
+"""
+
+from pathlib import Path
+
+from ament_index_python.packages import get_package_share_directory
+from launch import LaunchDescription
+from launch.actions import DeclareLaunchArgument
+from launch.conditions import IfCondition
+from launch.substitutions import LaunchConfiguration
+from launch_ros.actions import Node
+
+# (package, executable, node name); node names are the suite's, so the YAML matches.
+NODES = [
+    ("gbc_segmentation", "cloud_to_mesh_node", "cloud_to_mesh"),
+    ("gbc_segmentation", "segmentation_node", "segmentation"),
+    ("gbc_superquadric", "superquadric_node", "superquadric"),
+    ("gbc_handle", "handle_node", "handle"),
+    ("gbc_grasp", "grasp_node", "grasp"),
+    ("gbc_bringup", "plan_grasp_service", "plan_grasp_service"),
+    ("gbc_bringup", "markers_node", "markers"),
+]
+
+
+def generate_launch_description() -> LaunchDescription:
+    share = Path(get_package_share_directory("gbc_bringup"))
+    params_file = LaunchConfiguration("params_file")
+    actions = [
+        DeclareLaunchArgument("params_file", default_value=str(share / "config" / "gbc.yaml")),
+        DeclareLaunchArgument("use_cloud", default_value="true"),
+        DeclareLaunchArgument("rviz", default_value="false"),
+    ]
+    for package, executable, name in NODES:
+        condition = IfCondition(LaunchConfiguration("use_cloud")) if name == "cloud_to_mesh" else None
+        actions.append(
+            Node(
+                package=package,
+                executable=executable,
+                name=name,
+                parameters=[params_file],
+                respawn=True,
+                respawn_delay=1.0,
+                output="screen",
+                condition=condition,
+            )
+        )
+    actions.append(
+        Node(
+            package="rviz2",
+            executable="rviz2",
+            arguments=["-d", str(share / "rviz" / "gbc.rviz")],
+            condition=IfCondition(LaunchConfiguration("rviz")),
+        )
+    )
+    return LaunchDescription(actions)
