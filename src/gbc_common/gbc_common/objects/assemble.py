@@ -115,13 +115,14 @@ def _refine_up(whole: Manifold, target: int) -> Manifold:
     """Add vertices with refine_to_length until the count is near `target` (never removes)."""
     if whole.num_vert() >= target * (1 - _AIM):
         return whole
-    low_vertices = whole.num_vert()
-    longest = float(np.max(np.ptp(np.asarray(whole.bounding_box()).reshape(2, 3), axis=0)))
-    # Bisect log(length): counts grow roughly like 1 / length^2.
-    high, low = longest, longest * math.sqrt(low_vertices / (4.0 * target)) / 4.0
+    box = np.asarray(whole.bounding_box()).reshape(2, 3)
+    high = float(np.max(box[1] - box[0]))  # no edge is longer: nothing changes
+    # A uniform mesh of edge L has about 2 A / (sqrt(3) L^2) vertices: half that L gives
+    # some 4 x target, a safe lower bracket.
+    low = 0.5 * math.sqrt(2.0 * whole.surface_area() / (math.sqrt(3.0) * target))
     best = whole
     for _ in range(_MAX_SEARCH_STEPS + 4):
-        length = math.sqrt(high * low)
+        length = math.sqrt(high * low)  # bisect log(length)
         refined = whole.refine_to_length(length)
         count = refined.num_vert()
         if abs(count - target) < abs(best.num_vert() - target):
@@ -201,15 +202,13 @@ def build_to_vertices(
     """
     _check_target(target_vertices)
     times, base_target = _quartering(target_vertices)
-    best: tuple[Manifold, list[str], dict[int, int]] | None = None
+    tried: list[tuple[Manifold, list[str], dict[int, int]]] = []
     for min_segments in (8, 6, 5, 4, 3):
         edge = first_edge
         previous_count = None
         for _ in range(_MAX_SEARCH_STEPS):
-            candidate = _union(build(Resolution(edge, min_segments)))
-            count = candidate[0].num_vert()
-            if best is None or abs(count - base_target) < abs(best[0].num_vert() - base_target):
-                best = candidate
+            tried.append(_union(build(Resolution(edge, min_segments))))
+            count = tried[-1][0].num_vert()
             if _within(count, base_target, _AIM):
                 break
             if previous_count is not None and count == previous_count and count > base_target:
@@ -218,17 +217,21 @@ def build_to_vertices(
             # Counts go like edge^-2 where the edge rules, slower at the segment floor.
             ratio = min(4.0, max(0.25, count / base_target))
             edge *= math.sqrt(ratio)
-        if best[0].num_vert() <= base_target * (1 + VERTEX_TOLERANCE):
+        if min(candidate[0].num_vert() for candidate in tried) <= base_target * (1 + _AIM):
             break
-    assert best is not None
-    whole, part_names, label_of_id = best
-    if whole.num_vert() > base_target * (1 + VERTEX_TOLERANCE):
+    close = [c for c in tried if _within(c[0].num_vert(), base_target, _AIM)]
+    below = [c for c in tried if c[0].num_vert() < base_target]
+    if close:
+        whole, part_names, label_of_id = close[0]
+    elif below:  # the nearest count below, topped up by refinement
+        whole, part_names, label_of_id = max(below, key=lambda c: c[0].num_vert())
+        whole = _refine_up(whole, base_target)
+    else:
+        coarsest = min(c[0].num_vert() for c in tried)
         raise GbcError(
             ErrorCode.INVALID_PARAMETER,
             f"{object_id or 'object'} cannot be made with as few as {target_vertices} vertices "
-            f"(coarsest: {whole.num_vert()})",
+            f"(coarsest: {coarsest})",
         )
-    if not _within(whole.num_vert(), base_target, _AIM):
-        whole = _refine_up(whole, base_target)
     whole = _refine_twice_as_fine(whole, times)
     return _labelled(whole, part_names, label_of_id, handle_parts, object_id)
