@@ -1,0 +1,216 @@
+"""Handle classifier: 10-fold validation, two generalisation tests, classifier time.
+
+- 10-fold cross-validation on the 864 two-part training examples (12 archetypes x 72), for
+  the paper's 5 hidden units and other widths, plus leave-one-archetype-out.
+- Generalisation test 1: catalogue objects of the training categories, made by the object
+  library's own builders (new shapes and sizes, up to 3 parts), at seeds never trained on.
+- Generalisation test 2: catalogue objects outside the 12 archetypes and every real mesh of
+  shared/data/objects.
+Success: the faces of the chosen part overlap the ground-truth handle faces with IoU >= 0.5.
+Both reductions are scored: round robin, and the paper's pairwise order (seed 0, and the
+mean over 10 seeds).
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from timing import median_time
+
+from gbc_bringup.handle_data import face_iou, training_set
+from gbc_bringup.pipeline import PipelineConfig, run_pipeline
+from gbc_common.meshio import LabelledMesh
+from gbc_common.objects.catalog import make_object, shared_objects
+from gbc_handle import HandleParams, choose_handle, load_model
+from gbc_handle.archetypes import ARCHETYPE_NAMES
+from gbc_handle.train import TrainConfig, cross_validate
+
+TITLE = "Handle classifier (natural grasping component, paper section 5)"
+
+TRAINING_CATEGORIES = ("mug", "bucket", "pan", "hammer", "screwdriver", "knife", "spoon",
+                       "bottle", "wine_glass", "brandy_glass")
+NOVEL_CATEGORIES = ("jug", "saucepan", "kettle", "teapot", "watering_can", "champagne_flute",
+                    "axe", "wrench", "ladle", "spatula", "toothbrush", "paintbrush", "flashlight")
+VERTICES = 2000
+PAIRWISE_SEEDS = 10
+
+
+def _test1_objects(quick: bool) -> list[tuple[str, int]]:
+    seeds = (101,) if quick else (101, 102)
+    objects = [(name, seed) for seed in seeds for name in TRAINING_CATEGORIES]
+    if not quick:  # more of the categories that have 3 parts in the library
+        objects += [(name, 103) for name in ("bucket", "wine_glass", "brandy_glass", "bottle",
+                                             "screwdriver")]
+    return objects
+
+
+def _test2_objects(quick: bool) -> list[tuple[str, int]]:
+    seeds = (201,) if quick else (201, 202, 203)
+    return [(name, seed) for seed in seeds for name in NOVEL_CATEGORIES]
+
+
+def _cross_validation(report, data) -> None:
+    widths = (5,) if report.quick else (2, 3, 5, 8, 16)
+    rows, results = [], {}
+    for width in widths:
+        start = time.perf_counter()
+        config = TrainConfig(hidden_units=width)
+        cv = cross_validate(data.pairs, data.first_is_handle, config, folds=10, seed=0)
+        wall = time.perf_counter() - start
+        rows.append([width, 100 * cv.mean_train, 100 * cv.mean_test,
+                     100 * min(cv.test_accuracy), len(cv.wrong_test_examples), wall])
+        results[str(width)] = {"train": cv.mean_train, "test": cv.mean_test,
+                               "wrong": cv.wrong_test_examples}
+        report.progress(f"10-fold CV, {width} hidden: test {100 * cv.mean_test:.2f} %")
+        if width == 5:
+            wrong = [f"{ARCHETYPE_NAMES[data.archetype[i]]}#{data.variation[i]}"
+                     for i in cv.wrong_test_examples]
+            report.result("cv10_wrong_examples", wrong)
+    report.table(
+        ["hidden units", "train %", "test %", "worst fold test %", "wrong test examples",
+         "time (s)"], rows,
+        caption="10-fold cross-validation on the 864 two-part examples (paper: 99.45 % train, "
+        "98.97 % test, 5 hidden units; accuracy over both part orders)")
+    report.result("cv10", results)
+    if not report.quick:
+        cv = cross_validate(data.pairs, data.first_is_handle, TrainConfig(), groups=data.archetype)
+        rows = [[ARCHETYPE_NAMES[i], 100 * acc] for i, acc in enumerate(cv.test_accuracy)]
+        report.table(["held-out archetype", "test %"], rows,
+                     caption="Leave one archetype out (5 hidden units): each archetype is "
+                     "classified by a net that never saw it (harder than the paper's CV)")
+        report.result("leave_one_archetype_out", dict(zip(ARCHETYPE_NAMES, cv.test_accuracy,
+                                                          strict=True)))
+
+
+def _evaluate(labelled: LabelledMesh, config: PipelineConfig) -> dict:
+    fitted = run_pipeline(labelled.mesh, config, until="fit")
+    row = {"object": labelled.mesh.object_id, "gt_parts": len(labelled.part_names),
+           "handle": "+".join(labelled.handle_parts)}
+    if not fitted.status.success:
+        row.update(error=fitted.status.message, parts=0, iou_rr=0.0, ok_rr=False,
+                   ok_pw=False, pw_mean=0.0, segmented=None, handle_part=-1)
+        return row
+    segmented = fitted.segmented
+    truth = labelled.handle_face_mask()
+
+    def iou_of(params: HandleParams) -> tuple[float, int]:
+        handled = choose_handle(segmented, params)
+        return face_iou(segmented.face_labels == handled.handle_part, truth), handled.handle_part
+
+    iou_rr, handle_rr = iou_of(HandleParams(reduction="round_robin"))
+    pairwise = [iou_of(HandleParams(reduction="pairwise", seed=s))[0] for s in range(PAIRWISE_SEEDS)]
+    row.update(
+        parts=len(segmented.parts), iou_rr=iou_rr, ok_rr=iou_rr >= 0.5,
+        ok_pw=pairwise[0] >= 0.5, pw_mean=float(np.mean([iou >= 0.5 for iou in pairwise])),
+        segmented=segmented, handle_part=handle_rr,
+        fit_s=fitted.timings.get("segmentation", 0.0) + fitted.timings.get("superquadric", 0.0),
+        classify_s=median_time(lambda: choose_handle(segmented, HandleParams()), repeats=7),
+        classes="/".join(p.superquadric.model_class.label for p in segmented.parts),
+    )
+    return row
+
+
+def _generalisation(report, name: str, caption: str, meshes: list[LabelledMesh]) -> list[dict]:
+    config = PipelineConfig()
+    rows = []
+    for index, labelled in enumerate(meshes, 1):
+        rows.append(_evaluate(labelled, config))
+        report.progress(f"{name}: {index}/{len(meshes)} {labelled.mesh.object_id}")
+    table = [[r["object"], r["gt_parts"], r["handle"], r["parts"], r.get("classes", "-"),
+              r["iou_rr"], "yes" if r["ok_rr"] else "NO", "yes" if r["ok_pw"] else "NO",
+              100 * r["pw_mean"], 1e3 * r.get("classify_s", float("nan")),
+              r.get("fit_s", float("nan"))] for r in rows]
+    report.table(["object", "GT parts", "GT handle", "segmented parts", "fitted classes",
+                  "IoU (round robin)", "ok round robin", "ok pairwise seed 0",
+                  "ok pairwise, % of 10 seeds", "classifier (ms)", "segment+fit (s)"],
+                 table, caption=caption)
+    count = len(rows)
+    summary = {
+        "objects": count,
+        "round_robin": sum(r["ok_rr"] for r in rows) / count,
+        "pairwise_seed0": sum(r["ok_pw"] for r in rows) / count,
+        "pairwise_mean_over_seeds": float(np.mean([r["pw_mean"] for r in rows])),
+        "failures_round_robin": [r["object"] for r in rows if not r["ok_rr"]],
+    }
+    report.text(
+        f"**{name}**: round robin {sum(r['ok_rr'] for r in rows)}/{count} "
+        f"({100 * summary['round_robin']:.1f} %), pairwise (seed 0) "
+        f"{sum(r['ok_pw'] for r in rows)}/{count} ({100 * summary['pairwise_seed0']:.1f} %), "
+        f"pairwise mean over {PAIRWISE_SEEDS} orders {100 * summary['pairwise_mean_over_seeds']:.1f} %."
+    )
+    report.result(name, summary)
+    return rows
+
+
+def _sheet(report, rows: list[dict], meshes: list[LabelledMesh]) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from gbc_bringup.render import render_object
+
+    columns = 10
+    lines = -(-len(rows) // columns)
+    figure = plt.figure(figsize=(2.0 * columns, 2.2 * lines), dpi=60)
+    for index, (row, labelled) in enumerate(zip(rows, meshes, strict=True)):
+        axes = figure.add_subplot(lines, columns, index + 1, projection="3d")
+        segmented = row["segmented"]
+        labels = segmented.face_labels if segmented is not None else None
+        mark = "ok" if row["ok_rr"] else "WRONG"
+        render_object(None, labelled.mesh, labels, row["handle_part"], axes=axes,
+                      title=f"{row['object']} {mark}")
+    figure.tight_layout()
+    figure.savefig(report.plot_path("generalisation_sheet"))
+    plt.close(figure)
+
+
+def run(report) -> None:
+    data, rebuilt = training_set()
+    model = load_model()
+    fallbacks = int(data.ground_truth_fallback.sum())
+    report.text(
+        f"Training set `{data.metadata['data_version']}` (seed {data.metadata['data_seed']}): "
+        f"{len(data)} two-part examples; segmentation gave other than two matching parts for "
+        f"{fallbacks} ({100 * fallbacks / len(data):.1f} %), which were fitted on the "
+        f"ground-truth split instead. Shipped weights: {model.hidden_units} hidden units, "
+        f"train accuracy {100 * model.metadata.get('train_accuracy', float('nan')):.2f} %."
+    )
+    per_archetype = [
+        [name, int(np.sum(data.ground_truth_fallback[data.archetype == i])),
+         " ".join(f"{k}:{v}" for k, v in zip(*np.unique(data.segmented_parts[data.archetype == i],
+                                                         return_counts=True), strict=True))]
+        for i, name in enumerate(ARCHETYPE_NAMES)
+    ]
+    report.table(["archetype", "ground-truth fallbacks (of 72)", "segmented part counts"],
+                 per_archetype, caption="Segmentation of the training meshes")
+    report.result("training_examples", len(data))
+    report.result("training_fallbacks", fallbacks)
+    _cross_validation(report, data)
+
+    test1 = [make_object(name, seed, VERTICES) for name, seed in _test1_objects(report.quick)]
+    test2 = [make_object(name, seed, VERTICES) for name, seed in _test2_objects(report.quick)]
+    test2 += shared_objects()
+    rows1 = _generalisation(report, "generalisation_1",
+                            "Generalisation test 1: training categories, new shapes and sizes "
+                            "(paper 17/17; target 100 %)", test1)
+    rows2 = _generalisation(report, "generalisation_2",
+                            "Generalisation test 2: objects outside the training archetypes and "
+                            "the real meshes (paper 81 %; target >= 85 %)", test2)
+    rows = rows1 + rows2
+    classify = [r["classify_s"] for r in rows if "classify_s" in r]
+    fit = [r["fit_s"] for r in rows if "fit_s" in r]
+    report.text(
+        f"Classifier time per object (median over objects of per-object medians, shipped "
+        f"weights, round robin): {1e3 * float(np.median(classify)):.3f} ms; segmentation + "
+        f"fitting of the same objects: {float(np.median(fit)):.2f} s (ratio "
+        f"{float(np.median(fit)) / float(np.median(classify)):.0f}x)."
+    )
+    report.result("classifier_time_s_median", float(np.median(classify)))
+    report.result("segment_fit_time_s_median", float(np.median(fit)))
+    _sheet(report, rows, test1 + test2)
