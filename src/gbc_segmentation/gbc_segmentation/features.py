@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.sparse import coo_matrix
-from scipy.spatial import ConvexHull, QhullError, cKDTree
+from scipy.spatial import cKDTree
 
 from gbc_common.geometry import face_areas, face_normals, sample_surface
 from gbc_common.model import ObjectMesh
@@ -40,7 +40,6 @@ class SurfaceFeatures:
     sample_points: np.ndarray  # (S, 3)
     sample_curvature: np.ndarray  # (S,)
     sample_concaveness: np.ndarray  # (S,)
-    hull_depth: np.ndarray  # (M,) distance inside the object's convex hull (mesh units)
 
 
 def corner_angles(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
@@ -73,27 +72,6 @@ def face_curvature_density(vertices: np.ndarray, faces: np.ndarray, areas: np.nd
         angle_defects(vertices, faces), star_area, out=np.zeros(count), where=star_area > 0
     )
     return per_area[faces].sum(axis=1)
-
-
-HULL_POINTS = 1500
-
-
-def hull_depth(points: np.ndarray, seed: int) -> np.ndarray:
-    """Distance of each point inside the convex hull of (a subset of) the points; 0 when
-    the hull is flat (all points coplanar) or the points are outside it."""
-    rng = np.random.default_rng(seed)
-    subset = points if points.shape[0] <= HULL_POINTS else points[
-        rng.choice(points.shape[0], HULL_POINTS, replace=False)
-    ]
-    try:
-        equations = ConvexHull(subset).equations  # outward normals, n.x + d <= 0 inside
-    except QhullError:
-        return np.zeros(points.shape[0])
-    depth = np.empty(points.shape[0])
-    for start in range(0, points.shape[0], 8192):  # chunks bound the memory
-        chunk = points[start : start + 8192]
-        depth[start : start + 8192] = -(chunk @ equations[:, :3].T + equations[:, 3]).max(axis=1)
-    return np.maximum(depth, 0.0)
 
 
 def sample_count(area: float, radius: float, samples_per_neighbourhood: float, cap: int) -> int:
@@ -156,7 +134,6 @@ def surface_features(
     lookup = cKDTree(np.hstack([points, sample_normals * normal_scale]))
     _, nearest = lookup.query(np.hstack([face_centres, normals * normal_scale]))
     return SurfaceFeatures(
-        hull_depth=hull_depth(points, seed)[nearest],
         curvature=curvature[nearest],
         concaveness=concaveness[nearest],
         radius=radius,

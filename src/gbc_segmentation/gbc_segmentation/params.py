@@ -59,7 +59,7 @@ class SegmentationParams(StageParams):
         0.5,
     )
     crease_angle: float = param(
-        40.0,
+        30.0,
         "edges whose concave dihedral turning exceeds this many degrees are creases: they "
         "separate minima and count as concave boundary",
         5.0,
@@ -78,14 +78,6 @@ class SegmentationParams(StageParams):
         "each by at least this fraction of the cut's radius (a cavity floor lies in it)",
         0.0,
         10.0,
-    )
-    cavity_depth: float = param(
-        0.5,
-        "a region whose mean depth inside the object's convex hull exceeds this times the "
-        "square root of its area is a cavity (the floor inside a cup) and merges into the "
-        "neighbour it shares the longest boundary with",
-        0.0,
-        100.0,
     )
     seed: int = param(0, "seed of the surface sampling that pools the features", 0, 2**31 - 1)
 

@@ -79,8 +79,12 @@ def find_minima(
     Sharp concave creases (dihedral turning >= crease_angle degrees) also separate minima:
     on boolean unions they are exactly where parts meet.
     """
+    # Both faces of a crease edge are boundary too, so that one shallow edge in a crease
+    # loop does not join the parts on either side.
+    crease = graph.concave_angle >= math.radians(crease_angle)
+    boundary = boundary.copy()
+    boundary[graph.pairs[crease].reshape(-1)] = True
     inner = ~boundary[graph.pairs[:, 0]] & ~boundary[graph.pairs[:, 1]]
-    inner &= graph.concave_angle < math.radians(crease_angle)
     _, region = connected_components(
         _symmetric(graph, np.ones(graph.pairs.shape[0]), inner), directed=False
     )
@@ -206,17 +210,16 @@ def merge_regions(
     areas: np.ndarray,
     centres: np.ndarray,
     concave_face: np.ndarray,
-    hull_depth: np.ndarray,
     face_component: np.ndarray,
     params: SegmentationParams,
 ) -> np.ndarray:
     """Fold regions into neighbours until every cut is a real part boundary.
 
     Two regions merge when less than `weak_boundary_fraction` of their cut lies on a
-    concave crease or concave band (they are one smooth part); a region lying deep
-    inside the convex hull for its size (the floor inside a cup) is a cavity and joins its
-    surroundings; then regions below the size criterion join the neighbour with the
-    longest shared boundary.
+    concave crease or concave band (they are one smooth part), or when they do not lie on
+    opposite sides of their cut (a cavity floor, such as the bottom inside a cup, lies in
+    the plane of its cut); then regions below the size criterion join the neighbour with
+    the longest shared boundary.
     """
     labels = labels.copy()
     component_area = np.bincount(face_component, areas)
@@ -238,17 +241,11 @@ def merge_regions(
             continue
         label_count = int(labels.max()) + 1
         region_area = np.bincount(labels, areas, label_count)
-        depth = np.bincount(labels, areas * hull_depth, label_count) / np.maximum(
-            region_area, 1e-300
-        )
         region_component_area = np.zeros(label_count)
         region_component_area[labels] = component_area[face_component]
         fraction = region_area / np.maximum(region_component_area, 1e-300)
         touching = np.unique(stats.keys.reshape(-1))
-        small = touching[
-            (fraction[touching] < params.min_part_fraction)
-            | (depth[touching] > params.cavity_depth * np.sqrt(region_area[touching]))
-        ]
+        small = touching[fraction[touching] < params.min_part_fraction]
         if small.size == 0:
             break
         drop = int(small[np.argmin(region_area[small])])

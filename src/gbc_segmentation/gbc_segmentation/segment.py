@@ -59,7 +59,6 @@ def segment(mesh: ObjectMesh, params: SegmentationParams = DEFAULT_PARAMS) -> Se
         areas,
         clean.vertices[clean.faces].mean(axis=1),
         concave_face,
-        features.hull_depth,
         clean.face_component, params
     )
     input_areas = face_areas(mesh)
