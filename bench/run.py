@@ -24,6 +24,8 @@ ROOT = BENCH_DIR.parent
 RESULTS_PATH = BENCH_DIR / "results.json"
 MARKDOWN_PATH = ROOT / "BENCHMARKS.md"
 PLOTS_DIR = BENCH_DIR / "plots"
+if str(ROOT) not in sys.path:  # benchmarks import bench.timing
+    sys.path.insert(0, str(ROOT))
 
 
 class Report:

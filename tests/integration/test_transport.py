@@ -25,12 +25,10 @@ pytestmark = pytest.mark.ros
 
 
 @pytest.fixture
-def ros_node():
-    rclpy.init()
+def ros_node(ros_context):
     node = rclpy.create_node("gbc_test_transport")
     yield node
     node.destroy_node()
-    rclpy.try_shutdown()
 
 
 def random_mesh(vertex_count: int, seed: int) -> ObjectMesh:

@@ -1,0 +1,217 @@
+"""The node suite end to end, every node its own process, on this run's ROS domain:
+mesh in -> grasp out, cloud in -> grasp out, the service under concurrent clients and
+against the topic pipeline, bad messages answered with failures, a killed stage restarted.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+
+from sensor_msgs.msg import PointCloud2  # noqa: E402
+from std_msgs.msg import Header  # noqa: E402
+
+from gbc_bringup.client import GraspClient, GraspRequest, build_request  # noqa: E402
+from gbc_bringup.ros_harness import Collector, spin_until, stop_process  # noqa: E402
+from gbc_common import convert  # noqa: E402
+from gbc_common.geometry import sample_surface  # noqa: E402
+from gbc_common.objects import make_object  # noqa: E402
+from gbc_common.pointcloud import arrays_to_cloud  # noqa: E402
+from gbc_common.stage_node import PIPELINE_QOS  # noqa: E402
+from gbc_interfaces.msg import Grasp as GraspMsg  # noqa: E402
+from gbc_interfaces.msg import ObjectMesh as ObjectMeshMsg  # noqa: E402
+from gbc_interfaces.msg import Status as StatusMsg  # noqa: E402
+
+from .conftest import TEST_VERTICES, wait_for_pipeline  # noqa: E402
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+
+MESH_OBJECTS = ["mug", "hammer", "bottle", "knife", "saucepan"]
+CLOUD_OBJECTS = ["mug", "hammer", "bottle", "spoon", "screwdriver"]
+TIMEOUT = 240.0
+
+
+def stamped(seconds: int, frame: str = "world") -> Header:
+    header = Header(frame_id=frame)
+    header.stamp.sec = seconds
+    return header
+
+
+@pytest.fixture(scope="module")
+def pipeline(suite, test_node):
+    wait_for_pipeline(test_node, suite)
+    mesh_pub = test_node.create_publisher(ObjectMeshMsg, "gbc/mesh", PIPELINE_QOS)
+    cloud_pub = test_node.create_publisher(PointCloud2, "gbc/cloud", PIPELINE_QOS)
+    grasps = Collector(test_node, GraspMsg, "gbc/grasp")
+    assert spin_until(test_node, lambda: cloud_pub.get_subscription_count() > 0, timeout=60)
+    return mesh_pub, cloud_pub, grasps
+
+
+def send_and_collect(node, publisher, messages, grasps, expected: int) -> list:
+    before = len(grasps.messages)
+    for message in messages:
+        publisher.publish(message)
+    assert spin_until(node, lambda: len(grasps.messages) >= before + expected, timeout=TIMEOUT), (
+        f"only {len(grasps.messages) - before} of {expected} grasps arrived"
+    )
+    spin_until(node, lambda: False, timeout=0.5)  # nothing more may come
+    return grasps.messages[before:]
+
+
+def test_mesh_in_grasp_out_one_output_per_input(pipeline, test_node):
+    mesh_pub, _, grasps = pipeline
+    sent = {}
+    for index, name in enumerate(MESH_OBJECTS):
+        labelled = make_object(name, seed=1, target_vertices=TEST_VERTICES)
+        sent[labelled.mesh.object_id] = index + 1
+        mesh_pub.publish(convert.mesh_to_msg(labelled.mesh, stamped(index + 1)))
+    got = send_and_collect(test_node, mesh_pub, [], grasps, len(sent))
+    assert sorted(m.object_id for m in got) == sorted(sent), "exactly one grasp per input mesh"
+    for msg in got:
+        assert msg.header.stamp.sec == sent[msg.object_id] and msg.header.frame_id == "world"
+        assert msg.status.success, f"{msg.object_id}: {msg.status.message}"
+        assert msg.force_closure and msg.epsilon > 0 and len(msg.contacts) == 4
+        stages = {t.stage for t in msg.status.timings}
+        assert {"segmentation", "superquadric", "handle", "grasp"} <= stages
+
+
+def test_cloud_in_grasp_out(pipeline, test_node):
+    _, cloud_pub, grasps = pipeline
+    clouds = []
+    rng = np.random.default_rng(5)
+    for index, name in enumerate(CLOUD_OBJECTS):
+        labelled = make_object(name, seed=2, target_vertices=TEST_VERTICES)
+        samples = sample_surface(labelled.mesh, 6000, seed=index)
+        noise = 0.005 * labelled.mesh.bounding_box_diagonal() * rng.normal(size=samples.points.shape)
+        clouds.append(arrays_to_cloud(samples.points + noise, None, stamped(100 + index, "scanner")))
+    got = send_and_collect(test_node, cloud_pub, clouds, grasps, len(clouds))
+    assert sorted(m.header.stamp.sec for m in got) == [100 + i for i in range(len(clouds))]
+    for msg in got:
+        assert msg.object_id.startswith("cloud_") and msg.header.frame_id == "scanner"
+        assert msg.status.success, f"{msg.object_id}: {msg.status.message}"
+        assert msg.force_closure
+
+
+def test_bad_messages_get_failure_statuses_and_nodes_stay_up(pipeline, test_node, suite):
+    mesh_pub, cloud_pub, grasps = pipeline
+    empty = ObjectMeshMsg(header=stamped(200), object_id="empty")
+    nan_mesh = convert.mesh_to_msg(
+        make_object("mug", seed=3, target_vertices=TEST_VERTICES).mesh, stamped(201)
+    )
+    nan_mesh.object_id = "nan_mesh"
+    nan_mesh.vertices[4] = math.nan
+    bad_index = ObjectMeshMsg(
+        header=stamped(202), object_id="bad_index", vertices=[0.0] * 9, triangles=[0, 1, 7]
+    )
+    got = send_and_collect(test_node, mesh_pub, [empty, nan_mesh, bad_index], grasps, 3)
+    by_id = {m.object_id: m for m in got}
+    assert set(by_id) == {"empty", "nan_mesh", "bad_index"}
+    for msg in got:
+        assert not msg.status.success and msg.status.code == StatusMsg.UPSTREAM_FAILURE
+    assert "no vertices" in by_id["empty"].status.message
+    assert "NaN" in by_id["nan_mesh"].status.message
+    assert "indices" in by_id["bad_index"].status.message
+    nan_cloud = arrays_to_cloud(np.full((50, 3), np.nan), None, stamped(203, "scanner"))
+    got = send_and_collect(test_node, cloud_pub, [nan_cloud], grasps, 1)
+    assert not got[0].status.success and got[0].status.code != StatusMsg.OK
+    assert all(p.poll() is None for p in suite.processes.values()), "a node died on bad input"
+    assert sum(suite.restarts.values()) == 0
+    good = convert.mesh_to_msg(
+        make_object("hammer", seed=4, target_vertices=TEST_VERTICES).mesh, stamped(204)
+    )
+    assert send_and_collect(test_node, mesh_pub, [good], grasps, 1)[0].status.success
+
+
+def test_service_concurrent_clients_match_topic_pipeline(pipeline, test_node, suite):
+    mesh_pub, _, grasps = pipeline
+    meshes = [
+        make_object(name, seed=7, target_vertices=TEST_VERTICES).mesh for name in ("mug", "knife", "bottle")
+    ]
+    topic = {
+        m.object_id: m
+        for m in send_and_collect(
+            test_node,
+            mesh_pub,
+            [convert.mesh_to_msg(mesh, stamped(300)) for mesh in meshes],
+            grasps,
+            len(meshes),
+        )
+    }
+    results: dict[str, object] = {}
+
+    def call(mesh) -> None:
+        node = rclpy.create_node(f"gbc_client_{mesh.object_id}")
+        try:
+            client = GraspClient(node)
+            assert client.wait(60.0)
+            results[mesh.object_id] = client.call(
+                build_request(GraspRequest(seed=0), mesh, header=stamped(301)), 120
+            )
+        finally:
+            node.destroy_node()
+
+    threads = [threading.Thread(target=call, args=(mesh,)) for mesh in meshes]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join(timeout=200)
+    assert set(results) == {m.object_id for m in meshes}
+    for object_id, result in results.items():
+        assert result.status.success, f"{object_id}: {result.status.message}"
+        via_topic = convert.grasp_from_msg(topic[object_id])
+        assert result.grasp.handle_part == via_topic.handle_part
+        assert result.grasp.epsilon == pytest.approx(via_topic.epsilon, rel=1e-9)
+        for a, b in zip(result.grasp.contacts, via_topic.contacts, strict=True):
+            np.testing.assert_allclose(a.position, b.position, atol=1e-12)
+            assert a.face == b.face
+
+
+def test_service_rejects_bad_requests_and_keeps_serving(suite, test_node):
+    client = GraspClient(test_node)
+    assert client.wait(60.0)
+    empty = build_request(GraspRequest(), None, np.zeros((0, 3)), None, stamped(400))
+    result = client.call(empty, 60)
+    assert not result.status.success and "neither mesh" in result.status.message
+    mesh = make_object("mug", seed=8, target_vertices=TEST_VERTICES).mesh
+    result = client.call(build_request(GraspRequest(fingers=2), mesh), 60)
+    assert not result.status.success and "fingers" in result.status.message
+    assert client.call(build_request(GraspRequest(fingers=3), mesh), 120).status.success
+
+
+def test_killed_stage_restarts_and_pipeline_resumes(pipeline, test_node, suite):
+    mesh_pub, _, grasps = pipeline
+    victim = suite.processes["superquadric"]
+    os.killpg(victim.pid, signal.SIGKILL)
+    victim.wait()
+    assert spin_until(test_node, lambda: (suite.poll(), suite.restarts["superquadric"] == 1)[1], timeout=10)
+    wait_for_pipeline(test_node, suite)
+    spin_until(test_node, lambda: False, timeout=2.0)  # let discovery of the new process settle
+    mesh = make_object("bottle", seed=9, target_vertices=TEST_VERTICES).mesh
+    got = send_and_collect(test_node, mesh_pub, [convert.mesh_to_msg(mesh, stamped(500))], grasps, 1)
+    assert got[0].object_id == mesh.object_id and got[0].status.success
+
+
+def test_suite_command_stops_cleanly_on_sigterm():
+    # Its own ROS domain, so this second suite never sees the session's objects.
+    env = {**os.environ, "ROS_DOMAIN_ID": str((int(os.environ["ROS_DOMAIN_ID"]) + 50) % 230)}
+    process = subprocess.Popen(
+        [sys.executable, "-m", "gbc_bringup.suite", "--nodes", "segmentation", "handle"],
+        env=env,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
+    assert "started segmentation, handle" in process.stderr.readline()
+    time.sleep(3.0)  # the nodes are importing and spinning
+    assert stop_process(process, timeout=30) == 0
+    assert "stopped (segmentation=0, handle=0)" in process.stderr.read()
