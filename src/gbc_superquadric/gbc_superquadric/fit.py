@@ -10,9 +10,13 @@ Steps for one part (`fit_superquadric`):
    section width on z) and a bent start from the data (bending plane and angle from a
    parabola fitted to the centre line; the plane picks x or y, i.e. the equivalent
    parameterisation with a1, a2 swapped); the 6 run as one batch.
+   All 6 run 4 iterations, then only the best taper and the best bend go on.
 4. Model choice: a deformed model wins only if it lowers the RMS residual by
-   `deformation_gain` and the plain fit is above `noise_floor` (complexity penalty).
-5. The chosen model is refined on all points and named (classes.py).
+   `deformation_gain` and the plain fit is above `noise_floor` (complexity penalty); a
+   deformation below MIN_DEFORMATION counts as none (its fit restarts the plain model).
+5. The chosen model is refined on all points, together with its square-section
+   equivalent when the section exponent is near 2 (switching, `_switched_section`), and
+   named (classes.py).
 
 Bounds (normalised units, s = RMS radius of the centred points):
 - centre: within 3 s of the centroid in every coordinate (surface samples of a part
@@ -40,15 +44,51 @@ from gbc_superquadric import solver
 from gbc_superquadric.classes import Deformation, class_of
 from gbc_superquadric.params import FitParams
 
+DEFAULT_PARAMS = FitParams()
 CENTRE_BOUND = 3.0
 ROTATION_STEP = 1.0
 SIZE_BOUNDS = (1e-3, 4.0)
 EXPONENT_BOUNDS = (0.1, 1.9)
 START_EXPONENT = 1.0
+SCREEN_ITERATIONS = 3
+# Deformations smaller than this are no deformation (the class says plain): |k| for tapers,
+# radians for bends.
+MIN_DEFORMATION = {Deformation.TAPER: 0.1, Deformation.BEND: 0.1}
+# Section exponents above this get a square-section restart (_switched_section).
+SWITCH_EXPONENT = 1.4
 PLAIN_FREE = np.array([1] * 11 + [0, 0, 0], dtype=bool)
 TAPER_FREE = np.array([1] * 13 + [0], dtype=bool)
 BEND_FREE = np.array([1] * 11 + [0, 0, 1], dtype=bool)
 FREE = {Deformation.NONE: PLAIN_FREE, Deformation.TAPER: TAPER_FREE, Deformation.BEND: BEND_FREE}
+
+
+def _deformation_size(vector: np.ndarray, deformation: Deformation) -> float:
+    if deformation == Deformation.TAPER:
+        return float(max(abs(vector[11]), abs(vector[12])))
+    if deformation == Deformation.BEND:
+        return float(abs(vector[13]))
+    return 0.0
+
+
+def _switched_section(
+    vector: np.ndarray, frame: np.ndarray, deformation: Deformation
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """The square-section equivalent of a diamond-section fit (EMS-style switching).
+
+    A section exponent near 2 is a square turned by 45 degrees: e2' = 2 - e2, the frame
+    turned 45 degrees about z, half-sides a' = sqrt(a1 a2) / sqrt(2). Exact at e2 = 2 and
+    a1 = a2; elsewhere a start that the refinement polishes. None when it does not apply.
+    """
+    a1, a2 = vector[6], vector[7]
+    if deformation == Deformation.BEND or vector[10] <= SWITCH_EXPONENT or not 0.7 < a1 / a2 < 1.43:
+        return None
+    switched = vector.copy()
+    switched[6] = switched[7] = np.sqrt(a1 * a2 / 2.0)
+    switched[10] = max(2.0 - vector[10], EXPONENT_BOUNDS[0])
+    switched[11] = switched[12] = 0.5 * (vector[11] + vector[12])
+    c = np.sqrt(0.5)
+    turn = np.array([[c, -c, 0.0], [c, c, 0.0], [0.0, 0.0, 1.0]])
+    return switched, frame @ turn
 
 
 @dataclass
@@ -210,7 +250,7 @@ def _degeneracy(points: np.ndarray, params: FitParams) -> str | None:
     return None
 
 
-def fit_report(points: np.ndarray, params: FitParams = FitParams()) -> FitReport:
+def fit_report(points: np.ndarray, params: FitParams = DEFAULT_PARAMS) -> FitReport:
     """Fit one superquadric to surface points (N, 3); see the module docstring."""
     started = time.perf_counter()
     params.validate()
@@ -252,34 +292,46 @@ def fit_report(points: np.ndarray, params: FitParams = FitParams()) -> FitReport
         batch.append(bent)
         base.append(bent_frame)
     free = np.stack([TAPER_FREE, BEND_FREE] * 3)
+    # Screen all 6 for a few iterations, then continue only the best taper and best bend.
     deformed, base, deformed_cost = solver.levenberg_marquardt(
-        np.stack(batch), np.stack(base), coarse, free, lower, upper, params.coarse_iterations
+        np.stack(batch), np.stack(base), coarse, free, lower, upper, SCREEN_ITERATIONS
     )
-    best_taper = 2 * int(np.argmin(deformed_cost[0::2]))
-    best_bend = 2 * int(np.argmin(deformed_cost[1::2])) + 1
+    keep = [2 * int(np.argmin(deformed_cost[0::2])), 2 * int(np.argmin(deformed_cost[1::2])) + 1]
+    deformed, base, deformed_cost = solver.levenberg_marquardt(
+        deformed[keep], base[keep], coarse, free[keep], lower, upper,
+        max(params.coarse_iterations - SCREEN_ITERATIONS, 0),
+    )
     count = coarse.shape[0]
     rms = {
         Deformation.NONE: float(np.sqrt(plain_cost[best] / count)),
-        Deformation.TAPER: float(np.sqrt(deformed_cost[best_taper] / count)),
-        Deformation.BEND: float(np.sqrt(deformed_cost[best_bend] / count)),
+        Deformation.TAPER: float(np.sqrt(deformed_cost[0] / count)),
+        Deformation.BEND: float(np.sqrt(deformed_cost[1] / count)),
     }
     choice = Deformation.NONE
+    chosen, chosen_frame = plain[best], frames[best]
     if rms[Deformation.NONE] > params.noise_floor:
         candidate = min((Deformation.TAPER, Deformation.BEND), key=rms.__getitem__)
         if rms[candidate] < (1.0 - params.deformation_gain) * rms[Deformation.NONE]:
+            index = 0 if candidate == Deformation.TAPER else 1
+            chosen, chosen_frame = deformed[index].copy(), base[index]
             choice = candidate
-    if choice == Deformation.NONE:
-        chosen, chosen_frame = plain[best], frames[best]
-    else:
-        index = best_taper if choice == Deformation.TAPER else best_bend
-        chosen, chosen_frame = deformed[index], base[index]
+            if _deformation_size(chosen, candidate) < MIN_DEFORMATION[candidate]:
+                # The deformed fit found a better plain shape (a local minimum escaped).
+                chosen[11:] = 0.0
+                choice = Deformation.NONE
 
+    starts, start_frames, free = [chosen], [chosen_frame], [FREE[choice]]
+    switched = _switched_section(chosen, chosen_frame, choice)
+    if switched is not None:
+        starts.append(switched[0])
+        start_frames.append(switched[1])
+        free.append(FREE[choice])
     final, final_frame, final_cost = solver.levenberg_marquardt(
-        chosen[None], chosen_frame[None], unit, FREE[choice][None], lower, upper,
+        np.stack(starts), np.stack(start_frames), unit, np.stack(free), lower, upper,
         params.refine_iterations,
     )
-    vector = final[0]
-    rotation = final_frame[0]
+    pick = 1 if len(starts) == 2 and final_cost[1] <= 1.05 * final_cost[0] else 0
+    vector, rotation, final_cost = final[pick], final_frame[pick], final_cost[pick:pick + 1]
     sq = Superquadric(
         a1=float(vector[6] * scale), a2=float(vector[7] * scale), a3=float(vector[8] * scale),
         e1=float(vector[9]), e2=float(vector[10]),
@@ -290,10 +342,13 @@ def fit_report(points: np.ndarray, params: FitParams = FitParams()) -> FitReport
         residual=float(np.sqrt(final_cost[0] / unit.shape[0]) * scale),
     )
     rms = {key: value * scale for key, value in rms.items()}
+    values = np.concatenate([sq.shape_parameters(), sq.position, sq.orientation, [sq.residual]])
+    if not np.isfinite(values).all():  # defensive: never hand NaN or inf downstream
+        return FitReport(degenerate_box(points), Deformation.NONE, {}, time.perf_counter() - started)
     return FitReport(sq, choice, rms, time.perf_counter() - started)
 
 
-def fit_superquadric(points: np.ndarray, params: FitParams = FitParams()) -> Superquadric:
+def fit_superquadric(points: np.ndarray, params: FitParams = DEFAULT_PARAMS) -> Superquadric:
     """The superquadric fitted to surface points (N, 3); `residual` is the RMS radial
     distance in the points' units. Degenerate inputs give a flagged best-effort box."""
     return fit_report(points, params).superquadric
@@ -313,7 +368,7 @@ def part_points(segmented: SegmentedObject, label: int, params: FitParams) -> np
         return segmented.mesh.vertices[used]
 
 
-def fit_parts(segmented: SegmentedObject, params: FitParams = FitParams()) -> SegmentedObject:
+def fit_parts(segmented: SegmentedObject, params: FitParams = DEFAULT_PARAMS) -> SegmentedObject:
     """A copy of the segmented object with every part's superquadric fitted.
 
     Parts with no area, fewer than `min_points` distinct points, or collinear/coplanar

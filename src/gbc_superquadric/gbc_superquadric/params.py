@@ -33,7 +33,7 @@ class FitParams(StageParams):
         0.95, "largest |kx|, |ky|; below 1 so the taper factor stays positive on the part", 0.0, 1.0
     )
     deformation_gain: float = param(
-        0.25,
+        0.07,
         "a deformed model must reduce the RMS residual of the plain one by at least this "
         "fraction (complexity penalty of the extra parameters)",
         0.0,

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from gbc_superquadric.model import radial_distance, untaper, unbend_points
+from gbc_superquadric.model import radial_distance, unbend_points, untaper
 
 PARAMETER_COUNT = 14
 T, R, A, E1, E2, KX, KY, BEND = slice(0, 3), slice(3, 6), slice(6, 9), 9, 10, 11, 12, 13
