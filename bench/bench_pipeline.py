@@ -1,0 +1,120 @@
+"""The whole pipeline at the paper's sizes (issue 7): through the full-grasp service and
+offline, per-stage breakdown, service overhead, topic-pipeline throughput."""
+
+from __future__ import annotations
+
+import os
+import statistics
+import time
+
+TITLE = "Whole pipeline: service, offline and topic throughput vs the paper (Tables 1, 2)"
+# Paper's GBC times for a 4-finger grasp (s), by vertex count.
+PAPER_SECONDS = {629: 2.59, 1725: 3.73, 7613: 7.82, 122307: 159.82, 183534: 267.63}
+OBJECT = "mug"
+STAGES = ("segmentation", "superquadric", "handle", "grasp")
+
+
+def run(report) -> None:
+    os.environ.setdefault("ROS_DOMAIN_ID", str(150 + os.getpid() % 50))
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    import rclpy
+    from gbc_interfaces.msg import Grasp as GraspMsg
+    from gbc_interfaces.msg import ObjectMesh as ObjectMeshMsg
+
+    from gbc_bringup.client import GraspClient, GraspRequest, build_request
+    from gbc_bringup.pipeline import run_pipeline
+    from gbc_bringup.ros_harness import Collector, spin_until
+    from gbc_bringup.suite import Suite, default_params_file
+    from gbc_common import convert
+    from gbc_common.objects import make_object
+    from gbc_common.stage_node import PIPELINE_QOS
+
+    sizes = [629, 1725, 7613] if report.quick else list(PAPER_SECONDS)
+    repeats = 2 if report.quick else 3
+    rclpy.init()
+    node = rclpy.create_node("gbc_bench_pipeline")
+    suite = Suite(
+        ["segmentation", "superquadric", "handle", "grasp", "plan_grasp_service"], default_params_file()
+    )
+    suite.start()
+    rows, stage_rows = [], []
+    try:
+        client = GraspClient(node)
+        assert client.wait(180.0), "service did not come up"
+        for size in sizes:
+            mesh = make_object(OBJECT, seed=0, target_vertices=size).mesh
+            request = build_request(GraspRequest(fingers=4, seed=0, time_budget=60.0), mesh)
+            service_s, offline_s, stage_s, successes = [], [], {s: [] for s in STAGES}, 0
+            for _ in range(repeats):
+                start = time.perf_counter()
+                result = client.call(request, timeout=600.0)
+                service_s.append(time.perf_counter() - start)
+                successes += result.status.success
+                offline = run_pipeline(mesh)
+                offline_s.append(offline.timings["total"])
+                for stage in STAGES:
+                    stage_s[stage].append(offline.timings.get(stage, float("nan")))
+            service, offline = statistics.median(service_s), statistics.median(offline_s)
+            paper = PAPER_SECONDS[size]
+            rows.append(
+                [
+                    size,
+                    mesh.vertex_count,
+                    paper,
+                    service,
+                    paper / service,
+                    offline,
+                    service - offline,
+                    f"{successes}/{repeats}",
+                ]
+            )
+            stage_rows.append([mesh.vertex_count, *(statistics.median(stage_s[s]) * 1e3 for s in STAGES)])
+            report.result(f"service_s_{size}", service)
+            report.result(f"speedup_vs_paper_{size}", paper / service)
+            report.result(f"offline_s_{size}", offline)
+            report.progress(f"{mesh.vertex_count} vertices: service {service:.3f} s ({paper / service:.0f}x)")
+        # Throughput of the topic pipeline, every stage its own process.
+        count = 4 if report.quick else 10
+        meshes = [make_object(OBJECT, seed=s, target_vertices=7613).mesh for s in range(count)]
+        publisher = node.create_publisher(ObjectMeshMsg, "gbc/mesh", PIPELINE_QOS)
+        grasps = Collector(node, GraspMsg, "gbc/grasp")
+        spin_until(
+            node,
+            lambda: node.count_publishers("gbc/grasp") > 0 and publisher.get_subscription_count() > 0,
+            timeout=60,
+        )
+        start = time.perf_counter()
+        for mesh in meshes:
+            publisher.publish(convert.mesh_to_msg(mesh))
+        spin_until(node, lambda: len(grasps.messages) >= count, timeout=600, step=0.005)
+        elapsed = time.perf_counter() - start
+        throughput = len(grasps.messages) / elapsed
+        report.result("topic_throughput_objects_per_s_7613", throughput)
+    finally:
+        suite.stop()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    report.table(
+        [
+            "target vertices",
+            "vertices",
+            "paper (s)",
+            "service (s)",
+            "speed-up vs paper",
+            "offline (s)",
+            "service overhead (s)",
+            "force-closure",
+        ],
+        rows,
+        caption=f"4-finger grasp of the procedural {OBJECT}, median of {repeats} runs",
+    )
+    report.table(
+        ["vertices", *(f"{s} (ms)" for s in STAGES)], stage_rows, caption="Per-stage time, offline pipeline"
+    )
+    report.text(
+        f"Topic pipeline (segmentation, superquadric, handle, grasp nodes as separate processes, on 2 cores): "
+        f"{count} meshes of 7,613 vertices published at once, {len(grasps.messages)} grasps in "
+        f"{elapsed:.2f} s: **{throughput:.2f} objects/s**. Speed-up = paper time / our service time "
+        "(the paper's machine is older; the ratio is what the issue asks for). Service overhead = "
+        "service round trip minus the offline pipeline on the same mesh."
+    )
