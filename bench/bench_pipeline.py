@@ -18,8 +18,6 @@ def run(report) -> None:
     os.environ.setdefault("ROS_DOMAIN_ID", str(150 + os.getpid() % 50))
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     import rclpy
-    from gbc_interfaces.msg import Grasp as GraspMsg
-    from gbc_interfaces.msg import ObjectMesh as ObjectMeshMsg
 
     from gbc_bringup.client import GraspClient, GraspRequest, build_request
     from gbc_bringup.pipeline import run_pipeline
@@ -28,6 +26,8 @@ def run(report) -> None:
     from gbc_common import convert
     from gbc_common.objects import make_object
     from gbc_common.stage_node import PIPELINE_QOS
+    from gbc_interfaces.msg import Grasp as GraspMsg
+    from gbc_interfaces.msg import ObjectMesh as ObjectMeshMsg
 
     sizes = [629, 1725, 7613] if report.quick else list(PAPER_SECONDS)
     repeats = 2 if report.quick else 3
