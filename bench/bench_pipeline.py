@@ -112,7 +112,7 @@ def run(report) -> None:
         ["vertices", *(f"{s} (ms)" for s in STAGES)], stage_rows, caption="Per-stage time, offline pipeline"
     )
     report.text(
-        f"Topic pipeline (segmentation, superquadric, handle, grasp nodes as separate processes, on 2 cores): "
+        "Topic pipeline (segmentation, superquadric, handle, grasp nodes as separate processes, 2 cores): "
         f"{count} meshes of 7,613 vertices published at once, {len(grasps.messages)} grasps in "
         f"{elapsed:.2f} s: **{throughput:.2f} objects/s**. Speed-up = paper time / our service time "
         "(the paper's machine is older; the ratio is what the issue asks for). Service overhead = "
