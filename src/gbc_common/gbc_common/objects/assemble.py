@@ -226,6 +226,8 @@ def build_to_vertices(
     elif below:  # the nearest count below, topped up by refinement
         whole, part_names, label_of_id = max(below, key=lambda c: c[0].num_vert())
         whole = _refine_up(whole, base_target)
+    elif min(c[0].num_vert() for c in tried) <= base_target * (1 + VERTEX_TOLERANCE):
+        whole, part_names, label_of_id = min(tried, key=lambda c: c[0].num_vert())
     else:
         coarsest = min(c[0].num_vert() for c in tried)
         raise GbcError(

@@ -70,6 +70,11 @@ def _radius_at(curve: np.ndarray, z: float) -> float:
     return float(np.interp(z, wall[:, 1], wall[:, 0]))
 
 
+def _narrowest(curve: np.ndarray, low: float, high: float) -> float:
+    """Smallest outside radius between heights low and high: where handle ends may sit."""
+    return min(_radius_at(curve, z) for z in np.linspace(low, high, 9))
+
+
 @family("mug", ("handle",), "the curved part, made to be held (section 3.1, Fig. 3)")
 def mug(p: Proportions, res: Resolution) -> NamedParts:
     radius, height = p(0.034, 0.045), p(0.085, 0.115)
@@ -78,7 +83,8 @@ def mug(p: Proportions, res: Resolution) -> NamedParts:
     half_span, reach, tube = height * p(0.28, 0.36), p(0.025, 0.04), p(0.005, 0.007)
     centre_z = height * p(0.48, 0.55)
     body = vessel(curve, wall, res)
-    wall_x = _radius_at(curve, centre_z) - wall / 2
+    # Ends sit in the wall where it is narrowest; the cavity cut trims them elsewhere.
+    wall_x = _narrowest(curve, centre_z - half_span, centre_z + half_span) - wall / 2
     handle = c_handle(wall_x, centre_z, half_span, reach, tube, res, p(0.7, 1.0))
     handle = handle - vessel_cavity(curve, wall * 0.6, res)
     return [("body", body), ("handle", handle)]
@@ -94,7 +100,7 @@ def jug(p: Proportions, res: Resolution) -> NamedParts:
     top, bottom = height * p(0.8, 0.88), height * p(0.3, 0.42)
     body = vessel(curve, wall, res)
     centre_z, half_span = (top + bottom) / 2, (top - bottom) / 2
-    wall_x = _radius_at(curve, centre_z) - wall / 2
+    wall_x = _narrowest(curve, bottom, top) - wall / 2
     handle = c_handle(wall_x, centre_z, half_span, p(0.04, 0.055), p(0.007, 0.009), res, 0.75)
     handle = handle - vessel_cavity(curve, wall * 0.6, res)
     return [("body", body), ("handle", handle)]
@@ -217,7 +223,7 @@ def teapot(p: Proportions, res: Resolution) -> NamedParts:
     parts.append(("spout", spout))
     top_z, bottom_z = height * p(0.78, 0.85), height * p(0.22, 0.3)
     centre_z = (top_z + bottom_z) / 2
-    wall_x = float(np.interp(centre_z, side[:, 1], side[:, 0])) - 0.01
+    wall_x = _narrowest(side, bottom_z, top_z) - 0.01
     handle = c_handle(wall_x, centre_z, (top_z - bottom_z) / 2, p(0.035, 0.05),
                       p(0.007, 0.009), res, 0.8)
     parts.append(("handle", handle))
