@@ -28,3 +28,29 @@ def test_every_message_and_field_is_documented_with_a_meaning():
     for path in msg_files + sorted((ROOT / "src" / "gbc_interfaces" / "srv").glob("*.srv")):
         for kind, name, comment in msg_table.rows(path.read_text().replace("---", "")):
             assert comment, f"{path.name}: field {name} ({kind}) has no comment"
+
+
+def test_readme_parameter_tables_are_current():
+    spec = importlib.util.spec_from_file_location("param_table", ROOT / "scripts" / "param_table.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    assert module.render() in (ROOT / "README.md").read_text(), "run: python scripts/param_table.py --write"
+
+
+def test_parameter_yaml_names_real_parameters_with_valid_values():
+    import dataclasses
+    import importlib
+
+    import yaml
+
+    spec = importlib.util.spec_from_file_location("param_table", ROOT / "scripts" / "param_table.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    config = yaml.safe_load((ROOT / "src" / "gbc_bringup" / "config" / "gbc.yaml").read_text())
+    sections = config["/**"]["ros__parameters"]
+    assert set(sections) <= set(module.STAGES)
+    for namespace, values in sections.items():
+        package, name = module.STAGES[namespace]
+        params = getattr(importlib.import_module(package), name)
+        assert set(values) <= {f.name for f in dataclasses.fields(params)}, namespace
+        params(**values).validate()

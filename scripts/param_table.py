@@ -1,0 +1,59 @@
+"""Print (or --write into README.md) the parameter tables of every stage, from the
+StageParams dataclasses: the same declaration the nodes turn into ROS parameters."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+BEGIN, END = "<!-- parameters -->", "<!-- /parameters -->"
+# ROS parameter namespace -> (module, class)
+STAGES = {
+    "cloud_to_mesh": ("gbc_segmentation", "CloudToMeshParams"),
+    "segmentation": ("gbc_segmentation", "SegmentationParams"),
+    "superquadric": ("gbc_superquadric", "FitParams"),
+    "handle": ("gbc_handle", "HandleParams"),
+    "grasp": ("gbc_grasp", "GraspParams"),
+}
+
+
+def render() -> str:
+    import importlib
+
+    lines = []
+    for namespace, (module, name) in STAGES.items():
+        params = getattr(importlib.import_module(module), name)
+        lines += [
+            f"**{namespace}.*** (`{module}.{name}`)",
+            "",
+            "| parameter | default | range | meaning |",
+            "|---|---|---|---|",
+        ]
+        for row in params.describe():
+            if row.get("choices"):
+                valid = " / ".join(row["choices"])
+            elif row["low"] is None and row["high"] is None:
+                valid = ""
+            else:
+                valid = f"[{row['low']}, {row['high']}]"
+            description = row["description"].replace("|", "\\|")
+            lines.append(f"| `{namespace}.{row['name']}` | `{row['default']!r}` | {valid} | {description} |")
+        lines.append("")
+    return "\n".join(lines).strip() + "\n"
+
+
+def main() -> int:
+    text = render()
+    if "--write" in sys.argv:
+        readme = ROOT / "README.md"
+        content = readme.read_text()
+        start, stop = content.index(BEGIN) + len(BEGIN), content.index(END)
+        readme.write_text(content[:start] + "\n" + text + content[stop:])
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
