@@ -368,14 +368,24 @@ def part_points(segmented: SegmentedObject, label: int, params: FitParams) -> np
         return segmented.mesh.vertices[used]
 
 
+def fit_parts_timed(
+    segmented: SegmentedObject, params: FitParams = DEFAULT_PARAMS
+) -> tuple[SegmentedObject, list[float]]:
+    """`fit_parts` plus the wall time (s) of each part's sampling and fit, in part order."""
+    params.validate()
+    result = copy.deepcopy(segmented)
+    times = []
+    for part in result.parts:
+        started = time.perf_counter()
+        part.superquadric = fit_superquadric(part_points(result, part.label, params), params)
+        times.append(time.perf_counter() - started)
+    return result, times
+
+
 def fit_parts(segmented: SegmentedObject, params: FitParams = DEFAULT_PARAMS) -> SegmentedObject:
     """A copy of the segmented object with every part's superquadric fitted.
 
     Parts with no area, fewer than `min_points` distinct points, or collinear/coplanar
     points get a best-effort box flagged `degenerate`.
     """
-    params.validate()
-    result = copy.deepcopy(segmented)
-    for part in result.parts:
-        part.superquadric = fit_superquadric(part_points(result, part.label, params), params)
-    return result
+    return fit_parts_timed(segmented, params)[0]

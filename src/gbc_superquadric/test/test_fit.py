@@ -79,7 +79,8 @@ def test_too_few_points_give_a_degenerate_box():
     points = np.random.default_rng(0).normal(size=(9, 3))
     sq = fit_superquadric(points)
     assert_finite_box(sq)
-    assert (np.abs((points - sq.position) @ sq.rotation_matrix()) <= np.array([sq.a1, sq.a2, sq.a3]) + 1e-9).all()
+    local = np.abs((points - sq.position) @ sq.rotation_matrix())
+    assert (local <= np.array([sq.a1, sq.a2, sq.a3]) + 1e-9).all()
 
 
 def test_duplicated_points_count_once():
@@ -91,7 +92,7 @@ def test_collinear_and_coplanar_points_give_a_degenerate_box():
     t = np.linspace(0.0, 1.0, 100)[:, None]
     assert_finite_box(fit_superquadric(t * np.array([[1.0, 2.0, 3.0]])))
     rng = np.random.default_rng(1)
-    plane = np.column_stack([rng.uniform(size=(200, 2)), np.zeros(200)]) + [5e3, 5e3, 5e3]
+    plane = np.column_stack([rng.uniform(size=(200, 2)), np.zeros(200)]) + 5e3
     sq = fit_superquadric(plane)
     assert_finite_box(sq)
     assert min(sq.a1, sq.a2, sq.a3) < 1e-2 < max(sq.a1, sq.a2, sq.a3)
