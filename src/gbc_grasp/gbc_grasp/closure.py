@@ -82,19 +82,19 @@ def lp_margin(wrenches: np.ndarray) -> float:
     count = w.shape[0]
     if count == 0:
         return 0.0
-    # Variables: lambda_1..lambda_N, t. Minimise -t.
+    # Variables mu_i = lambda_i - t >= 0 and t in [0, 1/N]; minimise -t subject to
+    # sum_i mu_i w_i + t sum_i w_i = 0 and sum_i mu_i + N t = 1 (7 rows, no inequalities).
     cost = np.zeros(count + 1)
     cost[-1] = -1.0
     a_eq = np.zeros((7, count + 1))
     a_eq[:6, :count] = w.T
+    a_eq[:6, count] = w.sum(axis=0)
     a_eq[6, :count] = 1.0
+    a_eq[6, count] = count
     b_eq = np.zeros(7)
     b_eq[6] = 1.0
-    a_ub = np.hstack([-np.eye(count), np.ones((count, 1))])  # t - lambda_i <= 0
-    b_ub = np.zeros(count)
-    bounds = [(0.0, None)] * count + [(0.0, 1.0)]
-    result = linprog(cost, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=b_eq, bounds=bounds,
-                     method="highs")
+    bounds = [(0.0, None)] * count + [(0.0, 1.0 / count)]
+    result = linprog(cost, A_eq=a_eq, b_eq=b_eq, bounds=bounds, method="highs")
     if result.status != 0:
         return 0.0
     return float(result.x[-1])

@@ -16,7 +16,7 @@ class GraspParams(StageParams):
     )
     cone_edges: int = param(8, "edges of the linearised friction cone", 3, 64)
     threshold: float = param(
-        1e-3,
+        1e-4,
         "minimum basis quality Q (eq. 7: |det B| / h_max^6, in [0, 1]) of the n-1 first "
         "fingers (n = 3: vol5 / h_max^5 of the 2 first); placements below it are redrawn",
         0.0,

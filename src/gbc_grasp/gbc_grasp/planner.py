@@ -126,7 +126,8 @@ def search_grasps(
         accepted = bases.placement_quality > 0
         result.placements_accepted += int(accepted.sum())
         found = _test_nth_fingers(candidates, params, placements, tries, bases, accepted,
-                                  combinations, per_candidate, result)
+                                  combinations, per_candidate, result,
+                                  deadline=start + params.time_budget)
         result.test_seconds += time.perf_counter() - test_start
         for indices, quality in found:
             result.certified += 1
@@ -139,6 +140,9 @@ def search_grasps(
                 continue
             found_after = time.perf_counter() - start
             epsilon = ferrari_canny_epsilon(grasp_wrenches) if rank else -1.0
+            if rank and verify and epsilon <= 0:  # the hull must agree with the LP too
+                result.verification_failures += 1
+                continue
             grasp = FoundGrasp(indices, quality, closure, epsilon, found_after)
             result.grasps.append(grasp)
             if result.first is None:
@@ -162,12 +166,19 @@ def _test_nth_fingers(
     combinations: np.ndarray,
     per_candidate: int,
     result: SearchResult,
+    deadline: float,
 ) -> list[tuple[np.ndarray, float]]:
-    """The ntry loop for every accepted placement at once; first certified try of each."""
+    """The ntry loop for every accepted placement at once; first certified try of each.
+
+    Placements are processed in blocks (bounded memory); blocks after the deadline are
+    dropped so that the search keeps to its time budget.
+    """
     found: list[tuple[np.ndarray, float]] = []
     rows = np.flatnonzero(accepted)
     chunk = max(1, sufficient.BLOCK_ELEMENTS // (per_candidate * params.nmax * bases.quality.shape[1]))
     for begin in range(0, rows.size, chunk):
+        if begin and time.perf_counter() > deadline:
+            break
         block = rows[begin : begin + chunk]
         block_tries = tries[block]
         # A try closer than min_contact_distance to a placed finger is not a valid contact.

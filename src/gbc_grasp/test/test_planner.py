@@ -148,3 +148,19 @@ def test_no_force_closure_within_the_budget(two_part):
         plan_grasp(two_part, FAST.replace(threshold=1.0, time_budget=0.05))
     assert error.value.code == ErrorCode.NO_FORCE_CLOSURE
     assert "0.05 s" in str(error.value)
+
+
+@pytest.mark.parametrize("test", ["hull", "lp"])
+def test_random_baseline_finds_exactly_verified_grasps(two_part, test):
+    from gbc_grasp.baseline import random_search
+    from gbc_grasp.sampler import sample_candidates
+
+    candidates = sample_candidates(two_part.mesh, two_part.part_faces(1), 400, 0.5, 8, 0)
+    result = random_search(candidates, 4, test, time_budget=30.0, seed=0,
+                           min_contact_distance=0.005, grasps_to_rank=3)
+    assert len(result.grasps) == 3
+    for grasp in result.grasps:
+        wrenches = candidates.wrenches[grasp.indices].reshape(-1, 6)
+        assert hull_force_closure(wrenches) and lp_force_closure(wrenches)
+        assert grasp.epsilon == pytest.approx(ferrari_canny_epsilon(wrenches))
+    assert result.best.epsilon == max(g.epsilon for g in result.grasps)
