@@ -28,7 +28,8 @@ def run(report) -> None:
     import rclpy
 
     from bench.timing import median_time
-    from gbc_bringup.ros_harness import Collector, spin_until, start_process, stop_process
+    from gbc_bringup.processes import start_process, stop_process
+    from gbc_bringup.ros_harness import Collector, spin_until
     from gbc_common import convert
     from gbc_common.stage_node import PIPELINE_QOS
     from gbc_interfaces.msg import ObjectMesh as ObjectMeshMsg

@@ -22,7 +22,8 @@ from sensor_msgs.msg import PointCloud2  # noqa: E402
 from std_msgs.msg import Header  # noqa: E402
 
 from gbc_bringup.client import GraspClient, GraspRequest, build_request  # noqa: E402
-from gbc_bringup.ros_harness import Collector, spin_until, stop_process  # noqa: E402
+from gbc_bringup.processes import stop_process  # noqa: E402
+from gbc_bringup.ros_harness import Collector, spin_until  # noqa: E402
 from gbc_common import convert  # noqa: E402
 from gbc_common.geometry import sample_surface  # noqa: E402
 from gbc_common.objects import make_object  # noqa: E402

@@ -9,13 +9,8 @@ rclpy = pytest.importorskip("rclpy")
 
 from std_msgs.msg import Header  # noqa: E402
 
-from gbc_bringup.ros_harness import (  # noqa: E402
-    Collector,
-    spin_until,
-    start_process,
-    stop_process,
-    wait_for_subscribers,
-)
+from gbc_bringup.processes import start_process, stop_process  # noqa: E402
+from gbc_bringup.ros_harness import Collector, spin_until, wait_for_subscribers  # noqa: E402
 from gbc_common import convert  # noqa: E402
 from gbc_common.model import ObjectMesh  # noqa: E402
 from gbc_common.stage_node import PIPELINE_QOS  # noqa: E402

@@ -13,8 +13,8 @@ import rclpy
 
 from gbc_bringup.client import GraspClient, GraspRequest, build_request
 from gbc_bringup.commands.common import to_jsonable
+from gbc_bringup.processes import start_process, stop_process
 from gbc_bringup.report import grasp_payload, grasp_summary, render_result
-from gbc_bringup.ros_harness import start_process, stop_process
 from gbc_common.meshio import load_mesh
 
 EXAMPLE = Path(__file__).resolve().parent / "examples" / "mug.ply"

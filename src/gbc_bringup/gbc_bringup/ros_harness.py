@@ -1,43 +1,16 @@
-"""Helpers to drive a ROS graph from a script or test: start node processes, wait for
-messages. Used by the integration tests, the benchmarks and the command line."""
+"""Helpers to drive a ROS graph from a script or test: collect messages, spin until a
+condition holds. Used by the integration tests, the benchmarks and the command line."""
 
 from __future__ import annotations
 
-import os
-import signal
-import subprocess
-import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from typing import Any
 
 import rclpy
 from rclpy.node import Node
 
 from gbc_common.stage_node import PIPELINE_QOS
-
-
-def start_process(
-    module: str, args: Sequence[str] = (), env: dict[str, str] | None = None
-) -> subprocess.Popen:
-    """`python -m module args...` in its own process group, inheriting the ROS domain."""
-    return subprocess.Popen(
-        [sys.executable, "-m", module, *args],
-        env={**os.environ, **(env or {})},
-        start_new_session=True,
-    )
-
-
-def stop_process(process: subprocess.Popen, timeout: float = 10.0) -> int:
-    """SIGTERM, then SIGKILL after `timeout`; returns the exit code."""
-    if process.poll() is None:
-        os.killpg(process.pid, signal.SIGTERM)
-        try:
-            process.wait(timeout)
-        except subprocess.TimeoutExpired:
-            os.killpg(process.pid, signal.SIGKILL)
-            process.wait()
-    return process.returncode
 
 
 class Collector:

@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 
 from gbc_bringup.nodes import NODES
-from gbc_bringup.ros_harness import start_process, stop_process
+from gbc_bringup.processes import start_process, stop_process
 
 
 def default_params_file() -> Path:

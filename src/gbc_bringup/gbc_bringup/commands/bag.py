@@ -111,8 +111,8 @@ def play(node, args: argparse.Namespace) -> int:
 
 
 def _replay(node, args: argparse.Namespace):
+    from gbc_bringup.processes import start_process, stop_process
     from gbc_bringup.regression import inputs_of, replay
-    from gbc_bringup.ros_harness import start_process, stop_process
 
     inputs = inputs_of(args.bag)
     suite = None if args.running else start_process("gbc_bringup.suite", ["--nodes", *PIPELINE_NODES])

@@ -1,0 +1,32 @@
+"""Starting and stopping node processes (no rclpy here, so the CLI can import it cheaply)."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+from collections.abc import Sequence
+
+
+def start_process(
+    module: str, args: Sequence[str] = (), env: dict[str, str] | None = None
+) -> subprocess.Popen:
+    """`python -m module args...` in its own process group, inheriting the ROS domain."""
+    return subprocess.Popen(
+        [sys.executable, "-m", module, *args],
+        env={**os.environ, **(env or {})},
+        start_new_session=True,
+    )
+
+
+def stop_process(process: subprocess.Popen, timeout: float = 10.0) -> int:
+    """SIGTERM, then SIGKILL after `timeout`; returns the exit code."""
+    if process.poll() is None:
+        os.killpg(process.pid, signal.SIGTERM)
+        try:
+            process.wait(timeout)
+        except subprocess.TimeoutExpired:
+            os.killpg(process.pid, signal.SIGKILL)
+            process.wait()
+    return process.returncode
