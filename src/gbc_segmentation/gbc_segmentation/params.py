@@ -89,9 +89,12 @@ class CloudToMeshParams(StageParams):
     normal_neighbours: int = param(
         20, "neighbours used to estimate and orient normals", 5, 200
     )
-    poisson_depth: int = param(8, "octree depth of the Poisson reconstruction", 5, 12)
+    poisson_depth: int = param(7, "octree depth of the Poisson reconstruction", 5, 12)
+    smoothing_iterations: int = param(
+        20, "Taubin smoothing iterations on the reconstructed mesh (0: none)", 0, 500
+    )
     density_quantile: float = param(
-        0.02,
+        0.0,
         "Poisson vertices whose support density is below this quantile are removed",
         0.0,
         0.5,

@@ -1,0 +1,103 @@
+"""Scanner front end: a point cloud (optionally with normals) to an object mesh, with open3d.
+
+Normals are estimated from neighbours when missing and oriented consistently (a minimum
+spanning tree over tangent planes), then flipped as a whole so most point away from the
+centroid. Screened Poisson reconstruction closes the surface; it also invents surface
+where there were no points ("balloons"), so vertices of low support density and faces far
+from every input point are trimmed off.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from gbc_common.errors import ErrorCode, GbcError
+from gbc_common.model import ObjectMesh
+from gbc_segmentation.params import CloudToMeshParams
+
+DEFAULT_PARAMS = CloudToMeshParams()
+
+
+def _check_cloud(points: np.ndarray, normals: np.ndarray | None, params: CloudToMeshParams):
+    points = np.asarray(points, dtype=np.float64)
+    if points.ndim != 2 or points.shape[1] != 3:
+        raise GbcError(ErrorCode.INVALID_INPUT, f"points must have shape (N, 3), got {points.shape}")
+    finite = np.isfinite(points).all(axis=1)
+    if normals is not None:
+        normals = np.asarray(normals, dtype=np.float64)
+        if normals.shape != points.shape:
+            raise GbcError(ErrorCode.INVALID_INPUT, "normals must have the same shape as points")
+        finite &= np.isfinite(normals).all(axis=1)
+        normals = normals[finite]
+    points = points[finite]
+    if points.shape[0] < params.min_points:
+        raise GbcError(
+            ErrorCode.INVALID_INPUT,
+            f"point cloud has {points.shape[0]} finite points; at least {params.min_points} needed",
+        )
+    centred = points - points.mean(axis=0)
+    singular = np.linalg.svd(centred, compute_uv=False)
+    if singular[1] <= 1e-9 * max(singular[0], 1e-300):
+        raise GbcError(ErrorCode.DEGENERATE_GEOMETRY, "point cloud is collinear: no surface to mesh")
+    if singular[2] <= 1e-6 * singular[0]:
+        raise GbcError(
+            ErrorCode.DEGENERATE_GEOMETRY, "point cloud is planar: it has no volume to enclose"
+        )
+    return points, normals
+
+
+def cloud_to_mesh(
+    points: np.ndarray,
+    normals: np.ndarray | None = None,
+    params: CloudToMeshParams = DEFAULT_PARAMS,
+) -> ObjectMesh:
+    """Mesh the surface the points were sampled from (same units as the points).
+
+    Raises GbcError for too few, collinear or planar clouds and when nothing survives
+    trimming.
+    """
+    import open3d as o3d
+
+    params.validate()
+    points, normals = _check_cloud(points, normals, params)
+    o3d.utility.random.seed(params.seed)
+    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
+    spacing = float(np.mean(cKDTree(points).query(points, k=2)[0][:, 1]))
+    if normals is None:
+        cloud.estimate_normals(o3d.geometry.KDTreeSearchParamKNN(params.normal_neighbours))
+        cloud.orient_normals_consistent_tangent_plane(params.normal_neighbours)
+        oriented = np.asarray(cloud.normals)
+        # The tree fixes relative signs only: make most normals point outwards.
+        if np.einsum("ij,ij->", oriented, points - points.mean(axis=0)) < 0:
+            cloud.normals = o3d.utility.Vector3dVector(-oriented)
+    else:
+        cloud.normals = o3d.utility.Vector3dVector(normals)
+
+    with o3d.utility.VerbosityContextManager(o3d.utility.VerbosityLevel.Error):
+        poisson, densities = o3d.geometry.TriangleMesh.create_from_point_cloud_poisson(
+            cloud, depth=params.poisson_depth, linear_fit=True
+        )
+    vertices = np.asarray(poisson.vertices)
+    faces = np.asarray(poisson.triangles, dtype=np.int64)
+    densities = np.asarray(densities)
+    if faces.shape[0] == 0:
+        raise GbcError(ErrorCode.DEGENERATE_GEOMETRY, "Poisson reconstruction produced no surface")
+    keep_vertex = densities >= np.quantile(densities, params.density_quantile)
+    distance, _ = cKDTree(points).query(vertices[faces].mean(axis=1))
+    keep_face = keep_vertex[faces].all(axis=1) & (distance <= params.max_distance_factor * spacing)
+    faces = faces[keep_face]
+    if faces.shape[0] == 0:
+        raise GbcError(ErrorCode.DEGENERATE_GEOMETRY, "no reconstructed surface lies near the cloud")
+    used, inverse = np.unique(faces.reshape(-1), return_inverse=True)
+    trimmed = o3d.geometry.TriangleMesh(
+        o3d.utility.Vector3dVector(vertices[used]),
+        o3d.utility.Vector3iVector(inverse.reshape(-1, 3).astype(np.int32)),
+    )
+    if params.smoothing_iterations:
+        # Scanner noise makes sharp little dents that look like creases; Taubin smoothing
+        # removes them without shrinking the surface.
+        trimmed = trimmed.filter_smooth_taubin(number_of_iterations=params.smoothing_iterations)
+    return ObjectMesh(
+        vertices=np.asarray(trimmed.vertices), faces=np.asarray(trimmed.triangles, dtype=np.int64)
+    )

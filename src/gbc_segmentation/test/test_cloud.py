@@ -1,0 +1,60 @@
+"""cloud_to_mesh: a sphere cloud becomes a sphere mesh; degenerate clouds raise."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gbc_common.errors import GbcError
+from gbc_segmentation import CloudToMeshParams, cloud_to_mesh
+
+
+def _sphere_cloud(count: int, radius: float, seed: int) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    directions = rng.normal(size=(count, 3))
+    return radius * directions / np.linalg.norm(directions, axis=1, keepdims=True)
+
+
+def test_sphere_cloud_meshes_onto_the_sphere():
+    points = _sphere_cloud(4000, 0.05, 0)
+    mesh = cloud_to_mesh(points)
+    radii = np.linalg.norm(mesh.vertices, axis=1)
+    assert np.abs(radii - 0.05).max() < 0.005
+    # The surface covers the whole sphere: area close to 4 pi r^2.
+    v = mesh.vertices[mesh.faces]
+    area = 0.5 * np.linalg.norm(np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0]), axis=1).sum()
+    assert area == pytest.approx(4 * np.pi * 0.05**2, rel=0.05)
+
+
+def test_half_sphere_is_not_closed_by_a_balloon():
+    points = _sphere_cloud(6000, 0.05, 1)
+    points = points[points[:, 2] > 0]
+    mesh = cloud_to_mesh(points)
+    # Nothing of the reconstruction may lie far below the points' support.
+    assert mesh.vertices[:, 2].min() > -0.01
+
+
+@pytest.mark.parametrize(
+    "points",
+    [np.zeros((0, 3)), np.eye(3), np.outer(np.linspace(0, 1, 100), [1.0, 2.0, 3.0])],
+    ids=["empty", "three", "collinear"],
+)
+def test_degenerate_clouds_raise(points):
+    with pytest.raises(GbcError):
+        cloud_to_mesh(points)
+
+
+def test_planar_cloud_raises():
+    rng = np.random.default_rng(0)
+    points = np.column_stack([rng.random((500, 2)), np.zeros(500)])
+    with pytest.raises(GbcError, match="planar"):
+        cloud_to_mesh(points)
+
+
+def test_nan_points_are_dropped_and_normals_checked():
+    points = _sphere_cloud(3000, 0.05, 2)
+    with pytest.raises(GbcError, match="normals"):
+        cloud_to_mesh(points, np.ones((10, 3)))
+    points[:5] = np.nan
+    mesh = cloud_to_mesh(points, points / 0.05, CloudToMeshParams(smoothing_iterations=0))
+    assert np.isfinite(mesh.vertices).all()

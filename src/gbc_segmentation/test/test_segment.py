@@ -1,0 +1,173 @@
+"""Segmentation: accuracy on labelled objects, invariance, ordering and bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import trimesh
+
+from gbc_common.errors import GbcError
+from gbc_common.geometry import face_areas
+from gbc_common.model import ObjectMesh
+from gbc_common.objects.catalog import make_object
+from gbc_segmentation import SegmentationParams, segment, vertex_labels
+from gbc_segmentation.features import surface_features
+
+
+def rand_error(predicted: np.ndarray, truth: np.ndarray) -> float:
+    """1 - Rand index over face pairs (Princeton definition), by a contingency table."""
+    _, p = np.unique(predicted, return_inverse=True)
+    _, t = np.unique(truth, return_inverse=True)
+    table = np.zeros((p.max() + 1, t.max() + 1))
+    np.add.at(table, (p, t), 1)
+    pairs = lambda x: (x * (x - 1) / 2).sum()  # noqa: E731
+    n = predicted.size
+    total = n * (n - 1) / 2
+    agree = total - pairs(table.sum(1)) - pairs(table.sum(0)) + 2 * pairs(table)
+    return 1.0 - agree / total
+
+
+def handle_iou(labels: np.ndarray, handle: np.ndarray) -> float:
+    return max(
+        (np.sum((labels == k) & handle) / np.sum((labels == k) | handle)) for k in np.unique(labels)
+    )
+
+
+def test_rand_error_reference():
+    assert rand_error(np.array([0, 0, 1, 1]), np.array([5, 5, 7, 7])) == 0.0
+    # 4 faces, 6 pairs; one vs four parts disagree on all 6.
+    assert rand_error(np.array([0, 0, 0, 0]), np.array([0, 1, 2, 3])) == 1.0
+
+
+@pytest.mark.parametrize("vertices", [629, 6000])
+def test_mug_handle_found_at_low_and_high_resolution(vertices):
+    labelled = make_object("mug", 0, vertices)
+    result = segment(labelled.mesh)
+    assert rand_error(result.face_labels, labelled.face_part) < 0.05
+    assert handle_iou(result.face_labels, labelled.handle_face_mask()) > 0.9
+
+
+def test_output_contract_and_order():
+    labelled = make_object("teapot", 0, 1500)
+    mesh = labelled.mesh
+    result = segment(mesh)
+    assert result.mesh is mesh
+    assert result.face_labels.shape == (mesh.face_count,)
+    labels = sorted(set(result.face_labels.tolist()))
+    assert labels == list(range(len(result.parts)))
+    areas = face_areas(mesh)
+    for part in result.parts:
+        assert part.face_count == int(np.sum(result.face_labels == part.label))
+        assert part.area == pytest.approx(areas[result.face_labels == part.label].sum())
+    assert all(a.area >= b.area for a, b in zip(result.parts, result.parts[1:], strict=False))
+    again = segment(mesh)
+    np.testing.assert_array_equal(again.face_labels, result.face_labels)
+    per_vertex = vertex_labels(result)
+    assert per_vertex.shape == (mesh.vertex_count,)
+    assert set(per_vertex.tolist()) <= set(labels)
+
+
+def test_face_order_is_kept():
+    labelled = make_object("mug", 0, 1000)
+    order = np.random.default_rng(3).permutation(labelled.mesh.face_count)
+    shuffled = ObjectMesh(labelled.mesh.vertices, labelled.mesh.faces[order])
+    result = segment(shuffled)
+    assert rand_error(result.face_labels, labelled.face_part[order]) < 0.05
+
+
+def _cylinders_tee() -> tuple[ObjectMesh, np.ndarray]:
+    """Two cylinders unioned into a T; truth label = nearer cylinder axis."""
+    trunk = trimesh.creation.cylinder(radius=0.02, height=0.2, sections=48)
+    branch = trimesh.creation.cylinder(radius=0.012, height=0.12, sections=32)
+    branch.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [0, 1, 0]))
+    branch.apply_translation([0.06, 0, 0.03])
+    union = trimesh.boolean.union([trunk, branch], engine="manifold")
+    centres = union.triangles_center
+    trunk_distance = np.abs(np.hypot(centres[:, 0], centres[:, 1]) - 0.02)
+    on_branch = (centres[:, 0] > 0.021) | (
+        np.abs(np.hypot(centres[:, 1], centres[:, 2] - 0.03) - 0.012) < trunk_distance
+    )
+    return ObjectMesh(union.vertices, union.faces), on_branch
+
+
+def test_tee_of_two_cylinders_cut_at_the_crease():
+    mesh, on_branch = _cylinders_tee()
+    result = segment(mesh)
+    assert len(result.parts) == 2
+    assert handle_iou(result.face_labels, on_branch) > 0.95
+
+
+def test_features_of_a_sphere_match_analytic_curvature():
+    radius = 0.05
+    sphere = trimesh.creation.icosphere(subdivisions=4, radius=radius)
+    features = surface_features(sphere.vertices, sphere.faces, 0.1, 40, 40000, 0)
+    expected = (features.radius / radius) ** 2
+    assert np.median(features.curvature) == pytest.approx(expected, rel=0.1)
+    assert np.all(features.concaveness < 0)  # convex everywhere
+    inside_out = surface_features(sphere.vertices, sphere.faces[:, ::-1], 0.1, 40, 40000, 0)
+    assert np.all(inside_out.concaveness > 0)
+
+
+def test_flat_grid_is_one_part_with_zero_concaveness():
+    grid = trimesh.creation.box(extents=[1.0, 1.0, 1e-3]).subdivide().subdivide()
+    top = grid.faces[grid.face_normals[:, 2] > 0.9]
+    flat = ObjectMesh(grid.vertices, top)
+    result = segment(flat)
+    assert len(result.parts) == 1
+    used, inverse = np.unique(top, return_inverse=True)
+    features = surface_features(flat.vertices[used], inverse.reshape(-1, 3), 0.1, 40, 40000, 0)
+    assert np.abs(features.concaveness).max() < 1e-9
+
+
+def test_single_triangle_is_one_part():
+    result = segment(ObjectMesh([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]]))
+    assert result.face_labels.tolist() == [0]
+    assert len(result.parts) == 1
+
+
+def test_nan_coordinates_raise_a_clear_error():
+    with pytest.raises(GbcError, match="NaN"):
+        segment(ObjectMesh([[0, 0, 0], [1, 0, 0], [np.nan, 1, 0]], [[0, 1, 2]]))
+
+
+def test_only_degenerate_triangles_raise():
+    with pytest.raises(GbcError, match="degenerate"):
+        segment(ObjectMesh([[0, 0, 0], [1, 0, 0], [2, 0, 0]], [[0, 1, 2], [0, 0, 1]]))
+
+
+def test_duplicates_and_degenerate_faces_follow_their_neighbours():
+    labelled = make_object("mug", 0, 1000)
+    mesh = labelled.mesh
+    # Repeat 10 faces (reversed winding), add a zero-area face, and split one vertex.
+    extra = np.vstack([mesh.faces, mesh.faces[:10, ::-1], [[0, 0, 1]]])
+    vertices = np.vstack([mesh.vertices, mesh.vertices[:1]])
+    extra[5, 0] = np.where(extra[5, 0] == 0, vertices.shape[0] - 1, extra[5, 0])
+    result = segment(ObjectMesh(vertices, extra))
+    assert result.face_labels.shape == (extra.shape[0],)
+    duplicates = result.face_labels[mesh.face_count : mesh.face_count + 10]
+    np.testing.assert_array_equal(duplicates, result.face_labels[:10])
+
+
+def test_non_manifold_edge_does_not_crash():
+    # Three triangles on one edge (a "book" of pages).
+    vertices = [[0, 0, 0], [0, 0, 1], [1, 0, 0.5], [-1, 0, 0.5], [0, 1, 0.5]]
+    result = segment(ObjectMesh(vertices, [[0, 1, 2], [1, 0, 3], [0, 1, 4]]))
+    assert result.face_labels.shape == (3,)
+    assert len(result.parts) >= 1
+
+
+def test_self_intersecting_pieces_are_separate_parts():
+    # Two boxes that overlap in space but are not unioned: two components, two parts.
+    first = trimesh.creation.box(extents=[0.1, 0.1, 0.1])
+    second = trimesh.creation.box(extents=[0.1, 0.1, 0.1])
+    second.apply_translation([0.05, 0.05, 0.0])
+    both = trimesh.util.concatenate([first, second])
+    result = segment(ObjectMesh(both.vertices, both.faces))
+    assert len(result.parts) == 2
+    assert len(set(result.face_labels[:12].tolist())) == 1
+    assert set(result.face_labels[:12].tolist()).isdisjoint(result.face_labels[12:].tolist())
+
+
+def test_bad_parameters_are_rejected():
+    with pytest.raises(GbcError, match="radius_fraction"):
+        segment(make_object("mug", 0, 629).mesh, SegmentationParams(radius_fraction=5.0))
