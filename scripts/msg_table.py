@@ -49,16 +49,20 @@ def render() -> str:
     return "\n".join(lines).strip() + "\n"
 
 
-def main() -> int:
-    text = render()
+def print_or_write(text: str, begin: str, end: str) -> int:
+    """Print `text`, or with --write put it into README.md between the two markers."""
     if "--write" in sys.argv:
         readme = ROOT / "README.md"
         content = readme.read_text()
-        start, stop = content.index(BEGIN) + len(BEGIN), content.index(END)
+        start, stop = content.index(begin) + len(begin), content.index(end)
         readme.write_text(content[:start] + "\n" + text + content[stop:])
     else:
         sys.stdout.write(text)
     return 0
+
+
+def main() -> int:
+    return print_or_write(render(), BEGIN, END)
 
 
 if __name__ == "__main__":

@@ -44,15 +44,10 @@ def render() -> str:
 
 
 def main() -> int:
-    text = render()
-    if "--write" in sys.argv:
-        readme = ROOT / "README.md"
-        content = readme.read_text()
-        start, stop = content.index(BEGIN) + len(BEGIN), content.index(END)
-        readme.write_text(content[:start] + "\n" + text + content[stop:])
-    else:
-        sys.stdout.write(text)
-    return 0
+    sys.path.insert(0, str(ROOT / "scripts"))
+    from msg_table import print_or_write
+
+    return print_or_write(render(), BEGIN, END)
 
 
 if __name__ == "__main__":

@@ -12,9 +12,7 @@ from __future__ import annotations
 import dataclasses
 import time
 
-import rclpy
 from rclpy.callback_groups import ReentrantCallbackGroup
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from visualization_msgs.msg import MarkerArray
 
@@ -24,7 +22,7 @@ from gbc_common import convert, markers
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.model import Status
 from gbc_common.pointcloud import cloud_to_arrays
-from gbc_common.stage_node import PIPELINE_QOS, DeclaredParams
+from gbc_common.stage_node import PIPELINE_QOS, DeclaredParams, spin_node
 from gbc_grasp import GraspParams
 from gbc_handle import HandleParams
 from gbc_interfaces.srv import PlanGrasp
@@ -128,16 +126,4 @@ def plan_from_request(node: PlanGraspService, request: PlanGrasp.Request) -> Pip
 
 
 def main(args: list[str] | None = None) -> None:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = PlanGraspService()
-        executor = MultiThreadedExecutor(num_threads=4)
-        executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    spin_node(PlanGraspService, args, threads=4)

@@ -21,7 +21,7 @@ from rcl_interfaces.msg import (
     ParameterDescriptor,
     SetParametersResult,
 )
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -169,13 +169,18 @@ def _object_id(msg: Any) -> str:
     return getattr(msg, "object_id", "")
 
 
-def spin_node(factory: Callable[[], Node], args: list[str] | None = None) -> None:
-    """The Jazzy main() idiom: init, spin, clean shutdown on Ctrl-C or SIGTERM."""
+def spin_node(factory: Callable[[], Node], args: list[str] | None = None, threads: int = 1) -> None:
+    """The Jazzy main() idiom: init, spin, clean shutdown on Ctrl-C or SIGTERM.
+
+    `threads` > 1 spins a MultiThreadedExecutor (for reentrant callback groups).
+    """
     rclpy.init(args=args)
     node = None
     try:
         node = factory()
-        rclpy.spin(node)
+        executor = MultiThreadedExecutor(num_threads=threads) if threads > 1 else SingleThreadedExecutor()
+        executor.add_node(node)
+        executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
