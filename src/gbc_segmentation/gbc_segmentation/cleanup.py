@@ -17,8 +17,9 @@ from scipy.spatial import cKDTree
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.model import ObjectMesh
 
-# Vertices closer than this fraction of the bounding-box diagonal are one vertex.
-MERGE_TOLERANCE = 1e-9
+# Vertices on one cell of a grid this fine (fraction of the bounding-box diagonal) are one
+# vertex; 1e-6 keeps each grid coordinate below 2^20, so a vertex key fits in one int64.
+MERGE_TOLERANCE = 1e-6
 # Faces with an area below this fraction of diagonal^2 are degenerate.
 AREA_TOLERANCE = 1e-14
 
@@ -33,6 +34,8 @@ class CleanMesh:
     input_face_count: int
     face_component: np.ndarray  # (M,) connected component of each clean face
     component_count: int
+    face_pairs: np.ndarray  # (E, 2) clean faces sharing an edge (see edge_face_pairs)
+    pair_edges: np.ndarray  # (E, 2) the vertices of that edge
 
     def labels_for_input(self, labels: np.ndarray, input_mesh: ObjectMesh) -> np.ndarray:
         """Clean-face labels spread to all input faces; dropped faces take the nearest kept
@@ -68,9 +71,12 @@ def edge_face_pairs(faces: np.ndarray, vertex_count: int) -> tuple[np.ndarray, n
 def boundary_vertex_mask(faces: np.ndarray, vertex_count: int) -> np.ndarray:
     """True for vertices on an open boundary (an edge used by exactly one face)."""
     corners = np.sort(faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
-    unique, counts = np.unique(corners, axis=0, return_counts=True)
+    keys = corners[:, 0] * np.int64(vertex_count) + corners[:, 1]
+    unique, counts = np.unique(keys, return_counts=True)
+    single = unique[counts == 1]
     mask = np.zeros(vertex_count, dtype=bool)
-    mask[unique[counts == 1].reshape(-1)] = True
+    mask[single // vertex_count] = True
+    mask[single % vertex_count] = True
     return mask
 
 
@@ -84,10 +90,10 @@ def clean_mesh(mesh: ObjectMesh) -> CleanMesh:
     if diagonal <= 0.0:
         raise GbcError(ErrorCode.DEGENERATE_GEOMETRY, "all vertices coincide: the mesh has no extent")
     # Merge vertices on a grid of the tolerance (rounding keeps this O(N log N)).
-    quantised = np.round((mesh.vertices - mesh.vertices.min(axis=0)) / (diagonal * MERGE_TOLERANCE))
-    _, first_index, vertex_map = np.unique(
-        quantised, axis=0, return_index=True, return_inverse=True
-    )
+    grid = np.round((mesh.vertices - mesh.vertices.min(axis=0)) / (diagonal * MERGE_TOLERANCE))
+    grid = grid.astype(np.int64)
+    keys = (grid[:, 0] << 42) | (grid[:, 1] << 21) | grid[:, 2]
+    _, first_index, vertex_map = np.unique(keys, return_index=True, return_inverse=True)
     vertex_map = vertex_map.reshape(-1)
     vertices = mesh.vertices[first_index]
     faces = vertex_map[mesh.faces]
@@ -102,7 +108,13 @@ def clean_mesh(mesh: ObjectMesh) -> CleanMesh:
             ErrorCode.DEGENERATE_GEOMETRY, "every triangle is degenerate (zero area or repeated vertex)"
         )
     # The same three vertices twice (either winding) is one face.
-    _, unique_rows = np.unique(np.sort(faces[candidates], axis=1), axis=0, return_index=True)
+    corners = np.sort(faces[candidates], axis=1)
+    count = np.int64(vertices.shape[0])
+    if count < 2_000_000:  # count^3 fits in an int64
+        face_keys = (corners[:, 0] * count + corners[:, 1]) * count + corners[:, 2]
+        _, unique_rows = np.unique(face_keys, return_index=True)
+    else:
+        _, unique_rows = np.unique(corners, axis=0, return_index=True)
     kept = candidates[np.sort(unique_rows)]
 
     # Drop unused vertices so features see only the surface.
@@ -111,7 +123,7 @@ def clean_mesh(mesh: ObjectMesh) -> CleanMesh:
     vertices = vertices[used]
     faces = inverse.reshape(-1, 3).astype(np.int64)
 
-    pairs, _ = edge_face_pairs(faces, vertices.shape[0])
+    pairs, edges = edge_face_pairs(faces, vertices.shape[0])
     count = faces.shape[0]
     graph = coo_matrix(
         (np.ones(pairs.shape[0]), (pairs[:, 0], pairs[:, 1])), shape=(count, count)
@@ -124,4 +136,6 @@ def clean_mesh(mesh: ObjectMesh) -> CleanMesh:
         input_face_count=mesh.face_count,
         face_component=face_component.astype(np.int64),
         component_count=int(component_count),
+        face_pairs=pairs,
+        pair_edges=edges,
     )

@@ -19,10 +19,10 @@ class SegmentationParams(StageParams):
         0.3,
     )
     samples_per_neighbourhood: float = param(
-        40.0, "surface samples per neighbourhood disc used to pool the features", 8.0, 400.0
+        20.0, "surface samples per neighbourhood disc used to pool the features", 8.0, 400.0
     )
     max_samples: int = param(
-        40000, "upper bound on surface samples (caps time on very large objects)", 500, 1000000
+        12000, "upper bound on surface samples (caps time on very large objects)", 500, 1000000
     )
     hyperbolic_threshold: float = param(
         0.15,

@@ -6,7 +6,7 @@ import numpy as np
 
 from gbc_common.geometry import face_areas, face_normals
 from gbc_common.model import ObjectMesh, Part, SegmentedObject
-from gbc_segmentation.cleanup import clean_mesh, edge_face_pairs
+from gbc_segmentation.cleanup import clean_mesh
 from gbc_segmentation.features import surface_features
 from gbc_segmentation.params import SegmentationParams
 from gbc_segmentation.regions import (
@@ -41,8 +41,9 @@ def segment(mesh: ObjectMesh, params: SegmentationParams = DEFAULT_PARAMS) -> Se
         params.max_samples,
         params.seed,
     )
-    pairs, edges = edge_face_pairs(clean.faces, clean.vertices.shape[0])
-    graph = build_dual_graph(clean.vertices, clean.faces, pairs, edges, normals)
+    graph = build_dual_graph(
+        clean.vertices, clean.faces, clean.face_pairs, clean.pair_edges, normals
+    )
     boundary = (features.curvature < -params.hyperbolic_threshold) | (
         features.concaveness > params.concave_threshold
     )

@@ -1,0 +1,140 @@
+"""Segmentation accuracy (1 - Rand index, handle IoU) on procedural and real objects, through
+meshes and through point clouds, and segmentation time against vertex count."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from timing import median_time, peak_python_memory
+
+from gbc_common.geometry import sample_surface
+from gbc_common.objects.catalog import catalog, make_object, shared_objects
+from gbc_segmentation import cloud_to_mesh, segment
+
+TITLE = "Segmentation (gbc_segmentation)"
+SEEDS = (0, 1, 2)
+SPEED_SIZES = (629, 1725, 7613, 30000, 90000, 180000)
+
+
+def rand_error(predicted: np.ndarray, truth: np.ndarray) -> float:
+    """1 - Rand index over all face pairs (Chen et al. 2009), via the contingency table."""
+    _, p = np.unique(predicted, return_inverse=True)
+    _, t = np.unique(truth, return_inverse=True)
+    table = np.zeros((p.max() + 1, t.max() + 1))
+    np.add.at(table, (p.reshape(-1), t.reshape(-1)), 1)
+    n = predicted.size
+    total = n * (n - 1) / 2
+
+    def pairs(counts: np.ndarray) -> float:
+        return float((counts * (counts - 1) / 2).sum())
+
+    agree = total - pairs(table.sum(1)) - pairs(table.sum(0)) + 2 * pairs(table)
+    return 1.0 - agree / total
+
+
+def handle_iou(labels: np.ndarray, handle: np.ndarray) -> float:
+    """IoU of the ground-truth handle faces with the best-matching predicted segment."""
+    return max(
+        float(np.sum((labels == k) & handle) / np.sum((labels == k) | handle))
+        for k in np.unique(labels)
+    )
+
+
+def objects(quick: bool, report) -> list:
+    result = []
+    for seed in SEEDS[:1] if quick else SEEDS:
+        for name in catalog():
+            result.append(make_object(name, seed))
+    report.progress(f"{len(result)} procedural objects built")
+    return result + shared_objects()
+
+
+def run(report) -> None:
+    library = objects(report.quick, report)
+    rows, errors, ious = [], [], []
+    for labelled in library:
+        seconds = median_time(lambda m=labelled.mesh: segment(m), repeats=1, warmup=0)
+        result = segment(labelled.mesh)
+        error = rand_error(result.face_labels, labelled.face_part)
+        iou = handle_iou(result.face_labels, labelled.handle_face_mask())
+        errors.append(error)
+        ious.append(iou)
+        rows.append([labelled.mesh.object_id, labelled.mesh.vertex_count, len(labelled.part_names),
+                     len(result.parts), error, iou, seconds])
+    errors, ious = np.array(errors), np.array(ious)
+    report.progress(f"meshes: mean 1-RI {errors.mean():.3f}")
+    report.text(
+        f"**Meshes** ({len(library)} objects: {len(library) - 5} procedural from "
+        f"`gbc_common.objects` with seeds {SEEDS[:1] if report.quick else SEEDS}, plus the 5 "
+        "real meshes of shared/data/objects). Targets: mean 1 - RI <= 0.10; handle IoU >= 0.8 "
+        f"on >= 90 %. Measured: mean 1 - RI **{errors.mean():.3f}**, handle IoU >= 0.8 on "
+        f"**{100 * np.mean(ious >= 0.8):.0f} %** (median IoU {np.median(ious):.3f})."
+    )
+    report.table(["object", "vertices", "GT parts", "parts", "1 - RI", "handle IoU", "time s"],
+                 rows, caption="Per object, mesh input")
+    report.result("mesh_mean_rand_error", float(errors.mean()))
+    report.result("mesh_handle_iou_ge_0.8", float(np.mean(ious >= 0.8)))
+    report.result("mesh_objects", len(library))
+
+    cloud_rows, cloud_ious = [], []
+    cloud_library = library[::3] if report.quick else library
+    for index, labelled in enumerate(cloud_library):
+        rng = np.random.default_rng(index)
+        count = int(rng.integers(2000, 20001))
+        samples = sample_surface(labelled.mesh, count, seed=index)
+        noise = 0.005 * labelled.mesh.bounding_box_diagonal()
+        points = samples.points + rng.normal(0.0, noise, samples.points.shape)
+        mesh = cloud_to_mesh(points, None)
+        result = segment(mesh)
+        truth_centres = labelled.mesh.vertices[labelled.mesh.faces].mean(axis=1)
+        _, nearest = cKDTree(mesh.vertices[mesh.faces].mean(axis=1)).query(truth_centres)
+        iou = handle_iou(result.face_labels[nearest], labelled.handle_face_mask())
+        cloud_ious.append(iou)
+        cloud_rows.append([labelled.mesh.object_id, count, mesh.vertex_count, len(result.parts), iou])
+        report.progress(f"cloud {index + 1}/{len(cloud_library)} {labelled.mesh.object_id}: {iou:.2f}")
+    cloud_ious = np.array(cloud_ious)
+    report.text(
+        f"**Point clouds** ({len(cloud_library)} objects; 2,000-20,000 surface samples, "
+        "Gaussian noise 0.5 % of the bounding-box diagonal, no normals; `cloud_to_mesh` then "
+        "`segment`; predicted labels mapped to ground-truth faces by nearest face centroid). "
+        f"Target: handle IoU >= 0.7 on >= 80 %. Measured: **{100 * np.mean(cloud_ious >= 0.7):.0f} %**."
+    )
+    report.table(["object", "points", "mesh vertices", "parts", "handle IoU"], cloud_rows,
+                 caption="Per object, point-cloud input")
+    report.result("cloud_handle_iou_ge_0.7", float(np.mean(cloud_ious >= 0.7)))
+
+    speed_rows = []
+    sizes = SPEED_SIZES[:4] if report.quick else SPEED_SIZES
+    for target in sizes:
+        mesh = make_object("mug", 0, target).mesh
+        seconds = median_time(lambda m=mesh: segment(m), repeats=3 if target > 50000 else 5)
+        speed_rows.append([mesh.vertex_count, mesh.face_count, seconds])
+        report.progress(f"speed {mesh.vertex_count} vertices: {seconds:.3f} s")
+    _, peak = peak_python_memory(lambda m=mesh: segment(m))
+    report.table(["vertices", "faces", "median time s"], speed_rows,
+                 caption="Segmentation time against vertex count (mug_0; targets <= 0.1 s at "
+                 "7,613 vertices, <= 3 s at ~180,000)")
+    report.text(f"Peak Python memory at {mesh.vertex_count} vertices: {peak / 2**20:.0f} MiB.")
+    report.result("speed", [{"vertices": r[0], "seconds": r[2]} for r in speed_rows])
+    report.result("peak_memory_mib_largest", peak / 2**20)
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, axes = plt.subplots(figsize=(5, 3.5))
+    axes.loglog([r[0] for r in speed_rows], [r[2] for r in speed_rows], "o-")
+    axes.axhline(0.1, color="grey", linestyle=":")
+    axes.axhline(3.0, color="grey", linestyle=":")
+    axes.set_xlabel("vertices")
+    axes.set_ylabel("segmentation time (s)")
+    axes.set_title("segment() on mug_0")
+    figure.tight_layout()
+    figure.savefig(report.plot_path("time_vs_vertices"))
+    plt.close(figure)
