@@ -53,20 +53,22 @@ def object_parts(report):
     for path in sorted(glob.glob(str(OBJECTS / "*.npz"))):
         labelled = load_labelled(path)
         labels = np.unique(labelled.face_part)
-        segmented = SegmentedObject(
-            labelled.mesh, labelled.face_part, [Part(int(label)) for label in labels]
-        )
+        segmented = SegmentedObject(labelled.mesh, labelled.face_part, [Part(int(label)) for label in labels])
         fitted = fit_parts(segmented)
         for part in fitted.parts:
             reference = part_points(fitted, part.label, FitParams(point_count=20000, seed=9))
             diagonal = float(np.linalg.norm(reference.max(axis=0) - reference.min(axis=0)))
             ratio = chamfer_to_points(part.superquadric, reference) / diagonal
             ratios.append(ratio)
-            rows.append([
-                Path(path).stem, labelled.part_names[part.label],
-                part.superquadric.model_class.label, f"{100 * ratio:.2f}",
-                f"{100 * part.superquadric.residual / diagonal:.2f}",
-            ])
+            rows.append(
+                [
+                    Path(path).stem,
+                    labelled.part_names[part.label],
+                    part.superquadric.model_class.label,
+                    f"{100 * ratio:.2f}",
+                    f"{100 * part.superquadric.residual / diagonal:.2f}",
+                ]
+            )
     return rows, np.array(ratios)
 
 
@@ -90,7 +92,8 @@ def speed(report, budgets, repeats):
             labels.append(np.full(len(f), label))
         segmented = SegmentedObject(
             ObjectMesh(np.concatenate(vertices), np.concatenate(faces)),
-            np.concatenate(labels), [Part(i) for i in range(4)],
+            np.concatenate(labels),
+            [Part(i) for i in range(4)],
         )
         object_times = []
         for _ in range(repeats):
@@ -98,8 +101,14 @@ def speed(report, budgets, repeats):
             fit_parts(segmented, params)
             object_times.append(time.perf_counter() - start)
         per_part[budget] = float(np.median(samples))
-        rows.append([budget, f"{1000 * np.median(samples):.1f}", f"{1000 * np.percentile(samples, 90):.1f}",
-                     f"{1000 * np.median(object_times):.1f}"])
+        rows.append(
+            [
+                budget,
+                f"{1000 * np.median(samples):.1f}",
+                f"{1000 * np.percentile(samples, 90):.1f}",
+                f"{1000 * np.median(object_times):.1f}",
+            ]
+        )
         report.progress(f"speed {budget} points done")
     return rows, per_part
 
@@ -120,26 +129,43 @@ def run(report) -> None:
         chamfers, correct, confusion = recovery(report, count, noise, seed=123)
         median, p95 = 100 * np.median(chamfers), 100 * np.percentile(chamfers, 95)
         summary.append([f"{noise:.0%}", count, f"{median:.2f}", f"{p95:.2f}", f"{100 * correct.mean():.1f}"])
-        report.result(f"recovery_noise{int(noise * 100)}", {
-            "count": count, "chamfer_median_pct": median, "chamfer_p95_pct": p95,
-            "class_correct_pct": 100 * correct.mean(), "confusion": confusion.tolist(),
-        })
+        report.result(
+            f"recovery_noise{int(noise * 100)}",
+            {
+                "count": count,
+                "chamfer_median_pct": median,
+                "chamfer_p95_pct": p95,
+                "class_correct_pct": 100 * correct.mean(),
+                "confusion": confusion.tolist(),
+            },
+        )
         names = [c.label for c in ModelClass]
-        report.table(["true \\ fitted", *names],
-                     [[names[i], *confusion[i].tolist()] for i in range(7)],
-                     caption=f"Class confusion, noise {noise:.0%}")
-    report.table(["noise", "shapes", "Chamfer median %", "Chamfer p95 %", "class correct %"],
-                 summary, caption="Recovery (targets: median <= 1 %, p95 <= 3 %, class >= 90 %)")
+        report.table(
+            ["true \\ fitted", *names],
+            [[names[i], *confusion[i].tolist()] for i in range(7)],
+            caption=f"Class confusion, noise {noise:.0%}",
+        )
+    report.table(
+        ["noise", "shapes", "Chamfer median %", "Chamfer p95 %", "class correct %"],
+        summary,
+        caption="Recovery (targets: median <= 1 %, p95 <= 3 %, class >= 90 %)",
+    )
 
     rows, ratios = object_parts(report)
-    report.table(["object", "part", "class", "Chamfer % of part diagonal", "RMS residual %"], rows,
-                 caption=f"Parts of the labelled objects (ground-truth segmentation); median "
-                 f"Chamfer {100 * np.median(ratios):.2f} % (target <= 3 %)")
+    report.table(
+        ["object", "part", "class", "Chamfer % of part diagonal", "RMS residual %"],
+        rows,
+        caption=f"Parts of the labelled objects (ground-truth segmentation); median "
+        f"Chamfer {100 * np.median(ratios):.2f} % (target <= 3 %)",
+    )
     report.result("object_parts_chamfer_median_pct", float(100 * np.median(ratios)))
 
     budgets = (250, 1000, 5000) if report.quick else (250, 500, 1000, 2000, 5000)
     rows, per_part = speed(report, budgets, repeats=2 if report.quick else 3)
-    report.table(["points", "per part median ms", "per part p90 ms", "4-part object ms"], rows,
-                 caption="Speed (7 shapes, one per class; object = 4 of them, sampling included; "
-                 "targets: 20 ms per part at 1,000 points, 100 ms per 4-part object)")
+    report.table(
+        ["points", "per part median ms", "per part p90 ms", "4-part object ms"],
+        rows,
+        caption="Speed (7 shapes, one per class; object = 4 of them, sampling included; "
+        "targets: 20 ms per part at 1,000 points, 100 ms per 4-part object)",
+    )
     report.result("speed_ms_per_part", {str(k): 1000 * v for k, v in per_part.items()})
