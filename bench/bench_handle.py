@@ -22,7 +22,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from timing import median_time
 
-from gbc_bringup.handle_data import face_iou, training_set
+from gbc_bringup.handle_data import face_iou, stale_entries, training_set
 from gbc_bringup.pipeline import PipelineConfig, run_pipeline
 from gbc_common.meshio import LabelledMesh
 from gbc_common.objects.catalog import make_object, shared_objects
@@ -32,10 +32,33 @@ from gbc_handle.train import TrainConfig, cross_validate
 
 TITLE = "Handle classifier (natural grasping component, paper section 5)"
 
-TRAINING_CATEGORIES = ("mug", "bucket", "pan", "hammer", "screwdriver", "knife", "spoon",
-                       "bottle", "wine_glass", "brandy_glass")
-NOVEL_CATEGORIES = ("jug", "saucepan", "kettle", "teapot", "watering_can", "champagne_flute",
-                    "axe", "wrench", "ladle", "spatula", "toothbrush", "paintbrush", "flashlight")
+TRAINING_CATEGORIES = (
+    "mug",
+    "bucket",
+    "pan",
+    "hammer",
+    "screwdriver",
+    "knife",
+    "spoon",
+    "bottle",
+    "wine_glass",
+    "brandy_glass",
+)
+NOVEL_CATEGORIES = (
+    "jug",
+    "saucepan",
+    "kettle",
+    "teapot",
+    "watering_can",
+    "champagne_flute",
+    "axe",
+    "wrench",
+    "ladle",
+    "spatula",
+    "toothbrush",
+    "paintbrush",
+    "flashlight",
+)
 VERTICES = 2000
 PAIRWISE_SEEDS = 10
 
@@ -44,8 +67,7 @@ def _test1_objects(quick: bool) -> list[tuple[str, int]]:
     seeds = (101,) if quick else (101, 102)
     objects = [(name, seed) for seed in seeds for name in TRAINING_CATEGORIES]
     if not quick:  # more of the categories that have 3 parts in the library
-        objects += [(name, 103) for name in ("bucket", "wine_glass", "brandy_glass", "bottle",
-                                             "screwdriver")]
+        objects += [(name, 103) for name in ("bucket", "wine_glass", "brandy_glass", "bottle", "screwdriver")]
     return objects
 
 
@@ -62,38 +84,60 @@ def _cross_validation(report, data) -> None:
         config = TrainConfig(hidden_units=width)
         cv = cross_validate(data.pairs, data.first_is_handle, config, folds=10, seed=0)
         wall = time.perf_counter() - start
-        rows.append([width, 100 * cv.mean_train, 100 * cv.mean_test,
-                     100 * min(cv.test_accuracy), len(cv.wrong_test_examples), wall])
-        results[str(width)] = {"train": cv.mean_train, "test": cv.mean_test,
-                               "wrong": cv.wrong_test_examples}
+        rows.append(
+            [
+                width,
+                100 * cv.mean_train,
+                100 * cv.mean_test,
+                100 * min(cv.test_accuracy),
+                len(cv.wrong_test_examples),
+                wall,
+            ]
+        )
+        results[str(width)] = {"train": cv.mean_train, "test": cv.mean_test, "wrong": cv.wrong_test_examples}
         report.progress(f"10-fold CV, {width} hidden: test {100 * cv.mean_test:.2f} %")
         if width == 5:
-            wrong = [f"{ARCHETYPE_NAMES[data.archetype[i]]}#{data.variation[i]}"
-                     for i in cv.wrong_test_examples]
+            wrong = [
+                f"{ARCHETYPE_NAMES[data.archetype[i]]}#{data.variation[i]}" for i in cv.wrong_test_examples
+            ]
             report.result("cv10_wrong_examples", wrong)
     report.table(
-        ["hidden units", "train %", "test %", "worst fold test %", "wrong test examples",
-         "time (s)"], rows,
+        ["hidden units", "train %", "test %", "worst fold test %", "wrong test examples", "time (s)"],
+        rows,
         caption="10-fold cross-validation on the 864 two-part examples (paper: 99.45 % train, "
-        "98.97 % test, 5 hidden units; accuracy over both part orders)")
+        "98.97 % test, 5 hidden units; accuracy over both part orders)",
+    )
     report.result("cv10", results)
     if not report.quick:
         cv = cross_validate(data.pairs, data.first_is_handle, TrainConfig(), groups=data.archetype)
         rows = [[ARCHETYPE_NAMES[i], 100 * acc] for i, acc in enumerate(cv.test_accuracy)]
-        report.table(["held-out archetype", "test %"], rows,
-                     caption="Leave one archetype out (5 hidden units): each archetype is "
-                     "classified by a net that never saw it (harder than the paper's CV)")
-        report.result("leave_one_archetype_out", dict(zip(ARCHETYPE_NAMES, cv.test_accuracy,
-                                                          strict=True)))
+        report.table(
+            ["held-out archetype", "test %"],
+            rows,
+            caption="Leave one archetype out (5 hidden units): each archetype is "
+            "classified by a net that never saw it (harder than the paper's CV)",
+        )
+        report.result("leave_one_archetype_out", dict(zip(ARCHETYPE_NAMES, cv.test_accuracy, strict=True)))
 
 
 def _evaluate(labelled: LabelledMesh, config: PipelineConfig) -> dict:
     fitted = run_pipeline(labelled.mesh, config, until="fit")
-    row = {"object": labelled.mesh.object_id, "gt_parts": len(labelled.part_names),
-           "handle": "+".join(labelled.handle_parts)}
+    row = {
+        "object": labelled.mesh.object_id,
+        "gt_parts": len(labelled.part_names),
+        "handle": "+".join(labelled.handle_parts),
+    }
     if not fitted.status.success:
-        row.update(error=fitted.status.message, parts=0, iou_rr=0.0, ok_rr=False,
-                   ok_pw=False, pw_mean=0.0, segmented=None, handle_part=-1)
+        row.update(
+            error=fitted.status.message,
+            parts=0,
+            iou_rr=0.0,
+            ok_rr=False,
+            ok_pw=False,
+            pw_mean=0.0,
+            segmented=None,
+            handle_part=-1,
+        )
         return row
     segmented = fitted.segmented
     truth = labelled.handle_face_mask()
@@ -105,9 +149,13 @@ def _evaluate(labelled: LabelledMesh, config: PipelineConfig) -> dict:
     iou_rr, handle_rr = iou_of(HandleParams(reduction="round_robin"))
     pairwise = [iou_of(HandleParams(reduction="pairwise", seed=s))[0] for s in range(PAIRWISE_SEEDS)]
     row.update(
-        parts=len(segmented.parts), iou_rr=iou_rr, ok_rr=iou_rr >= 0.5,
-        ok_pw=pairwise[0] >= 0.5, pw_mean=float(np.mean([iou >= 0.5 for iou in pairwise])),
-        segmented=segmented, handle_part=handle_rr,
+        parts=len(segmented.parts),
+        iou_rr=iou_rr,
+        ok_rr=iou_rr >= 0.5,
+        ok_pw=pairwise[0] >= 0.5,
+        pw_mean=float(np.mean([iou >= 0.5 for iou in pairwise])),
+        segmented=segmented,
+        handle_part=handle_rr,
         fit_s=fitted.timings.get("segmentation", 0.0) + fitted.timings.get("superquadric", 0.0),
         classify_s=median_time(lambda: choose_handle(segmented, HandleParams()), repeats=7),
         classes="/".join(p.superquadric.model_class.label for p in segmented.parts),
@@ -121,14 +169,39 @@ def _generalisation(report, name: str, caption: str, meshes: list[LabelledMesh])
     for index, labelled in enumerate(meshes, 1):
         rows.append(_evaluate(labelled, config))
         report.progress(f"{name}: {index}/{len(meshes)} {labelled.mesh.object_id}")
-    table = [[r["object"], r["gt_parts"], r["handle"], r["parts"], r.get("classes", "-"),
-              r["iou_rr"], "yes" if r["ok_rr"] else "NO", "yes" if r["ok_pw"] else "NO",
-              100 * r["pw_mean"], 1e3 * r.get("classify_s", float("nan")),
-              r.get("fit_s", float("nan"))] for r in rows]
-    report.table(["object", "GT parts", "GT handle", "segmented parts", "fitted classes",
-                  "IoU (round robin)", "ok round robin", "ok pairwise seed 0",
-                  "ok pairwise, % of 10 seeds", "classifier (ms)", "segment+fit (s)"],
-                 table, caption=caption)
+    table = [
+        [
+            r["object"],
+            r["gt_parts"],
+            r["handle"],
+            r["parts"],
+            r.get("classes", "-"),
+            r["iou_rr"],
+            "yes" if r["ok_rr"] else "NO",
+            "yes" if r["ok_pw"] else "NO",
+            100 * r["pw_mean"],
+            1e3 * r.get("classify_s", float("nan")),
+            r.get("fit_s", float("nan")),
+        ]
+        for r in rows
+    ]
+    report.table(
+        [
+            "object",
+            "GT parts",
+            "GT handle",
+            "segmented parts",
+            "fitted classes",
+            "IoU (round robin)",
+            "ok round robin",
+            "ok pairwise seed 0",
+            "ok pairwise, % of 10 seeds",
+            "classifier (ms)",
+            "segment+fit (s)",
+        ],
+        table,
+        caption=caption,
+    )
     count = len(rows)
     summary = {
         "objects": count,
@@ -163,8 +236,9 @@ def _sheet(report, rows: list[dict], meshes: list[LabelledMesh]) -> None:
         segmented = row["segmented"]
         labels = segmented.face_labels if segmented is not None else None
         mark = "ok" if row["ok_rr"] else "WRONG"
-        render_object(None, labelled.mesh, labels, row["handle_part"], axes=axes,
-                      title=f"{row['object']} {mark}")
+        render_object(
+            None, labelled.mesh, labels, row["handle_part"], axes=axes, title=f"{row['object']} {mark}"
+        )
     figure.tight_layout()
     figure.savefig(report.plot_path("generalisation_sheet"))
     plt.close(figure)
@@ -172,6 +246,12 @@ def _sheet(report, rows: list[dict], meshes: list[LabelledMesh]) -> None:
 
 def run(report) -> None:
     data, rebuilt = training_set()
+    stale = stale_entries(data)
+    if rebuilt:
+        report.progress("no training features were cached: rebuilt them")
+    if stale:
+        report.text(f"**Note:** the shipped training features were made with other {stale} "
+                    "than the pipeline now uses; `gbc train-handle --rebuild` refreshes them.")
     model = load_model()
     fallbacks = int(data.ground_truth_fallback.sum())
     report.text(
@@ -182,13 +262,23 @@ def run(report) -> None:
         f"train accuracy {100 * model.metadata.get('train_accuracy', float('nan')):.2f} %."
     )
     per_archetype = [
-        [name, int(np.sum(data.ground_truth_fallback[data.archetype == i])),
-         " ".join(f"{k}:{v}" for k, v in zip(*np.unique(data.segmented_parts[data.archetype == i],
-                                                         return_counts=True), strict=True))]
+        [
+            name,
+            int(np.sum(data.ground_truth_fallback[data.archetype == i])),
+            " ".join(
+                f"{k}:{v}"
+                for k, v in zip(
+                    *np.unique(data.segmented_parts[data.archetype == i], return_counts=True), strict=True
+                )
+            ),
+        ]
         for i, name in enumerate(ARCHETYPE_NAMES)
     ]
-    report.table(["archetype", "ground-truth fallbacks (of 72)", "segmented part counts"],
-                 per_archetype, caption="Segmentation of the training meshes")
+    report.table(
+        ["archetype", "ground-truth fallbacks (of 72)", "segmented part counts"],
+        per_archetype,
+        caption="Segmentation of the training meshes",
+    )
     report.result("training_examples", len(data))
     report.result("training_fallbacks", fallbacks)
     _cross_validation(report, data)
@@ -196,12 +286,19 @@ def run(report) -> None:
     test1 = [make_object(name, seed, VERTICES) for name, seed in _test1_objects(report.quick)]
     test2 = [make_object(name, seed, VERTICES) for name, seed in _test2_objects(report.quick)]
     test2 += shared_objects()
-    rows1 = _generalisation(report, "generalisation_1",
-                            "Generalisation test 1: training categories, new shapes and sizes "
-                            "(paper 17/17; target 100 %)", test1)
-    rows2 = _generalisation(report, "generalisation_2",
-                            "Generalisation test 2: objects outside the training archetypes and "
-                            "the real meshes (paper 81 %; target >= 85 %)", test2)
+    rows1 = _generalisation(
+        report,
+        "generalisation_1",
+        "Generalisation test 1: training categories, new shapes and sizes (paper 17/17; target 100 %)",
+        test1,
+    )
+    rows2 = _generalisation(
+        report,
+        "generalisation_2",
+        "Generalisation test 2: objects outside the training archetypes and "
+        "the real meshes (paper 81 %; target >= 85 %)",
+        test2,
+    )
     rows = rows1 + rows2
     classify = [r["classify_s"] for r in rows if "classify_s" in r]
     fit = [r["fit_s"] for r in rows if "fit_s" in r]

@@ -29,7 +29,6 @@ from gbc_handle.dataset import (
     DATA_VERSION,
     SHIPPED_FEATURES,
     TrainingSet,
-    cache_matches,
     load_training_set,
 )
 
@@ -153,6 +152,13 @@ def build_training_set(
     return TrainingSet(**arrays, metadata=expected_metadata(seed, variations))
 
 
+def stale_entries(data: TrainingSet, seed: int = DATA_SEED, variations: int = VARIATIONS) -> list[str]:
+    """Metadata keys on which a cached training set differs from the current generator and
+    stage parameters (empty when the cache is what a rebuild would produce)."""
+    expected = expected_metadata(seed, variations)
+    return sorted(key for key, value in expected.items() if data.metadata.get(key) != value)
+
+
 def training_set(
     path: str | Path | None = None,
     rebuild: bool = False,
@@ -160,15 +166,15 @@ def training_set(
     variations: int = VARIATIONS,
     progress: Progress | None = None,
 ) -> tuple[TrainingSet, bool]:
-    """The cached features at `path` (default: the shipped file) when they match the current
-    generator and stage parameters, else freshly built and written there. Returns
-    (training set, whether it was rebuilt)."""
+    """The cached features at `path` (default: the shipped file), or, when it is missing or
+    `rebuild` is set, freshly built and written there. Returns (training set, rebuilt).
+
+    A cache made with other stage parameters is still returned (the shipped weights were
+    trained on it, so reproducing them needs it); `stale_entries` says whether it is.
+    """
     path = Path(path) if path else SHIPPED_FEATURES
-    expected = expected_metadata(seed, variations)
     if not rebuild and path.is_file():
-        cached = load_training_set(path)
-        if cache_matches(cached, expected):
-            return cached, False
+        return load_training_set(path), False
     built = build_training_set(seed, variations, progress)
     built.save(path)
     return built, True

@@ -73,8 +73,3 @@ def load_training_set(path: str | Path) -> TrainingSet:
     if arrays["pairs"].shape != (count, 2, 8):
         raise GbcError(ErrorCode.INVALID_INPUT, f"{path}: pairs must be ({count}, 2, 8)")
     return TrainingSet(**arrays, metadata=metadata)
-
-
-def cache_matches(training_set: TrainingSet, expected: dict[str, Any]) -> bool:
-    """True when every expected metadata entry (seed, data version, stage parameters) agrees."""
-    return all(training_set.metadata.get(key) == value for key, value in expected.items())
