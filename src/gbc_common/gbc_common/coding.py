@@ -8,10 +8,15 @@ It lives in gbc_common, not in a stage, because it is a pure function of Superqu
 parameters that both the superquadric stage (which reports it) and the handle stage (which
 classifies with it) need, and stages do not import each other.
 
-Two signs are not properties of the shape but of the frame the fit happened to pick, so
-they are made canonical: turning the part upside down (z -> -z) negates kx and ky together,
-so the pair is flipped to make kx + ky >= 0; turning it half a turn about its axis
-(x -> -x) negates the bending angle, so |bend| is used.
+Some parameters are not properties of the shape but of the frame the fit happened to
+pick, so they are made canonical (the same solid must give the same code):
+- turning the part upside down (z -> -z) negates kx and ky together: flipped so that
+  kx + ky >= 0;
+- turning it half a turn about its axis (x -> -x) negates the bending angle: |bend|;
+- without bending, x and y can be exchanged (with kx, ky): ordered so that a1 >= a2;
+- an undeformed superquadric with round profile and section (e1, e2 within
+  ROUND_TOLERANCE of 1: an ellipsoid) has no preferred axis at all: its sizes are sorted
+  so that a3 >= a1 >= a2 (the long axis is z, as for a fitted cylinder).
 """
 
 from __future__ import annotations
@@ -20,9 +25,12 @@ import numpy as np
 
 from gbc_common.model import SegmentedObject, Superquadric
 
+CODING_VERSION = 2  # bump when the code of a superquadric changes (training caches record it)
 CODE_LENGTH = 8
 CODE_NAMES = ("a1", "a2", "a3", "e1", "e2", "kx", "ky", "bend")
 SIZE_COLUMNS = slice(0, 3)
+ROUND_TOLERANCE = 0.2
+FLAT = 1e-6  # deformations below this count as none
 
 
 def superquadric_code(superquadric: Superquadric | None) -> np.ndarray:
@@ -36,6 +44,15 @@ def superquadric_code(superquadric: Superquadric | None) -> np.ndarray:
     if code[5] + code[6] < 0.0:
         code[5:7] = -code[5:7]
     code[7] = abs(code[7])
+    if not np.isfinite(code).all():
+        return code
+    undeformed = abs(code[5]) < FLAT and abs(code[6]) < FLAT and code[7] < FLAT
+    if undeformed and abs(code[3] - 1.0) < ROUND_TOLERANCE and abs(code[4] - 1.0) < ROUND_TOLERANCE:
+        small, middle, large = np.sort(code[:3])
+        code[:3] = (middle, small, large)
+    elif code[7] < FLAT and code[1] > code[0]:
+        code[[0, 1]] = code[[1, 0]]
+        code[[5, 6]] = code[[6, 5]]
     return code
 
 

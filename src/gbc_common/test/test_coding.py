@@ -45,3 +45,22 @@ def test_missing_fit_gives_nan_row_and_does_not_spoil_the_others():
     assert np.isnan(codes[1]).all()
     np.testing.assert_allclose(codes[0, :3], [0.5, 0.25, 1.0])
     assert np.isnan(normalise_sizes(np.full((2, 8), np.nan))).all()
+
+
+def test_equivalent_axis_choices_give_one_code():
+    # an ellipsoid whose long axis the fit called y, and the same one with it called z
+    along_y = Superquadric(a1=0.3, a2=2.0, a3=0.4, e1=0.95, e2=1.1)
+    along_z = Superquadric(a1=0.4, a2=0.3, a3=2.0, e1=0.95, e2=1.1)
+    np.testing.assert_array_equal(superquadric_code(along_y), superquadric_code(along_z))
+    np.testing.assert_allclose(superquadric_code(along_y)[:3], [0.4, 0.3, 2.0])
+    # an unbent cylinder with x and y exchanged (taper factors with them)
+    wide_x = Superquadric(a1=2.0, a2=1.0, a3=5.0, e1=0.1, e2=1.0, kx=0.3, ky=0.1)
+    wide_y = Superquadric(a1=1.0, a2=2.0, a3=5.0, e1=0.1, e2=1.0, kx=0.1, ky=0.3)
+    np.testing.assert_array_equal(superquadric_code(wide_x), superquadric_code(wide_y))
+
+
+def test_bent_or_box_shapes_keep_their_axes():
+    bent = Superquadric(a1=1.0, a2=2.0, a3=5.0, e1=0.1, e2=1.0, bend=0.5)
+    np.testing.assert_allclose(superquadric_code(bent)[:3], [1.0, 2.0, 5.0])
+    box = Superquadric(a1=0.3, a2=2.0, a3=0.4, e1=0.1, e2=0.1)
+    np.testing.assert_allclose(superquadric_code(box)[:3], [2.0, 0.3, 0.4])
