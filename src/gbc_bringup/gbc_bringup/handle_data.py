@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from gbc_common.coding import object_coding
+from gbc_common.coding import CODING_VERSION, object_coding
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.geometry import face_areas
 from gbc_common.meshio import LabelledMesh
@@ -102,6 +102,7 @@ def expected_metadata(seed: int, variations: int) -> dict[str, Any]:
     segmentation_params, fit_params = _stage_params()
     return {
         "data_version": DATA_VERSION,
+        "coding_version": CODING_VERSION,
         "data_seed": seed,
         "variations": variations,
         "archetypes": list(ARCHETYPE_NAMES),
