@@ -70,8 +70,8 @@ def _median(values: list[float]) -> float:
 def run(report) -> None:
     quick = report.quick
     first_cap = 0.5 if quick else 1.0
-    budget = 0.1 if quick else 0.2
-    first_seeds = (0,) if quick else (0, 1, 2)
+    budget = 0.1 if quick else 0.15
+    first_seeds = (0,) if quick else (0, 1)
     budget_seeds = (0,) if quick else (0, 1)
     objects = _objects(quick)
     base = GraspParams(cone_edges=EDGES, candidate_count=CANDIDATES)
@@ -153,21 +153,19 @@ def _threshold_ablation(report, objects, seeds, first_cap, budget) -> None:
             faces = _handle_faces(labelled)
             for seed in seeds:
                 candidates = sample_candidates(labelled.mesh, faces, CANDIDATES, 0.5, EDGES, seed)
-                params = GraspParams(fingers=4, friction_coefficient=0.5, threshold=threshold,
-                                     seed=seed)
-                fast = search_grasps(candidates, params.replace(time_budget=first_cap),
-                                     rank=False)
+                params = GraspParams(fingers=4, friction_coefficient=0.5, threshold=threshold, seed=seed)
+                fast = search_grasps(candidates, params.replace(time_budget=first_cap), rank=False)
                 firsts.append(fast.time_to_first_certified if fast.first else first_cap)
-                ranked = search_grasps(candidates, params.replace(
-                    time_budget=budget, grasps_to_rank=10**6))
+                ranked = search_grasps(candidates, params.replace(time_budget=budget, grasps_to_rank=10**6))
                 epsilons.append(ranked.best.epsilon if ranked.best else 0.0)
                 accepted.append(ranked.placements_accepted / max(ranked.placements_tried, 1))
         rows.append([threshold, 1e3 * _median(firsts), _median(epsilons), _median(accepted)])
-        results[str(threshold)] = {"first_certified_s": _median(firsts),
-                                   "epsilon": _median(epsilons)}
-    report.table(["threshold", "a cert. first ms", "best eps", "placements accepted"], rows,
-                 caption=f"Threshold ablation for (a): n 4, mu 0.5, {len(objects)} objects, "
-                 f"seeds {list(seeds)}")
+        results[str(threshold)] = {"first_certified_s": _median(firsts), "epsilon": _median(epsilons)}
+    report.table(
+        ["threshold", "a cert. first ms", "best eps", "placements accepted"],
+        rows,
+        caption=f"Threshold ablation for (a): n 4, mu 0.5, {len(objects)} objects, seeds {list(seeds)}",
+    )
     report.result("threshold_ablation", results)
 
 

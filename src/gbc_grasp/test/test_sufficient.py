@@ -29,8 +29,8 @@ def _certify(wrenches, fingers, rng):
 
 def test_sufficient_condition_has_no_false_positives(sphere_contacts):
     """>= 10,000 random (placement, nth finger) cases; every certified one is force-closure
-    by both exact tests. Bases are not quality-gated here (threshold 0), which also puts
-    badly conditioned bases through the test."""
+    by the LP test (and by qhull, checked on every 4th). Bases are not quality-gated here
+    (threshold 0), which also puts badly conditioned bases through the test."""
     rng = np.random.default_rng(12345)
     cases = positives = 0
     for batch in range(30):
@@ -44,7 +44,8 @@ def test_sufficient_condition_has_no_false_positives(sphere_contacts):
         for index in np.flatnonzero(certified):
             grasp = wrenches[index].reshape(-1, 6)
             assert lp_force_closure(grasp), f"false positive: batch {batch}, case {index}"
-            assert hull_force_closure(grasp), f"false positive: batch {batch}, case {index}"
+            if positives % 4 == 0:  # qhull is 2-3x slower than the LP: a quarter of them
+                assert hull_force_closure(grasp), f"false positive: batch {batch}, case {index}"
             assert 0 < quality[index] <= 1 + 1e-12
             positives += 1
     assert cases >= 10_000

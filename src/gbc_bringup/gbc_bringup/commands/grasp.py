@@ -27,18 +27,42 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     from gbc_grasp.params import GraspParams
 
     defaults = GraspParams()
-    parser.add_argument("--fingers", type=int, default=defaults.fingers,
-                        help=f"number of fingers, 3..10 (default {defaults.fingers})")
-    parser.add_argument("--mu", type=float, default=defaults.friction_coefficient,
-                        help=f"friction coefficient (default {defaults.friction_coefficient})")
-    parser.add_argument("--cone-edges", type=int, default=defaults.cone_edges,
-                        help=f"friction cone edges (default {defaults.cone_edges})")
-    parser.add_argument("--threshold", type=float, default=defaults.threshold,
-                        help=f"basis quality threshold of eq. 7 (default {defaults.threshold})")
-    parser.add_argument("--nmax", type=int, default=defaults.nmax,
-                        help=f"nth-finger tries per placement (default {defaults.nmax})")
-    parser.add_argument("--time-budget", type=float, default=defaults.time_budget,
-                        help=f"seconds for the grasp search (default {defaults.time_budget})")
+    parser.add_argument(
+        "--fingers",
+        type=int,
+        default=defaults.fingers,
+        help=f"number of fingers, 3..10 (default {defaults.fingers})",
+    )
+    parser.add_argument(
+        "--mu",
+        type=float,
+        default=defaults.friction_coefficient,
+        help=f"friction coefficient (default {defaults.friction_coefficient})",
+    )
+    parser.add_argument(
+        "--cone-edges",
+        type=int,
+        default=defaults.cone_edges,
+        help=f"friction cone edges (default {defaults.cone_edges})",
+    )
+    parser.add_argument(
+        "--threshold",
+        type=float,
+        default=defaults.threshold,
+        help=f"basis quality threshold of eq. 7 (default {defaults.threshold})",
+    )
+    parser.add_argument(
+        "--nmax",
+        type=int,
+        default=defaults.nmax,
+        help=f"nth-finger tries per placement (default {defaults.nmax})",
+    )
+    parser.add_argument(
+        "--time-budget",
+        type=float,
+        default=defaults.time_budget,
+        help=f"seconds for the grasp search (default {defaults.time_budget})",
+    )
     parser.add_argument("--seed", type=int, default=0, help="seed of every random choice")
     parser.set_defaults(func=run)
     return parser
@@ -80,8 +104,7 @@ def run(args: argparse.Namespace) -> int:
     if grasp is not None:
         payload.update(
             contacts=[
-                {"finger": c.finger, "position": c.position * factor, "normal": c.normal,
-                 "face": c.face}
+                {"finger": c.finger, "position": c.position * factor, "normal": c.normal, "face": c.face}
                 for c in grasp.contacts
             ],
             force_closure=grasp.force_closure,
@@ -91,19 +114,32 @@ def run(args: argparse.Namespace) -> int:
     if args.png and segmented is not None:
         from gbc_bringup.render import render_object
 
-        title = (f"{mesh.object_id}: {args.fingers}-finger grasp, mu {args.mu}, "
-                 f"eps {grasp.epsilon:.3g}" if grasp is not None
-                 else f"{mesh.object_id}: no grasp ({status.code.name})")
-        render_object(args.png, mesh, segmented.face_labels, segmented.handle_part,
-                      contacts=grasp.contacts if grasp is not None else (),
-                      friction_coefficient=args.mu, title=title)
+        title = (
+            f"{mesh.object_id}: {args.fingers}-finger grasp, mu {args.mu}, eps {grasp.epsilon:.3g}"
+            if grasp is not None
+            else f"{mesh.object_id}: no grasp ({status.code.name})"
+        )
+        render_object(
+            args.png,
+            mesh,
+            segmented.face_labels,
+            segmented.handle_part,
+            contacts=grasp.contacts if grasp is not None else (),
+            friction_coefficient=args.mu,
+            title=title,
+        )
         payload["png"] = str(args.png)
     if status.success:
-        lines = [f"{mesh.object_id}: {args.fingers}-finger force-closure grasp on part "
-                 f"{segmented.handle_part}, mu {args.mu}: epsilon {grasp.epsilon:.4g}, "
-                 f"basis quality {grasp.basis_quality:.3g}"]
-        lines += [f"  finger {c['finger']}: position {_fmt(c['position'])} normal (outward) "
-                  f"{_fmt(c['normal'])} face {c['face']}" for c in payload["contacts"]]
+        lines = [
+            f"{mesh.object_id}: {args.fingers}-finger force-closure grasp on part "
+            f"{segmented.handle_part}, mu {args.mu}: epsilon {grasp.epsilon:.4g}, "
+            f"basis quality {grasp.basis_quality:.3g}"
+        ]
+        lines += [
+            f"  finger {c['finger']}: position {_fmt(c['position'])} normal (outward) "
+            f"{_fmt(c['normal'])} face {c['face']}"
+            for c in payload["contacts"]
+        ]
         lines.append("  timings: " + ", ".join(f"{k} {v:.3f} s" for k, v in result.timings.items()))
         summary = "\n".join(lines)
     else:
