@@ -271,15 +271,17 @@ def check_graspable(candidates: ContactCandidates, params: GraspParams) -> None:
     """DEGENERATE_GEOMETRY when the part cannot carry any n-finger force-closure grasp.
 
     Two necessary conditions, both cheap: n candidates pairwise min_contact_distance apart
-    exist (greedy farthest-point pick), and the wrenches of all candidates together
-    (a subsample) are force-closure (a flat or one-sided patch never is).
+    can exist (a greedy farthest-point pick reaches at least half the best possible
+    spacing, so spacing under half the minimum proves it impossible), and the wrenches of
+    all candidates together (a subsample) are force-closure (a flat or one-sided patch
+    never is).
     """
     points = candidates.points
     chosen = [0]
     distance = np.linalg.norm(points - points[0], axis=1)
     for _ in range(params.fingers - 1):
         far = int(np.argmax(distance))
-        if distance[far] < max(params.min_contact_distance, 1e-12 * candidates.length):
+        if distance[far] < max(0.5 * params.min_contact_distance, 1e-12 * candidates.length):
             raise GbcError(
                 ErrorCode.DEGENERATE_GEOMETRY,
                 f"the handle part is too small for {params.fingers} contacts "
