@@ -9,12 +9,15 @@ from gbc_bringup.commands.common import add_mesh_options, emit, load_input_mesh
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     parser = subparsers.add_parser(
-        "handle", help="segment, fit and choose the handle (natural grasping component)",
+        "handle",
+        help="segment, fit and choose the handle (natural grasping component)",
         description="Run segmentation, superquadric fitting and the handle classifier on a mesh.",
     )
     add_mesh_options(parser)
     parser.add_argument(
-        "--reduction", choices=("round_robin", "pairwise"), default=None,
+        "--reduction",
+        choices=("round_robin", "pairwise"),
+        default=None,
         help="how many-part objects are reduced (default: the HandleParams default)",
     )
     parser.add_argument("--seed", type=int, default=0, help="seed of every random choice")
@@ -58,8 +61,13 @@ def run(args: argparse.Namespace) -> int:
     if args.png:
         from gbc_bringup.render import render_object
 
-        render_object(args.png, mesh, segmented.face_labels, segmented.handle_part,
-                      title=f"{mesh.object_id}: handle = part {segmented.handle_part}")
+        render_object(
+            args.png,
+            mesh,
+            segmented.face_labels,
+            segmented.handle_part,
+            title=f"{mesh.object_id}: handle = part {segmented.handle_part}",
+        )
         payload["png"] = str(args.png)
     lines = [f"{mesh.object_id}: {len(parts)} parts, handle = part {segmented.handle_part}"]
     lines += [
