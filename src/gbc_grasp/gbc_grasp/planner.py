@@ -30,6 +30,7 @@ from gbc_grasp.sampler import ContactCandidates, handle_faces, sample_candidates
 
 FIRST_BATCH = 1
 LARGEST_BATCH = 64
+FIRST_TRY_WINDOW = 16
 DEFAULT_PARAMS = GraspParams()  # frozen, so one shared default is safe
 
 
@@ -170,44 +171,70 @@ def _test_nth_fingers(
 ) -> list[tuple[np.ndarray, float]]:
     """The ntry loop for every accepted placement at once; first certified try of each.
 
-    Placements are processed in blocks (bounded memory); blocks after the deadline are
-    dropped so that the search keeps to its time budget.
+    Placements are processed in blocks (bounded memory), and the tries of a block in
+    windows of doubling size (FIRST_TRY_WINDOW, then 2x, ...), each window only for the
+    placements still without a hit: the order of the ntry loop is kept while a placement
+    that succeeds early costs only its first window. Blocks after the deadline are dropped
+    so that the search keeps to its time budget.
     """
-    found: list[tuple[np.ndarray, float]] = []
+    found: list[tuple[int, np.ndarray, float]] = []  # (placement row, indices, quality)
     rows = np.flatnonzero(accepted)
-    chunk = max(1, sufficient.BLOCK_ELEMENTS // (per_candidate * params.nmax * bases.quality.shape[1]))
+    keep = bases.quality.shape[1]
+    chunk = max(1, sufficient.BLOCK_ELEMENTS // (per_candidate * params.nmax * keep))
     for begin in range(0, rows.size, chunk):
         if begin and time.perf_counter() > deadline:
             break
         block = rows[begin : begin + chunk]
-        block_tries = tries[block]
-        # A try closer than min_contact_distance to a placed finger is not a valid contact.
-        gaps = np.linalg.norm(
-            candidates.points[block_tries][:, :, None] - candidates.points[placements[block]][
-                :, None
-            ],
-            axis=-1,
-        )
-        valid = np.all(gaps >= params.min_contact_distance, axis=2) & np.all(gaps > 0, axis=2)
-        trial_wrenches = candidates.wrenches[block_tries]  # (s, nmax, m, 6)
-        if params.fingers == 3:
-            subset = sufficient.PairBases(
-                bases.rows[block], bases.dual[block], bases.normal[block], bases.quality[block]
+        open_rows = block
+        window_start, window = 0, FIRST_TRY_WINDOW
+        while open_rows.size and window_start < params.nmax:
+            window_end = min(window_start + window, params.nmax)
+            hit, quality, window_tries = _test_window(
+                candidates, params, placements, tries[:, window_start:window_end], bases,
+                open_rows, combinations,
             )
-            hit, _, quality = sufficient.certify_third_finger(subset, trial_wrenches)
-        else:
-            subset = sufficient.PlacementBases(bases.inverse[block], bases.quality[block])
-            hit, which = sufficient.certify_candidates(subset, trial_wrenches, combinations)
-            quality = np.take_along_axis(bases.quality[block], np.maximum(which, 0), axis=1)
-        hit &= valid
-        result.nth_finger_tests += int(block.size * params.nmax)
-        for local, row in enumerate(block):
-            hits = np.flatnonzero(hit[local])
-            if hits.size:
-                try_index = hits[0]
-                indices = np.append(placements[row], block_tries[local, try_index])
-                found.append((indices, float(quality[local, try_index])))
-    return found
+            result.nth_finger_tests += int(hit.size)
+            solved = hit.any(axis=1)
+            for local in np.flatnonzero(solved):
+                try_index = int(np.argmax(hit[local]))
+                row = open_rows[local]
+                indices = np.append(placements[row], window_tries[local, try_index])
+                found.append((int(row), indices, float(quality[local, try_index])))
+            open_rows = open_rows[~solved]
+            window_start, window = window_end, 2 * window
+    # Report grasps in placement order, as the sequential listing would find them.
+    found.sort(key=lambda item: item[0])
+    return [(indices, quality) for _, indices, quality in found]
+
+
+def _test_window(
+    candidates: ContactCandidates,
+    params: GraspParams,
+    placements: np.ndarray,
+    tries: np.ndarray,
+    bases: sufficient.PlacementBases | sufficient.PairBases,
+    rows: np.ndarray,
+    combinations: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """hit (s, w), basis quality (s, w) and the tries (s, w) for placements `rows`."""
+    block_tries = tries[rows]
+    # A try closer than min_contact_distance to a placed finger is not a valid contact.
+    gaps = np.linalg.norm(
+        candidates.points[block_tries][:, :, None] - candidates.points[placements[rows]][:, None],
+        axis=-1,
+    )
+    valid = np.all(gaps >= params.min_contact_distance, axis=2) & np.all(gaps > 0, axis=2)
+    trial_wrenches = candidates.wrenches[block_tries]  # (s, w, m, 6)
+    if params.fingers == 3:
+        subset = sufficient.PairBases(
+            bases.rows[rows], bases.dual[rows], bases.normal[rows], bases.quality[rows]
+        )
+        hit, _, quality = sufficient.certify_third_finger(subset, trial_wrenches)
+    else:
+        subset = sufficient.PlacementBases(bases.inverse[rows], bases.quality[rows])
+        hit, which = sufficient.certify_candidates(subset, trial_wrenches, combinations)
+        quality = np.take_along_axis(bases.quality[rows], np.maximum(which, 0), axis=1)
+    return hit & valid, quality, block_tries
 
 
 def plan_grasp(segmented: SegmentedObject, params: GraspParams = DEFAULT_PARAMS) -> Grasp:

@@ -26,6 +26,7 @@ reports with the LP test.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,13 +37,19 @@ QUALITY_FLOOR = 1e-12
 BLOCK_ELEMENTS = 1_500_000
 
 
+@functools.lru_cache(maxsize=16)
 def cone_combinations(edges: int) -> np.ndarray:
-    """0/1 weights (C, m): each edge, each sum of two edges, the sum of all edges."""
+    """0/1 weights (C, m): each edge, each sum of two edges, the sum of all edges.
+
+    Cached (read-only): building it costs more than testing a placement's candidates.
+    """
     first, second = np.triu_indices(edges, k=1)
     pairs = np.zeros((first.size, edges))
     pairs[np.arange(first.size), first] = 1.0
     pairs[np.arange(first.size), second] = 1.0
-    return np.vstack([np.eye(edges), pairs, np.ones((1, edges))])
+    weights = np.vstack([np.eye(edges), pairs, np.ones((1, edges))])
+    weights.flags.writeable = False
+    return weights
 
 
 def basis_quality(bases: np.ndarray) -> np.ndarray:
@@ -191,40 +198,47 @@ def certify_third_finger(
     of all of them. Q6 is eq. 7 of the best 6-D basis [P, e] over the candidate's edges e.
     """
     count, candidates, edges, _ = candidate_wrenches.shape
-    certified_by = np.full((count, candidates), -1, dtype=np.int64)
-    certified_quality = np.zeros((count, candidates))
+    keep = bases.quality.shape[1]
     row_length = np.linalg.norm(bases.rows, axis=-1).max(axis=-1)  # (S, L)
     edge_length = np.linalg.norm(candidate_wrenches, axis=-1)  # (S, K, m)
-    flat = candidate_wrenches.reshape(count, candidates * edges, 6)
-    for index in range(bases.quality.shape[1] - 1, -1, -1):
-        usable = bases.quality[:, index] > 0
-        if not usable.any():
-            continue
-        along = np.matmul(flat, bases.normal[:, index, :, None]).reshape(
-            count * candidates, edges
-        )  # v.e
-        inside = np.matmul(flat, np.swapaxes(bases.dual[:, index], -1, -2)).reshape(
-            count * candidates, edges, 5
-        )  # D e
-        scale = 1e-9 * edge_length.reshape(count * candidates, edges)
-        positive, negative = along > scale, along < -scale
-        possible = np.flatnonzero(positive.any(axis=1) & negative.any(axis=1))
-        hit = np.zeros(count * candidates, dtype=bool)
-        if possible.size:
-            s_along, s_inside = along[possible], inside[possible]
-            crossing = positive[possible][:, :, None] & negative[possible][:, None, :]
-            # z_ij for i positive, j negative: D z = |v.e_j| D e_i + (v.e_i) D e_j.
-            dz = (np.abs(s_along)[:, None, :, None] * s_inside[:, :, None, :]
-                  + s_along[:, :, None, None] * s_inside[:, None, :, :])  # (n, i, j, 5)
-            dz = np.where(crossing[..., None], dz, 0.0)
-            total = dz.sum(axis=(1, 2))
-            good = (negative_rows(dz) & crossing).any(axis=(1, 2)) | negative_rows(total)
-            hit[possible] = good
-        hit = hit.reshape(count, candidates) & usable[:, None]
-        vol5 = bases.quality[:, index] * row_length[:, index] ** 5  # (S,)
-        h6 = np.maximum(row_length[:, index, None, None], edge_length)
-        q6 = (vol5[:, None, None] * np.abs(along.reshape(count, candidates, edges))
-              / h6**6).max(axis=2)
-        certified_by[hit] = index
-        certified_quality[hit] = q6[hit]
+    flat = candidate_wrenches.reshape(count, 1, candidates * edges, 6)
+    # All L bases at once: v.e (S, L, K, m) and D e (S, L, K, m, 5).
+    along = np.matmul(flat, bases.normal[..., None])[..., 0].reshape(count, keep, candidates, edges)
+    inside = np.matmul(flat, np.swapaxes(bases.dual, -1, -2)).reshape(
+        count, keep, candidates, edges, 5
+    )
+    items = count * keep * candidates
+    along_items, inside_items = along.reshape(items, edges), inside.reshape(items, edges, 5)
+    scale = 1e-9 * np.broadcast_to(edge_length[:, None], along.shape).reshape(items, edges)
+    positive, negative = along_items > scale, along_items < -scale
+    # Necessary for the whole cone: edges on both sides of span(P), and for each of the
+    # 5 coordinates some edge with D e < 0 there (D z is a non-negative combination).
+    usable = np.broadcast_to((bases.quality > 0)[:, :, None], (count, keep, candidates))
+    possible = np.flatnonzero(
+        usable.reshape(items)
+        & positive.any(axis=1)
+        & negative.any(axis=1)
+        & (inside_items.min(axis=1) < 0).all(axis=1)
+    )
+    hit = np.zeros(items, dtype=bool)
+    if possible.size:
+        s_along, s_inside = along_items[possible], inside_items[possible]
+        crossing = positive[possible][:, :, None] & negative[possible][:, None, :]
+        # z_ij for i positive, j negative: D z = |v.e_j| D e_i + (v.e_i) D e_j.
+        dz = (
+            np.abs(s_along)[:, None, :, None] * s_inside[:, :, None, :]
+            + s_along[:, :, None, None] * s_inside[:, None, :, :]
+        )  # (n, i, j, 5)
+        dz = np.where(crossing[..., None], dz, 0.0)
+        total = dz.sum(axis=(1, 2))
+        hit[possible] = (negative_rows(dz) & crossing).any(axis=(1, 2)) | negative_rows(total)
+    hit = hit.reshape(count, keep, candidates)
+    certified_by = np.where(hit.any(axis=1), np.argmax(hit, axis=1), -1)  # first = best basis
+    # Q6 of eq. 7 for [P, e]: |det| = vol5 |v.e|, h_max over the 6 wrenches.
+    vol5 = bases.quality * row_length**5  # (S, L)
+    h6 = np.maximum(row_length[:, :, None, None], edge_length[:, None])
+    q6 = (vol5[:, :, None, None] * np.abs(along) / h6**6).max(axis=3)  # (S, L, K)
+    chosen = np.maximum(certified_by, 0)
+    certified_quality = np.take_along_axis(q6, chosen[:, None, :], axis=1)[:, 0]
+    certified_quality = np.where(certified_by >= 0, certified_quality, 0.0)
     return certified_by >= 0, certified_by, certified_quality
