@@ -7,13 +7,21 @@ Steps for one part (`fit_superquadric`):
    that becomes z (the axis orderings; x/y order and the signs are continuous in the fit),
    on a random subset of `coarse_points`.
 3. For each ordering: a tapered start from its plain fit (kx, ky from a regression of the
-   section width on z) and a bent start from the data (bending plane and angle from a
-   parabola fitted to the centre line; the plane picks x or y, i.e. the equivalent
-   parameterisation with a1, a2 swapped); the 6 run as one batch.
-   All 6 run 4 iterations, then only the best taper and the best bend go on.
-4. Model choice: a deformed model wins only if it lowers the RMS residual by
-   `deformation_gain` and the plain fit is above `noise_floor` (complexity penalty); a
-   deformation below MIN_DEFORMATION counts as none (its fit restarts the plain model).
+   section width on z) and a mild-bend start from the data (bending plane and angle from
+   a parabola fitted to the centre line; the plane picks x or y, i.e. the equivalent
+   parameterisation with a1, a2 swapped; exponents from the plain fit along that axis).
+   Strong bends (handles: torus segments of 180-270 degrees) start from a circle fitted
+   to the points projected on the planes of the two largest inertia axes (`_arc_start`).
+   The tapers are screened for 3 iterations and the best goes on; all mild bends and the
+   best strong bend run the full `coarse_iterations`.
+4. Model choice between the plain fit, the best taper, the best mild and the best strong
+   bend, by surface distances (selection.py), not by the radial residual (biased by
+   |p| / size on thin parts, blind to surface without data): a deformed model wins if it
+   brings the surface closer to the points (mean first-order distance) by
+   `deformation_gain` without leaving more than COVERAGE_SLACK more of its surface away
+   from them, or if the sum of both is lower by `deformation_gain`; nothing is added when
+   the plain fit is below `noise_floor`. A deformation below MIN_DEFORMATION counts as
+   none; a bent fit's arc is trimmed to the points' extent along it (`_trim_arc`).
 5. The chosen model is refined on all points, together with its square-section
    equivalent when the section exponent is near 2 (switching, `_switched_section`), and
    named (classes.py).
@@ -25,7 +33,9 @@ Bounds (normalised units, s = RMS radius of the centred points):
 - a1, a2, a3: [1e-3 s, 4 s] (thin plates up to parts seen from one side);
 - e1, e2: [0.1, 1.9] (below 0.1 the surface is numerically a box, above 2 it is concave);
 - kx, ky: [-max_taper, max_taper] (|k| < 1 keeps the taper factor positive on |z| <= a3);
-- bend: [-max_bend, max_bend] (default pi: a half circle, e.g. a mug handle);
+- bend: [-max_bend, max_bend] (default 3 pi / 2: mug handles are 180-270 degree arcs),
+  and |bend| <= 2 a3 / a1 (solver.BEND_RADIUS_LIMIT: the centre of curvature outside
+  the section, where un-bending is one-to-one);
 - parameters that a model does not use are fixed at 0.
 """
 
@@ -33,16 +43,19 @@ from __future__ import annotations
 
 import copy
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.geometry import sample_surface
 from gbc_common.model import ModelClass, SegmentedObject, Superquadric, matrix_to_quaternion
 from gbc_superquadric import solver
 from gbc_superquadric.classes import Deformation, class_of
+from gbc_superquadric.model import unbend_points
 from gbc_superquadric.params import FitParams
+from gbc_superquadric.selection import coverage_distance, first_order_distance
 
 DEFAULT_PARAMS = FitParams()
 CENTRE_BOUND = 3.0
@@ -50,7 +63,11 @@ ROTATION_STEP = 1.0
 SIZE_BOUNDS = (1e-3, 4.0)
 EXPONENT_BOUNDS = (0.1, 1.9)
 START_EXPONENT = 1.0
+ARC_PROFILE_EXPONENT = 0.3
 SCREEN_ITERATIONS = 3
+# A deformed model may leave this much more of its surface away from the data (mean
+# distance ratio) and still win on closeness alone.
+COVERAGE_SLACK = 1.1
 # Deformations smaller than this are no deformation (the class says plain): |k| for tapers,
 # radians for bends.
 MIN_DEFORMATION = {Deformation.TAPER: 0.1, Deformation.BEND: 0.1}
@@ -99,6 +116,9 @@ class FitReport:
     deformation: Deformation
     rms: dict[Deformation, float]  # RMS radial residual on the subset, in input units
     time_s: float
+    # Chamfer distance of each deformation's best fit on the subset, input units (empty
+    # when the plain fit was exact and no model choice was made).
+    chamfer: dict[Deformation, float] = field(default_factory=dict)
 
 
 def _bounds(params: FitParams) -> tuple[np.ndarray, np.ndarray]:
@@ -150,7 +170,7 @@ def _bend_start(
 ) -> tuple[np.ndarray, np.ndarray]:
     """A bent start (params, frame) with z along `frame`'s z, from the data alone.
 
-    The centre line is the mid-range of x and y in slices along z (the inner 70 % of the
+    The centre line is the mean of x and y in slices along z (the inner 70 % of the
     length, so the tilted end caps do not count); a parabola c0 + c2 z^2 through it (z
     scaled by the half-length h) gives the bending direction (x turned towards the
     curvature vector about z: the equivalent parameterisations with the bending plane
@@ -169,7 +189,7 @@ def _bend_start(
         inside = slice_of == index
         if inside.sum() >= 3:
             chunk = local[inside, :2]
-            centres.append(0.5 * (chunk.min(axis=0) + chunk.max(axis=0)))
+            centres.append(chunk.mean(axis=0))  # robust to noise, unlike the mid-range
             heights.append(z[inside].mean())
     start = np.zeros(solver.PARAMETER_COUNT)
     coef = np.zeros((3, 2))
@@ -198,6 +218,104 @@ def _bend_start(
     limit = 0.9 * min(params.max_bend, 2.0 * start[8] / start[6])
     start[solver.BEND] = float(np.clip(bend, 0.05, max(limit, 0.05)))
     return start, frame
+
+
+def _arc_start(
+    points: np.ndarray, axes: np.ndarray, normal_index: int, params: FitParams
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """A strongly bent start (params, frame) from a circle through the part (handles).
+
+    The points are projected on the plane normal to inertia axis `normal_index`, and a
+    circle (algebraic least squares) is fitted there: its radius R is the arc's radius, the
+    angular extent of the points about its centre is the bend (end sections of the model
+    are planes through the centre of curvature, so the surface spans exactly the bend),
+    and the arc length R bend is 2 a3. The frame puts z along the tangent at the arc's
+    middle and x towards the centre (bend > 0), so the start is exact for a torus segment
+    and its spread about the circle gives a1 (in the plane) and a2 (across it). None when
+    the circle is degenerate (collinear projection) or shorter than a small bend.
+    """
+    normal = axes[:, normal_index]
+    in_plane = axes[:, [i for i in range(3) if i != normal_index]]
+    flat = points @ in_plane
+    design = np.column_stack([2.0 * flat, np.ones(flat.shape[0])])
+    solution, *_ = np.linalg.lstsq(design, np.einsum("ij,ij->i", flat, flat), rcond=None)
+    centre = solution[:2]
+    radius_sq = solution[2] + centre @ centre
+    if not np.isfinite(radius_sq) or radius_sq <= 0.0:
+        return None
+    radius = float(np.sqrt(radius_sq))
+    offset = flat - centre
+    angle = np.arctan2(offset[:, 1], offset[:, 0])
+    ordered = np.sort(angle)
+    gaps = np.diff(np.concatenate([ordered, [ordered[0] + 2.0 * np.pi]]))
+    widest = int(np.argmax(gaps))
+    middle = ordered[widest] + 0.5 * gaps[widest] + np.pi  # opposite the widest gap
+    relative = np.mod(angle - middle + np.pi, 2.0 * np.pi) - np.pi
+    low, high = np.percentile(relative, [0.5, 99.5])
+    middle += 0.5 * (low + high)
+    bend = float(high - low)
+    if bend < MIN_DEFORMATION[Deformation.BEND] or radius > SIZE_BOUNDS[1]:
+        return None
+    outward = np.array([np.cos(middle), np.sin(middle)])
+    tangent = np.array([-outward[1], outward[0]])
+    across = points @ normal
+    across_mid = 0.5 * (np.percentile(across, 1.0) + np.percentile(across, 99.0))
+    x_axis = -(in_plane @ outward)
+    z_axis = in_plane @ tangent
+    frame = np.column_stack([x_axis, np.cross(z_axis, x_axis), z_axis])
+    start = np.zeros(solver.PARAMETER_COUNT)
+    start[solver.T] = in_plane @ (centre + radius * outward) + across_mid * normal
+    start[6] = np.percentile(np.abs(np.linalg.norm(offset, axis=1) - radius), 99.0)
+    start[7] = np.percentile(np.abs(across - across_mid), 99.0)
+    start[6:8] = np.clip(start[6:8], 0.02, 0.9 * radius)
+    start[8] = np.clip(0.5 * radius * bend, 0.05, SIZE_BOUNDS[1])
+    # A tube is long and straight-ended along its arc: a square profile (small e1) fits it
+    # far better than the round one of START_EXPONENT.
+    start[solver.E1], start[solver.E2] = ARC_PROFILE_EXPONENT, START_EXPONENT
+    start[solver.BEND] = min(bend, params.max_bend, 0.95 * 2.0 * start[8] / start[6])
+    return start, frame
+
+
+def _unit_superquadric(vector: np.ndarray, rotation: np.ndarray) -> Superquadric:
+    """The superquadric of a solver vector in the normalised, centred frame of the fit."""
+    return Superquadric(
+        *(float(value) for value in vector[6:]),
+        position=vector[solver.T],
+        orientation=matrix_to_quaternion(rotation),
+    )
+
+
+def _trim_arc(
+    vector: np.ndarray, frame: np.ndarray, points: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Shorten a bent fit's arc to the points' extent along it (same curvature).
+
+    The radial residual does not see surface beyond the data, so the arc of a handle whose
+    ends merge into the body drifts longer for free. The arc coordinates Z of the points
+    (after un-bending) give the covered stretch [z0, z1]; the centre moves along the arc to
+    its middle (a turn by k (z0 + z1) / 2 about y), a3 and the bend shrink together.
+    """
+    a3, bend = vector[8], vector[solver.BEND]
+    if bend == 0.0:
+        return vector, frame
+    local = (points - vector[solver.T]) @ frame
+    _, _, arc = unbend_points(local[:, 0], local[:, 1], local[:, 2], a3, bend)
+    low, high = np.percentile(arc, [0.5, 99.5])
+    low, high = max(low, -a3), min(high, a3)
+    if high - low >= 1.9 * a3 or high <= low:
+        return vector, frame
+    curvature = bend / (2.0 * a3)
+    middle = 0.5 * (low + high)
+    turn = curvature * middle
+    c, s = np.cos(turn), np.sin(turn)
+    trimmed = vector.copy()
+    trimmed[solver.T] = vector[solver.T] + frame @ (
+        np.array([0.5 * curvature * middle**2 * np.sinc(turn / (2 * np.pi)) ** 2, 0.0,
+                  middle * np.sinc(turn / np.pi)])
+    )
+    trimmed[8] = 0.5 * (high - low)
+    trimmed[solver.BEND] = curvature * 2.0 * trimmed[8]
+    return trimmed, frame @ np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
 def _check_points(points: np.ndarray) -> np.ndarray:
@@ -289,36 +407,85 @@ def fit_report(points: np.ndarray, params: FitParams = DEFAULT_PARAMS) -> FitRep
         batch.append(_taper_start(coarse, plain[ordering], frames[ordering]))
         base.append(frames[ordering])
         bent, bent_frame = _bend_start(coarse, _frame(axes, ordering), params)
+        # The plain fit along the same axis already knows the profile and section shapes.
+        bent[solver.E1], bent[solver.E2] = plain[ordering, solver.E1], plain[ordering, solver.E2]
         batch.append(bent)
         base.append(bent_frame)
-    free = np.stack([TAPER_FREE, BEND_FREE] * 3)
-    # Screen all 6 for a few iterations, then continue only the best taper and best bend.
-    deformed, base, deformed_cost = solver.levenberg_marquardt(
-        np.stack(batch), np.stack(base), coarse, free, lower, upper, SCREEN_ITERATIONS
+    free = [TAPER_FREE, BEND_FREE] * 3
+    # Strong bends (handles: half a turn or more) from circles in the two planes of the
+    # largest inertia axes; the parabola start above only sees mild bends.
+    for normal_index in (0, 1):
+        arc = _arc_start(coarse, axes, normal_index, params)
+        if arc is not None:
+            batch.append(arc[0])
+            base.append(arc[1])
+            free.append(BEND_FREE)
+    free = np.stack(free)
+    # Screen the tapers for a few iterations and continue the best one; every mild bend
+    # (parabola starts) goes on, since a bend along the right axis may converge slowly at
+    # first, and the best strong bend (circle starts).
+    taper_rows = np.arange(0, 6, 2)
+    screened, screened_base, screened_cost = solver.levenberg_marquardt(
+        np.stack(batch)[taper_rows], np.stack(base)[taper_rows], coarse, free[taper_rows],
+        lower, upper, SCREEN_ITERATIONS,
     )
-    keep = [2 * int(np.argmin(deformed_cost[0::2])), 2 * int(np.argmin(deformed_cost[1::2])) + 1]
+    rows = [1, 3, 5]
+    if len(batch) > 6:
+        arcs = np.arange(6, len(batch))
+        arc_cost = solver.levenberg_marquardt(
+            np.stack(batch)[arcs], np.stack(base)[arcs], coarse, free[arcs], lower, upper, 0
+        )[2]
+        rows.append(int(arcs[np.argmin(arc_cost)]))
+    best_taper = int(np.argmin(screened_cost))
+    starts = np.concatenate([screened[best_taper:best_taper + 1], np.stack(batch)[rows]])
+    start_base = np.concatenate([screened_base[best_taper:best_taper + 1], np.stack(base)[rows]])
+    continued = np.concatenate([[0], rows])
     deformed, base, deformed_cost = solver.levenberg_marquardt(
-        deformed[keep], base[keep], coarse, free[keep], lower, upper,
-        max(params.coarse_iterations - SCREEN_ITERATIONS, 0),
+        starts, start_base, coarse, free[continued], lower, upper, params.coarse_iterations,
     )
+    # One mild bend goes to the model choice: the lowest residual among the parabola starts.
+    mild = 1 + int(np.argmin(deformed_cost[1:4]))
+    keep = [0, mild, *range(4, len(rows) + 1)]
+    deformed, base, deformed_cost = deformed[keep], base[keep], deformed_cost[keep]
     count = coarse.shape[0]
-    rms = {
-        Deformation.NONE: float(np.sqrt(plain_cost[best] / count)),
-        Deformation.TAPER: float(np.sqrt(deformed_cost[0] / count)),
-        Deformation.BEND: float(np.sqrt(deformed_cost[1] / count)),
-    }
-    choice = Deformation.NONE
-    chosen, chosen_frame = plain[best], frames[best]
+    candidates = [(Deformation.NONE, plain[best], frames[best], plain_cost[best])]
+    candidates += [
+        (Deformation.TAPER if index == 0 else Deformation.BEND, deformed[index], base[index],
+         deformed_cost[index])
+        for index in range(len(keep))
+    ]
+    rms, chamfer = {}, {}
+    for deformation, _, _, cost in candidates:
+        rms[deformation] = min(rms.get(deformation, np.inf), float(np.sqrt(cost / count)))
+    choice, pick = Deformation.NONE, 0
     if rms[Deformation.NONE] > params.noise_floor:
-        candidate = min((Deformation.TAPER, Deformation.BEND), key=rms.__getitem__)
-        if rms[candidate] < (1.0 - params.deformation_gain) * rms[Deformation.NONE]:
-            index = 0 if candidate == Deformation.TAPER else 1
-            chosen, chosen_frame = deformed[index].copy(), base[index]
-            choice = candidate
-            if _deformation_size(chosen, candidate) < MIN_DEFORMATION[candidate]:
-                # The deformed fit found a better plain shape (a local minimum escaped).
-                chosen[11:] = 0.0
-                choice = Deformation.NONE
+        tree = cKDTree(coarse)
+        scores = []
+        for _, vector, frame, _ in candidates:
+            residual, gradient, _ = solver.residuals_and_gradients(
+                solver.local_points(vector[None], frame[None], coarse), vector[None, 6:]
+            )
+            fitted = float(np.mean(first_order_distance(residual, gradient)))
+            covered = coverage_distance(_unit_superquadric(vector, frame), tree, count, params.seed)
+            scores.append((fitted, covered))
+        for (deformation, *_), score in zip(candidates, scores, strict=True):
+            chamfer[deformation] = min(chamfer.get(deformation, np.inf), sum(score) / 2.0)
+        totals = [fitted + covered for fitted, covered in scores]
+        best_deformed = 1 + int(np.argmin(totals[1:]))
+        (fitted, covered), (plain_fitted, plain_covered) = scores[best_deformed], scores[0]
+        keep_factor = 1.0 - params.deformation_gain
+        # Deformed if it brings the surface closer to the points without adding surface far
+        # from them, or if it is better on both counts together (a ring against a sphere).
+        closer = fitted < keep_factor * plain_fitted and covered <= COVERAGE_SLACK * plain_covered
+        if closer or totals[best_deformed] < keep_factor * totals[0]:
+            choice, pick = candidates[best_deformed][0], best_deformed
+    chosen, chosen_frame = candidates[pick][1].copy(), candidates[pick][2]
+    if choice != Deformation.NONE and _deformation_size(chosen, choice) < MIN_DEFORMATION[choice]:
+        # The deformed fit found a better plain shape (a local minimum escaped).
+        chosen[11:] = 0.0
+        choice = Deformation.NONE
+    if choice == Deformation.BEND:
+        chosen, chosen_frame = _trim_arc(chosen, chosen_frame, coarse)
 
     starts, start_frames, free = [chosen], [chosen_frame], [FREE[choice]]
     switched = _switched_section(chosen, chosen_frame, choice)
@@ -342,10 +509,11 @@ def fit_report(points: np.ndarray, params: FitParams = DEFAULT_PARAMS) -> FitRep
         residual=float(np.sqrt(final_cost[0] / unit.shape[0]) * scale),
     )
     rms = {key: value * scale for key, value in rms.items()}
+    chamfer = {key: value * scale for key, value in chamfer.items()}
     values = np.concatenate([sq.shape_parameters(), sq.position, sq.orientation, [sq.residual]])
     if not np.isfinite(values).all():  # defensive: never hand NaN or inf downstream
         return FitReport(degenerate_box(points), Deformation.NONE, {}, time.perf_counter() - started)
-    return FitReport(sq, choice, rms, time.perf_counter() - started)
+    return FitReport(sq, choice, rms, time.perf_counter() - started, chamfer)
 
 
 def fit_superquadric(points: np.ndarray, params: FitParams = DEFAULT_PARAMS) -> Superquadric:

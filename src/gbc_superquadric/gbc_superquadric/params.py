@@ -24,10 +24,14 @@ class FitParams(StageParams):
         14, "Levenberg-Marquardt iterations of each restart on the subset", 1, 500
     )
     refine_iterations: int = param(
-        8, "Levenberg-Marquardt iterations of the chosen model on all points", 0, 500
+        5, "Levenberg-Marquardt iterations of the chosen model on all points", 0, 500
     )
     max_bend: float = param(
-        math.pi, "largest bending angle the fit may use (radians, both signs)", 0.0, 2.0 * math.pi
+        1.5 * math.pi,
+        "largest bending angle the fit may use (radians, both signs); 3 pi / 2 covers mug "
+        "handles (torus segments of 180-270 degrees)",
+        0.0,
+        2.0 * math.pi,
     )
     max_taper: float = param(
         0.95, "largest |kx|, |ky|; below 1 so the taper factor stays positive on the part", 0.0, 1.0

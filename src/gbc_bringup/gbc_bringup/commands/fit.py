@@ -1,0 +1,91 @@
+"""`gbc fit MESH`: segment the mesh, then fit one tapered/bent superquadric per part."""
+
+from __future__ import annotations
+
+import argparse
+
+from gbc_bringup.commands.common import add_mesh_options
+
+
+def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    parser = subparsers.add_parser(
+        "fit",
+        help="segment and fit a superquadric to every part",
+        description="Run segmentation, then fit a superquadric with tapering and bending to "
+        "every part. Lengths are reported in the input's units.",
+    )
+    add_mesh_options(parser)
+    parser.add_argument("--points", type=int, default=None, help="surface samples per part")
+    parser.add_argument("--seed", type=int, default=0, help="seed of every random choice")
+    parser.set_defaults(func=run)
+    return parser
+
+
+def part_payload(part, seconds: float, factor: float) -> dict:
+    sq = part.superquadric
+    return {
+        "label": part.label,
+        "face_count": part.face_count,
+        "model_class": sq.model_class.label,
+        "a1": sq.a1 * factor,
+        "a2": sq.a2 * factor,
+        "a3": sq.a3 * factor,
+        "e1": sq.e1,
+        "e2": sq.e2,
+        "kx": sq.kx,
+        "ky": sq.ky,
+        "bend": sq.bend,
+        "position": sq.position * factor,
+        "orientation": sq.orientation,
+        "residual": sq.residual * factor,
+        "degenerate": bool(sq.degenerate),
+        "time_s": seconds,
+    }
+
+
+def run(args: argparse.Namespace) -> int:
+    import dataclasses
+
+    from gbc_bringup.commands.common import emit, load_input_mesh
+    from gbc_bringup.pipeline import PipelineConfig, run_pipeline
+    from gbc_common.errors import GbcError
+    from gbc_superquadric.fit import fit_parts_timed
+
+    mesh, factor = load_input_mesh(args)
+    config = PipelineConfig(seed=args.seed)
+    if args.points is not None:
+        config.fit = dataclasses.replace(config.fit, point_count=args.points)
+    result = run_pipeline(mesh, config, until="segment")
+    if not result.status.success:
+        raise GbcError(result.status.code, result.status.message)
+    segmented, times = fit_parts_timed(result.segmented, config.seeded(config.fit).validate())
+    parts = [part_payload(part, t, factor) for part, t in zip(segmented.parts, times, strict=True)]
+    payload = {
+        "object_id": mesh.object_id,
+        "units": args.units,
+        "parts": parts,
+        "face_labels": segmented.face_labels,
+        "time_s": sum(times),
+        "timings": {**result.timings, "superquadric": sum(times)},
+    }
+    if args.png:
+        from gbc_bringup.render import render_object
+
+        render_object(
+            args.png,
+            mesh,
+            segmented.face_labels,
+            superquadrics=[p.superquadric for p in segmented.parts],
+            title=f"{mesh.object_id}: {len(parts)} superquadrics",
+        )
+        payload["png"] = str(args.png)
+    lines = [f"{mesh.object_id}: {len(parts)} parts"]
+    lines += [
+        f"  part {p['label']}: {p['model_class']:16s} a=({p['a1']:.4g}, {p['a2']:.4g}, "
+        f"{p['a3']:.4g}) e=({p['e1']:.2f}, {p['e2']:.2f}) k=({p['kx']:.2f}, {p['ky']:.2f}) "
+        f"bend={p['bend']:.2f}  residual {p['residual']:.3g}  {1000 * p['time_s']:.1f} ms"
+        + ("  (degenerate)" if p["degenerate"] else "")
+        for p in parts
+    ]
+    emit(args, payload, "\n".join(lines))
+    return 0

@@ -1,0 +1,38 @@
+"""Surface distance between a fitted superquadric and the data, for the model choice.
+
+The fit minimises the radial residual (EMS), which is cheap but not a distance: on a long
+thin part it is the true distance times |p| / section size, and it never sees surface
+where there are no points, so a large sphere or plate through the points of a thin ring
+(a handle) scores as well as the ring itself. Candidate models are therefore compared by
+two surface distances, in the data's units and the same for every model: how far the
+points are from the surface (first order, no sampling) and how far area-uniform samples
+of the surface are from the points (coverage).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from gbc_common.geometry import sample_surface
+from gbc_common.model import ObjectMesh, Superquadric
+from gbc_superquadric.mesh import superquadric_mesh
+
+# Coarse meshes suffice: the samples only have to cover the surface evenly.
+MESH_RESOLUTION = 10
+
+
+def first_order_distance(residual: np.ndarray, gradient: np.ndarray) -> np.ndarray:
+    """|r| / |grad r|: the Euclidean distance to the zero set of the residual r to first
+    order (Taubin), free of the radial residual's |p| / size bias and of sampling."""
+    norm = np.linalg.norm(gradient, axis=-1)
+    return np.abs(residual) / np.maximum(norm, 1e-12)
+
+
+def coverage_distance(sq: Superquadric, tree: cKDTree, samples: int, seed: int) -> float:
+    """Mean distance from `samples` area-uniform points of the surface of `sq` to the data
+    (`tree`): large where the model has surface with no data near it."""
+    vertices, faces = superquadric_mesh(sq, MESH_RESOLUTION)
+    surface = sample_surface(ObjectMesh(vertices, faces), samples, seed).points
+    value = float(tree.query(surface)[0].mean())
+    return value if np.isfinite(value) else float("inf")

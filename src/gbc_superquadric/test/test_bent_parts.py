@@ -1,0 +1,102 @@
+"""Strong bends (handles) and the analytic Jacobian of the solver."""
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gbc_common.meshio import load_labelled
+from gbc_common.model import ModelClass, Part, SegmentedObject, Superquadric
+from gbc_common.objects.catalog import make_object
+from gbc_superquadric import FitParams, fit_superquadric, solver, surface_points
+from gbc_superquadric.fit import part_points
+
+OBJECTS = Path("/work/shared/data/objects")
+
+
+def test_analytic_jacobian_matches_central_differences():
+    rng = np.random.default_rng(0)
+    count = 4
+    params = np.zeros((count, solver.PARAMETER_COUNT))
+    params[:, 0:3] = rng.normal(size=(count, 3)) * 0.1
+    params[:, 6:9] = rng.uniform(0.3, 1.5, size=(count, 3))
+    params[:, 8] = np.maximum(params[:, 8], params[:, 6])
+    params[:, 9:11] = rng.uniform(0.2, 1.8, size=(count, 2))
+    params[:, 11:13] = rng.uniform(-0.6, 0.6, size=(count, 2))
+    params[:, 13] = rng.uniform(0.3, 1.5, size=count) * rng.choice([-1, 1], size=count)
+    params[1, 11:] = 0.0  # plain
+    params[2, 11:13] = 0.0  # bent only
+    params[3, 13] = 0.0  # tapered only
+    base = np.stack([np.linalg.qr(rng.normal(size=(3, 3)))[0] for _ in range(count)])
+    base[np.linalg.det(base) < 0] *= -1.0
+    points = rng.normal(size=(300, 3))
+    free = np.ones((count, solver.PARAMETER_COUNT))
+    free[1, 11:] = free[2, 11:13] = free[3, 13] = 0.0  # zero columns are not compared
+    value, jac = solver.jacobians(params, base, points, free)
+    assert np.allclose(value, solver.residuals(params, base, points))
+    step = 1e-6
+    for column in range(solver.PARAMETER_COUNT):
+        plus, minus = params.copy(), params.copy()
+        plus[:, column] += step
+        minus[:, column] -= step
+        numeric = (solver.residuals(plus, base, points) - solver.residuals(minus, base, points))
+        numeric = numeric / (2 * step) * free[:, column, None]
+        scale = np.abs(numeric).max() + 1e-9
+        assert np.abs(jac[:, :, column] - numeric).max() < 1e-4 * scale, column
+
+
+@pytest.mark.parametrize("degrees", [120.0, 200.0, 260.0])
+def test_torus_segment_is_a_bent_cylinder_with_its_bend(degrees):
+    bend = math.radians(degrees)
+    radius, tube = 0.04, 0.006  # a mug-handle-sized arc
+    truth = Superquadric(
+        tube, tube, 0.5 * radius * bend, 0.1, 1.0, bend=bend,
+        position=[0.1, -0.2, 0.05], orientation=[0.3, -0.2, 0.5, 0.8],
+    )
+    points, _ = surface_points(truth, 1000, seed=3)
+    fitted = fit_superquadric(points)
+    assert fitted.model_class == ModelClass.BENT_CYLINDER
+    assert abs(abs(fitted.bend) - bend) < math.radians(10.0)
+    assert fitted.residual < 0.005 * radius
+
+
+def handle_fit(labelled):
+    params = FitParams()
+    labels = np.unique(labelled.face_part)
+    segmented = SegmentedObject(
+        labelled.mesh, labelled.face_part, [Part(int(label)) for label in labels]
+    )
+    handle = next(i for i in labels if "handle" in labelled.part_names[i])
+    points = part_points(segmented, int(handle), params)
+    return points, fit_superquadric(points, params)
+
+
+def arc_span(points: np.ndarray) -> float:
+    """Angle (rad) the points subtend about the centre of a circle fitted in their plane:
+    an independent reference for the bend of a handle."""
+    centred = points - points.mean(axis=0)
+    flat = centred @ np.linalg.svd(centred, full_matrices=False)[2][:2].T
+    solution = np.linalg.lstsq(
+        np.column_stack([2 * flat, np.ones(len(flat))]), (flat**2).sum(axis=1), rcond=None
+    )[0]
+    angle = np.sort(np.arctan2(*(flat - solution[:2]).T[::-1]))
+    return float(2 * np.pi - np.diff(np.concatenate([angle, [angle[0] + 2 * np.pi]])).max())
+
+
+@pytest.mark.parametrize("name,seed", [("mug", 0), ("mug", 1), ("bucket", 0), ("kettle", 0)])
+def test_procedural_handles_are_bent_cylinders(name, seed):
+    points, fitted = handle_fit(make_object(name, seed))
+    diagonal = float(np.linalg.norm(points.max(axis=0) - points.min(axis=0)))
+    assert fitted.model_class == ModelClass.BENT_CYLINDER
+    # The handle's ends are cut by the body, not radially, so the points' span is only
+    # close to the centre line's angle.
+    assert abs(abs(fitted.bend) - arc_span(points)) < math.radians(40.0)
+    assert fitted.residual < 0.03 * diagonal
+
+
+@pytest.mark.skipif(not (OBJECTS / "metaworld_mug.npz").is_file(), reason="shared objects missing")
+def test_real_mug_handle_is_a_bent_cylinder():
+    _, fitted = handle_fit(load_labelled(OBJECTS / "metaworld_mug.npz"))
+    assert fitted.model_class == ModelClass.BENT_CYLINDER
+    assert abs(fitted.bend) > math.radians(180.0)
