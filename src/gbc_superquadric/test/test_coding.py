@@ -1,12 +1,11 @@
-"""Object coding (section 5.1): canonical forms are the same surface; invariances."""
+"""Object coding (section 5.1, gbc_common.coding) of fitted parts: the half turns the
+canonical form relies on keep the surface; codes of fits are pose and scale invariant."""
 
 import numpy as np
 import pytest
 
-from gbc_common.errors import GbcError
 from gbc_common.model import ObjectMesh, Part, SegmentedObject, Superquadric, matrix_to_quaternion
 from gbc_superquadric import FitParams, fit_parts, object_coding, superquadric_mesh
-from gbc_superquadric.coding import canonical_shape
 from gbc_superquadric.model import inside_outside
 
 
@@ -30,13 +29,6 @@ def test_half_turns_used_by_the_canonical_form_keep_the_surface(axis):
     points, _ = superquadric_mesh(sq, 16)  # vertices lie exactly on the surface
     assert np.abs(inside_outside(sq, points) - 1.0).max() < 1e-9
     assert np.abs(inside_outside(turned, points) - 1.0).max() < 1e-9
-
-
-def test_canonical_form_signs_and_order():
-    code = canonical_shape(Superquadric(0.01, 0.03, 0.1, 0.3, 0.8, kx=-0.5, ky=0.2, bend=0.0))
-    assert code[0] >= code[1] and code[5] + code[6] >= 0 and code[7] == 0
-    bent = canonical_shape(Superquadric(0.01, 0.03, 0.1, 0.3, 0.8, bend=-0.7))
-    assert bent[7] == pytest.approx(0.7) and bent[0] == pytest.approx(0.01)  # a1 stays in-plane
 
 
 def two_part_object(rotation: np.ndarray, shift: np.ndarray, scale: float) -> SegmentedObject:
@@ -66,7 +58,6 @@ def test_code_is_invariant_to_rotation_translation_and_scale():
     assert reference[1, 7] == pytest.approx(1.5, abs=0.15)  # the handle's bend is recovered
 
 
-def test_coding_needs_fitted_parts():
+def test_unfitted_parts_code_as_nan_rows():
     segmented = two_part_object(np.eye(3), np.zeros(3), 1.0)
-    with pytest.raises(GbcError):
-        object_coding(segmented)
+    assert np.isnan(object_coding(segmented)).all()
