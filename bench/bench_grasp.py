@@ -256,7 +256,10 @@ def _write(report, rows, skipped, objects, first_cap, budget, first_seeds, budge
     )
     overall = {
         k: _median([r[k] for r in rows if k in r])
-        for k in ("a_first", "b_first", "c_first", "a_epsilon", "b_epsilon", "c_epsilon")
+        for k in (
+            "a_first", "a_first_certified", "b_first", "c_first", "a_epsilon", "b_epsilon",
+            "c_epsilon",
+        )
     }
     ratio_b = [r["b_first"] / r["a_first"] for r in rows]
     ratio_c = [r["c_first"] / r["a_first"] for r in rows]
@@ -277,6 +280,12 @@ def _write(report, rows, skipped, objects, first_cap, budget, first_seeds, budge
                 f"{overall['c_first'] / overall['a_first']:.3g}",
             ],
             ["median of per-case speed-ups b/a, c/a", f"{_median(ratio_b):.3g}, {_median(ratio_c):.3g}"],
+            [
+                "certificate alone (no LP check): median a cert. (ms), b/a cert., c/a cert.",
+                f"{1e3 * overall['a_first_certified']:.3g}, "
+                f"{overall['b_first'] / overall['a_first_certified']:.3g}, "
+                f"{overall['c_first'] / overall['a_first_certified']:.3g}",
+            ],
             [
                 "median best epsilon a / b / c",
                 f"{overall['a_epsilon']:.4g} / {overall['b_epsilon']:.4g} / {overall['c_epsilon']:.4g}",

@@ -19,6 +19,12 @@ vectors are the other wrenches of that cone (see `certify_third_finger`, which r
 this to one 5-D test per crossing edge pair without any 6x6 solve). Placements of the two
 first fingers are gated by the 5-D analogue of eq. 7, vol5(P) / h_max^5.
 
+(A basis vector or gamma that is a non-negative combination of primitive wrenches rather
+than one of them is just as sound: the positive combination giving 0 expands into a
+positive combination of primitive wrenches.) Both tests first drop candidates by a
+necessary condition that is exact for the whole cone: every coordinate of beta must be
+negative for at least one edge, since beta of a combination is the combination of betas.
+
 Numerical soundness: a test vector counts only if max(beta) < -BETA_TOLERANCE max|beta|,
 and bases below QUALITY_FLOOR are never used; the planner still verifies every grasp it
 reports with the LP test.
