@@ -20,8 +20,8 @@ this to one 5-D test per crossing edge pair without any 6x6 solve). Placements o
 first fingers are gated by the 5-D analogue of eq. 7, vol5(P) / h_max^5.
 
 (A basis vector or gamma that is a non-negative combination of primitive wrenches rather
-than one of them is just as sound: the positive combination giving 0 expands into a
-positive combination of primitive wrenches.) Both tests first drop candidates by a
+than one of them is just as sound: the primitive wrenches' positive span contains every
+vector of the certificate, hence their positive span R^6.) Both tests first drop candidates by a
 necessary condition that is exact for the whole cone: every coordinate of beta must be
 negative for at least one edge, since beta of a combination is the combination of betas.
 
