@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+
 import pytest
 
 rclpy = pytest.importorskip("rclpy")
@@ -39,12 +41,31 @@ def test_node(ros_context):
     node.destroy_node()
 
 
-def wait_for_pipeline(node, suite: Suite, timeout: float = 120.0) -> None:
-    """Until every pipeline topic has its publisher (the nodes are up and discovered)."""
-    topics = ["gbc/mesh", "gbc/segmented", "gbc/fitted", "gbc/handled", "gbc/grasp"]
+PROBE_PREFIX = "__probe"
 
-    def ready() -> bool:
-        suite.poll()
-        return all(node.count_publishers(t) > 0 for t in topics[1:]) and node.count_subscribers(topics[0]) > 0
 
-    assert spin_until(node, ready, timeout=timeout), "pipeline nodes did not come up"
+def wait_for_pipeline(node, suite: Suite, timeout: float = 180.0) -> None:
+    """Until an object travels the whole pipeline: every link between the node processes
+    is then discovered and matched (an output published before its subscriber matched
+    would be lost). The probe is an empty mesh, answered by a failure at each stage."""
+    from gbc_bringup.ros_harness import Collector
+    from gbc_common.stage_node import PIPELINE_QOS
+    from gbc_interfaces.msg import Grasp, ObjectMesh
+
+    publisher = node.create_publisher(ObjectMesh, "gbc/mesh", PIPELINE_QOS)
+    answers = Collector(node, Grasp, "gbc/grasp")
+    deadline = time.monotonic() + timeout
+    try:
+        for attempt in range(10_000):
+            suite.poll()
+            publisher.publish(ObjectMesh(object_id=f"{PROBE_PREFIX}_{attempt}"))
+            if spin_until(node, lambda: bool(answers.messages), timeout=2.0):
+                return
+            assert time.monotonic() < deadline, "the pipeline did not answer a probe"
+    finally:
+        node.destroy_subscription(answers.subscription)
+        node.destroy_publisher(publisher)
+
+
+def is_probe(msg) -> bool:
+    return msg.object_id.startswith(PROBE_PREFIX)

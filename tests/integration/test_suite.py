@@ -33,7 +33,7 @@ from gbc_interfaces.msg import Grasp as GraspMsg  # noqa: E402
 from gbc_interfaces.msg import ObjectMesh as ObjectMeshMsg  # noqa: E402
 from gbc_interfaces.msg import Status as StatusMsg  # noqa: E402
 
-from .conftest import TEST_VERTICES, wait_for_pipeline  # noqa: E402
+from .conftest import TEST_VERTICES, is_probe, wait_for_pipeline  # noqa: E402
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
@@ -54,7 +54,9 @@ def pipeline(suite, test_node):
     mesh_pub = test_node.create_publisher(ObjectMeshMsg, "gbc/mesh", PIPELINE_QOS)
     cloud_pub = test_node.create_publisher(PointCloud2, "gbc/cloud", PIPELINE_QOS)
     grasps = Collector(test_node, GraspMsg, "gbc/grasp")
-    assert spin_until(test_node, lambda: cloud_pub.get_subscription_count() > 0, timeout=60)
+    # Publish only once both publishers are matched: earlier messages would be lost.
+    matched = lambda: mesh_pub.get_subscription_count() > 0 and cloud_pub.get_subscription_count() > 0  # noqa: E731
+    assert spin_until(test_node, matched, timeout=60)
     return mesh_pub, cloud_pub, grasps
 
 
@@ -62,11 +64,15 @@ def send_and_collect(node, publisher, messages, grasps, expected: int) -> list:
     before = len(grasps.messages)
     for message in messages:
         publisher.publish(message)
-    assert spin_until(node, lambda: len(grasps.messages) >= before + expected, timeout=TIMEOUT), (
-        f"only {len(grasps.messages) - before} of {expected} grasps arrived"
+
+    def answers() -> list:
+        return [m for m in grasps.messages[before:] if not is_probe(m)]
+
+    assert spin_until(node, lambda: len(answers()) >= expected, timeout=TIMEOUT), (
+        f"only {len(answers())} of {expected} grasps arrived"
     )
     spin_until(node, lambda: False, timeout=0.5)  # nothing more may come
-    return grasps.messages[before:]
+    return answers()
 
 
 def test_mesh_in_grasp_out_one_output_per_input(pipeline, test_node):
@@ -195,11 +201,18 @@ def test_killed_stage_restarts_and_pipeline_resumes(pipeline, test_node, suite):
     os.killpg(victim.pid, signal.SIGKILL)
     victim.wait()
     assert spin_until(test_node, lambda: (suite.poll(), suite.restarts["superquadric"] == 1)[1], timeout=10)
-    wait_for_pipeline(test_node, suite)
-    spin_until(test_node, lambda: False, timeout=2.0)  # let discovery of the new process settle
-    mesh = make_object("bottle", seed=9, target_vertices=TEST_VERTICES).mesh
-    got = send_and_collect(test_node, mesh_pub, [convert.mesh_to_msg(mesh, stamped(500))], grasps, 1)
+    # Objects published before the new process has matched its subscription are lost
+    # (volatile QoS, like any ROS node restart); probe until the pipeline answers again.
+    for attempt in range(8):
+        mesh = make_object("bottle", seed=10 + attempt, target_vertices=TEST_VERTICES).mesh
+        before = len(grasps.messages)
+        mesh_pub.publish(convert.mesh_to_msg(mesh, stamped(500 + attempt)))
+        if spin_until(test_node, lambda b=before: len(grasps.messages) > b, timeout=15):
+            break
+    got = grasps.messages[before:]
+    assert got, "the pipeline did not resume after the superquadric node was restarted"
     assert got[0].object_id == mesh.object_id and got[0].status.success
+    assert suite.processes["superquadric"].poll() is None
 
 
 def test_suite_command_stops_cleanly_on_sigterm():

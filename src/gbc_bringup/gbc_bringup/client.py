@@ -9,7 +9,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-import rclpy
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from std_msgs.msg import Header
 
@@ -80,7 +80,13 @@ class GraspClient:
     def call(self, request: PlanGrasp.Request, timeout: float) -> PipelineResult:
         start = time.perf_counter()
         future = self.client.call_async(request)
-        rclpy.spin_until_future_complete(self.node, future, timeout_sec=timeout)
+        # An executor of its own: clients in several threads must not share the global one.
+        executor = SingleThreadedExecutor(context=self.node.context)
+        executor.add_node(self.node)
+        try:
+            executor.spin_until_future_complete(future, timeout_sec=timeout)
+        finally:
+            executor.remove_node(self.node)
         if not future.done():
             self.client.remove_pending_request(future)
             error = GbcError(ErrorCode.TIMEOUT, f"no answer from {SERVICE_NAME} within {timeout:g} s")

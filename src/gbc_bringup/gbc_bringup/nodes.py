@@ -32,7 +32,7 @@ def main(argv: list[str] | None = None) -> None:
         raise SystemExit(
             f"usage: python -m gbc_bringup.nodes NAME [--ros-args ...]; NAME in {', '.join(NODES)}"
         )
-    entry_point(argv[0])(argv[1:])
+    entry_point(argv[0])(argv)  # rclpy.init skips argv[0], as for a program name
 
 
 if __name__ == "__main__":
