@@ -21,7 +21,7 @@ def run(report) -> None:
 
     from gbc_bringup.client import GraspClient, GraspRequest, build_request
     from gbc_bringup.pipeline import run_pipeline
-    from gbc_bringup.ros_harness import Collector, spin_until
+    from gbc_bringup.ros_harness import Collector, spin_until, wait_for_pipeline
     from gbc_bringup.suite import Suite, default_params_file
     from gbc_common import convert
     from gbc_common.objects import make_object
@@ -76,6 +76,7 @@ def run(report) -> None:
         # Throughput of the topic pipeline, every stage its own process.
         count = 4 if report.quick else 10
         meshes = [make_object(OBJECT, seed=s, target_vertices=7613).mesh for s in range(count)]
+        wait_for_pipeline(node, poll=suite.poll)
         publisher = node.create_publisher(ObjectMeshMsg, "gbc/mesh", PIPELINE_QOS)
         grasps = Collector(node, GraspMsg, "gbc/grasp")
         spin_until(

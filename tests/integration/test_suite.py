@@ -23,7 +23,7 @@ from std_msgs.msg import Header  # noqa: E402
 
 from gbc_bringup.client import GraspClient, GraspRequest, build_request  # noqa: E402
 from gbc_bringup.processes import stop_process  # noqa: E402
-from gbc_bringup.ros_harness import Collector, spin_until  # noqa: E402
+from gbc_bringup.ros_harness import Collector, is_probe, spin_until  # noqa: E402
 from gbc_common import convert  # noqa: E402
 from gbc_common.geometry import sample_surface  # noqa: E402
 from gbc_common.objects import make_object  # noqa: E402
@@ -33,13 +33,13 @@ from gbc_interfaces.msg import Grasp as GraspMsg  # noqa: E402
 from gbc_interfaces.msg import ObjectMesh as ObjectMeshMsg  # noqa: E402
 from gbc_interfaces.msg import Status as StatusMsg  # noqa: E402
 
-from .conftest import TEST_VERTICES, is_probe, wait_for_pipeline  # noqa: E402
-
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 MESH_OBJECTS = ["mug", "hammer", "bottle", "knife", "saucepan"]
 CLOUD_OBJECTS = ["mug", "hammer", "bottle", "spoon", "screwdriver"]
 TIMEOUT = 240.0
+# Small meshes keep the suite tests quick on two cores; the benchmarks use the paper's sizes.
+TEST_VERTICES = 900
 
 
 def stamped(seconds: int, frame: str = "world") -> Header:
@@ -50,7 +50,6 @@ def stamped(seconds: int, frame: str = "world") -> Header:
 
 @pytest.fixture(scope="module")
 def pipeline(suite, test_node):
-    wait_for_pipeline(test_node, suite)
     mesh_pub = test_node.create_publisher(ObjectMeshMsg, "gbc/mesh", PIPELINE_QOS)
     cloud_pub = test_node.create_publisher(PointCloud2, "gbc/cloud", PIPELINE_QOS)
     grasps = Collector(test_node, GraspMsg, "gbc/grasp")

@@ -17,7 +17,7 @@ from typing import Any
 from rclpy.node import Node
 
 from gbc_bringup.bag import INPUT_TOPICS, OUTPUT_TOPICS, BagMessage, BagWriter, play, read_bag
-from gbc_bringup.ros_harness import spin_until
+from gbc_bringup.ros_harness import is_probe, spin_until, wait_for_pipeline
 from gbc_common.stage_node import PIPELINE_QOS
 
 EPSILON_TOLERANCE = 0.05
@@ -54,11 +54,13 @@ def replay(node: Node, inputs: list[BagMessage], timeout: float, rate: float | N
             from rclpy.serialization import deserialize_message
 
             msg = deserialize_message(data, cls)
+            if is_probe(msg):
+                return
             result.outputs.setdefault(msg.object_id, {})[topic] = (msg, data)
 
         subscriptions.append(node.create_subscription(cls, topic, on_message, PIPELINE_QOS, raw=True))
+    wait_for_pipeline(node)
     spin_until(node, lambda: all(p.get_subscription_count() > 0 for p in publishers.values()), timeout=30)
-    spin_until(node, lambda: all(node.count_publishers(t) > 0 for t in OUTPUT_TOPICS), timeout=30)
     play(inputs, lambda m: publishers[m.topic].publish(m.data), rate=rate, spin=lambda s: _spin(node, s))
     spin_until(node, lambda: result.grasp_count() >= len(inputs), timeout=timeout)
     for subscription in subscriptions:

@@ -33,3 +33,37 @@ def spin_until(node: Node, condition: Callable[[], bool], timeout: float, step: 
 
 def wait_for_subscribers(node: Node, publisher: Any, count: int, timeout: float) -> bool:
     return spin_until(node, lambda: publisher.get_subscription_count() >= count, timeout)
+
+
+PROBE_PREFIX = "__probe"
+
+
+def wait_for_pipeline(node: Node, timeout: float = 180.0, poll: Callable[[], Any] | None = None) -> None:
+    """Until an object travels the whole topic pipeline (gbc/mesh -> ... -> gbc/grasp).
+
+    Every link between the node processes is then discovered and matched: an output
+    published before its subscriber matched would be lost (volatile QoS). The probe is
+    an empty mesh with id `__probe_<n>`, answered with a failure at each stage; callers
+    ignore those ids (`is_probe`). `poll` runs between probes (e.g. Suite.poll).
+    """
+    from gbc_interfaces.msg import Grasp, ObjectMesh
+
+    publisher = node.create_publisher(ObjectMesh, "gbc/mesh", PIPELINE_QOS)
+    answers = Collector(node, Grasp, "gbc/grasp")
+    deadline = time.monotonic() + timeout
+    try:
+        for attempt in range(1_000_000):
+            if poll is not None:
+                poll()
+            publisher.publish(ObjectMesh(object_id=f"{PROBE_PREFIX}_{attempt}"))
+            if spin_until(node, lambda: bool(answers.messages), timeout=2.0):
+                return
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"the pipeline did not answer a probe within {timeout:g} s")
+    finally:
+        node.destroy_subscription(answers.subscription)
+        node.destroy_publisher(publisher)
+
+
+def is_probe(msg: Any) -> bool:
+    return msg.object_id.startswith(PROBE_PREFIX)

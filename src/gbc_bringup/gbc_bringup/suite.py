@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 
 from gbc_bringup.nodes import NODES
-from gbc_bringup.processes import start_process, stop_process
+from gbc_bringup.processes import start_process, stop_processes
 
 
 def default_params_file() -> Path:
@@ -59,7 +59,7 @@ class Suite:
                 )
 
     def stop(self) -> dict[str, int]:
-        return {name: stop_process(process) for name, process in self.processes.items()}
+        return stop_processes(self.processes)
 
 
 def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.ArgumentParser:

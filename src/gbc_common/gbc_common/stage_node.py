@@ -139,7 +139,7 @@ class StageNode(Node):
             output = self.process(msg, self.params)
         except GbcError as error:
             output = self.failure(msg, Status.failure(error))
-            if error.code is not ErrorCode.UPSTREAM_FAILURE:
+            if error.code is not ErrorCode.UPSTREAM_FAILURE and not _object_id(msg).startswith("__probe"):
                 self.get_logger().warning(f"{self.stage} failed for {_object_id(msg)!r}: {error}")
         except Exception as error:  # a bug must not take the node down
             self.get_logger().error(

@@ -147,10 +147,14 @@ def rebase(node, args: argparse.Namespace) -> int:
             f"[gbc bag] only {actual.grasp_count()} of {len(inputs)} answered; bag unchanged", file=sys.stderr
         )
         return 1
-    tmp = args.bag.with_name(args.bag.name + ".new")
-    shutil.rmtree(tmp, ignore_errors=True)
-    write_regression_bag(tmp, inputs, actual)
+    # Written beside the old bag under the same name (rosbag2 names its file after the
+    # folder), then swapped in.
+    staging = args.bag.parent / ".gbc-rebase"
+    shutil.rmtree(staging, ignore_errors=True)
+    staging.mkdir()
+    write_regression_bag(staging / args.bag.name, inputs, actual)
     shutil.rmtree(args.bag)
-    tmp.rename(args.bag)
+    (staging / args.bag.name).rename(args.bag)
+    staging.rmdir()
     print(f"[gbc bag] rebased {args.bag}: {len(inputs)} objects", file=sys.stderr)
     return 0
