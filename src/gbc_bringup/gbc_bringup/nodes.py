@@ -6,6 +6,8 @@ from __future__ import annotations
 import importlib
 import sys
 
+from gbc_common.shutdown import install_stop_handlers
+
 # name -> "module:function"; also the console scripts of each package (setup.py).
 NODES = {
     "cloud_to_mesh": "gbc_segmentation.node:main_cloud_to_mesh",
@@ -27,6 +29,7 @@ def entry_point(name: str):
 
 
 def main(argv: list[str] | None = None) -> None:
+    install_stop_handlers()  # before the heavy imports: a stop during start-up stays clean
     argv = sys.argv[1:] if argv is None else argv
     if not argv:
         raise SystemExit(

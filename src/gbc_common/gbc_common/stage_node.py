@@ -21,14 +21,15 @@ from rcl_interfaces.msg import (
     ParameterDescriptor,
     SetParametersResult,
 )
-from rclpy._rclpy_pybind11 import RCLError
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.model import Status
 from gbc_common.params import StageParams
+from gbc_common.shutdown import STOP, install_stop_handlers
 from gbc_interfaces.msg import StageTiming
 from gbc_interfaces.msg import Status as StatusMsg
 
@@ -173,21 +174,22 @@ def _object_id(msg: Any) -> str:
 def spin_node(factory: Callable[[], Node], args: list[str] | None = None, threads: int = 1) -> None:
     """The Jazzy main() idiom: init, spin, clean shutdown on Ctrl-C or SIGTERM.
 
-    `threads` > 1 spins a MultiThreadedExecutor (for reentrant callback groups).
+    `threads` > 1 spins a MultiThreadedExecutor (for reentrant callback groups). Signals
+    go to gbc_common.shutdown (installed here, or earlier by gbc_bringup.nodes), and the
+    executor spins in short slices so a stop is seen within 0.1 s, even one that came
+    during start-up.
     """
-    rclpy.init(args=args)
+    install_stop_handlers()
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     try:
         node = factory()
         executor = MultiThreadedExecutor(num_threads=threads) if threads > 1 else SingleThreadedExecutor()
         executor.add_node(node)
-        executor.spin()
+        while not STOP.is_set() and rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except RCLError:
-        # A callback that publishes while SIGTERM shuts the context down: a clean stop.
-        if rclpy.ok():
-            raise
     finally:
         if node is not None:
             node.destroy_node()
