@@ -128,17 +128,13 @@ def main(argv: list[str] | None = None) -> int:
     unknown = set(names) - set(available)
     if unknown:
         parser.error(f"unknown benchmarks {sorted(unknown)}; have {sorted(available)}")
-    results = json.loads(RESULTS_PATH.read_text()) if RESULTS_PATH.exists() else {}
-    results.setdefault("benchmarks", {})
-    # Drop entries of benchmarks that no longer exist.
-    results["benchmarks"] = {k: v for k, v in results["benchmarks"].items() if k in available}
     for index, name in enumerate(names, 1):
         print(f"[bench] {index}/{len(names)}: {name}", file=sys.stderr, flush=True)
         module = load(available[name])
         report = Report(name, args.quick)
         start = time.perf_counter()
         module.run(report)
-        results["benchmarks"][name] = {
+        entry = {
             "title": module.TITLE,
             "quick": args.quick,
             "wall_s": time.perf_counter() - start,
@@ -146,8 +142,13 @@ def main(argv: list[str] | None = None) -> int:
             "results": report.results,
             "markdown": report.blocks,
         }
-        results["benchmarks"] = dict(sorted(results["benchmarks"].items()))
-        write(results)  # after each benchmark, so a long run leaves partial results
+        # Merge into what is on disk now (another run may have written meanwhile), after
+        # each benchmark so a long run leaves partial results.
+        results = json.loads(RESULTS_PATH.read_text()) if RESULTS_PATH.exists() else {}
+        benchmarks = {k: v for k, v in results.get("benchmarks", {}).items() if k in available}
+        benchmarks[name] = entry
+        results["benchmarks"] = dict(sorted(benchmarks.items()))
+        write(results)
     print(f"[bench] wrote {MARKDOWN_PATH.name} and {RESULTS_PATH.relative_to(ROOT)}", file=sys.stderr)
     return 0
 
