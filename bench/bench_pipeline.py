@@ -45,6 +45,8 @@ def run(report) -> None:
             mesh = make_object(OBJECT, seed=0, target_vertices=size).mesh
             request = build_request(GraspRequest(fingers=4, seed=0, time_budget=60.0), mesh)
             service_s, offline_s, stage_s, successes = [], [], {s: [] for s in STAGES}, 0
+            client.call(request, timeout=600.0)  # warm-up: lazy imports, caches, DDS buffers
+            run_pipeline(mesh)
             for _ in range(repeats):
                 start = time.perf_counter()
                 result = client.call(request, timeout=600.0)
