@@ -214,6 +214,29 @@ def test_killed_stage_restarts_and_pipeline_resumes(pipeline, test_node, suite):
     assert suite.processes["superquadric"].poll() is None
 
 
+def test_rviz_markers_show_parts_superquadrics_and_contacts(pipeline, test_node):
+    from visualization_msgs.msg import Marker, MarkerArray
+
+    mesh_pub, _, grasps = pipeline
+    topics = ("gbc/markers", "gbc/superquadric/markers", "gbc/grasp/markers")
+    arrays = {topic: Collector(test_node, MarkerArray, topic) for topic in topics}
+    assert spin_until(test_node, lambda: all(test_node.count_publishers(t) for t in topics), timeout=30)
+    spin_until(test_node, lambda: False, timeout=1.0)  # let the marker subscriptions match
+    mesh = make_object("mug", seed=12, target_vertices=TEST_VERTICES).mesh
+    got = send_and_collect(test_node, mesh_pub, [convert.mesh_to_msg(mesh, stamped(600))], grasps, 1)
+    assert got[0].status.success
+    assert spin_until(test_node, lambda: all(a.messages for a in arrays.values()), timeout=30)
+    combined = arrays["gbc/markers"].messages[-1].markers
+    assert combined[0].action == Marker.DELETEALL
+    namespaces = {m.ns for m in combined[1:]}
+    assert {"parts", "superquadrics", "contacts", "contacts_cones"} <= namespaces
+    parts = next(m for m in combined if m.ns == "parts")
+    assert len(parts.points) == 3 * mesh.face_count and len(parts.colors) == len(parts.points)
+    contacts = next(m for m in combined if m.ns == "contacts")
+    assert len(contacts.points) == 4
+    assert {m.ns for m in arrays["gbc/superquadric/markers"].messages[-1].markers[1:]} == {"superquadrics"}
+
+
 def test_suite_command_stops_cleanly_on_sigterm():
     # Its own ROS domain, so this second suite never sees the session's objects.
     env = {**os.environ, "ROS_DOMAIN_ID": str((int(os.environ["ROS_DOMAIN_ID"]) + 50) % 230)}
