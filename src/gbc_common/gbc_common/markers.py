@@ -91,6 +91,14 @@ def contact_markers(
     return [spheres, lines]
 
 
+DEFAULT_FRAME = "world"  # the RViz config's fixed frame, for inputs that name no frame
+
+
 def marker_array(markers: Sequence[Marker], header: Header) -> MarkerArray:
-    """Markers preceded by a DELETEALL so each object replaces the previous one."""
+    """Markers preceded by a DELETEALL so each object replaces the previous one; markers
+    of an input without a frame are drawn in DEFAULT_FRAME."""
+    if not header.frame_id:
+        header = Header(stamp=header.stamp, frame_id=DEFAULT_FRAME)
+        for marker in markers:
+            marker.header = header
     return MarkerArray(markers=[clear_all(header), *markers])
