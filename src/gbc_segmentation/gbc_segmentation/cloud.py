@@ -76,7 +76,7 @@ def cloud_to_mesh(
 
     with o3d.utility.VerbosityContextManager(o3d.utility.VerbosityLevel.Error):
         poisson, densities = o3d.geometry.TriangleMesh.create_from_point_cloud_poisson(
-            cloud, depth=params.poisson_depth, linear_fit=True
+            cloud, depth=params.poisson_depth, linear_fit=True, n_threads=1  # deterministic
         )
     vertices = np.asarray(poisson.vertices)
     faces = np.asarray(poisson.triangles, dtype=np.int64)
