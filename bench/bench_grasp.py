@@ -4,8 +4,11 @@ On the ground-truth handle part of every object (procedural library + real share
 meshes), for 3/4/5 fingers and mu 0.3/0.5/1.0 with 8 cone edges, all three methods draw
 from the same contact candidates:
 (a) the paper's algorithm (gbc_grasp.search_grasps: quality-gated n-1 finger bases,
-    vectorised nth-finger test, every grasp LP-verified before it counts);
+    vectorised nth-finger test with the robust certificate, a floating-point proof of
+    force closure; the reported grasps are re-checked with the exact LP and qhull);
 (b) random n-contact grasps + the qhull test; (c) the same + the LP test.
+Time to first: the median of FIRST_REPEATS runs per case for every method (the machine is
+shared; a preempted run would otherwise dominate the sub-millisecond times of (a)).
 """
 
 from __future__ import annotations
@@ -26,7 +29,12 @@ from gbc_common.meshio import LabelledMesh  # noqa: E402
 from gbc_grasp.baseline import random_search  # noqa: E402
 from gbc_grasp.closure import ferrari_canny_epsilon, lp_force_closure  # noqa: E402
 from gbc_grasp.params import GraspParams  # noqa: E402
-from gbc_grasp.planner import check_graspable, search_grasps  # noqa: E402
+from gbc_grasp.planner import (  # noqa: E402
+    COLLECT_SHARE,
+    SCREEN_SHARE,
+    check_graspable,
+    search_grasps,
+)
 from gbc_grasp.sampler import sample_candidates  # noqa: E402
 
 TITLE = "Grasp synthesis (gbc_grasp): sufficient condition vs random sampling"
@@ -34,6 +42,7 @@ FINGERS = (3, 4, 5)
 FRICTION = (0.3, 0.5, 1.0)
 EDGES = 8
 CANDIDATES = 2000
+FIRST_REPEATS = 3
 
 
 def _objects(quick: bool) -> list[LabelledMesh]:
@@ -102,25 +111,35 @@ def run(report) -> None:
                         skipped.append(f"{name} n={fingers} mu={mu}: {error}")
                         break
                     row = {"object": name, "fingers": fingers, "mu": mu, "seed": seed}
-                    fast = search_grasps(
-                        candidates, params.replace(seed=seed, time_budget=first_cap), rank=False
-                    )
-                    row["a_first"] = fast.time_to_first if fast.first else first_cap
-                    row["a_first_certified"] = fast.time_to_first_certified if fast.first else first_cap
-                    row["a_found"] = fast.first is not None
-                    row["a_failures"] = fast.verification_failures
-                    for method in ("hull", "lp"):
-                        slow = random_search(
-                            candidates,
-                            fingers,
-                            method,
-                            first_cap,
-                            seed,
-                            params.min_contact_distance,
-                            rank=False,
+                    firsts, verified, failures = [], [], 0
+                    for _ in range(FIRST_REPEATS):
+                        fast = search_grasps(
+                            candidates, params.replace(seed=seed, time_budget=first_cap), rank=False
                         )
+                        firsts.append(fast.time_to_first if fast.first else first_cap)
+                        verified.append(
+                            fast.time_to_first_verified if fast.best else first_cap
+                        )
+                        failures += fast.verification_failures
+                    row["a_first"] = statistics.median(firsts)
+                    row["a_first_verified"] = statistics.median(verified)
+                    row["a_found"] = fast.first is not None
+                    row["a_failures"] = failures
+                    for method in ("hull", "lp"):
                         key = "b" if method == "hull" else "c"
-                        row[f"{key}_first"] = slow.time_to_first if slow.first else first_cap
+                        firsts = []
+                        for _ in range(FIRST_REPEATS):
+                            slow = random_search(
+                                candidates,
+                                fingers,
+                                method,
+                                first_cap,
+                                seed,
+                                params.min_contact_distance,
+                                rank=False,
+                            )
+                            firsts.append(slow.time_to_first if slow.first else first_cap)
+                        row[f"{key}_first"] = statistics.median(firsts)
                         row[f"{key}_found"] = slow.first is not None
                         row[f"{key}_rate"] = slow.nth_finger_tests / max(slow.elapsed, 1e-9)
                     if seed in budget_seeds:
@@ -129,6 +148,7 @@ def run(report) -> None:
                         )
                         row["a_epsilon"] = ranked.best.epsilon if ranked.best else 0.0
                         row["a_grasps"] = len(ranked.grasps)
+                        row["a_screened"] = ranked.screened
                         row["a_failures"] += ranked.verification_failures
                         row["a_tests"] = ranked.nth_finger_tests
                         row["a_test_seconds"] = ranked.test_seconds
@@ -179,12 +199,18 @@ def _write(report, rows, skipped, objects, first_cap, budget, first_seeds, budge
         f"{GraspParams().bases_per_placement} bases per placement, contacts >= "
         f"{GraspParams().min_contact_distance} m apart). **Time to first**: seconds to the "
         f"first force-closure grasp, capped at {first_cap} s (a miss counts as the cap), "
-        f"seeds {list(first_seeds)}; for (a) it includes the LP verification of the "
-        f"certified grasp ('a cert.' is the certificate alone). **Epsilon**: Ferrari-Canny "
-        f"L1 of the best grasp found within {budget} s (0 if none), seeds "
-        f"{list(budget_seeds)}; every method pays for its own epsilon computations (qhull) "
-        f"within the budget. Speed-up b/a = median(b) / median(a). Machine: 2 shared cores, "
-        f"noisy."
+        f"seeds {list(first_seeds)}, median of {FIRST_REPEATS} runs per case for every "
+        f"method; for (a) it is the time to the first grasp whose robust certificate holds "
+        f"(a floating-point proof of force closure, see gbc_grasp.sufficient), 'a + LP' adds "
+        f"the exact LP check of that grasp, which plan_grasp runs on what it reports. "
+        f"**Epsilon**: Ferrari-Canny L1 of the best grasp found within {budget} s (0 if none), "
+        f"seeds {list(budget_seeds)}; (a) collects certified grasps for "
+        f"{COLLECT_SHARE:.0%} of the budget, screens them by the epsilon of the inscribed "
+        f"4-edge cone until {SCREEN_SHARE:.0%}, refines the "
+        f"{GraspParams().grasps_to_refine} best with the exact epsilon; (b) and (c) rank "
+        f"every grasp they find by its exact epsilon; every method pays for its own qhull "
+        f"calls within the budget. Speed-up b/a = median(b) / median(a). Machine: 2 shared "
+        f"cores, noisy."
     )
     table, summary = [], {}
     for fingers in FINGERS:
@@ -196,7 +222,7 @@ def _write(report, rows, skipped, objects, first_cap, budget, first_seeds, budge
                 k: _median([r[k] for r in group if k in r])
                 for k in (
                     "a_first",
-                    "a_first_certified",
+                    "a_first_verified",
                     "b_first",
                     "c_first",
                     "a_epsilon",
@@ -222,7 +248,7 @@ def _write(report, rows, skipped, objects, first_cap, budget, first_seeds, budge
                     mu,
                     len(group),
                     1e3 * med["a_first"],
-                    1e3 * med["a_first_certified"],
+                    1e3 * med["a_first_verified"],
                     1e3 * med["b_first"],
                     1e3 * med["c_first"],
                     summary[key]["speedup_b_over_a"],
@@ -240,7 +266,7 @@ def _write(report, rows, skipped, objects, first_cap, budget, first_seeds, budge
             "mu",
             "cases",
             "a first ms",
-            "a cert. ms",
+            "a + LP ms",
             "b first ms",
             "c first ms",
             "b/a",
@@ -257,7 +283,7 @@ def _write(report, rows, skipped, objects, first_cap, budget, first_seeds, budge
     overall = {
         k: _median([r[k] for r in rows if k in r])
         for k in (
-            "a_first", "a_first_certified", "b_first", "c_first", "a_epsilon", "b_epsilon",
+            "a_first", "a_first_verified", "b_first", "c_first", "a_epsilon", "b_epsilon",
             "c_epsilon",
         )
     }
@@ -281,17 +307,18 @@ def _write(report, rows, skipped, objects, first_cap, budget, first_seeds, budge
             ],
             ["median of per-case speed-ups b/a, c/a", f"{_median(ratio_b):.3g}, {_median(ratio_c):.3g}"],
             [
-                "certificate alone (no LP check): median a cert. (ms), b/a cert., c/a cert.",
-                f"{1e3 * overall['a_first_certified']:.3g}, "
-                f"{overall['b_first'] / overall['a_first_certified']:.3g}, "
-                f"{overall['c_first'] / overall['a_first_certified']:.3g}",
+                "(a) plus the exact LP check of its first grasp: median (ms), b/(a+LP), "
+                "c/(a+LP)",
+                f"{1e3 * overall['a_first_verified']:.3g}, "
+                f"{overall['b_first'] / overall['a_first_verified']:.3g}, "
+                f"{overall['c_first'] / overall['a_first_verified']:.3g}",
             ],
             [
                 "median best epsilon a / b / c",
                 f"{overall['a_epsilon']:.4g} / {overall['b_epsilon']:.4g} / {overall['c_epsilon']:.4g}",
             ],
             ["median of per-case epsilon ratios a/b", f"{_median(ratio_eps):.3g}"],
-            ["certified grasps rejected by the LP (must be 0)", failures],
+            ["certified grasps rejected by an exact test (must be 0)", failures],
         ],
         caption="Overall",
     )

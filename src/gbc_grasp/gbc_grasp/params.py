@@ -41,10 +41,14 @@ class GraspParams(StageParams):
         2.0, "seconds to search; the best grasp found so far is returned", 1e-3, 3600.0
     )
     grasps_to_rank: int = param(
-        16,
-        "stop early once this many verified force-closure grasps were ranked by epsilon",
+        32,
+        "certified grasps collected and screened by the epsilon of their inscribed cone "
+        "(every other edge) before the search stops; the time budget is only a cap",
         1,
         1000000,
+    )
+    grasps_to_refine: int = param(
+        4, "best screened grasps whose exact Ferrari-Canny epsilon is computed", 1, 1000000
     )
     seed: int = param(0, "seed of every random choice (contact sampling and search)", 0,
                       2**32 - 1)

@@ -8,10 +8,18 @@ first candidate (in draw order, i.e. the ntry loop) that the sufficient conditio
 certifies makes a grasp; a placement with none is abandoned (ntry > nmax: go to step 1).
 Batches start small (a first grasp comes fast) and grow (throughput).
 
-Every certified grasp is verified with the exact LP test before it counts; its epsilon
-(Ferrari-Canny L1, qhull) ranks it. The search stops at the time budget or once
-`grasps_to_rank` verified grasps were ranked. The sequence of grasps is a function of
-the seed alone; which of them are reached before the time budget depends on the machine.
+The certificate is the robust one of `gbc_grasp.sufficient` (a floating-point proof of
+force closure), so a certified grasp counts as found without an LP. Ranking (rank=True):
+the search collects `grasps_to_rank` certified grasps, screens each by the Ferrari-Canny
+epsilon of an inscribed cone (every other edge: a lower bound of the true epsilon, about
+4x cheaper than the full hull and ranked almost identically), computes the exact epsilon
+(qhull) of the `grasps_to_refine` best screened ones and returns the best. The grasps it
+reports (first and best) are verified with the exact LP test and qhull.
+
+Determinism: every phase stops after a fixed count, so the result is a function of the
+candidates, params and seed alone; `time_budget` is only a hard cap (phases stop at
+COLLECT_SHARE / SCREEN_SHARE / all of it). A result depends on timing only when a cap
+fires (a hard part, or a budget too small for the counts).
 """
 
 from __future__ import annotations
@@ -30,7 +38,10 @@ from gbc_grasp.sampler import ContactCandidates, handle_faces, sample_candidates
 
 FIRST_BATCH = 1
 LARGEST_BATCH = 64
-FIRST_TRY_WINDOW = 16
+FIRST_TRY_WINDOW = 32
+# Shares of time_budget after which collecting certified grasps / screening them stops.
+COLLECT_SHARE = 0.15
+SCREEN_SHARE = 0.8
 DEFAULT_PARAMS = GraspParams()  # frozen, so one shared default is safe
 
 
@@ -40,34 +51,38 @@ class FoundGrasp:
 
     indices: np.ndarray  # (n,) into the candidates; the last is the nth finger
     basis_quality: float
-    force_closure: bool  # verified by the LP test
+    force_closure: bool  # verified by the exact LP test (only reported grasps are)
     epsilon: float  # Ferrari-Canny L1; -1 when not computed or not force-closure
-    found_after: float  # seconds since the search started
+    found_after: float  # seconds since the search started (robust certificate)
+    screen_epsilon: float = -1.0  # epsilon of the inscribed cone (every other edge)
 
 
 @dataclass
 class SearchResult:
     first: FoundGrasp | None = None
     best: FoundGrasp | None = None
-    grasps: list[FoundGrasp] = field(default_factory=list)
+    grasps: list[FoundGrasp] = field(default_factory=list)  # certified, in search order
     placements_tried: int = 0
     placements_accepted: int = 0
     nth_finger_tests: int = 0  # (placement, candidate) pairs tested, each against L bases
     certified: int = 0
-    verification_failures: int = 0  # certified but rejected by the LP: must stay 0
-    time_to_first_certified: float = float("nan")
-    time_to_first: float = float("nan")
+    screened: int = 0  # grasps whose inscribed-cone epsilon was computed
+    refined: int = 0  # grasps whose exact epsilon was computed
+    verification_failures: int = 0  # certified but rejected by an exact test: must stay 0
+    time_to_first_certified: float = float("nan")  # robust certificate of the first grasp
+    time_to_first: float = float("nan")  # the same (a certified grasp is force-closure)
+    time_to_first_verified: float = float("nan")  # ... plus its exact LP check
     test_seconds: float = 0.0  # time spent in the vectorised nth-finger tests alone
     elapsed: float = 0.0
 
 
 def pairwise_far(points: np.ndarray, distance: float) -> np.ndarray:
     """(S, f, 3) -> (S,) True where every two of the f points are >= distance apart."""
-    gaps = np.linalg.norm(points[:, :, None] - points[:, None, :], axis=-1)
+    difference = points[:, :, None] - points[:, None, :]
+    gaps = np.einsum("sijk,sijk->sij", difference, difference)
     off_diagonal = ~np.eye(points.shape[1], dtype=bool)
-    return np.all(gaps[:, off_diagonal] >= distance, axis=1) & np.all(
-        gaps[:, off_diagonal] > 0, axis=1
-    )
+    gaps = gaps[:, off_diagonal]
+    return np.all((gaps >= distance * distance) & (gaps > 0), axis=1)
 
 
 def _check_fingers(fingers: int) -> None:
@@ -87,74 +102,118 @@ def search_grasps(
 ) -> SearchResult:
     """Run the paper's algorithm on `candidates` within `params.time_budget`.
 
-    rank=False stops at the first verified grasp (no epsilon); verify=False skips the LP
-    (only for measuring the condition alone: such grasps have force_closure False).
+    rank=False stops at the first certified grasp (no epsilon). verify=False skips the
+    exact LP check of the reported grasps (their force_closure stays False).
     """
     params.validate()
     _check_fingers(params.fingers)
     start = time.perf_counter()
-    rng = np.random.default_rng(params.seed)
     result = SearchResult()
-    fingers, edges = params.fingers, candidates.cone_edges
-    first_count = fingers - 1
-    combinations = sufficient.cone_combinations(edges)
-    per_candidate = (edges * edges * 5) if fingers == 3 else edges * 6
-    batch = FIRST_BATCH
+    budget = params.time_budget
     wanted = params.grasps_to_rank if rank else 1
+    _collect(candidates, params, result, start, wanted,
+             start + (COLLECT_SHARE * budget if rank else budget))
+    if rank:
+        _rank(candidates, params, result, start)
+    else:
+        result.best = result.first
+    if verify:
+        _verify_reported(candidates, result, start)
+    result.elapsed = time.perf_counter() - start
+    return result
 
-    def remaining() -> float:
-        return params.time_budget - (time.perf_counter() - start)
 
-    while remaining() > 0 and len(result.grasps) < wanted:
-        placements = rng.integers(0, candidates.count, (batch, first_count))
+def _collect(candidates: ContactCandidates, params: GraspParams, result: SearchResult,
+             start: float, wanted: int, deadline: float) -> None:
+    """The listing: certified grasps in search order until `wanted` or the deadline."""
+    rng = np.random.default_rng(params.seed)
+    fingers, edges = params.fingers, candidates.cone_edges
+    combinations = sufficient.cone_combinations(edges)
+    per_candidate = edges * (5 if fingers == 3 else 6)  # beta / D e elements
+    batch = FIRST_BATCH
+    while time.perf_counter() < deadline and len(result.grasps) < wanted:
+        placements = rng.integers(0, candidates.count, (batch, fingers - 1))
         result.placements_tried += batch
         batch = min(2 * batch, LARGEST_BATCH)
         tries = rng.integers(0, candidates.count, (placements.shape[0], params.nmax))
         far = pairwise_far(candidates.points[placements], params.min_contact_distance)
-        placements, tries = placements[far], tries[far]
-        if placements.shape[0] == 0:
-            continue
+        if not far.all():
+            placements, tries = placements[far], tries[far]
+            if placements.shape[0] == 0:
+                continue
         test_start = time.perf_counter()
         wrenches = candidates.wrenches[placements]
-        if fingers == 3:
-            bases = sufficient.pair_bases(
-                wrenches, rng, params.bases_per_placement, params.threshold
-            )
-        else:
-            bases = sufficient.placement_bases(
-                wrenches, rng, params.bases_per_placement, params.threshold
-            )
+        find = sufficient.pair_bases if fingers == 3 else sufficient.placement_bases
+        bases = find(wrenches, rng, params.bases_per_placement, params.threshold)
         accepted = bases.placement_quality > 0
         result.placements_accepted += int(accepted.sum())
         found = _test_nth_fingers(candidates, params, placements, tries, bases, accepted,
-                                  combinations, per_candidate, result,
-                                  deadline=start + params.time_budget)
-        result.test_seconds += time.perf_counter() - test_start
-        for indices, quality in found:
+                                  combinations, per_candidate, result, deadline)
+        now = time.perf_counter()
+        result.test_seconds += now - test_start
+        for indices, quality in found[: wanted - len(result.grasps)]:
             result.certified += 1
-            if np.isnan(result.time_to_first_certified):
-                result.time_to_first_certified = time.perf_counter() - start
-            grasp_wrenches = candidates.wrenches[indices].reshape(-1, 6)
-            closure = lp_force_closure(grasp_wrenches) if verify else False
-            if verify and not closure:
-                result.verification_failures += 1
-                continue
-            found_after = time.perf_counter() - start
-            epsilon = ferrari_canny_epsilon(grasp_wrenches) if rank else -1.0
-            if rank and verify and epsilon <= 0:  # the hull must agree with the LP too
-                result.verification_failures += 1
-                continue
-            grasp = FoundGrasp(indices, quality, closure, epsilon, found_after)
+            grasp = FoundGrasp(indices, quality, False, -1.0, now - start)
             result.grasps.append(grasp)
             if result.first is None:
                 result.first = grasp
-                result.time_to_first = grasp.found_after
-            if result.best is None or grasp.epsilon > result.best.epsilon:
-                result.best = grasp
-            if len(result.grasps) >= wanted or remaining() <= 0:
-                break
-    result.elapsed = time.perf_counter() - start
-    return result
+                result.time_to_first = result.time_to_first_certified = grasp.found_after
+
+
+def _rank(candidates: ContactCandidates, params: GraspParams, result: SearchResult,
+          start: float) -> None:
+    """Screen the certified grasps by the inscribed cone's epsilon, refine the best ones."""
+    budget = params.time_budget
+    edges = candidates.cone_edges
+    stride = 2 if edges >= 6 else 1  # every other edge still leaves a cone of >= 3 edges
+    for grasp in result.grasps:
+        if result.screened and time.perf_counter() - start > SCREEN_SHARE * budget:
+            break
+        wrenches = candidates.wrenches[grasp.indices][:, ::stride].reshape(-1, 6)
+        grasp.screen_epsilon = ferrari_canny_epsilon(wrenches)
+        result.screened += 1
+    screened = result.grasps[: result.screened]
+    order = sorted(range(len(screened)), key=lambda k: -screened[k].screen_epsilon)
+    for k in order[: params.grasps_to_refine]:
+        if result.refined and time.perf_counter() - start > budget:
+            break
+        grasp = screened[k]
+        grasp.epsilon = ferrari_canny_epsilon(candidates.wrenches[grasp.indices].reshape(-1, 6))
+        result.refined += 1
+        if grasp.epsilon <= 0:  # qhull must agree with the certificate
+            result.verification_failures += 1
+        elif result.best is None or grasp.epsilon > result.best.epsilon:
+            result.best = grasp
+
+
+def _verify_reported(candidates: ContactCandidates, result: SearchResult, start: float
+                     ) -> None:
+    """Exact LP check of the first and best grasps; a failing best is replaced."""
+
+    def exact(grasp: FoundGrasp) -> bool:
+        return lp_force_closure(candidates.wrenches[grasp.indices].reshape(-1, 6))
+
+    first = result.first
+    if first is not None:
+        first.force_closure = exact(first)
+        if first.force_closure:
+            result.time_to_first_verified = time.perf_counter() - start
+        else:
+            result.verification_failures += 1
+    if result.best is None:
+        return
+    ranked = [result.best]
+    if result.refined:  # stable: ties keep search order, as in _rank
+        ranked = sorted((g for g in result.grasps if g.epsilon > 0), key=lambda g: -g.epsilon)
+    result.best = None
+    for grasp in ranked:
+        if grasp is not first:
+            grasp.force_closure = exact(grasp)
+            if not grasp.force_closure:
+                result.verification_failures += 1
+        if grasp.force_closure:
+            result.best = grasp
+            break
 
 
 def _test_nth_fingers(
@@ -181,6 +240,12 @@ def _test_nth_fingers(
     rows = np.flatnonzero(accepted)
     keep = bases.quality.shape[1]
     chunk = max(1, sufficient.BLOCK_ELEMENTS // (per_candidate * params.nmax * keep))
+    # A try closer than min_contact_distance to a placed finger is not a valid contact.
+    points = candidates.points
+    difference = points[tries][:, :, None] - points[placements][:, None]
+    gaps = np.einsum("swfk,swfk->swf", difference, difference)
+    distance = params.min_contact_distance
+    valid = ((gaps >= distance * distance) & (gaps > 0)).all(axis=2)  # (S, nmax)
     for begin in range(0, rows.size, chunk):
         if begin and time.perf_counter() > deadline:
             break
@@ -189,18 +254,19 @@ def _test_nth_fingers(
         window_start, window = 0, FIRST_TRY_WINDOW
         while open_rows.size and window_start < params.nmax:
             window_end = min(window_start + window, params.nmax)
-            hit, quality, window_tries = _test_window(
-                candidates, params, placements, tries[:, window_start:window_end], bases,
-                open_rows, combinations,
-            )
+            window_tries = tries[open_rows, window_start:window_end]
+            hit, quality = _test_window(candidates, params.fingers, bases, open_rows,
+                                        window_tries, combinations)
+            hit &= valid[open_rows, window_start:window_end]
             result.nth_finger_tests += int(hit.size)
             solved = hit.any(axis=1)
-            for local in np.flatnonzero(solved):
-                try_index = int(np.argmax(hit[local]))
-                row = open_rows[local]
-                indices = np.append(placements[row], window_tries[local, try_index])
-                found.append((int(row), indices, float(quality[local, try_index])))
-            open_rows = open_rows[~solved]
+            if solved.any():
+                for local in np.flatnonzero(solved):
+                    try_index = int(np.argmax(hit[local]))
+                    row = open_rows[local]
+                    indices = np.append(placements[row], window_tries[local, try_index])
+                    found.append((int(row), indices, float(quality[local, try_index])))
+                open_rows = open_rows[~solved]
             window_start, window = window_end, 2 * window
     # Report grasps in placement order, as the sequential listing would find them.
     found.sort(key=lambda item: item[0])
@@ -209,32 +275,26 @@ def _test_nth_fingers(
 
 def _test_window(
     candidates: ContactCandidates,
-    params: GraspParams,
-    placements: np.ndarray,
-    tries: np.ndarray,
+    fingers: int,
     bases: sufficient.PlacementBases | sufficient.PairBases,
     rows: np.ndarray,
+    window_tries: np.ndarray,
     combinations: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """hit (s, w), basis quality (s, w) and the tries (s, w) for placements `rows`."""
-    block_tries = tries[rows]
-    # A try closer than min_contact_distance to a placed finger is not a valid contact.
-    gaps = np.linalg.norm(
-        candidates.points[block_tries][:, :, None] - candidates.points[placements[rows]][:, None],
-        axis=-1,
-    )
-    valid = np.all(gaps >= params.min_contact_distance, axis=2) & np.all(gaps > 0, axis=2)
-    trial_wrenches = candidates.wrenches[block_tries]  # (s, w, m, 6)
-    if params.fingers == 3:
-        subset = sufficient.PairBases(
+) -> tuple[np.ndarray, np.ndarray]:
+    """hit (s, w) and basis quality (s, w) of the tries (s, w) for placements `rows`."""
+    trial_wrenches = candidates.wrenches[window_tries]  # (s, w, m, 6)
+    whole = rows.size == bases.quality.shape[0]  # no copies of the bases then
+    if fingers == 3:
+        subset = bases if whole else sufficient.PairBases(
             bases.rows[rows], bases.dual[rows], bases.normal[rows], bases.quality[rows]
         )
         hit, _, quality = sufficient.certify_third_finger(subset, trial_wrenches)
-    else:
-        subset = sufficient.PlacementBases(bases.inverse[rows], bases.quality[rows])
-        hit, which = sufficient.certify_candidates(subset, trial_wrenches, combinations)
-        quality = np.take_along_axis(bases.quality[rows], np.maximum(which, 0), axis=1)
-    return hit & valid, quality, block_tries
+        return hit, quality
+    subset = bases if whole else sufficient.PlacementBases(bases.inverse_t[rows],
+                                                           bases.quality[rows])
+    hit, which = sufficient.certify_candidates(subset, trial_wrenches, combinations)
+    quality = subset.quality[np.arange(rows.size)[:, None], np.maximum(which, 0)]
+    return hit, quality
 
 
 def plan_grasp(segmented: SegmentedObject, params: GraspParams = DEFAULT_PARAMS) -> Grasp:

@@ -16,8 +16,9 @@ n = 3: two contacts' wrenches have rank 5 only (all their lines meet the line th
 the two points), so proposition 5 needs all three contacts. The basis is then 5 wrenches
 P of the two first fingers plus one wrench y of the third finger's cone, and the test
 vectors are the other wrenches of that cone (see `certify_third_finger`, which reduces
-this to one 5-D test per crossing edge pair without any 6x6 solve). Placements of the two
-first fingers are gated by the 5-D analogue of eq. 7, vol5(P) / h_max^5.
+this to one 5-D test per crossing edge pair without any 6x6 solve, then re-checks each
+hit with the robust 6-D certificate on the basis [P, y]). Placements of the two first
+fingers are gated by the 5-D analogue of eq. 7, vol5(P) / h_max^5.
 
 (A basis vector or gamma that is a non-negative combination of primitive wrenches rather
 than one of them is just as sound: the primitive wrenches' positive span contains every
@@ -25,9 +26,26 @@ vector of the certificate, hence their positive span R^6.) Both tests first drop
 necessary condition that is exact for the whole cone: every coordinate of beta must be
 negative for at least one edge, since beta of a combination is the combination of betas.
 
-Numerical soundness: a test vector counts only if max(beta) < -BETA_TOLERANCE max|beta|,
-and bases below QUALITY_FLOOR are never used; the planner still verifies every grasp it
-reports with the LP test.
+Robust certificate (why a certified grasp IS force-closure in floating point, so the
+search needs no LP per grasp). Let R be a basis (rows = wrenches, B = R^T), X its computed
+inverse (beta as a row is w R^-1, computed as fl(w X)), u = 2^-53, g_k = k u / (1 - k u).
+
+1. Basis gate, a posteriori: eta = ||fl(R X) - I||_F + 2 g_7 ||X||_F ||R||_F. The second
+   term bounds the rounding of the computed residual, so ||R X - I||_2 <= eta exactly.
+   Bases with eta > ETA_MAX = BETA_TOLERANCE / 10 are never used (this also rejects
+   ill-conditioned ones: eta >= g_7 cond_F(R)).
+2. For a test vector gamma = sum_k c_k e_k (c_k in {0, 1}, e_k edge wrenches), the exact
+   beta_k = e_k R^-1 and the computed b_k = fl(e_k X) differ by
+   e_k X - beta_k = beta_k (R X - I) plus rounding <= g_6 |e_k| ||X||_F, and
+   |e_k| <= ||R||_F |beta_k|, so |b_k - beta_k|_2 <= eta |beta_k|_2, hence
+   |b_k - beta_k|_inf <= sqrt(6) eta / (1 - eta) |b_k|_inf. Summing the combination adds
+   at most g_m M, where M = sum_k c_k |b_k|_inf (NOT the magnitude of the sum, which may
+   cancel). So max_i sum_k c_k b_k,i < -BETA_TOLERANCE M implies every exact coordinate
+   of beta(gamma) is < -(BETA_TOLERANCE - sqrt(6) eta / (1 - eta) - g_m) M < 0, as
+   eta <= BETA_TOLERANCE / 10 and g_m << BETA_TOLERANCE. R X - I of norm < 1 also proves
+   R invertible.
+So a grasp passing the gate and the margin is force-closure by Prop. 6 with the exact
+beta; the planner still checks the grasp it reports with the exact LP and qhull tests.
 """
 
 from __future__ import annotations
@@ -38,9 +56,23 @@ from dataclasses import dataclass
 import numpy as np
 
 BETA_TOLERANCE = 1e-7
+ETA_MAX = BETA_TOLERANCE / 10  # basis gate: a posteriori inverse residual bound
 QUALITY_FLOOR = 1e-12
+TINY = np.finfo(np.float64).tiny
+UNIT_ROUNDOFF = 2.0**-53
 # Elements of one beta block (placements x candidates x combinations x 6) to bound memory.
 BLOCK_ELEMENTS = 1_500_000
+PAIR_ITEMS = 8192  # n = 3 items whose m x m crossing pairs are formed at once
+_EYE6 = np.eye(6)
+_EYE6.flags.writeable = False
+
+
+def rounding_gamma(k: int) -> float:
+    """g_k = k u / (1 - k u): the classic bound on the relative rounding of a k-term sum."""
+    return k * UNIT_ROUNDOFF / (1.0 - k * UNIT_ROUNDOFF)
+
+
+RESIDUAL_ROUNDING = 2.0 * rounding_gamma(7)
 
 
 @functools.lru_cache(maxsize=16)
@@ -60,10 +92,46 @@ def cone_combinations(edges: int) -> np.ndarray:
 
 def basis_quality(bases: np.ndarray) -> np.ndarray:
     """Eq. 7 per basis: |det| / h_max^6 for (..., 6, 6) bases whose rows are wrenches."""
-    lengths = np.linalg.norm(bases, axis=-1).max(axis=-1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        quality = np.abs(np.linalg.det(bases)) / lengths**6
-    return np.nan_to_num(quality, nan=0.0, posinf=0.0)
+    squared = np.einsum("...ij,...ij->...i", bases, bases).max(axis=-1)
+    # det <= h_max^6 (Hadamard), so the floor only turns 0 / 0 into 0.
+    return np.abs(np.linalg.det(bases)) / np.maximum(squared**3, TINY)
+
+
+def inverse_residual_bound(rows: np.ndarray, inverse: np.ndarray) -> np.ndarray:
+    """eta of the basis gate (module doc, 1.) for (..., 6, 6) rows R and computed X ~ R^-1.
+
+    NaN (from a non-finite input) compares False with ETA_MAX, so such bases are unusable.
+    """
+    residual = np.matmul(rows, inverse) - _EYE6
+    squares = np.einsum("...ij,...ij->...", residual, residual)
+    size = np.einsum("...ij,...ij->...", inverse, inverse) * np.einsum(
+        "...ij,...ij->...", rows, rows)
+    return np.sqrt(squares) + RESIDUAL_ROUNDING * np.sqrt(size)
+
+
+def safe_inverse(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Inverses of (..., 6, 6) rows and a usable mask (gate eta <= ETA_MAX).
+
+    Singular matrices (LAPACK refuses) are replaced by the identity and marked unusable.
+    """
+    try:
+        inverse = np.linalg.inv(rows)
+    except np.linalg.LinAlgError:
+        singular = np.abs(np.linalg.det(rows)) == 0
+        inverse = np.linalg.inv(np.where(singular[..., None, None], _EYE6, rows))
+        return inverse, (inverse_residual_bound(rows, inverse) <= ETA_MAX) & ~singular
+    return inverse, inverse_residual_bound(rows, inverse) <= ETA_MAX
+
+
+def robust_single_certificate(rows: np.ndarray, tests: np.ndarray) -> np.ndarray:
+    """(N, 6, 6) bases R (rows = wrenches) and (N, 6) test wrenches -> (N,) certified.
+
+    The one-vector case of the module doc's certificate: the gate on R and
+    max(beta) < -BETA_TOLERANCE |beta|_inf for beta = fl(gamma X).
+    """
+    inverse, usable = safe_inverse(rows)
+    beta = np.einsum("ni,nij->nj", tests, inverse)
+    return usable & (beta.max(axis=1) < -BETA_TOLERANCE * np.abs(beta).max(axis=1))
 
 
 def random_subsets(rng: np.random.Generator, shape: tuple[int, ...], pool: int, size: int
@@ -72,20 +140,30 @@ def random_subsets(rng: np.random.Generator, shape: tuple[int, ...], pool: int, 
     return np.argsort(rng.random((*shape, pool)), axis=-1)[..., :size]
 
 
-def negative_rows(beta: np.ndarray) -> np.ndarray:
-    """True where every coefficient of the last axis is strictly (relatively) negative."""
-    largest = beta.max(axis=-1)
-    result = largest < 0
-    if result.any():  # the relative margin only where it can matter (rare)
-        result[result] = largest[result] < -BETA_TOLERANCE * np.abs(beta[result]).max(axis=-1)
-    return result
+def _best_subsets(flat: np.ndarray, subsets: np.ndarray, quality: np.ndarray, keep: int
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """The `keep` best subsets by quality (best first): rows (S, keep, r, 6) and quality."""
+    order = np.argsort(-quality, axis=1, kind="stable")[:, :keep]
+    rows_index = np.arange(flat.shape[0])[:, None]
+    chosen = subsets[rows_index, order]  # (S, keep, r)
+    return flat[rows_index[..., None], chosen], quality[rows_index, order]
+
+
+def coordinate_major(candidate_wrenches: np.ndarray) -> np.ndarray:
+    """(S, K, m, 6) -> (S, 1, 6, m*K): coordinates and edges leading, candidates last.
+
+    numpy reduces short trailing axes slowly; with this layout every reduction of the
+    tests runs over a leading axis with the K candidates contiguous inside.
+    """
+    count, candidates, edges, _ = candidate_wrenches.shape
+    return candidate_wrenches.transpose(0, 3, 2, 1).reshape(count, 1, 6, edges * candidates)
 
 
 @dataclass
 class PlacementBases:
     """Bases of S placements of n-1 >= 3 fingers: L per placement, best first."""
 
-    inverse: np.ndarray  # (S, L, 6, 6) B^-1 acting on column wrenches
+    inverse_t: np.ndarray  # (S, L, 6, 6) X^T, X ~ R^-1 of the row bases: beta = X^T w
     quality: np.ndarray  # (S, L) Q of eq. 7; 0 marks an unusable basis
 
     @property
@@ -99,36 +177,20 @@ def placement_bases(
     """Find Basis + quality for S placements: wrenches (S, f, m, 6), f >= 3 fingers.
 
     Draws 4 * keep random 6-subsets of the f*m primitive wrenches, keeps the `keep` best by
-    Q; bases under max(threshold, QUALITY_FLOOR) get quality 0 and are not used.
+    Q; bases under max(threshold, QUALITY_FLOOR) or failing the robust gate (eta, module
+    doc) get quality 0 and are not used.
     """
     count, fingers, edges, _ = wrenches.shape
     flat = wrenches.reshape(count, fingers * edges, 6)
     subsets = random_subsets(rng, (count, 4 * keep), fingers * edges, 6)
-    bases = np.take_along_axis(flat[:, None], subsets[..., None], axis=2)  # (S, D, 6, 6)
-    quality = basis_quality(bases)
-    order = np.argsort(-quality, axis=1)[:, :keep]
-    quality = np.take_along_axis(quality, order, axis=1)
-    bases = np.take_along_axis(bases, order[..., None, None], axis=1)
+    all_rows = flat[np.arange(count)[:, None, None], subsets]  # (S, D, 6, 6)
+    rows, quality = _best_subsets(flat, subsets, basis_quality(all_rows), keep)
     usable = quality >= max(threshold, QUALITY_FLOOR)
-    bases = np.where(usable[..., None, None], bases, np.eye(6))
-    # Rows are wrenches, so B (columns = wrenches) is bases^T and B^-1 = inv(bases^T).
-    inverse = np.linalg.inv(np.swapaxes(bases, -1, -2))
-    return PlacementBases(inverse=inverse, quality=np.where(usable, quality, 0.0))
-
-
-def certify_edge_betas(edge_beta: np.ndarray, combinations: np.ndarray) -> np.ndarray:
-    """(N, m, 6) beta of each cone edge -> (N,) True where some combination is all negative.
-
-    Pre-filter, exact for the whole cone: a non-negative combination can only have
-    beta_i < 0 if some edge has beta_i < 0, so items failing that for any i are dropped
-    before the combinations are formed.
-    """
-    accepted = np.zeros(edge_beta.shape[0], dtype=bool)
-    possible = np.flatnonzero((edge_beta.min(axis=1) < 0).all(axis=1))
-    if possible.size:
-        combined = np.matmul(combinations, edge_beta[possible])  # (n, C, 6)
-        accepted[possible] = negative_rows(combined).any(axis=1)
-    return accepted
+    rows = np.where(usable[..., None, None], rows, _EYE6)
+    inverse, well_conditioned = safe_inverse(rows)
+    usable &= well_conditioned
+    return PlacementBases(inverse_t=np.ascontiguousarray(np.swapaxes(inverse, -1, -2)),
+                          quality=np.where(usable, quality, 0.0))
 
 
 def certify_candidates(
@@ -137,14 +199,26 @@ def certify_candidates(
     """Test K nth-finger candidates per placement: (S, K, m, 6) -> accepted (S, K), basis (S, K).
 
     `basis` is the index of the first (best) basis that certifies the candidate, -1 if none.
+    Pre-filter, exact for the whole cone: a non-negative combination can only have
+    beta_i < 0 if some edge has beta_i < 0, so (basis, candidate) items failing that for
+    any i are dropped before the combinations are formed. The margin is the robust one
+    (module doc, 2.): max_i sum_k c_k b_k,i < -BETA_TOLERANCE * sum_k c_k |b_k|_inf,
+    relative to the terms and not to the sum, so it stays sound when the sum cancels.
     """
     count, candidates, edges, _ = candidate_wrenches.shape
     keep = bases.quality.shape[1]
-    flat = candidate_wrenches.reshape(count, 1, candidates * edges, 6)
-    # beta = B^-1 w for every edge and basis at once, as rows: w^T B^-T.  (S, L, K*m, 6)
-    beta = np.matmul(flat, np.swapaxes(bases.inverse, -1, -2))
-    hit = certify_edge_betas(beta.reshape(-1, edges, 6), combinations)
-    hit = hit.reshape(count, keep, candidates) & (bases.quality > 0)[:, :, None]
+    beta = np.matmul(bases.inverse_t, coordinate_major(candidate_wrenches)).reshape(
+        count, keep, 6, edges, candidates
+    )  # beta rows w X, coordinates and edges leading
+    possible = (beta < 0).any(axis=3).all(axis=2) & (bases.quality > 0)[:, :, None]
+    hit = np.zeros((count, keep, candidates), dtype=bool)
+    found_s, found_l, found_k = np.nonzero(possible)
+    if found_s.size:
+        items = beta[found_s, found_l, :, :, found_k]  # (N, 6, m)
+        weights = combinations.T
+        combined = np.matmul(items, weights).max(axis=1)  # (N, C)
+        scale = np.abs(items).max(axis=1) @ weights  # (N, C)
+        hit[found_s, found_l, found_k] = (combined < -BETA_TOLERANCE * scale).any(axis=1)
     # The first (best) basis that certifies each candidate.
     certified_by = np.where(hit.any(axis=1), np.argmax(hit, axis=1), -1)
     return certified_by >= 0, certified_by
@@ -171,19 +245,16 @@ def pair_bases(
     count, fingers, edges, _ = wrenches.shape
     flat = wrenches.reshape(count, fingers * edges, 6)
     subsets = random_subsets(rng, (count, 4 * keep), fingers * edges, 5)
-    rows = np.take_along_axis(flat[:, None], subsets[..., None], axis=2)  # (S, D, 5, 6)
-    gram = np.matmul(rows, np.swapaxes(rows, -1, -2))
-    lengths = np.linalg.norm(rows, axis=-1).max(axis=-1)
+    all_rows = flat[np.arange(count)[:, None, None], subsets]  # (S, D, 5, 6)
+    gram = np.matmul(all_rows, np.swapaxes(all_rows, -1, -2))
+    squared = np.einsum("...ij,...ij->...i", all_rows, all_rows).max(axis=-1)
     with np.errstate(divide="ignore", invalid="ignore"):
-        quality = np.sqrt(np.clip(np.linalg.det(gram), 0.0, None)) / lengths**5
+        quality = np.sqrt(np.clip(np.linalg.det(gram), 0.0, None)) / squared**2.5
     quality = np.nan_to_num(quality, nan=0.0, posinf=0.0)
-    order = np.argsort(-quality, axis=1)[:, :keep]
-    quality = np.take_along_axis(quality, order, axis=1)
-    rows = np.take_along_axis(rows, order[..., None, None], axis=1)
-    gram = np.take_along_axis(gram, order[..., None, None], axis=1)
+    rows, quality = _best_subsets(flat, subsets, quality, keep)
     usable = quality >= max(threshold, QUALITY_FLOOR)
     safe_rows = np.where(usable[..., None, None], rows, np.eye(5, 6))
-    safe_gram = np.where(usable[..., None, None], gram, np.eye(5))
+    safe_gram = np.matmul(safe_rows, np.swapaxes(safe_rows, -1, -2))
     dual = np.linalg.solve(safe_gram, safe_rows)
     normal = np.linalg.svd(safe_rows)[2][..., 5, :]
     return PairBases(rows=safe_rows, dual=dual, normal=normal,
@@ -195,56 +266,65 @@ def certify_third_finger(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """n = 3: candidates (S, K, m, 6) -> accepted (S, K), basis index (S, K), Q6 (S, K).
 
-    With the basis [P, y] (P the 5 pair wrenches, y in the third finger's cone with
-    v.y < 0) and a test wrench x of that cone with v.x > 0, beta = B^-1 x < 0 is, after
-    scaling x and y to v.x = -v.y = 1, the same as D z < 0 for z = x + y: the third cone
-    must hold a wrench z in span(P) that is a strictly negative combination of the pair's
-    5 wrenches. Such z lie on the cone's 2-faces that cross the hyperplane v.z = 0; we
-    test every crossing z_ij = |v.e_j| e_i + (v.e_i) e_j (v.e_i > 0 > v.e_j) and the sum
-    of all of them. Q6 is eq. 7 of the best 6-D basis [P, e] over the candidate's edges e.
+    With the basis [P, y] (P the 5 pair wrenches, y = e_j in the third finger's cone with
+    v.y < 0) and a test wrench x = e_i of that cone with v.x > 0, beta = B^-1 x < 0 is,
+    after scaling x and y to v.x = -v.y = 1, the same as D z < 0 for z = x + y: the third
+    cone must hold a wrench z in span(P) that is a strictly negative combination of the
+    pair's 5 wrenches. We screen every crossing z_ij = |v.e_j| e_i + (v.e_i) e_j
+    (v.e_i > 0 > v.e_j) in 5-D; the first passing (basis, i, j) of a candidate is then
+    re-checked with the robust 6-D certificate on R = [P; e_j], gamma = e_i
+    (`robust_single_certificate`), and only that makes it certified. Q6 is eq. 7 of the
+    best 6-D basis [P, e] over the candidate's edges e.
     """
     count, candidates, edges, _ = candidate_wrenches.shape
     keep = bases.quality.shape[1]
-    row_length = np.linalg.norm(bases.rows, axis=-1).max(axis=-1)  # (S, L)
-    edge_length = np.linalg.norm(candidate_wrenches, axis=-1)  # (S, K, m)
-    flat = candidate_wrenches.reshape(count, 1, candidates * edges, 6)
-    # All L bases at once: v.e (S, L, K, m) and D e (S, L, K, m, 5).
-    along = np.matmul(flat, bases.normal[..., None])[..., 0].reshape(count, keep, candidates, edges)
-    inside = np.matmul(flat, np.swapaxes(bases.dual, -1, -2)).reshape(
-        count, keep, candidates, edges, 5
-    )
-    items = count * keep * candidates
-    along_items, inside_items = along.reshape(items, edges), inside.reshape(items, edges, 5)
-    scale = 1e-9 * np.broadcast_to(edge_length[:, None], along.shape).reshape(items, edges)
-    positive, negative = along_items > scale, along_items < -scale
+    row_length = np.sqrt(np.einsum("slij,slij->sli", bases.rows, bases.rows).max(axis=-1))
+    columns = coordinate_major(candidate_wrenches)  # (S, 1, 6, m*K)
+    edge_length = np.sqrt((columns * columns).sum(axis=2)).reshape(count, 1, edges, candidates)
+    # All L bases at once: v.e (S, L, m, K) and D e (S, L, 5, m, K).
+    along = np.matmul(bases.normal[:, :, None, :], columns).reshape(count, keep, edges,
+                                                                      candidates)
+    inside = np.matmul(bases.dual, columns).reshape(count, keep, 5, edges, candidates)
+    scale = 1e-9 * edge_length
+    positive, negative = along > scale, along < -scale
     # Necessary for the whole cone: edges on both sides of span(P), and for each of the
     # 5 coordinates some edge with D e < 0 there (D z is a non-negative combination).
-    usable = np.broadcast_to((bases.quality > 0)[:, :, None], (count, keep, candidates))
-    possible = np.flatnonzero(
-        usable.reshape(items)
-        & positive.any(axis=1)
-        & negative.any(axis=1)
-        & (inside_items.min(axis=1) < 0).all(axis=1)
-    )
-    hit = np.zeros(items, dtype=bool)
-    if possible.size:
-        s_along, s_inside = along_items[possible], inside_items[possible]
-        crossing = positive[possible][:, :, None] & negative[possible][:, None, :]
-        # z_ij for i positive, j negative: D z = |v.e_j| D e_i + (v.e_i) D e_j.
-        dz = (
-            np.abs(s_along)[:, None, :, None] * s_inside[:, :, None, :]
-            + s_along[:, :, None, None] * s_inside[:, None, :, :]
-        )  # (n, i, j, 5)
-        dz = np.where(crossing[..., None], dz, 0.0)
-        total = dz.sum(axis=(1, 2))
-        hit[possible] = (negative_rows(dz) & crossing).any(axis=(1, 2)) | negative_rows(total)
-    hit = hit.reshape(count, keep, candidates)
-    certified_by = np.where(hit.any(axis=1), np.argmax(hit, axis=1), -1)  # first = best basis
+    possible = ((bases.quality > 0)[:, :, None] & positive.any(axis=2) & negative.any(axis=2)
+                & (inside.min(axis=3) < 0).all(axis=2))  # (S, L, K)
+    certified_by = np.full((count, candidates), -1)
+    found_s, found_l, found_k = np.nonzero(possible)
+    if found_s.size:
+        side = along[found_s, found_l, :, found_k]  # (N, m)
+        dual = inside[found_s, found_l, :, :, found_k]  # (N, 5, m)
+        passing = (positive[found_s, found_l, :, found_k][:, :, None]
+                   & negative[found_s, found_l, :, found_k][:, None, :])  # (N, i, j)
+        for begin in range(0, found_s.size, PAIR_ITEMS):  # bounded memory
+            part = slice(begin, begin + PAIR_ITEMS)
+            # z_ij for i positive, j negative: D z = |v.e_j| D e_i + (v.e_i) D e_j.
+            dz = (np.abs(side[part])[:, None, None, :] * dual[part, :, :, None]
+                  + side[part, None, :, None] * dual[part, :, None, :])  # (n, 5, i, j)
+            passing[part] &= dz.max(axis=1) < 0
+        screened = np.zeros((count, keep, candidates), dtype=bool)
+        item_of = np.zeros((count, keep, candidates), dtype=np.intp)
+        screened[found_s, found_l, found_k] = passing.any(axis=(1, 2))
+        item_of[found_s, found_l, found_k] = np.arange(found_s.size)
+        placement, candidate = np.nonzero(screened.any(axis=1))
+        if placement.size:
+            basis = np.argmax(screened[placement, :, candidate], axis=1)
+            chosen = item_of[placement, basis, candidate]
+            pair = np.argmax(passing[chosen].reshape(-1, edges * edges), axis=1)
+            edge_i, edge_j = np.divmod(pair, edges)
+            cone = candidate_wrenches[placement, candidate]  # (N, m, 6)
+            item = np.arange(placement.size)
+            rows = np.concatenate([bases.rows[placement, basis], cone[item, edge_j][:, None]],
+                                  axis=1)
+            robust = robust_single_certificate(rows, cone[item, edge_i])
+            certified_by[placement[robust], candidate[robust]] = basis[robust]
     # Q6 of eq. 7 for [P, e]: |det| = vol5 |v.e|, h_max over the 6 wrenches.
     vol5 = bases.quality * row_length**5  # (S, L)
-    h6 = np.maximum(row_length[:, :, None, None], edge_length[:, None])
-    q6 = (vol5[:, :, None, None] * np.abs(along) / h6**6).max(axis=3)  # (S, L, K)
+    h6 = np.maximum(row_length[:, :, None, None], edge_length)
+    q6 = (vol5[:, :, None, None] * np.abs(along) / h6**6).max(axis=2)  # (S, L, K)
     chosen = np.maximum(certified_by, 0)
-    certified_quality = np.take_along_axis(q6, chosen[:, None, :], axis=1)[:, 0]
+    certified_quality = q6[np.arange(count)[:, None], chosen, np.arange(candidates)]
     certified_quality = np.where(certified_by >= 0, certified_quality, 0.0)
     return certified_by >= 0, certified_by, certified_quality

@@ -164,3 +164,41 @@ def test_random_baseline_finds_exactly_verified_grasps(two_part, test):
         assert hull_force_closure(wrenches) and lp_force_closure(wrenches)
         assert grasp.epsilon == pytest.approx(ferrari_canny_epsilon(wrenches))
     assert result.best.epsilon == max(g.epsilon for g in result.grasps)
+
+
+def test_result_does_not_depend_on_the_budget_when_the_counts_stop_the_search(two_part):
+    # Counts (grasps_to_rank, grasps_to_refine) end every phase long before either budget.
+    short = plan_grasp(two_part, FAST.replace(time_budget=10.0))
+    long = plan_grasp(two_part, FAST.replace(time_budget=60.0))
+    assert [c.face for c in short.contacts] == [c.face for c in long.contacts]
+    np.testing.assert_array_equal([c.position for c in short.contacts],
+                                  [c.position for c in long.contacts])
+    assert short.epsilon == long.epsilon
+
+
+def test_first_and_best_are_verified_and_ranking_screens_then_refines(two_part):
+    from gbc_grasp.planner import search_grasps
+    from gbc_grasp.sampler import sample_candidates
+
+    candidates = sample_candidates(two_part.mesh, two_part.part_faces(1), 600, 0.5, 8, 0)
+    params = FAST.replace(grasps_to_rank=10, grasps_to_refine=3)
+    result = search_grasps(candidates, params)
+    assert result.certified == len(result.grasps) == result.screened == 10
+    assert result.refined == 3 and result.verification_failures == 0
+    for grasp in (result.first, result.best):
+        wrenches = candidates.wrenches[grasp.indices].reshape(-1, 6)
+        assert grasp.force_closure and lp_force_closure(wrenches) and hull_force_closure(wrenches)
+    # Refined = the 3 best by the inscribed cone's epsilon, a lower bound of the true one.
+    refined = [g for g in result.grasps if g.epsilon > 0]
+    assert len(refined) == 3
+    screens = sorted((g.screen_epsilon for g in result.grasps), reverse=True)
+    assert sorted(g.screen_epsilon for g in refined) == sorted(screens[:3])
+    for grasp in refined:
+        assert grasp.screen_epsilon <= grasp.epsilon + 1e-12
+    assert result.best.epsilon == max(g.epsilon for g in refined)
+    assert result.time_to_first <= result.time_to_first_verified <= result.elapsed
+    # rank=False: the first certified grasp ends the search, and it is LP-verified.
+    first_only = search_grasps(candidates, params, rank=False)
+    assert len(first_only.grasps) == 1 and first_only.best is first_only.first
+    assert first_only.first.force_closure
+    np.testing.assert_array_equal(first_only.first.indices, result.first.indices)

@@ -119,3 +119,98 @@ def test_pair_dual_rows_and_normal(sphere_contacts):
     flat = wrenches.reshape(20, -1, 6)
     np.testing.assert_allclose(np.einsum("skj,sj->sk", flat, bases.normal[:, 0]), 0,
                                atol=1e-8)
+
+
+def _well_conditioned_rows(rng, count):
+    rows = rng.normal(size=(count, 6, 6))
+    return rows + 3.0 * np.eye(6)  # diagonally heavy: cond ~ 10
+
+
+def test_residual_bound_holds_against_extended_precision():
+    # eta must bound ||R X - I|| computed without rounding (long double as the reference),
+    # for well and badly conditioned bases alike.
+    rng = np.random.default_rng(21)
+    rows = rng.normal(size=(300, 6, 6))
+    rows[:100, 5] = rows[:100, 4] + 10.0 ** -rng.uniform(3, 12, size=(100, 1)) * rng.normal(
+        size=(100, 6))  # nearly dependent rows: cond up to ~1e12
+    inverse = np.linalg.inv(rows)
+    eta = sufficient.inverse_residual_bound(rows, inverse)
+    exact = np.matmul(rows.astype(np.longdouble), inverse.astype(np.longdouble)) - np.eye(6)
+    true_norm = np.sqrt((exact**2).sum(axis=(1, 2))).astype(np.float64)
+    assert np.all(true_norm <= eta)
+    assert np.all(eta >= sufficient.RESIDUAL_ROUNDING * np.linalg.cond(rows, "fro") / 2)
+
+
+def test_gate_rejects_ill_conditioned_and_singular_bases():
+    rng = np.random.default_rng(22)
+    good = _well_conditioned_rows(rng, 50)
+    _, usable = sufficient.safe_inverse(good)
+    assert usable.all()
+    bad = good.copy()
+    bad[:, 5] = bad[:, 4] * (1 + 1e-11)  # cond ~ 1e11: the rounding term alone exceeds it
+    singular = good.copy()
+    singular[:, 5] = singular[:, 4]
+    for rows in (bad, singular):
+        _, usable = sufficient.safe_inverse(rows)
+        assert not usable.any()
+
+
+def test_margin_accepts_clear_and_rejects_boundary_certificates():
+    rng = np.random.default_rng(23)
+    rows = _well_conditioned_rows(rng, 200)
+    beta = -rng.uniform(0.1, 1.0, size=(200, 6))
+    clear = np.einsum("ni,nij->nj", beta, rows)  # gamma = beta R: beta is its certificate
+    assert sufficient.robust_single_certificate(rows, clear).all()
+    on_boundary = beta.copy()
+    on_boundary[:, 2] = 0.0  # gamma in a facet of the cone of the basis: not strictly inside
+    assert not sufficient.robust_single_certificate(
+        rows, np.einsum("ni,nij->nj", on_boundary, rows)).any()
+    barely = beta.copy()
+    barely[:, 2] = -1e-10  # inside in exact arithmetic, but below the margin: rejected
+    assert not sufficient.robust_single_certificate(
+        rows, np.einsum("ni,nij->nj", barely, rows)).any()
+
+
+def test_combination_margin_is_relative_to_its_terms_not_to_the_cancelled_sum():
+    # Two edges e1 = g + t d and e2 = g - t d: their sum 2g has a clean negative beta, but
+    # the terms are 1e9 times larger, so the cancellation may hide an error of their size.
+    rng = np.random.default_rng(24)
+    rows = _well_conditioned_rows(rng, 1)
+    inverse_t = np.swapaxes(np.linalg.inv(rows), -1, -2)[None]  # (1, 1, 6, 6)
+    bases = sufficient.PlacementBases(inverse_t=inverse_t, quality=np.ones((1, 1)))
+    g = np.full(6, -1.0) @ rows[0]  # beta(g) = -1
+    d = np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0]) @ rows[0]  # each edge has mixed signs
+    combos = sufficient.cone_combinations(2)
+
+    def certified(stretch: float) -> bool:
+        cone = np.stack([g + stretch * d, g - stretch * d])[None, None]  # (1, 1, 2, 6)
+        hit, _ = sufficient.certify_candidates(bases, cone, combos)
+        return bool(hit[0, 0])
+
+    assert certified(10.0)
+    assert not certified(1e9)
+
+
+def test_robust_certificate_has_no_false_positives_near_degenerate_grasps(sphere_contacts):
+    """Nearly coincident first fingers (badly conditioned bases) and tiny friction (a cone
+    close to its normal): every certificate that passes the production gate and margin is
+    force-closure by the LP test."""
+    rng = np.random.default_rng(99)
+    certified_total = 0
+    for batch in range(8):
+        fingers = 4 + batch % 2
+        mu = float(rng.choice([0.02, 0.1, 0.5]))
+        count = 300
+        points, normals = sphere_contacts(rng, count * fingers)
+        points = points.reshape(count, fingers, 3)
+        normals = normals.reshape(count, fingers, 3)
+        jitter = 10.0 ** rng.uniform(-9, -3, size=(count, 1))
+        points[:, 1] = points[:, 0] + jitter * rng.normal(size=(count, 3))
+        normals[:, 1] = normals[:, 0]
+        wrenches = primitive_wrenches(points.reshape(-1, 3), normals.reshape(-1, 3), mu,
+                                      EDGES, np.zeros(3), 1.0).reshape(count, fingers, EDGES, 6)
+        certified, _ = _certify(wrenches, fingers, rng)
+        for index in np.flatnonzero(certified):
+            assert lp_force_closure(wrenches[index].reshape(-1, 6))
+        certified_total += int(certified.sum())
+    assert certified_total > 0  # some of these are still certified (and correct)
