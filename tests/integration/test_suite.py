@@ -192,6 +192,59 @@ def test_service_rejects_bad_requests_and_keeps_serving(suite, test_node):
     result = client.call(build_request(GraspRequest(fingers=2), mesh), 60)
     assert not result.status.success and "fingers" in result.status.message
     assert client.call(build_request(GraspRequest(fingers=3), mesh), 120).status.success
+    hurried = client.call(build_request(GraspRequest(time_budget=1e-3), mesh), 60)
+    assert not hurried.status.success
+    assert hurried.status.code in (StatusMsg.TIMEOUT, StatusMsg.NO_FORCE_CLOSURE), hurried.status.message
+
+
+def test_gbc_call_and_bag_record_play_through_the_running_suite(suite, test_node, tmp_path):
+    """`gbc call MESH --json` answers from the service; `gbc bag record` captures what
+    `gbc bag play` feeds into the pipeline."""
+    import json
+
+    from gbc_common.meshio import save_mesh
+
+    mesh = make_object("hammer", seed=13, target_vertices=TEST_VERTICES).mesh
+    path = save_mesh(mesh, tmp_path / "hammer.stl")
+    gbc = [sys.executable, "-m", "gbc_bringup.cli"]
+    call = subprocess.run([*gbc, "call", str(path), "--json"], capture_output=True, text=True, timeout=300)
+    assert call.returncode == 0, call.stderr
+    answer = json.loads(call.stdout)
+    assert answer["success"] and answer["force_closure"] and len(answer["contacts"]) == 4
+
+    source = tmp_path / "source_bag"
+    from rclpy.serialization import serialize_message
+
+    from gbc_bringup.bag import BagWriter, read_bag
+
+    with BagWriter(source) as writer:
+        for index in range(2):
+            msg = convert.mesh_to_msg(
+                make_object("spoon", seed=20 + index, target_vertices=TEST_VERTICES).mesh
+            )
+            writer.write("gbc/mesh", "gbc_interfaces/msg/ObjectMesh", serialize_message(msg), index * 10**8)
+    recorded = tmp_path / "recorded_bag"
+    recorder = subprocess.Popen(
+        [*gbc, "bag", "record", str(recorded), "--topics", "gbc/mesh", "gbc/grasp", "--duration", "25"],
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    for _ in range(50):  # until the recorder says its subscriptions exist
+        if "recording" in recorder.stderr.readline():
+            break
+    spin_until(test_node, lambda: False, timeout=2.0)  # discovery
+    play = subprocess.run(
+        [*gbc, "bag", "play", str(source), "--fast"], capture_output=True, text=True, timeout=120
+    )
+    assert play.returncode == 0, play.stderr
+    recorder.wait(timeout=120)
+    assert recorder.returncode == 0, recorder.stderr.read()
+    messages = [m for m in read_bag(recorded) if not m.decode().object_id.startswith("__probe")]
+    by_topic = {}
+    for message in messages:
+        by_topic.setdefault(message.topic, []).append(message.decode().object_id)
+    assert sorted(by_topic["gbc/mesh"]) == ["spoon_20", "spoon_21"]
+    assert sorted(by_topic["gbc/grasp"]) == ["spoon_20", "spoon_21"]
 
 
 def test_killed_stage_restarts_and_pipeline_resumes(pipeline, test_node, suite):
@@ -202,15 +255,16 @@ def test_killed_stage_restarts_and_pipeline_resumes(pipeline, test_node, suite):
     assert spin_until(test_node, lambda: (suite.poll(), suite.restarts["superquadric"] == 1)[1], timeout=10)
     # Objects published before the new process has matched its subscription are lost
     # (volatile QoS, like any ROS node restart); probe until the pipeline answers again.
+    sent = set()
     for attempt in range(8):
         mesh = make_object("bottle", seed=10 + attempt, target_vertices=TEST_VERTICES).mesh
-        before = len(grasps.messages)
+        sent.add(mesh.object_id)
         mesh_pub.publish(convert.mesh_to_msg(mesh, stamped(500 + attempt)))
-        if spin_until(test_node, lambda b=before: len(grasps.messages) > b, timeout=15):
+        if spin_until(test_node, lambda: any(m.object_id in sent for m in grasps.messages), timeout=15):
             break
-    got = grasps.messages[before:]
+    got = [m for m in grasps.messages if m.object_id in sent]
     assert got, "the pipeline did not resume after the superquadric node was restarted"
-    assert got[0].object_id == mesh.object_id and got[0].status.success
+    assert got[0].status.success, got[0].status.message
     assert suite.processes["superquadric"].poll() is None
 
 

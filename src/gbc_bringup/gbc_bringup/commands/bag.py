@@ -98,7 +98,17 @@ def play(node, args: argparse.Namespace) -> int:
 
     messages = inputs_of(args.bag)
     publishers = input_publishers(node)
-    spin_until(node, lambda: any(p.get_subscription_count() for p in publishers.values()), timeout=10)
+    topics = {m.topic for m in messages}
+
+    def matched() -> bool:
+        # Every subscriber the graph knows of (pipeline, recorders) is matched: earlier
+        # messages would not reach it.
+        return all(
+            publishers[t].get_subscription_count() >= max(1, node.count_subscribers(t)) for t in topics
+        )
+
+    spin_until(node, lambda: False, timeout=1.0)  # discovery
+    spin_until(node, matched, timeout=10)
     play_messages(
         messages,
         lambda m: publishers[m.topic].publish(m.data),
