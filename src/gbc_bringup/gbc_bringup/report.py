@@ -20,15 +20,16 @@ def grasp_payload(result: PipelineResult, to_units: float = 1.0) -> dict[str, An
     payload: dict[str, Any] = {
         "success": status.success,
         "message": status.message or "ok",
-        "error_code": status.code.name,
+        "code": status.code.name,
         "object_id": segmented.object_id if segmented is not None else "",
         "handle_part": segmented.handle_part if segmented is not None else NO_HANDLE,
         "face_labels": segmented.face_labels if segmented is not None else [],
         "parts": [],
         "mu": None,
         "fingers": None,
+        "cone_edges": None,
         "contacts": [],
-        "normals": "outward",
+        "normal_convention": "outward",
         "force_closure": False,
         "epsilon": -1.0,
         "basis_quality": 0.0,
@@ -83,7 +84,8 @@ def grasp_summary(result: PipelineResult, to_units: float = 1.0, units: str = "m
             )
     if not status.success:
         lines.append(f"FAILED [{status.code.name}]: {status.message}")
-    lines.append("timings: " + ", ".join(f"{k} {v * 1e3:.1f} ms" for k, v in status.timings.items()))
+    if status.timings:
+        lines.append("timings: " + ", ".join(f"{k} {v * 1e3:.1f} ms" for k, v in status.timings.items()))
     return "\n".join(lines)
 
 

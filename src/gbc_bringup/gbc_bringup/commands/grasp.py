@@ -70,6 +70,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     from gbc_bringup.pipeline import PipelineConfig, run_pipeline
+    from gbc_bringup.report import grasp_payload, grasp_summary, render_result
 
     mesh, factor = load_input_mesh(args)
     config = PipelineConfig(seed=args.seed)
@@ -83,73 +84,20 @@ def run(args: argparse.Namespace) -> int:
         time_budget=args.time_budget,
     )
     result = run_pipeline(mesh, config, until="grasp")
-    status, segmented, grasp = result.status, result.segmented, result.grasp
-    payload = {
-        "success": bool(status.success),
-        "message": status.message,
-        "code": status.code.name,
-        "object_id": mesh.object_id,
-        "handle_part": segmented.handle_part if segmented is not None else None,
-        "face_labels": segmented.face_labels if segmented is not None else None,
-        "mu": args.mu,
-        "fingers": args.fingers,
-        "cone_edges": args.cone_edges,
-        "normal_convention": "outward",
-        "contacts": [],
-        "force_closure": False,
-        "epsilon": -1.0,
-        "basis_quality": 0.0,
-        "timings": result.timings,
-    }
-    if grasp is not None:
-        payload.update(
-            contacts=[
-                {"finger": c.finger, "position": c.position * factor, "normal": c.normal, "face": c.face}
-                for c in grasp.contacts
-            ],
-            force_closure=grasp.force_closure,
-            epsilon=grasp.epsilon,
-            basis_quality=grasp.basis_quality,
-        )
-    if args.png and segmented is not None:
-        from gbc_bringup.render import render_object
-
+    payload = grasp_payload(result, factor)
+    payload.update(mu=args.mu, fingers=args.fingers, cone_edges=args.cone_edges)
+    if args.png and result.segmented is not None:
+        grasp = result.grasp
         title = (
             f"{mesh.object_id}: {args.fingers}-finger grasp, mu {args.mu}, eps {grasp.epsilon:.3g}"
             if grasp is not None
-            else f"{mesh.object_id}: no grasp ({status.code.name})"
+            else f"{mesh.object_id}: no grasp ({result.status.code.name})"
         )
-        render_object(
-            args.png,
-            mesh,
-            segmented.face_labels,
-            segmented.handle_part,
-            contacts=grasp.contacts if grasp is not None else (),
-            friction_coefficient=args.mu,
-            title=title,
-        )
+        render_result(args.png, result, title=title)
         payload["png"] = str(args.png)
-    if status.success:
-        lines = [
-            f"{mesh.object_id}: {args.fingers}-finger force-closure grasp on part "
-            f"{segmented.handle_part}, mu {args.mu}: epsilon {grasp.epsilon:.4g}, "
-            f"basis quality {grasp.basis_quality:.3g}"
-        ]
-        lines += [
-            f"  finger {c['finger']}: position {_fmt(c['position'])} normal (outward) "
-            f"{_fmt(c['normal'])} face {c['face']}"
-            for c in payload["contacts"]
-        ]
-        lines.append("  timings: " + ", ".join(f"{k} {v:.3f} s" for k, v in result.timings.items()))
-        summary = "\n".join(lines)
-    else:
-        summary = f"{mesh.object_id}: no grasp [{status.code.name}]: {status.message}"
-        if not getattr(args, "json", False):
-            print(summary, file=sys.stderr)
-            return 1
+    summary = grasp_summary(result, factor, args.units)
+    if not result.status.success and not getattr(args, "json", False):
+        print(summary, file=sys.stderr)
+        return 1
     emit(args, payload, summary)
-    return 0 if status.success else 1
-
-
-def _fmt(vector) -> str:
-    return "(" + ", ".join(f"{float(x):.4g}" for x in vector) + ")"
+    return 0 if result.status.success else 1
