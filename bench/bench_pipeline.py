@@ -20,7 +20,7 @@ def run(report) -> None:
     import rclpy
 
     from gbc_bringup.client import GraspClient, GraspRequest, build_request
-    from gbc_bringup.pipeline import run_pipeline
+    from gbc_bringup.pipeline import load_config, run_pipeline
     from gbc_bringup.ros_harness import Collector, spin_until, wait_for_pipeline
     from gbc_bringup.suite import Suite, default_params_file
     from gbc_common import convert
@@ -29,6 +29,7 @@ def run(report) -> None:
     from gbc_interfaces.msg import Grasp as GraspMsg
     from gbc_interfaces.msg import ObjectMesh as ObjectMeshMsg
 
+    config = load_config(default_params_file())  # the suite's parameters, for the offline runs
     sizes = [629, 1725, 7613] if report.quick else list(PAPER_SECONDS)
     repeats = 2 if report.quick else 3
     rclpy.init()
@@ -46,13 +47,13 @@ def run(report) -> None:
             request = build_request(GraspRequest(fingers=4, seed=0, time_budget=60.0), mesh)
             service_s, offline_s, stage_s, successes = [], [], {s: [] for s in STAGES}, 0
             client.call(request, timeout=600.0)  # warm-up: lazy imports, caches, DDS buffers
-            run_pipeline(mesh)
+            run_pipeline(mesh, config)
             for _ in range(repeats):
                 start = time.perf_counter()
                 result = client.call(request, timeout=600.0)
                 service_s.append(time.perf_counter() - start)
                 successes += result.status.success
-                offline = run_pipeline(mesh)
+                offline = run_pipeline(mesh, config)
                 offline_s.append(offline.timings["total"])
                 for stage in STAGES:
                     stage_s[stage].append(offline.timings.get(stage, float("nan")))

@@ -15,6 +15,10 @@
       friction_coefficient: 0.5
       cone_edges: 8
       time_budget: 5.0
+      # Latency over polish for the suite: rank 8 certified grasps, refine the best 2
+      # (the library default, 32 / 4, is what `gbc grasp` uses offline).
+      grasps_to_rank: 8
+      grasps_to_refine: 2
       seed: 0
     cloud_to_mesh:
       seed: 0

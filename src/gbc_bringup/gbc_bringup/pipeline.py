@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -47,6 +48,31 @@ class PipelineConfig:
         for params in (self.segmentation, self.cloud, self.fit, self.handle, self.grasp):
             params.validate()
         return self
+
+
+# ROS parameter namespace (config/gbc.yaml, node parameters) -> PipelineConfig field.
+NAMESPACES = {
+    "segmentation": "segmentation",
+    "cloud_to_mesh": "cloud",
+    "superquadric": "fit",
+    "handle": "handle",
+    "grasp": "grasp",
+}
+
+
+def load_config(params_file: str | Path, seed: int = 0) -> PipelineConfig:
+    """The PipelineConfig a suite started with this parameter YAML uses (its `/**` section)."""
+    import yaml
+
+    document = yaml.safe_load(Path(params_file).read_text()) or {}
+    sections = document.get("/**", {}).get("ros__parameters", {})
+    config = PipelineConfig(seed=seed)
+    for namespace, values in sections.items():
+        if namespace not in NAMESPACES:
+            raise GbcError(ErrorCode.INVALID_PARAMETER, f"{params_file}: unknown section {namespace!r}")
+        field_name = NAMESPACES[namespace]
+        setattr(config, field_name, dataclasses.replace(getattr(config, field_name), **values))
+    return config.validate()
 
 
 @dataclass
