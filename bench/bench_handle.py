@@ -8,7 +8,9 @@
   shared/data/objects.
 Success: the faces of the chosen part overlap the ground-truth handle faces with IoU >= 0.5.
 Both reductions are scored: round robin, and the paper's pairwise order (seed 0, and the
-mean over 10 seeds).
+mean over 10 seeds). An ablation table scores classifier variants (single nets of several
+seeds, the shipped 5-net average, size normalisation per pair or per object, weighted and
+log-odds round robins) on the same segmented and fitted test objects.
 """
 
 from __future__ import annotations
@@ -24,11 +26,13 @@ from timing import median_time
 
 from gbc_bringup.handle_data import face_iou, stale_entries, training_set
 from gbc_bringup.pipeline import PipelineConfig, run_pipeline
+from gbc_common.coding import object_coding
 from gbc_common.meshio import LabelledMesh
 from gbc_common.objects.catalog import make_object, shared_objects
 from gbc_handle import HandleParams, choose_handle, load_model
 from gbc_handle.archetypes import ARCHETYPE_NAMES
-from gbc_handle.train import TrainConfig, cross_validate
+from gbc_handle.classify import usable_parts
+from gbc_handle.train import SHIPPED_CONFIG, TrainConfig, cross_validate, train_members
 
 TITLE = "Handle classifier (natural grasping component, paper section 5)"
 
@@ -78,15 +82,17 @@ def _test2_objects(quick: bool) -> list[tuple[str, int]]:
 
 def _cross_validation(report, data) -> None:
     widths = (5,) if report.quick else (2, 3, 5, 8, 16)
+    configs = [(f"{w}", TrainConfig(hidden_units=w)) for w in widths]
+    shipped_name = f"{SHIPPED_CONFIG.members} x {SHIPPED_CONFIG.hidden_units} (shipped)"
+    configs.append((shipped_name, SHIPPED_CONFIG))
     rows, results = [], {}
-    for width in widths:
+    for name, config in configs:
         start = time.perf_counter()
-        config = TrainConfig(hidden_units=width)
         cv = cross_validate(data.pairs, data.first_is_handle, config, folds=10, seed=0)
         wall = time.perf_counter() - start
         rows.append(
             [
-                width,
+                name,
                 100 * cv.mean_train,
                 100 * cv.mean_test,
                 100 * min(cv.test_accuracy),
@@ -94,30 +100,43 @@ def _cross_validation(report, data) -> None:
                 wall,
             ]
         )
-        results[str(width)] = {"train": cv.mean_train, "test": cv.mean_test, "wrong": cv.wrong_test_examples}
-        report.progress(f"10-fold CV, {width} hidden: test {100 * cv.mean_test:.2f} %")
-        if width == 5:
+        results[name] = {"train": cv.mean_train, "test": cv.mean_test, "wrong": cv.wrong_test_examples}
+        report.progress(f"10-fold CV, {name} hidden: test {100 * cv.mean_test:.2f} %")
+        if config == SHIPPED_CONFIG:
             wrong = [
                 f"{ARCHETYPE_NAMES[data.archetype[i]]}#{data.variation[i]}" for i in cv.wrong_test_examples
             ]
             report.result("cv10_wrong_examples", wrong)
+            report.result("cv10_shipped", {"train": cv.mean_train, "test": cv.mean_test})
     report.table(
         ["hidden units", "train %", "test %", "worst fold test %", "wrong test examples", "time (s)"],
         rows,
         caption="10-fold cross-validation on the 864 two-part examples (paper: 99.45 % train, "
-        "98.97 % test, 5 hidden units; accuracy over both part orders)",
+        "98.97 % test, 5 hidden units; accuracy over both part orders). Single nets of each "
+        "width (seed 0), and the shipped mean of 5 five-unit nets (seeds 0-4)",
     )
     report.result("cv10", results)
     if not report.quick:
-        cv = cross_validate(data.pairs, data.first_is_handle, TrainConfig(), groups=data.archetype)
-        rows = [[ARCHETYPE_NAMES[i], 100 * acc] for i, acc in enumerate(cv.test_accuracy)]
+        single = cross_validate(data.pairs, data.first_is_handle, TrainConfig(), groups=data.archetype)
+        shipped = cross_validate(data.pairs, data.first_is_handle, SHIPPED_CONFIG, groups=data.archetype)
+        rows = [
+            [ARCHETYPE_NAMES[i], 100 * a, 100 * b]
+            for i, (a, b) in enumerate(zip(single.test_accuracy, shipped.test_accuracy, strict=True))
+        ]
+        rows.append(["mean", 100 * single.mean_test, 100 * shipped.mean_test])
         report.table(
-            ["held-out archetype", "test %"],
+            ["held-out archetype", "test % (one 5-unit net)", f"test % ({shipped_name})"],
             rows,
-            caption="Leave one archetype out (5 hidden units): each archetype is "
-            "classified by a net that never saw it (harder than the paper's CV)",
+            caption="Leave one archetype out: each archetype is classified by nets that never "
+            "saw it (harder than the paper's CV)",
         )
-        report.result("leave_one_archetype_out", dict(zip(ARCHETYPE_NAMES, cv.test_accuracy, strict=True)))
+        report.result(
+            "leave_one_archetype_out",
+            {
+                "single": dict(zip(ARCHETYPE_NAMES, single.test_accuracy, strict=True)),
+                "shipped": dict(zip(ARCHETYPE_NAMES, shipped.test_accuracy, strict=True)),
+            },
+        )
 
 
 def _evaluate(labelled: LabelledMesh, config: PipelineConfig) -> dict:
@@ -244,6 +263,84 @@ def _sheet(report, rows: list[dict], meshes: list[LabelledMesh]) -> None:
     plt.close(figure)
 
 
+ABLATION_SEEDS = 10
+
+
+def _variant_handle(segmented, model, per_pair_sizes=True, weighting="none", log_odds=False) -> int:
+    """Label chosen by a round-robin variant (the shipped classifier's rule when all defaults)."""
+    if len(segmented.parts) == 1:
+        return segmented.parts[0].label
+    codes = object_coding(segmented)
+    usable = np.flatnonzero(usable_parts(segmented, codes))
+    if usable.size == 1:
+        return segmented.parts[int(usable[0])].label
+    codes = codes[usable]
+    count = len(usable)
+    first, second = np.nonzero(~np.eye(count, dtype=bool))
+    logit = np.zeros((count, count))
+    logit[first, second] = model.pair_score(codes[first], codes[second], per_pair_sizes)
+    value = logit if log_odds else 1.0 / (1.0 + np.exp(-np.clip(logit, -60.0, 60.0)))
+    area = np.array([segmented.parts[i].area for i in usable], dtype=np.float64)
+    opponent = area / area.sum() if weighting == "area" else np.ones(count)
+    weights = np.tile(opponent, (count, 1))
+    np.fill_diagonal(weights, 0.0)
+    scores = (value * weights).sum(axis=1) / weights.sum(axis=1)
+    return segmented.parts[int(usable[int(np.argmax(scores))])].label
+
+
+def _successes(rows: list[dict], meshes: list[LabelledMesh], choose) -> int:
+    count = 0
+    for row, labelled in zip(rows, meshes, strict=True):
+        segmented = row["segmented"]
+        if segmented is None:
+            continue
+        label = choose(segmented)
+        count += face_iou(segmented.face_labels == label, labelled.handle_face_mask()) >= 0.5
+    return int(count)
+
+
+def _ablation(report, data, shipped, rows1, rows2, test1, test2) -> None:
+    """Classifier variants on the same fitted test objects (segmentation and fitting fixed)."""
+    def score(choose) -> tuple[int, int]:
+        return _successes(rows1, test1, choose), _successes(rows2, test2, choose)
+
+    singles, _ = train_members(data.pairs, data.first_is_handle, TrainConfig(members=ABLATION_SEEDS))
+    single_scores = [score(lambda s, m=m: _variant_handle(s, m)) for m in singles]
+    t1 = [a for a, _ in single_scores]
+    t2 = [b for _, b in single_scores]
+    n1, n2 = len(test1), len(test2)
+    table = [
+        ["one 5-unit net, seed 0 (the paper's classifier)", "round robin", *single_scores[0]],
+        [f"one 5-unit net, mean of seeds 0-{ABLATION_SEEDS - 1} [min-max]", "round robin",
+         f"{np.mean(t1):.1f} [{min(t1)}-{max(t1)}]", f"{np.mean(t2):.1f} [{min(t2)}-{max(t2)}]"],
+    ]
+    variants = [
+        ("round robin (shipped default)", {}),
+        ("round robin, sizes normalised per object, not per pair", {"per_pair_sizes": False}),
+        ("round robin, opponents weighted by area", {"weighting": "area"}),
+        ("round robin on mean log-odds (Bradley-Terry strength)", {"log_odds": True}),
+    ]
+    name = f"mean of {SHIPPED_CONFIG.members} 5-unit nets (shipped)"
+    results = {"single_seed_t1": t1, "single_seed_t2": t2}
+    for label, options in variants:
+        got = score(lambda s, o=options: _variant_handle(s, shipped, **o))
+        table.append([name, label, *got])
+        results[label] = got
+    pairwise = score(
+        lambda s: choose_handle(s, HandleParams(reduction="pairwise", seed=0)).handle_part
+    )
+    table.append([name, "paper's pairwise reduction, seed 0", *pairwise])
+    results["pairwise seed 0"] = pairwise
+    report.table(
+        ["classifier", "many-part reduction", f"test 1 (of {n1})", f"test 2 (of {n2})"],
+        table,
+        caption="Ablation on the same segmented and fitted test objects (successes, IoU >= 0.5); "
+        "segmentation failures (one part, or the handle merged into another part) count as "
+        "failures in every row",
+    )
+    report.result("ablation", results)
+
+
 def run(report) -> None:
     data, rebuilt = training_set()
     stale = stale_entries(data)
@@ -258,7 +355,9 @@ def run(report) -> None:
         f"Training set `{data.metadata['data_version']}` (seed {data.metadata['data_seed']}): "
         f"{len(data)} two-part examples; segmentation gave other than two matching parts for "
         f"{fallbacks} ({100 * fallbacks / len(data):.1f} %), which were fitted on the "
-        f"ground-truth split instead. Shipped weights: {model.hidden_units} hidden units, "
+        f"ground-truth split instead. Shipped weights: mean of "
+        f"{model.metadata.get('train_config', {}).get('members', 1)} nets of "
+        f"{model.metadata.get('train_config', {}).get('hidden_units', model.hidden_units)} hidden units, "
         f"train accuracy {100 * model.metadata.get('train_accuracy', float('nan')):.2f} %."
     )
     per_archetype = [
@@ -310,4 +409,5 @@ def run(report) -> None:
     )
     report.result("classifier_time_s_median", float(np.median(classify)))
     report.result("segment_fit_time_s_median", float(np.median(fit)))
+    _ablation(report, data, model, rows1, rows2, test1, test2)
     _sheet(report, rows, test1 + test2)

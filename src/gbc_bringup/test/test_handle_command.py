@@ -48,3 +48,23 @@ def test_handle_command_json(capsys, tmp_path):
     assert scores[payload["handle_part"]] == max(scores.values())
     assert all(0.0 <= s <= 1.0 for s in scores.values()) and payload["time_s"] > 0
     assert png.stat().st_size > 0
+
+
+def test_train_handle_is_deterministic_and_check_tells_other_weights_apart(tmp_path, capsys):
+    from gbc_bringup.cli import main
+    from gbc_handle.dataset import SHIPPED_FEATURES
+    from gbc_handle.model import load_model
+
+    if not SHIPPED_FEATURES.is_file():
+        pytest.skip("no shipped training features")
+    quick = ["train-handle", "--epochs", "20", "--members", "2", "--json"]
+    first, second = tmp_path / "a.json", tmp_path / "b.json"
+    assert main([*quick, "--out", str(first)]) == 0
+    assert main([*quick, "--out", str(second)]) == 0
+    assert first.read_bytes() == second.read_bytes()
+    model = load_model(first)
+    assert model.metadata["train_config"]["members"] == 2
+    assert model.hidden_units == 2 * model.metadata["train_config"]["hidden_units"]
+    capsys.readouterr()
+    assert main([*quick, "--check"]) == 1  # 20 epochs are not the shipped training
+    assert json.loads(capsys.readouterr().out)["identical_to_shipped"] is False

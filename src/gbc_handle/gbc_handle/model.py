@@ -71,9 +71,19 @@ class HandleModel:
         hidden = np.tanh(inputs @ self.hidden_weight.T + self.hidden_bias)
         return hidden @ self.output_weight + self.output_bias
 
-    def pair_score(self, codes_a: np.ndarray, codes_b: np.ndarray) -> np.ndarray:
-        """score(a, b) per row: > 0 means part a is the handle rather than part b."""
+    def pair_score(
+        self, codes_a: np.ndarray, codes_b: np.ndarray, per_pair_sizes: bool = True
+    ) -> np.ndarray:
+        """score(a, b) per row: > 0 means part a is the handle rather than part b.
+
+        per_pair_sizes=False keeps the sizes as given (e.g. normalised over the whole
+        object) instead of dividing them by the pair's largest size; the two agree on
+        two-part objects, and the benchmark compares them on many-part ones.
+        """
         a, b = pair_inputs(codes_a, codes_b)
+        if not per_pair_sizes:
+            a = np.asarray(codes_a, dtype=np.float64).reshape(-1, CODE_LENGTH)
+            b = np.asarray(codes_b, dtype=np.float64).reshape(-1, CODE_LENGTH)
         a, b = self._half(a), self._half(b)
         return self._f(a, b) - self._f(b, a)
 

@@ -4,6 +4,13 @@ Training data are ordered pairs of part codes, `pairs` (N, 2, 8), with `first_is
 (N,) saying whether part 0 of the pair is the one a person grasps. Every pair is used in
 both orders. Training is full-batch Adam on the logistic loss in float64 on one thread,
 seeded, so the same data and config give bit-identical weights.
+
+`TrainConfig.members` > 1 trains that many copies of the paper's net from consecutive seeds
+(side by side, each on its own loss) and averages their scores. Which hidden-layer optimum
+a single 5-unit net lands in depends strongly on its seed, and so does its answer on
+objects unlike the training set; the average is far steadier. The mean of K nets with h
+units each is exactly one net with K h units (hidden layers side by side, output weights
+divided by K), so the ensemble is stored and run as one HandleModel.
 """
 
 from __future__ import annotations
@@ -18,7 +25,7 @@ import torch
 from gbc_common.coding import CODE_LENGTH
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_handle.model import HandleModel, pair_inputs
-from gbc_handle.network import PairMLP
+from gbc_handle.network import PairMLPStack
 
 Progress = Callable[[int, int], None]
 
@@ -30,9 +37,14 @@ class TrainConfig:
     learning_rate: float = 0.02
     weight_decay: float = 1e-4
     seed: int = 0
+    members: int = 1  # nets averaged (seeds seed, seed + 1, ...); 1 = the paper's single net
 
     def as_dict(self) -> dict[str, float | int]:
         return dataclasses.asdict(self)
+
+
+# What the shipped weights are: the mean of 5 of the paper's 5-unit nets (seeds 0-4).
+SHIPPED_CONFIG = TrainConfig(members=5)
 
 
 def _check(pairs: np.ndarray, first_is_handle: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -55,15 +67,69 @@ def _both_orders(
     return np.concatenate([a, b]), np.concatenate([b, a]), np.concatenate([labels, 1.0 - labels])
 
 
-def train(
+def _train_members(
+    codes_a: np.ndarray,
+    codes_b: np.ndarray,
+    targets: np.ndarray,
+    mean: np.ndarray,
+    scale: np.ndarray,
+    config: TrainConfig,
+    progress: Progress | None,
+) -> tuple[list[HandleModel], list[float]]:
+    seeds = [config.seed + member for member in range(config.members)]
+    net = PairMLPStack(config.hidden_units, mean, scale, seeds)
+    optimiser = torch.optim.Adam(
+        net.parameters(), lr=config.learning_rate, weight_decay=config.weight_decay
+    )
+    ta, tb = torch.from_numpy(codes_a), torch.from_numpy(codes_b)
+    ty = torch.from_numpy(targets).expand(config.members, -1)
+    for epoch in range(config.epochs):
+        optimiser.zero_grad()
+        member_losses = torch.nn.functional.binary_cross_entropy_with_logits(
+            net(ta, tb), ty, reduction="none"
+        ).mean(dim=1)
+        member_losses.sum().backward()  # each member gets its own loss's gradient
+        optimiser.step()
+        if progress is not None and (epoch + 1) % 50 == 0:
+            progress(epoch + 1, config.epochs)
+    return net.to_models(), member_losses.detach().numpy().tolist()
+
+
+def average_models(models: list[HandleModel], metadata: dict | None = None) -> HandleModel:
+    """The exact mean of nets that share one input standardisation, as one wider net."""
+    if not models:
+        raise GbcError(ErrorCode.INVALID_INPUT, "no models to average")
+    first = models[0]
+    for model in models[1:]:
+        same = np.array_equal(model.feature_mean, first.feature_mean) and np.array_equal(
+            model.feature_scale, first.feature_scale
+        )
+        if not same:
+            raise GbcError(ErrorCode.INVALID_INPUT, "averaged models must share their standardisation")
+    count = len(models)
+    return HandleModel(
+        hidden_weight=np.concatenate([m.hidden_weight for m in models]),
+        hidden_bias=np.concatenate([m.hidden_bias for m in models]),
+        output_weight=np.concatenate([m.output_weight for m in models]) / count,
+        output_bias=float(np.mean([m.output_bias for m in models])),
+        feature_mean=first.feature_mean.copy(),
+        feature_scale=first.feature_scale.copy(),
+        metadata=dict(metadata or {}),
+    )
+
+
+def train_members(
     pairs: np.ndarray,
     first_is_handle: np.ndarray,
     config: TrainConfig = TrainConfig(),
     progress: Progress | None = None,
-    metadata: dict | None = None,
-) -> HandleModel:
-    """Fit the antisymmetric 16-h-1 network; returns the numpy inference model."""
+) -> tuple[list[HandleModel], list[float]]:
+    """The `config.members` nets (seeds config.seed, config.seed + 1, ...), each as if trained
+    alone, and their final losses."""
     pairs, labels = _check(pairs, first_is_handle)
+    if config.members < 1 or config.hidden_units < 1 or config.epochs < 1:
+        raise GbcError(ErrorCode.INVALID_PARAMETER, f"members, hidden_units and epochs must be "
+                       f">= 1, got {config}")
     codes_a, codes_b, targets = _both_orders(pairs, labels)
     every_code = np.concatenate([codes_a, codes_b])
     mean = every_code.mean(axis=0)
@@ -72,25 +138,25 @@ def train(
     threads = torch.get_num_threads()
     torch.set_num_threads(1)
     try:
-        torch.manual_seed(config.seed)
-        net = PairMLP(config.hidden_units, mean, scale)
-        optimiser = torch.optim.Adam(
-            net.parameters(), lr=config.learning_rate, weight_decay=config.weight_decay
-        )
-        loss_fn = torch.nn.BCEWithLogitsLoss()
-        ta, tb = torch.from_numpy(codes_a), torch.from_numpy(codes_b)
-        ty = torch.from_numpy(targets)
-        for epoch in range(config.epochs):
-            optimiser.zero_grad()
-            loss = loss_fn(net(ta, tb), ty)
-            loss.backward()
-            optimiser.step()
-            if progress is not None and (epoch + 1) % 50 == 0:
-                progress(epoch + 1, config.epochs)
-        info = {"train_config": config.as_dict(), "final_loss": float(loss.item())}
-        return net.to_model({**info, **(metadata or {})})
+        return _train_members(codes_a, codes_b, targets, mean, scale, config, progress)
     finally:
         torch.set_num_threads(threads)
+
+
+def train(
+    pairs: np.ndarray,
+    first_is_handle: np.ndarray,
+    config: TrainConfig = TrainConfig(),
+    progress: Progress | None = None,
+    metadata: dict | None = None,
+) -> HandleModel:
+    """Fit the antisymmetric 16-h-1 network (or the mean of `config.members` of them, seeds
+    config.seed, config.seed + 1, ...); returns the numpy inference model."""
+    members, losses = train_members(pairs, first_is_handle, config, progress)
+    info = {"train_config": config.as_dict(), "final_loss": float(np.mean(losses))}
+    if config.members > 1:
+        info["member_final_losses"] = losses
+    return average_models(members, {**info, **(metadata or {})})
 
 
 def accuracy(model: HandleModel, pairs: np.ndarray, first_is_handle: np.ndarray) -> float:

@@ -92,4 +92,22 @@ def test_shipped_weights_load_and_carry_their_provenance():
     model = load_model()
     for key in ("train_config", "data_version", "data_seed"):
         assert key in model.metadata
-    assert model.hidden_units == model.metadata["train_config"]["hidden_units"]
+    config = model.metadata["train_config"]
+    assert model.hidden_units == config["hidden_units"] * config.get("members", 1)
+
+
+def test_sizes_per_pair_or_as_given_agree_when_the_pair_holds_the_largest_size(
+    make_codes, make_random_model
+):
+    model = make_random_model(4)
+    a, b = make_codes(30, 6), make_codes(30, 7)
+    largest = np.maximum(a[:, :3].max(axis=1), b[:, :3].max(axis=1))[:, None]
+    a[:, :3] /= largest
+    b[:, :3] /= largest
+    np.testing.assert_allclose(model.pair_score(a, b, per_pair_sizes=False), model.pair_score(a, b))
+    # halving both pairs' sizes changes the as-given score but not the per-pair one
+    a2, b2 = a.copy(), b.copy()
+    a2[:, :3] *= 0.5
+    b2[:, :3] *= 0.5
+    np.testing.assert_allclose(model.pair_score(a2, b2), model.pair_score(a, b))
+    assert not np.allclose(model.pair_score(a2, b2, per_pair_sizes=False), model.pair_score(a, b))

@@ -1,8 +1,12 @@
 """Training: learns a rule it was not told, deterministically; cross-validation bookkeeping."""
 
-import numpy as np
+import dataclasses
 
-from gbc_handle.train import TrainConfig, accuracy, cross_validate, train
+import numpy as np
+import pytest
+
+from gbc_common.errors import GbcError
+from gbc_handle.train import TrainConfig, accuracy, average_models, cross_validate, train
 
 FAST = TrainConfig(hidden_units=5, epochs=400, learning_rate=0.05, seed=3)
 
@@ -51,3 +55,33 @@ def test_grouped_cross_validation_holds_out_whole_groups(make_codes):
     assert len(result.test_accuracy) == 3
     for group in (5, 9, 2):
         assert len(set(result.fold_of_example[groups == group])) == 1
+
+
+def test_an_ensemble_scores_the_mean_of_its_separately_trained_members(make_codes):
+    pairs, labels = _thinner_is_handle(make_codes, 80, 4)
+    config = TrainConfig(epochs=40, seed=7, members=3)
+    ensemble = train(pairs, labels, config)
+    members = [
+        train(pairs, labels, dataclasses.replace(config, members=1, seed=7 + k)) for k in range(3)
+    ]
+    a, b = make_codes(25, 9), make_codes(25, 10)
+    expected = np.mean([m.pair_score(a, b) for m in members], axis=0)
+    np.testing.assert_allclose(ensemble.pair_score(a, b), expected, rtol=1e-12, atol=1e-12)
+    assert ensemble.hidden_units == 3 * config.hidden_units
+    # a one-member "ensemble" is the single net, bit for bit
+    np.testing.assert_array_equal(
+        average_models(members[:1]).hidden_weight, members[0].hidden_weight
+    )
+    assert average_models(members[:1]).output_bias == members[0].output_bias
+
+
+def test_averaging_needs_one_standardisation_and_bad_configs_are_rejected(
+    make_codes, make_random_model
+):
+    with pytest.raises(GbcError, match="standardisation"):
+        average_models([make_random_model(0), make_random_model(1)])
+    with pytest.raises(GbcError):
+        average_models([])
+    pairs, labels = _thinner_is_handle(make_codes, 10, 5)
+    with pytest.raises(GbcError, match="members"):
+        train(pairs, labels, TrainConfig(epochs=5, members=0))

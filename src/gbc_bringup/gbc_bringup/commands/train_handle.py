@@ -10,6 +10,7 @@ seeded full-batch backpropagation, so the same features and config give the same
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import hashlib
 import json
 import sys
@@ -40,9 +41,9 @@ def progress_bar(label: str, width: int = 30):
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    from gbc_handle.train import TrainConfig
+    from gbc_handle.train import SHIPPED_CONFIG
 
-    defaults = TrainConfig()
+    defaults = SHIPPED_CONFIG
     parser = subparsers.add_parser(
         "train-handle",
         help="retrain the handle classifier (reproduces the shipped weights)",
@@ -56,9 +57,15 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     parser.add_argument(
         "--check", action="store_true", help="compare the result with the shipped weights; write nothing"
     )
-    parser.add_argument("--hidden", type=int, default=defaults.hidden_units, help="hidden units")
+    parser.add_argument(
+        "--hidden", type=int, default=defaults.hidden_units, help="hidden units of each net"
+    )
+    parser.add_argument(
+        "--members", type=int, default=defaults.members,
+        help="nets averaged (seeds --seed, --seed + 1, ...); 1 = the paper's single net",
+    )
     parser.add_argument("--epochs", type=int, default=defaults.epochs)
-    parser.add_argument("--seed", type=int, default=defaults.seed, help="training seed")
+    parser.add_argument("--seed", type=int, default=defaults.seed, help="training seed (first member)")
     parser.add_argument("--json", action="store_true", help="print machine-readable JSON")
     parser.set_defaults(func=run)
     return parser
@@ -106,10 +113,13 @@ def train_shipped_model(features: Path | None, rebuild: bool, config, progress: 
 
 def run(args: argparse.Namespace) -> int:
     from gbc_handle.model import SHIPPED_WEIGHTS, load_model
-    from gbc_handle.train import TrainConfig
+    from gbc_handle.train import SHIPPED_CONFIG
 
     start = time.perf_counter()
-    config = TrainConfig(hidden_units=args.hidden, epochs=args.epochs, seed=args.seed)
+    config = dataclasses.replace(
+        SHIPPED_CONFIG, hidden_units=args.hidden, members=args.members, epochs=args.epochs,
+        seed=args.seed,
+    )
     model, data, rebuilt = train_shipped_model(args.features, args.rebuild, config)
     payload = {
         "examples": len(data),
