@@ -2,29 +2,34 @@
 
 Steps for one part (`fit_superquadric`):
 1. Centre on the centroid and divide by the RMS radius (so 10 km offsets and millimetre
-   parts are the same problem and all parameters are O(1)); inertia (PCA) axes.
-2. Plain superellipsoids (11 parameters) from 3 starts, one per choice of the inertia axis
-   that becomes z (the axis orderings; x/y order and the signs are continuous in the fit),
-   on a random subset of `coarse_points`.
-3. For each ordering: a tapered start from its plain fit (kx, ky from a regression of the
-   section width on z) and a mild-bend start from the data (bending plane and angle from
-   a parabola fitted to the centre line; the plane picks x or y, i.e. the equivalent
-   parameterisation with a1, a2 swapped; exponents from the plain fit along that axis).
-   Strong bends (handles: torus segments of 180-270 degrees) start from a circle fitted
-   to the points projected on the planes of the two largest inertia axes (`_arc_start`).
-   The tapers are screened for 3 iterations and the best goes on; all mild bends and the
-   best strong bend run the full `coarse_iterations`.
-4. Model choice between the plain fit, the best taper, the best mild and the best strong
-   bend, by surface distances (selection.py), not by the radial residual (biased by
-   |p| / size on thin parts, blind to surface without data): a deformed model wins if it
-   brings the surface closer to the points (mean first-order distance) by
+   parts are the same problem and all parameters are O(1)); inertia (PCA) axes. Two
+   nested random subsets: `coarse_points` and its first `screen_points`.
+2. Plain superellipsoids (11 parameters) from one start per inertia axis that becomes z
+   (the axis orderings; x/y order and the signs are continuous in the fit), plus z along
+   the diagonals of an inertia plane whose two spreads are nearly equal (there the axes
+   are arbitrary, `_diagonal_frames`); exponents of each start from a 4 x 4 grid by one
+   residual pass (`_exponent_grid_starts`); `plain_iterations` on the screen subset.
+3. Deformed starts for each ordering: a tapered start from its plain fit (kx, ky from a
+   regression of the section width on z) and two mild-bend starts from the data
+   (`_bend_starts`: bending plane through x or through y, side and angle from a parabola
+   through the slice mid-ranges; exponents from the plain fit along that axis). Strong
+   bends (handles: torus segments of 180-270 degrees) start from a circle fitted to the
+   points projected on the planes of the two largest inertia axes (`_arc_start`).
+4. Screening: every start runs `screen_iterations` on the screen subset in one batch;
+   each family keeps its lowest residual (plain, taper (and the runner-up), mild bend,
+   strong bend); deformed restarts with HOPELESS times the best residual are dropped.
+   The survivors run `coarse_iterations` together on the coarse subset.
+5. Model choice by surface distances (selection.py), not by the radial residual (biased
+   by |p| / size on thin parts, blind to surface without data): a deformed model wins if
+   it brings the surface closer to the points (mean first-order distance) by
    `deformation_gain` without leaving more than COVERAGE_SLACK more of its surface away
-   from them, or if the sum of both is lower by `deformation_gain`; nothing is added when
-   the plain fit is below `noise_floor`. A deformation below MIN_DEFORMATION counts as
-   none; a bent fit's arc is trimmed to the points' extent along it (`_trim_arc`).
-5. The chosen model is refined on all points, together with its square-section
-   equivalent when the section exponent is near 2 (switching, `_switched_section`), and
-   named (classes.py).
+   from all the points, or if the sum of both is lower by `deformation_gain`; nothing is
+   added when the plain fit is below `noise_floor`. A deformation below MIN_DEFORMATION
+   counts as none; a bent fit's arc is trimmed to the points' extent along it
+   (`_trim_arc`).
+6. The chosen model is refined on all points with first-order (gradient-weighted)
+   residuals, together with its square-section equivalent when the section exponent is
+   near 2 (switching, `_switched_section`), and named (classes.py).
 
 Bounds (normalised units, s = RMS radius of the centred points):
 - centre: within 3 s of the centroid in every coordinate (surface samples of a part
@@ -63,8 +68,17 @@ ROTATION_STEP = 1.0
 SIZE_BOUNDS = (1e-3, 4.0)
 EXPONENT_BOUNDS = (0.1, 1.9)
 START_EXPONENT = 1.0
+# Exponents tried for e1 and e2 of the plain starts (_exponent_grid_starts).
+EXPONENT_GRID = np.array([0.2, 0.5, 1.0, 1.5])
 ARC_PROFILE_EXPONENT = 0.3
-SCREEN_ITERATIONS = 3
+# Smallest bend of a bent start (radians): a start at 0 would be a plain fit.
+MIN_START_BEND = 0.1
+REFINE_WEIGHTED = True
+TIE = 1.02
+# Deformed restarts whose screen residual exceeds this times the best one are dropped.
+HOPELESS = 4.0
+# Inertia spreads within this ratio make their plane's axes ill-defined (_diagonal_frames).
+ISOTROPIC_SPREAD = 1.25
 # A deformed model may leave this much more of its surface away from the data (mean
 # distance ratio) and still win on closeness alone.
 COVERAGE_SLACK = 1.1
@@ -142,15 +156,91 @@ def _frame(axes: np.ndarray, z_index: int) -> np.ndarray:
     return frame
 
 
+def _rank(values: np.ndarray, fractions, axis: int = 0) -> np.ndarray:
+    """Nearest-rank quantiles of `values` along `axis` (np.percentile without the
+    interpolation, which costs more than the starts need); fractions in [0, 1]."""
+    values = np.asarray(values)
+    count = values.shape[axis]
+    ranks = np.rint(np.asarray(fractions, dtype=np.float64) * (count - 1)).astype(int)
+    return np.take(np.partition(values, np.unique(ranks), axis=axis), ranks, axis=axis)
+
+
+def _slice_mid_ranges(
+    values: np.ndarray, slice_of: np.ndarray, count: int, fraction: float = 0.05
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per slice 0..count-1: the mid-point of the `fraction` and 1 - `fraction` nearest-rank
+    quantiles of every column of `values` (N, C), and the number of points in the slice
+    (points with a slice outside the range are ignored)."""
+    inside = (slice_of >= 0) & (slice_of < count)
+    slices, values = slice_of[inside], values[inside]
+    counts = np.bincount(slices, minlength=count)
+    offsets = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    last = np.maximum(counts - 1, 0)
+    low = np.minimum(offsets + np.rint(fraction * last).astype(int), max(slices.size - 1, 0))
+    high = np.minimum(offsets + np.rint((1.0 - fraction) * last).astype(int), max(slices.size - 1, 0))
+    mids = np.zeros((count, values.shape[1]))
+    if slices.size:
+        for column in range(values.shape[1]):
+            ordered = values[np.lexsort((values[:, column], slices)), column]
+            mids[:, column] = 0.5 * (ordered[low] + ordered[high])
+    return mids, counts
+
+
+def _diagonal_frames(axes: np.ndarray, spreads: np.ndarray) -> np.ndarray:
+    """Extra plain-start frames, (K, 3, 3), for inertia axes that are ill-defined.
+
+    When two inertia spreads are within ISOTROPIC_SPREAD of each other, every direction in
+    their plane is (nearly) an inertia axis, and the part's own axis may lie anywhere in
+    it (a cylinder as long as it is wide): z along the two diagonals of that plane is
+    tried as well, so no start is more than 22.5 degrees from it.
+    """
+    frames = []
+    for i, j in ((0, 1), (0, 2), (1, 2)):
+        low, high = sorted((spreads[i], spreads[j]))
+        if high <= 0.0 or low < high / ISOTROPIC_SPREAD:
+            continue
+        k = 3 - i - j
+        for sign in (1.0, -1.0):
+            z = (axes[:, i] + sign * axes[:, j]) / np.sqrt(2.0)
+            x = (axes[:, i] - sign * axes[:, j]) / np.sqrt(2.0)
+            frame = np.column_stack([x, np.cross(z, x), z])
+            if abs(frame[:, 1] @ axes[:, k]) < 0.5:  # keep the third axis where it was
+                frame[:, 0], frame[:, 1] = frame[:, 1].copy(), -frame[:, 0]
+            frames.append(frame)
+    return np.array(frames).reshape(-1, 3, 3)
+
+
 def _plain_start(points: np.ndarray, frame: np.ndarray) -> np.ndarray:
     """Centre and half-sizes from robust extents of the points in `frame`."""
     local = points @ frame
-    low, high = np.percentile(local, [1.0, 99.0], axis=0)
+    low, high = _rank(local, [0.01, 0.99])
     start = np.zeros(solver.PARAMETER_COUNT)
     start[solver.T] = frame @ (0.5 * (low + high))
     start[solver.A] = np.clip(0.5 * (high - low), 0.05, SIZE_BOUNDS[1])
     start[solver.E1] = start[solver.E2] = START_EXPONENT
     return start
+
+
+def _exponent_grid_starts(
+    starts: np.ndarray, frames: np.ndarray, points: np.ndarray
+) -> np.ndarray:
+    """The plain starts with (e1, e2) set to the best of a small grid (EXPONENT_GRID^2).
+
+    The extents fix the sizes whatever the exponents (a box and an ellipsoid through the
+    same extremes have the same half-sizes), so one residual pass over the grid picks
+    exponents near the right basin: from e1 = e2 = 1, Levenberg-Marquardt takes 10 or more
+    iterations to square the profile of a cylinder, and sometimes settles on a round one.
+    """
+    e1, e2 = (grid.ravel() for grid in np.meshgrid(EXPONENT_GRID, EXPONENT_GRID, indexing="ij"))
+    size = e1.size
+    grid = np.repeat(starts, size, axis=0)
+    grid[:, solver.E1] = np.tile(e1, starts.shape[0])
+    grid[:, solver.E2] = np.tile(e2, starts.shape[0])
+    residual = solver.residuals(grid, np.repeat(frames, size, axis=0), points)
+    best = np.einsum("bn,bn->b", residual, residual).reshape(starts.shape[0], size).argmin(axis=1)
+    chosen = starts.copy()
+    chosen[:, solver.E1], chosen[:, solver.E2] = e1[best], e2[best]
+    return chosen
 
 
 def _taper_start(points: np.ndarray, fitted: np.ndarray, frame: np.ndarray) -> np.ndarray:
@@ -165,59 +255,61 @@ def _taper_start(points: np.ndarray, fitted: np.ndarray, frame: np.ndarray) -> n
     return taper
 
 
-def _bend_start(
+def _bend_starts(
     points: np.ndarray, frame: np.ndarray, params: FitParams
-) -> tuple[np.ndarray, np.ndarray]:
-    """A bent start (params, frame) with z along `frame`'s z, from the data alone.
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Two bent starts (params, frame) with z along `frame`'s z, from the data alone: the
+    bending plane through the frame's x axis, and through its y axis.
 
-    The centre line is the mean of x and y in slices along z (the inner 70 % of the
-    length, so the tilted end caps do not count); a parabola c0 + c2 z^2 through it (z
-    scaled by the half-length h) gives the bending direction (x turned towards the
-    curvature vector about z: the equivalent parameterisations with the bending plane
-    anywhere around the axis), the angle bend = 2 a3 * curvature ~ 4 |c2| / h, the arc's
-    middle as centre, and the section sizes from the spread about the centre line.
+    The centre line is the mid-range (5 % and 95 % quantiles) of x and y in slices along
+    z (the inner 70 % of the length, so the tilted end caps do not count), not their mean:
+    the convex side of a bent surface has more area, so more samples, and pulls the mean
+    outwards. A parabola c0 + c2 z^2 through it (z scaled by the half-length h) gives, per
+    plane, the side the part curves to (x of the start turned towards it, so bend >= 0),
+    the angle bend = 2 a3 * curvature ~ 4 |c2| / h, the arc's middle as centre, and the
+    section sizes from the spread about the centre line. The planes are not turned to the
+    parabola's curvature direction: with a few hundred points that direction is off by
+    tens of degrees on thick or flat sections, while a bent part is symmetric about its
+    bending plane and the one normal to it, so these are inertia planes (the frame's).
     """
     local = points @ frame
-    low, high = np.percentile(local, [1.0, 99.0], axis=0)
+    low, high = _rank(local, [0.01, 0.99])
     middle = 0.5 * (low + high)
     half = np.maximum(0.5 * (high - low), 0.05)
     z = (local[:, 2] - middle[2]) / half[2]
     edges = np.linspace(-0.7, 0.7, 8)
     slice_of = np.digitize(z, edges) - 1
-    centres, heights = [], []
-    for index in range(edges.size - 1):
-        inside = slice_of == index
-        if inside.sum() >= 3:
-            chunk = local[inside, :2]
-            centres.append(chunk.mean(axis=0))  # robust to noise, unlike the mid-range
-            heights.append(z[inside].mean())
-    start = np.zeros(solver.PARAMETER_COUNT)
+    mids, counts = _slice_mid_ranges(local[:, :2], slice_of, edges.size - 1)
+    used = counts >= 3
+    inner = (slice_of >= 0) & (slice_of < edges.size - 1)
+    heights = np.bincount(slice_of[inner], z[inner], edges.size - 1)[used] / counts[used]
     coef = np.zeros((3, 2))
     coef[0] = middle[:2]
-    if len(heights) >= 3:
-        heights = np.asarray(heights)
+    if heights.size >= 3:
         design = np.column_stack([np.ones_like(heights), heights, heights**2])
-        coef = np.linalg.lstsq(design, np.asarray(centres), rcond=None)[0]  # (3, 2)
-    direction = coef[2] / max(np.linalg.norm(coef[2]), 1e-12)
-    if not np.any(coef[2]):
-        direction = np.array([1.0, 0.0])
-    # Turn the frame about z so that x points along the curvature vector (bend >= 0 then).
-    cx, cy = direction
-    turn = np.array([[cx, -cy, 0.0], [cy, cx, 0.0], [0.0, 0.0, 1.0]])
-    frame = frame @ turn
-    local = local @ turn
+        coef = np.linalg.lstsq(design, mids[used], rcond=None)[0]  # (3, 2)
     full = np.column_stack([np.ones_like(z), z, z * z])
-    centre_line = full @ (coef @ direction)
-    across = full @ (coef @ np.array([-cy, cx]))
-    start[solver.T] = frame @ (turn.T @ np.array([coef[0, 0], coef[0, 1], middle[2]]))
-    start[6] = max(np.percentile(np.abs(local[:, 0] - centre_line), 99.0), 0.02)
-    start[7] = max(np.percentile(np.abs(local[:, 1] - across), 99.0), 0.02)
-    start[8] = half[2]
-    start[solver.E1] = start[solver.E2] = START_EXPONENT
-    bend = 4.0 * np.linalg.norm(coef[2]) / half[2]
-    limit = 0.9 * min(params.max_bend, 2.0 * start[8] / start[6])
-    start[solver.BEND] = float(np.clip(bend, 0.05, max(limit, 0.05)))
-    return start, frame
+    starts = []
+    for axis in (0, 1):
+        sign = 1.0 if coef[2, axis] >= 0.0 else -1.0
+        # New x = sign * (old x or y), new y = z cross new x: a turn about z.
+        if axis == 0:
+            turn = np.diag([sign, sign, 1.0])
+        else:
+            turn = np.array([[0.0, -sign, 0.0], [sign, 0.0, 0.0], [0.0, 0.0, 1.0]])
+        turned = coef @ turn[:2, :2]
+        turned_local = local[:, :2] @ turn[:2, :2]
+        start = np.zeros(solver.PARAMETER_COUNT)
+        start[solver.T] = frame @ np.array([coef[0, 0], coef[0, 1], middle[2]])
+        start[6] = max(_rank(np.abs(turned_local[:, 0] - full @ turned[:, 0]), 0.99), 0.02)
+        start[7] = max(_rank(np.abs(turned_local[:, 1] - full @ turned[:, 1]), 0.99), 0.02)
+        start[8] = half[2]
+        start[solver.E1] = start[solver.E2] = START_EXPONENT
+        bend = 4.0 * turned[2, 0] / half[2]
+        limit = 0.9 * min(params.max_bend, 2.0 * start[8] / start[6])
+        start[solver.BEND] = float(np.clip(bend, MIN_START_BEND, max(limit, MIN_START_BEND)))
+        starts.append((start, frame @ turn))
+    return starts
 
 
 def _arc_start(
@@ -251,7 +343,7 @@ def _arc_start(
     widest = int(np.argmax(gaps))
     middle = ordered[widest] + 0.5 * gaps[widest] + np.pi  # opposite the widest gap
     relative = np.mod(angle - middle + np.pi, 2.0 * np.pi) - np.pi
-    low, high = np.percentile(relative, [0.5, 99.5])
+    low, high = _rank(relative, [0.005, 0.995])
     middle += 0.5 * (low + high)
     bend = float(high - low)
     if bend < MIN_DEFORMATION[Deformation.BEND] or radius > SIZE_BOUNDS[1]:
@@ -259,14 +351,14 @@ def _arc_start(
     outward = np.array([np.cos(middle), np.sin(middle)])
     tangent = np.array([-outward[1], outward[0]])
     across = points @ normal
-    across_mid = 0.5 * (np.percentile(across, 1.0) + np.percentile(across, 99.0))
+    across_mid = 0.5 * np.sum(_rank(across, [0.01, 0.99]))
     x_axis = -(in_plane @ outward)
     z_axis = in_plane @ tangent
     frame = np.column_stack([x_axis, np.cross(z_axis, x_axis), z_axis])
     start = np.zeros(solver.PARAMETER_COUNT)
     start[solver.T] = in_plane @ (centre + radius * outward) + across_mid * normal
-    start[6] = np.percentile(np.abs(np.linalg.norm(offset, axis=1) - radius), 99.0)
-    start[7] = np.percentile(np.abs(across - across_mid), 99.0)
+    start[6] = _rank(np.abs(np.linalg.norm(offset, axis=1) - radius), 0.99)
+    start[7] = _rank(np.abs(across - across_mid), 0.99)
     start[6:8] = np.clip(start[6:8], 0.02, 0.9 * radius)
     start[8] = np.clip(0.5 * radius * bend, 0.05, SIZE_BOUNDS[1])
     # A tube is long and straight-ended along its arc: a square profile (small e1) fits it
@@ -300,7 +392,7 @@ def _trim_arc(
         return vector, frame
     local = (points - vector[solver.T]) @ frame
     _, _, arc = unbend_points(local[:, 0], local[:, 1], local[:, 2], a3, bend)
-    low, high = np.percentile(arc, [0.5, 99.5])
+    low, high = _rank(arc, [0.005, 0.995])
     low, high = max(low, -a3), min(high, a3)
     if high - low >= 1.9 * a3 or high <= low:
         return vector, frame
@@ -368,6 +460,96 @@ def _degeneracy(points: np.ndarray, params: FitParams) -> str | None:
     return None
 
 
+def _stack(rows: list[tuple[np.ndarray, np.ndarray, np.ndarray]]):
+    """(params, frames, free) arrays of a list of (start, frame, free mask) rows."""
+    return tuple(np.stack([row[i] for row in rows]) for i in range(3))
+
+
+def _candidates(
+    coarse: np.ndarray, screen: np.ndarray, axes: np.ndarray, spreads: np.ndarray,
+    params: FitParams, lower: np.ndarray, upper: np.ndarray,
+) -> list[tuple[Deformation, np.ndarray, np.ndarray]]:
+    """The restarts, screened on the small subset: the best (deformation, params, frame)
+    of each family (plain, taper, mild bend, strong bend), in that order.
+
+    Plain fits run first on their own (tapers start from them, bends take their
+    exponents); then every family's starts run together for `screen_iterations` and each
+    family keeps its lowest residual. Near-ties between plain fits (equivalent boxes) go to
+    z along the longest size, a stable convention.
+    """
+    frames = np.concatenate([np.stack([_frame(axes, z) for z in range(3)]),
+                             _diagonal_frames(axes, spreads)])
+    count = frames.shape[0]
+    starts = _exponent_grid_starts(
+        np.stack([_plain_start(coarse, frame) for frame in frames]), frames, screen
+    )
+    plain, frames, _ = solver.levenberg_marquardt(
+        starts, frames, screen, np.repeat(PLAIN_FREE[None], count, axis=0), lower, upper,
+        params.plain_iterations,
+    )
+    families = [Deformation.NONE] * count + [Deformation.TAPER] * 3
+    rows = [(plain[i], frames[i], PLAIN_FREE) for i in range(count)]
+    rows += [(_taper_start(coarse, plain[i], frames[i]), frames[i], TAPER_FREE) for i in range(3)]
+    mild = []
+    for ordering in range(3):
+        for bent, bent_frame in _bend_starts(coarse, _frame(axes, ordering), params):
+            # The plain fit along the same axis already knows the profile and section shapes.
+            bent[solver.E1:solver.E2 + 1] = plain[ordering, solver.E1:solver.E2 + 1]
+            mild.append(len(rows))
+            rows.append((bent, bent_frame, BEND_FREE))
+            families.append(Deformation.BEND)
+    # Strong bends (handles: half a turn or more) from circles in the two planes of the
+    # largest inertia axes; the parabola starts above only see mild bends.
+    strong = []
+    for normal_index in (0, 1):
+        arc = _arc_start(coarse, axes, normal_index, params)
+        if arc is not None:
+            strong.append(len(rows))
+            rows.append((arc[0], arc[1], BEND_FREE))
+            families.append(Deformation.BEND)
+    vectors, frames, free = _stack(rows)
+    vectors, frames, cost = solver.levenberg_marquardt(
+        vectors, frames, screen, free, lower, upper, params.screen_iterations
+    )
+    groups = [np.arange(count), np.arange(count, count + 3), np.asarray(mild),
+              np.asarray(strong, dtype=int)]
+    chosen = []
+    for index, group in enumerate(groups):
+        if group.size == 0:
+            continue
+        best = int(group[np.argmin(cost[group])])
+        if index == 0:
+            ties = group[cost[group] <= cost[best] * TIE + 1e-12]
+            best = int(ties[np.argmax(vectors[ties, 8] / vectors[ties, 6:9].max(axis=1))])
+        picks = [best]
+        if index == 1:
+            # Tapers converge slowly from the short screen: the runner-up goes on too.
+            picks.append(int(group[np.argsort(cost[group])[1]]))
+        for pick in picks:
+            # A deformed restart far worse than the best of all cannot win the model choice.
+            if index == 0 or cost[pick] <= HOPELESS * cost.min():
+                chosen.append((families[pick], vectors[pick], frames[pick]))
+    return chosen
+
+
+def _surface_scores(
+    candidates: list[tuple[Deformation, np.ndarray, np.ndarray]], points: np.ndarray,
+    tree: cKDTree,
+) -> list[tuple[float, float]]:
+    """(first-order distance to `points`, coverage distance to the data in `tree`) of every
+    candidate."""
+    vectors = np.stack([vector for _, vector, _ in candidates])
+    frames = np.stack([frame for _, _, frame in candidates])
+    residual, gradient, _ = solver.residuals_and_gradients(
+        solver.local_points(vectors, frames, points), vectors[:, 6:]
+    )
+    fitted = first_order_distance(residual, gradient).mean(axis=1)
+    return [
+        (float(fitted[i]), coverage_distance(_unit_superquadric(vectors[i], frames[i]), tree))
+        for i in range(len(candidates))
+    ]
+
+
 def fit_report(points: np.ndarray, params: FitParams = DEFAULT_PARAMS) -> FitReport:
     """Fit one superquadric to surface points (N, 3); see the module docstring."""
     started = time.perf_counter()
@@ -382,92 +564,30 @@ def fit_report(points: np.ndarray, params: FitParams = DEFAULT_PARAMS) -> FitRep
     scale = float(np.sqrt(np.mean(np.einsum("ij,ij->i", centred, centred))))
     unit = centred / scale
     rng = np.random.default_rng(params.seed)
+    # Nested random subsets: the screen is the first part of the (shuffled) coarse subset.
     coarse = unit
     if unit.shape[0] > params.coarse_points:
         coarse = unit[rng.choice(unit.shape[0], params.coarse_points, replace=False)]
+    screen = coarse[: params.screen_points]
     lower, upper = _bounds(params)
+    moments, axes = np.linalg.eigh(unit.T @ unit)
+    spreads = np.sqrt(np.maximum(moments, 0.0))
 
-    _, axes = np.linalg.eigh(unit.T @ unit)
-    frames = np.stack([_frame(axes, z) for z in range(3)])
-    starts = np.stack([_plain_start(coarse, frame) for frame in frames])
-    free = np.repeat(PLAIN_FREE[None], 3, axis=0)
-    plain, frames, plain_cost = solver.levenberg_marquardt(
-        starts, frames, coarse, free, lower, upper, params.coarse_iterations
+    screened = _candidates(coarse, screen, axes, spreads, params, lower, upper)
+    vectors, frames, free = _stack([(v, f, FREE[d]) for d, v, f in screened])
+    vectors, frames, costs = solver.levenberg_marquardt(
+        vectors, frames, coarse, free, lower, upper, params.coarse_iterations
     )
-    # Near-ties (equivalent boxes): prefer z along the longest size, a stable convention.
-    best_cost = plain_cost.min()
-    ties = np.flatnonzero(plain_cost <= best_cost * 1.02 + 1e-12)
-    best = int(ties[np.argmax(plain[ties, 8] / plain[ties, 6:9].max(axis=1))])
-
-    # Deformed starts for every ordering: a bend or taper runs along the part's true axis,
-    # which the plain fit of a box-like part need not have chosen as z. Tapers start from
-    # the plain fits, bends from the data (a plain fit of a bent part can be far off).
-    batch, base = [], []
-    for ordering in range(3):
-        batch.append(_taper_start(coarse, plain[ordering], frames[ordering]))
-        base.append(frames[ordering])
-        bent, bent_frame = _bend_start(coarse, _frame(axes, ordering), params)
-        # The plain fit along the same axis already knows the profile and section shapes.
-        bent[solver.E1], bent[solver.E2] = plain[ordering, solver.E1], plain[ordering, solver.E2]
-        batch.append(bent)
-        base.append(bent_frame)
-    free = [TAPER_FREE, BEND_FREE] * 3
-    # Strong bends (handles: half a turn or more) from circles in the two planes of the
-    # largest inertia axes; the parabola start above only sees mild bends.
-    for normal_index in (0, 1):
-        arc = _arc_start(coarse, axes, normal_index, params)
-        if arc is not None:
-            batch.append(arc[0])
-            base.append(arc[1])
-            free.append(BEND_FREE)
-    free = np.stack(free)
-    # Screen the tapers for a few iterations and continue the best one; every mild bend
-    # (parabola starts) goes on, since a bend along the right axis may converge slowly at
-    # first, and the best strong bend (circle starts).
-    taper_rows = np.arange(0, 6, 2)
-    screened, screened_base, screened_cost = solver.levenberg_marquardt(
-        np.stack(batch)[taper_rows], np.stack(base)[taper_rows], coarse, free[taper_rows],
-        lower, upper, SCREEN_ITERATIONS,
-    )
-    rows = [1, 3, 5]
-    if len(batch) > 6:
-        arcs = np.arange(6, len(batch))
-        arc_cost = solver.levenberg_marquardt(
-            np.stack(batch)[arcs], np.stack(base)[arcs], coarse, free[arcs], lower, upper, 0
-        )[2]
-        rows.append(int(arcs[np.argmin(arc_cost)]))
-    best_taper = int(np.argmin(screened_cost))
-    starts = np.concatenate([screened[best_taper:best_taper + 1], np.stack(batch)[rows]])
-    start_base = np.concatenate([screened_base[best_taper:best_taper + 1], np.stack(base)[rows]])
-    continued = np.concatenate([[0], rows])
-    deformed, base, deformed_cost = solver.levenberg_marquardt(
-        starts, start_base, coarse, free[continued], lower, upper, params.coarse_iterations,
-    )
-    # One mild bend goes to the model choice: the lowest residual among the parabola starts.
-    mild = 1 + int(np.argmin(deformed_cost[1:4]))
-    keep = [0, mild, *range(4, len(rows) + 1)]
-    deformed, base, deformed_cost = deformed[keep], base[keep], deformed_cost[keep]
-    count = coarse.shape[0]
-    candidates = [(Deformation.NONE, plain[best], frames[best], plain_cost[best])]
-    candidates += [
-        (Deformation.TAPER if index == 0 else Deformation.BEND, deformed[index], base[index],
-         deformed_cost[index])
-        for index in range(len(keep))
+    candidates = [
+        (deformation, vectors[i], frames[i]) for i, (deformation, _, _) in enumerate(screened)
     ]
+    count = coarse.shape[0]
     rms, chamfer = {}, {}
-    for deformation, _, _, cost in candidates:
+    for (deformation, _, _), cost in zip(candidates, costs, strict=True):
         rms[deformation] = min(rms.get(deformation, np.inf), float(np.sqrt(cost / count)))
     choice, pick = Deformation.NONE, 0
-    if rms[Deformation.NONE] > params.noise_floor:
-        tree = cKDTree(coarse)
-        scores = []
-        for _, vector, frame, _ in candidates:
-            residual, gradient, _ = solver.residuals_and_gradients(
-                solver.local_points(vector[None], frame[None], coarse), vector[None, 6:]
-            )
-            fitted = float(np.mean(first_order_distance(residual, gradient)))
-            covered = coverage_distance(_unit_superquadric(vector, frame), tree, count, params.seed)
-            scores.append((fitted, covered))
+    if rms[Deformation.NONE] > params.noise_floor and len(candidates) > 1:
+        scores = _surface_scores(candidates, coarse, cKDTree(unit))
         for (deformation, *_), score in zip(candidates, scores, strict=True):
             chamfer[deformation] = min(chamfer.get(deformation, np.inf), sum(score) / 2.0)
         totals = [fitted + covered for fitted, covered in scores]
@@ -487,17 +607,15 @@ def fit_report(points: np.ndarray, params: FitParams = DEFAULT_PARAMS) -> FitRep
     if choice == Deformation.BEND:
         chosen, chosen_frame = _trim_arc(chosen, chosen_frame, coarse)
 
-    starts, start_frames, free = [chosen], [chosen_frame], [FREE[choice]]
+    rows = [(chosen, chosen_frame, FREE[choice])]
     switched = _switched_section(chosen, chosen_frame, choice)
     if switched is not None:
-        starts.append(switched[0])
-        start_frames.append(switched[1])
-        free.append(FREE[choice])
+        rows.append((switched[0], switched[1], FREE[choice]))
     final, final_frame, final_cost = solver.levenberg_marquardt(
-        np.stack(starts), np.stack(start_frames), unit, np.stack(free), lower, upper,
-        params.refine_iterations,
+        *_stack(rows)[:2], unit, _stack(rows)[2], lower, upper, params.refine_iterations,
+        weighted=REFINE_WEIGHTED,
     )
-    pick = 1 if len(starts) == 2 and final_cost[1] <= 1.05 * final_cost[0] else 0
+    pick = 1 if len(rows) == 2 and final_cost[1] <= 1.05 * final_cost[0] else 0
     vector, rotation, final_cost = final[pick], final_frame[pick], final_cost[pick:pick + 1]
     sq = Superquadric(
         a1=float(vector[6] * scale), a2=float(vector[7] * scale), a3=float(vector[8] * scale),
@@ -517,8 +635,9 @@ def fit_report(points: np.ndarray, params: FitParams = DEFAULT_PARAMS) -> FitRep
 
 
 def fit_superquadric(points: np.ndarray, params: FitParams = DEFAULT_PARAMS) -> Superquadric:
-    """The superquadric fitted to surface points (N, 3); `residual` is the RMS radial
-    distance in the points' units. Degenerate inputs give a flagged best-effort box."""
+    """The superquadric fitted to surface points (N, 3); `residual` is the RMS distance of
+    the points to its surface (first order: radial residual / its gradient's length) in the
+    points' units. Degenerate inputs give a flagged best-effort box."""
     return fit_report(points, params).superquadric
 
 

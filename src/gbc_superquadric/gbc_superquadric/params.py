@@ -13,18 +13,33 @@ class FitParams(StageParams):
     point_count: int = param(
         1000, "area-weighted surface samples drawn per part (fixed budget per part)", 20, 100000
     )
-    coarse_points: int = param(
-        256,
-        "points of the subset on which the restarts and the model choice run "
-        "(the chosen model is then refined on all points)",
+    screen_points: int = param(
+        128,
+        "points of the small subset on which every restart is screened (a part of the "
+        "coarse subset)",
         20,
         100000,
     )
+    coarse_points: int = param(
+        256,
+        "points of the subset on which the best restart of each model family is fitted "
+        "and the model is chosen (the chosen model is then refined on all points)",
+        20,
+        100000,
+    )
+    plain_iterations: int = param(
+        4, "Levenberg-Marquardt iterations of the plain restarts before the deformed ones start "
+        "from them", 1, 500
+    )
+    screen_iterations: int = param(
+        3, "Levenberg-Marquardt iterations of every restart on the screen subset", 0, 500
+    )
     coarse_iterations: int = param(
-        14, "Levenberg-Marquardt iterations of each restart on the subset", 1, 500
+        8, "Levenberg-Marquardt iterations of each family's best restart on the coarse subset",
+        0, 500
     )
     refine_iterations: int = param(
-        5, "Levenberg-Marquardt iterations of the chosen model on all points", 0, 500
+        4, "Levenberg-Marquardt iterations of the chosen model on all points", 0, 500
     )
     max_bend: float = param(
         1.5 * math.pi,

@@ -14,12 +14,11 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-from gbc_common.geometry import sample_surface
-from gbc_common.model import ObjectMesh, Superquadric
+from gbc_common.model import Superquadric
 from gbc_superquadric.mesh import superquadric_mesh
 
 # Coarse meshes suffice: the samples only have to cover the surface evenly.
-MESH_RESOLUTION = 10
+MESH_RESOLUTION = 7
 
 
 def first_order_distance(residual: np.ndarray, gradient: np.ndarray) -> np.ndarray:
@@ -29,10 +28,20 @@ def first_order_distance(residual: np.ndarray, gradient: np.ndarray) -> np.ndarr
     return np.abs(residual) / np.maximum(norm, 1e-12)
 
 
-def coverage_distance(sq: Superquadric, tree: cKDTree, samples: int, seed: int) -> float:
-    """Mean distance from `samples` area-uniform points of the surface of `sq` to the data
-    (`tree`): large where the model has surface with no data near it."""
+def coverage_distance(sq: Superquadric, tree: cKDTree) -> float:
+    """Area-weighted mean distance from the surface of `sq` to the data (`tree`): large
+    where the model has surface with no data near it.
+
+    The surface is the coarse mesh's face centroids weighted by face area (deterministic,
+    no sampling noise: random surface samples made the score of equally good models differ
+    by as much as the first-order distances being compared).
+    """
     vertices, faces = superquadric_mesh(sq, MESH_RESOLUTION)
-    surface = sample_surface(ObjectMesh(vertices, faces), samples, seed).points
-    value = float(tree.query(surface)[0].mean())
+    corners = vertices[faces]
+    areas = np.linalg.norm(np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]), axis=1)
+    total = areas.sum()
+    if not np.isfinite(total) or total <= 0.0:
+        return float("inf")
+    distance = tree.query(corners.mean(axis=1))[0]
+    value = float(distance @ areas / total)
     return value if np.isfinite(value) else float("inf")
