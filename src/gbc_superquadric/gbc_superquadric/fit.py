@@ -75,7 +75,7 @@ ARC_PROFILE_EXPONENT = 0.3
 MIN_START_BEND = 0.1
 REFINE_WEIGHTED = True
 TIE = 1.02
-# Deformed restarts whose screen residual exceeds this times the best one are dropped.
+# Tapers and mild bends whose screen residual exceeds this times the best are dropped.
 HOPELESS = 4.0
 # Inertia spreads within this ratio make their plane's axes ill-defined (_diagonal_frames).
 ISOTROPIC_SPREAD = 1.25
@@ -526,8 +526,10 @@ def _candidates(
             # Tapers converge slowly from the short screen: the runner-up goes on too.
             picks.append(int(group[np.argsort(cost[group])[1]]))
         for pick in picks:
-            # A deformed restart far worse than the best of all cannot win the model choice.
-            if index == 0 or cost[pick] <= HOPELESS * cost.min():
+            # A taper or mild bend far worse than the best of all cannot win the model
+            # choice. Not so a strong bend: on a thin ring (a handle) the radial residual
+            # favours a blob through the points (selection.py), the surface distances do not.
+            if index in (0, 3) or cost[pick] <= HOPELESS * cost.min():
                 chosen.append((families[pick], vectors[pick], frames[pick]))
     return chosen
 

@@ -95,8 +95,12 @@ def test_procedural_handles_are_bent_cylinders(name, seed):
     assert fitted.residual < 0.03 * diagonal
 
 
-@pytest.mark.skipif(not (OBJECTS / "metaworld_mug.npz").is_file(), reason="shared objects missing")
-def test_real_mug_handle_is_a_bent_cylinder():
-    _, fitted = handle_fit(load_labelled(OBJECTS / "metaworld_mug.npz"))
+@pytest.mark.parametrize("name,degrees", [("metaworld_mug", 180.0), ("pybullet_mug", 150.0)])
+def test_real_mug_handles_are_bent_cylinders(name, degrees):
+    """The pybullet mug's handle is a thin ring whose circle start has a far larger radial
+    residual than the blobs through it: it must still reach the model choice."""
+    if not (OBJECTS / f"{name}.npz").is_file():
+        pytest.skip("shared objects missing")
+    _, fitted = handle_fit(load_labelled(OBJECTS / f"{name}.npz"))
     assert fitted.model_class == ModelClass.BENT_CYLINDER
-    assert abs(fitted.bend) > math.radians(180.0)
+    assert abs(fitted.bend) > math.radians(degrees)
