@@ -4,6 +4,7 @@ and speed against the point budget (issue 4)."""
 from __future__ import annotations
 
 import glob
+import os
 import time
 from pathlib import Path
 
@@ -161,11 +162,14 @@ def run(report) -> None:
     report.result("object_parts_chamfer_median_pct", float(100 * np.median(ratios)))
 
     budgets = (250, 1000, 5000) if report.quick else (250, 500, 1000, 2000, 5000)
-    rows, per_part = speed(report, budgets, repeats=2 if report.quick else 3)
+    load_before = os.getloadavg()[0]
+    rows, per_part = speed(report, budgets, repeats=2 if report.quick else 5)
     report.table(
         ["points", "per part median ms", "per part p90 ms", "4-part object ms"],
         rows,
-        caption="Speed (7 shapes, one per class; object = 4 of them, sampling included; "
-        "targets: 20 ms per part at 1,000 points, 100 ms per 4-part object)",
+        caption="Speed (7 shapes, one per class, 5 repeats each; object = 4 of them, sampling "
+        "included, median of 5; targets: 20 ms per part at 1,000 points, 100 ms per 4-part "
+        f"object); 1-minute load average {load_before:.2f} before, "
+        f"{os.getloadavg()[0]:.2f} after, on 2 cores shared with other work",
     )
     report.result("speed_ms_per_part", {str(k): 1000 * v for k, v in per_part.items()})
