@@ -17,5 +17,5 @@ float64 ky             # linear tapering along y, [-1, 1]
 float64 bend           # bending angle (rad) of the z axis in the x-z plane
 geometry_msgs/Pose pose  # canonical frame in the object frame
 uint8 model_class      # one of the constants above
-float64 residual       # fit residual (RMS radial distance, m)
+float64 residual       # fit residual: RMS first-order distance of the points to the surface (m)
 bool degenerate        # true when the part was too small or flat for a real fit
