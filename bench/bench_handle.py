@@ -285,6 +285,10 @@ def _variant_handle(segmented, model, per_pair_sizes=True, weighting="none", log
     weights = np.tile(opponent, (count, 1))
     np.fill_diagonal(weights, 0.0)
     scores = (value * weights).sum(axis=1) / weights.sum(axis=1)
+    if weighting == "strength":  # a win counts by the loser's own score (fixed point)
+        for _ in range(20):
+            strong = weights * scores[None, :]
+            scores = (value * strong).sum(axis=1) / np.maximum(strong.sum(axis=1), 1e-12)
     return segmented.parts[int(usable[int(np.argmax(scores))])].label
 
 
@@ -318,6 +322,7 @@ def _ablation(report, data, shipped, rows1, rows2, test1, test2) -> None:
         ("round robin (shipped default)", {}),
         ("round robin, sizes normalised per object, not per pair", {"per_pair_sizes": False}),
         ("round robin, opponents weighted by area", {"weighting": "area"}),
+        ("round robin, opponents weighted by their own score", {"weighting": "strength"}),
         ("round robin on mean log-odds (Bradley-Terry strength)", {"log_odds": True}),
     ]
     name = f"mean of {SHIPPED_CONFIG.members} 5-unit nets (shipped)"
