@@ -14,6 +14,16 @@ import sys
 
 from gbc_bringup.commands.common import add_mesh_options, emit, load_input_mesh
 
+# (flag, GraspParams field, type, help): the grasp parameters the command exposes.
+GRASP_OPTIONS = (
+    ("--fingers", "fingers", int, "number of fingers, 3..10"),
+    ("--mu", "friction_coefficient", float, "friction coefficient"),
+    ("--cone-edges", "cone_edges", int, "friction cone edges"),
+    ("--threshold", "threshold", float, "basis quality threshold of eq. 7"),
+    ("--nmax", "nmax", int, "nth-finger tries per placement"),
+    ("--time-budget", "time_budget", float, "seconds for the grasp search"),
+)
+
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     parser = subparsers.add_parser(
@@ -27,42 +37,9 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     from gbc_grasp.params import GraspParams
 
     defaults = GraspParams()
-    parser.add_argument(
-        "--fingers",
-        type=int,
-        default=defaults.fingers,
-        help=f"number of fingers, 3..10 (default {defaults.fingers})",
-    )
-    parser.add_argument(
-        "--mu",
-        type=float,
-        default=defaults.friction_coefficient,
-        help=f"friction coefficient (default {defaults.friction_coefficient})",
-    )
-    parser.add_argument(
-        "--cone-edges",
-        type=int,
-        default=defaults.cone_edges,
-        help=f"friction cone edges (default {defaults.cone_edges})",
-    )
-    parser.add_argument(
-        "--threshold",
-        type=float,
-        default=defaults.threshold,
-        help=f"basis quality threshold of eq. 7 (default {defaults.threshold})",
-    )
-    parser.add_argument(
-        "--nmax",
-        type=int,
-        default=defaults.nmax,
-        help=f"nth-finger tries per placement (default {defaults.nmax})",
-    )
-    parser.add_argument(
-        "--time-budget",
-        type=float,
-        default=defaults.time_budget,
-        help=f"seconds for the grasp search (default {defaults.time_budget})",
-    )
+    for flag, field, kind, text in GRASP_OPTIONS:
+        default = getattr(defaults, field)
+        parser.add_argument(flag, type=kind, default=default, help=f"{text} (default {default})")
     parser.add_argument("--seed", type=int, default=0, help="seed of every random choice")
     parser.set_defaults(func=run)
     return parser
@@ -74,15 +51,8 @@ def run(args: argparse.Namespace) -> int:
 
     mesh, factor = load_input_mesh(args)
     config = PipelineConfig(seed=args.seed)
-    config.grasp = dataclasses.replace(
-        config.grasp,
-        fingers=args.fingers,
-        friction_coefficient=args.mu,
-        cone_edges=args.cone_edges,
-        threshold=args.threshold,
-        nmax=args.nmax,
-        time_budget=args.time_budget,
-    )
+    chosen = {field: getattr(args, flag.lstrip("-").replace("-", "_")) for flag, field, _, _ in GRASP_OPTIONS}
+    config.grasp = dataclasses.replace(config.grasp, **chosen)
     result = run_pipeline(mesh, config, until="grasp")
     payload = grasp_payload(result, factor)
     payload.update(mu=args.mu, fingers=args.fingers, cone_edges=args.cone_edges)
