@@ -234,7 +234,10 @@ def test_gbc_call_and_bag_record_play_through_the_running_suite(suite, test_node
             break
     spin_until(test_node, lambda: False, timeout=2.0)  # discovery
     play = subprocess.run(
-        [*gbc, "bag", "play", str(source), "--fast"], capture_output=True, text=True, timeout=120
+        [*gbc, "bag", "play", str(source), "--fast", "--wait-for", "2"],
+        capture_output=True,
+        text=True,
+        timeout=120,
     )
     assert play.returncode == 0, play.stderr
     recorder.wait(timeout=120)

@@ -20,32 +20,44 @@ def start_process(
     )
 
 
-def stop_process(process: subprocess.Popen, timeout: float = 10.0) -> int:
-    """SIGTERM, then SIGKILL after `timeout`; returns the exit code."""
-    if process.poll() is None:
-        try:
-            os.killpg(process.pid, signal.SIGTERM)
-        except ProcessLookupError:  # exited meanwhile
-            pass
-        try:
-            process.wait(timeout)
-        except subprocess.TimeoutExpired:
-            os.killpg(process.pid, signal.SIGKILL)
-            process.wait()
+def _signal_group(process: subprocess.Popen, signum: int) -> None:
+    try:
+        os.killpg(process.pid, signum)
+    except ProcessLookupError:  # exited meanwhile
+        pass
+
+
+def _wait_or_kill(process: subprocess.Popen, timeout: float) -> int:
+    try:
+        process.wait(timeout)
+    except subprocess.TimeoutExpired:
+        _signal_group(process, signal.SIGKILL)
+        process.wait()
     return process.returncode
 
 
+def stop_process(process: subprocess.Popen, timeout: float = 10.0) -> int:
+    """One SIGTERM, then SIGKILL after `timeout`; returns the exit code.
+
+    Only one SIGTERM: a second one can land while the interpreter finalises, when the
+    default action is back, and turn a clean exit into -15.
+    """
+    if process.poll() is None:
+        _signal_group(process, signal.SIGTERM)
+    return _wait_or_kill(process, timeout)
+
+
 def stop_processes(processes: dict[str, subprocess.Popen], timeout: float = 20.0) -> dict[str, int]:
-    """SIGTERM to all at once, then wait (SIGKILL whatever is left after `timeout`)."""
+    """One SIGTERM to all at once, then wait (SIGKILL whatever is left after `timeout`)."""
     import time
 
     for process in processes.values():
         if process.poll() is None:
-            os.killpg(process.pid, signal.SIGTERM)
+            _signal_group(process, signal.SIGTERM)
     deadline = time.monotonic() + timeout
     codes = {}
     for name, process in processes.items():
-        codes[name] = stop_process(process, timeout=max(0.1, deadline - time.monotonic()))
+        codes[name] = _wait_or_kill(process, max(0.1, deadline - time.monotonic()))
         if codes[name] == -signal.SIGKILL:
             print(f"[gbc suite] {name} ignored SIGTERM for {timeout:g} s; killed", file=sys.stderr)
     return codes

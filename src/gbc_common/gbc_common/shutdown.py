@@ -19,3 +19,9 @@ def install_stop_handlers() -> None:
     """SIGTERM and SIGINT set STOP (the main loop then exits and cleans up)."""
     for signum in (signal.SIGTERM, signal.SIGINT):
         signal.signal(signum, lambda *_: STOP.set())
+
+
+def ignore_further_signals() -> None:
+    """Once stopping: a repeated signal must not kill the clean-up (or exit with -15)."""
+    for signum in (signal.SIGTERM, signal.SIGINT):
+        signal.signal(signum, signal.SIG_IGN)

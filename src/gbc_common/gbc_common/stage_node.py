@@ -29,7 +29,7 @@ from rclpy.signals import SignalHandlerOptions
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.model import Status
 from gbc_common.params import StageParams
-from gbc_common.shutdown import STOP, install_stop_handlers
+from gbc_common.shutdown import STOP, ignore_further_signals, install_stop_handlers
 from gbc_interfaces.msg import StageTiming
 from gbc_interfaces.msg import Status as StatusMsg
 
@@ -191,6 +191,7 @@ def spin_node(factory: Callable[[], Node], args: list[str] | None = None, thread
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        ignore_further_signals()
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()

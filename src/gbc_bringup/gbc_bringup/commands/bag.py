@@ -28,6 +28,13 @@ def register(subparsers) -> argparse.ArgumentParser:
     play.add_argument("bag", type=Path)
     play.add_argument("--rate", type=float, default=1.0, help="time scale of the original timing")
     play.add_argument("--fast", action="store_true", help="as fast as possible")
+    play.add_argument(
+        "--wait-for",
+        type=int,
+        default=1,
+        metavar="N",
+        help="start once each played topic has N matched subscribers (default 1)",
+    )
     for name, text in (
         ("check", "regression check against the recorded outputs"),
         ("rebase", "re-record outputs"),
@@ -104,11 +111,13 @@ def play(node, args: argparse.Namespace) -> int:
         # Every subscriber the graph knows of (pipeline, recorders) is matched: earlier
         # messages would not reach it.
         return all(
-            publishers[t].get_subscription_count() >= max(1, node.count_subscribers(t)) for t in topics
+            publishers[t].get_subscription_count() >= max(args.wait_for, node.count_subscribers(t))
+            for t in topics
         )
 
     spin_until(node, lambda: False, timeout=1.0)  # discovery
-    spin_until(node, matched, timeout=10)
+    if not spin_until(node, matched, timeout=30):
+        print(f"[gbc bag] fewer than {args.wait_for} subscribers matched; playing anyway", file=sys.stderr)
     play_messages(
         messages,
         lambda m: publishers[m.topic].publish(m.data),
