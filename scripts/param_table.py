@@ -8,22 +8,14 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 BEGIN, END = "<!-- parameters -->", "<!-- /parameters -->"
-# ROS parameter namespace -> (module, class)
-STAGES = {
-    "cloud_to_mesh": ("gbc_segmentation", "CloudToMeshParams"),
-    "segmentation": ("gbc_segmentation", "SegmentationParams"),
-    "superquadric": ("gbc_superquadric", "FitParams"),
-    "handle": ("gbc_handle", "HandleParams"),
-    "grasp": ("gbc_grasp", "GraspParams"),
-}
 
 
 def render() -> str:
-    import importlib
+    from gbc_bringup.pipeline import stage_params_types
 
     lines = []
-    for namespace, (module, name) in STAGES.items():
-        params = getattr(importlib.import_module(module), name)
+    for namespace, params in stage_params_types().items():
+        module, name = params.__module__.split(".")[0], params.__name__
         lines += [
             f"**{namespace}.*** (`{module}.{name}`)",
             "",

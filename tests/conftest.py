@@ -5,9 +5,6 @@ from __future__ import annotations
 
 import pytest
 
-PIPELINE_NODES = ["cloud_to_mesh", "segmentation", "superquadric", "handle", "grasp"]
-SUITE_NODES = [*PIPELINE_NODES, "plan_grasp_service", "markers"]
-
 
 @pytest.fixture(scope="session")
 def ros_context():
@@ -30,10 +27,11 @@ def test_node(ros_context):
 def suite(ros_context, test_node):
     """Every node of the suite as its own process, supervised (respawn) by this process,
     and ready: a probe has travelled the whole pipeline."""
+    from gbc_bringup.nodes import NODES
     from gbc_bringup.ros_harness import wait_for_pipeline
     from gbc_bringup.suite import Suite, default_params_file
 
-    running = Suite(SUITE_NODES, default_params_file(), respawn=True)
+    running = Suite(list(NODES), default_params_file(), respawn=True)
     running.start()
     try:
         wait_for_pipeline(test_node, timeout=180.0, poll=running.poll)

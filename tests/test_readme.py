@@ -39,18 +39,16 @@ def test_readme_parameter_tables_are_current():
 
 def test_parameter_yaml_names_real_parameters_with_valid_values():
     import dataclasses
-    import importlib
 
     import yaml
 
-    spec = importlib.util.spec_from_file_location("param_table", ROOT / "scripts" / "param_table.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    from gbc_bringup.pipeline import stage_params_types
+
+    stages = stage_params_types()
     config = yaml.safe_load((ROOT / "src" / "gbc_bringup" / "config" / "gbc.yaml").read_text())
     sections = config["/**"]["ros__parameters"]
-    assert set(sections) <= set(module.STAGES)
+    assert set(sections) <= set(stages)
     for namespace, values in sections.items():
-        package, name = module.STAGES[namespace]
-        params = getattr(importlib.import_module(package), name)
+        params = stages[namespace]
         assert set(values) <= {f.name for f in dataclasses.fields(params)}, namespace
         params(**values).validate()

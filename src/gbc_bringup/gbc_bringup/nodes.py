@@ -19,6 +19,9 @@ NODES = {
     "markers": "gbc_bringup.markers_node:main",
 }
 
+# The topic pipeline (gbc/cloud or gbc/mesh in, gbc/grasp out), without service and markers.
+PIPELINE_NODES = ("cloud_to_mesh", "segmentation", "superquadric", "handle", "grasp")
+
 
 def entry_point(name: str):
     try:

@@ -60,6 +60,12 @@ NAMESPACES = {
 }
 
 
+def stage_params_types() -> dict[str, type]:
+    """ROS parameter namespace -> the StageParams class of that stage."""
+    defaults = PipelineConfig()
+    return {namespace: type(getattr(defaults, field)) for namespace, field in NAMESPACES.items()}
+
+
 def load_config(params_file: str | Path, seed: int = 0) -> PipelineConfig:
     """The PipelineConfig a suite started with this parameter YAML uses (its `/**` section)."""
     import yaml

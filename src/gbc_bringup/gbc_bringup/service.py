@@ -17,27 +17,20 @@ from rclpy.node import Node
 from visualization_msgs.msg import MarkerArray
 
 from gbc_bringup.markers_node import object_markers
-from gbc_bringup.pipeline import PipelineConfig, PipelineResult, mesh_from_cloud, run_pipeline
+from gbc_bringup.pipeline import (
+    NAMESPACES,
+    PipelineConfig,
+    PipelineResult,
+    mesh_from_cloud,
+    run_pipeline,
+    stage_params_types,
+)
 from gbc_common import convert, markers
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.model import Status
 from gbc_common.pointcloud import cloud_to_arrays
 from gbc_common.stage_node import PIPELINE_QOS, DeclaredParams, spin_node
-from gbc_grasp import GraspParams
-from gbc_handle import HandleParams
 from gbc_interfaces.srv import PlanGrasp
-from gbc_segmentation import CloudToMeshParams, SegmentationParams
-from gbc_superquadric import FitParams
-
-# Parameter namespaces of the service: the node names of the topic pipeline, so one
-# YAML entry per stage configures both.
-STAGE_PARAMS = {
-    "segmentation": SegmentationParams,
-    "cloud_to_mesh": CloudToMeshParams,
-    "superquadric": FitParams,
-    "handle": HandleParams,
-    "grasp": GraspParams,
-}
 
 
 class PlanGraspService(Node):
@@ -45,7 +38,7 @@ class PlanGraspService(Node):
         super().__init__("plan_grasp_service")
         self._stage_params = {
             name: DeclaredParams(self, params_type, prefix=f"{name}.")
-            for name, params_type in STAGE_PARAMS.items()
+            for name, params_type in stage_params_types().items()
         }
         self.marker_publisher = self.create_publisher(MarkerArray, "gbc/markers", PIPELINE_QOS)
         self.service = self.create_service(
@@ -55,8 +48,10 @@ class PlanGraspService(Node):
 
     def config(self, request: PlanGrasp.Request) -> PipelineConfig:
         """Pipeline parameters: the node's, overridden by the request's non-zero fields."""
-        params = {name: declared.value for name, declared in self._stage_params.items()}
-        grasp = params["grasp"]
+        config = PipelineConfig(
+            seed=int(request.seed),
+            **{NAMESPACES[name]: declared.value for name, declared in self._stage_params.items()},
+        )
         overrides = {}
         if request.fingers:
             overrides["fingers"] = int(request.fingers)
@@ -65,17 +60,10 @@ class PlanGraspService(Node):
         if request.time_budget:
             overrides["time_budget"] = float(request.time_budget)
         try:
-            grasp = dataclasses.replace(grasp, **overrides).validate()
+            config.grasp = dataclasses.replace(config.grasp, **overrides).validate()
         except GbcError as error:
             raise GbcError(ErrorCode.INVALID_PARAMETER, f"request: {error}") from None
-        return PipelineConfig(
-            segmentation=params["segmentation"],
-            cloud=params["cloud_to_mesh"],
-            fit=params["superquadric"],
-            handle=params["handle"],
-            grasp=grasp,
-            seed=int(request.seed),
-        )
+        return config
 
     def handle_request(self, request: PlanGrasp.Request, response: PlanGrasp.Response) -> PlanGrasp.Response:
         start = time.perf_counter()

@@ -130,6 +130,7 @@ def play(node, args: argparse.Namespace) -> int:
 
 
 def _replay(node, args: argparse.Namespace):
+    from gbc_bringup.nodes import PIPELINE_NODES
     from gbc_bringup.processes import start_process, stop_process
     from gbc_bringup.regression import inputs_of, replay
 
@@ -140,9 +141,6 @@ def _replay(node, args: argparse.Namespace):
     finally:
         if suite is not None:
             stop_process(suite)
-
-
-PIPELINE_NODES = ("cloud_to_mesh", "segmentation", "superquadric", "handle", "grasp")
 
 
 def check(node, args: argparse.Namespace) -> int:
