@@ -74,6 +74,31 @@ def face_curvature_density(vertices: np.ndarray, faces: np.ndarray, areas: np.nd
     return per_area[faces].sum(axis=1)
 
 
+def vertex_deficits_to_samples(
+    vertices: np.ndarray,
+    faces: np.ndarray,
+    face_normal: np.ndarray,
+    points: np.ndarray,
+    sample_normals: np.ndarray,
+    radius: float,
+) -> np.ndarray:
+    """Each vertex's angle deficit given whole to its nearest sample (by position and normal).
+
+    Summing exact deficits, rather than reading a density at random sample points, keeps
+    Gauss-Bonnet exact over every neighbourhood: the large opposite deficits of scanner
+    noise cancel inside a disc instead of adding variance.
+    """
+    count = vertices.shape[0]
+    vertex_normal = np.zeros((count, 3))
+    np.add.at(vertex_normal, faces.reshape(-1), np.repeat(face_normal, 3, axis=0))
+    length = np.linalg.norm(vertex_normal, axis=1, keepdims=True)
+    vertex_normal = np.divide(vertex_normal, length, out=np.zeros_like(vertex_normal), where=length > 0)
+    normal_scale = 0.5 * radius
+    lookup = cKDTree(np.hstack([points, sample_normals * normal_scale]))
+    _, nearest = lookup.query(np.hstack([vertices, vertex_normal * normal_scale]))
+    return np.bincount(nearest, angle_defects(vertices, faces), points.shape[0])
+
+
 def sample_count(area: float, radius: float, samples_per_neighbourhood: float, cap: int) -> int:
     """Enough samples that a neighbourhood disc holds `samples_per_neighbourhood` of them."""
     wanted = samples_per_neighbourhood * area / (math.pi * radius**2)
@@ -99,7 +124,7 @@ def surface_features(
     samples = sample_surface(mesh, count, seed)
     points, sample_normals = samples.points, samples.normals
     sample_area = total_area / count
-    deficit = face_curvature_density(vertices, faces, areas)[samples.faces] * sample_area
+    deficit = vertex_deficits_to_samples(vertices, faces, normals, points, sample_normals, radius)
 
     # Neighbourhood weights: a smooth bump of the distance, zero across thin walls.
     tree = cKDTree(points)

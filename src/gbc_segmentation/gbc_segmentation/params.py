@@ -59,7 +59,7 @@ class SegmentationParams(StageParams):
         0.5,
     )
     crease_angle: float = param(
-        30.0,
+        25.0,
         "edges whose concave dihedral turning exceeds this many degrees are creases: they "
         "separate minima and count as concave boundary",
         5.0,

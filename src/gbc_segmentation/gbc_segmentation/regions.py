@@ -31,6 +31,7 @@ class DualGraph:
     step: np.ndarray  # (E,) distance between the two face centroids
     concave_angle: np.ndarray  # (E,) dihedral turning in radians, 0 for convex/flat edges
     face_count: int
+    edge_vertices: np.ndarray  # (E, 2) the mesh edge the two faces share
 
 
 def build_dual_graph(
@@ -52,6 +53,7 @@ def build_dual_graph(
         step=np.linalg.norm(offset, axis=1),
         concave_angle=np.where(concave, np.arccos(cosine), 0.0),
         face_count=faces.shape[0],
+        edge_vertices=np.asarray(edges),
     )
 
 
@@ -161,13 +163,32 @@ def region_pairs(
     edge_length = graph.edge_length[across]
     length = np.bincount(inverse, edge_length, pair_count)
     concave_length = np.bincount(inverse, edge_length * concave_edge[across], pair_count)
+    edge_vertices = graph.edge_vertices[across]
     protrusion = np.array(
         [
-            _protrusion(labels, areas, centres, key, inverse == k, a[across], b[across], edge_length)
+            math.inf
+            if _loop_count(edge_vertices[inverse == k], edge_length[inverse == k]) > 1
+            else _protrusion(labels, areas, centres, key, inverse == k, a[across], b[across], edge_length)
             for k, key in enumerate(keys)
         ]
     )
     return RegionPairs(keys, length, concave_length / np.maximum(length, 1e-300), protrusion)
+
+
+def _loop_count(edge_vertices: np.ndarray, edge_length: np.ndarray, min_share: float = 0.2) -> int:
+    """Separate loops a cut is made of, counting those with >= `min_share` of its length.
+
+    A part attached at two or more places (a mug's or a bucket's handle) meets its
+    neighbour along several loops; a cavity floor, which the protrusion test guards
+    against, meets its walls along one.
+    """
+    vertex_ids, flat = np.unique(edge_vertices.reshape(-1), return_inverse=True)
+    ends = flat.reshape(-1, 2)
+    n = vertex_ids.shape[0]
+    adjacency = coo_matrix((np.ones(ends.shape[0]), (ends[:, 0], ends[:, 1])), shape=(n, n))
+    _, vertex_loop = connected_components(adjacency, directed=False)
+    loop_length = np.bincount(vertex_loop[ends[:, 0]], edge_length)
+    return int(np.sum(loop_length >= min_share * edge_length.sum()))
 
 
 def _protrusion(
@@ -193,15 +214,18 @@ def _protrusion(
     spread = midpoint - centre
     covariance = (weight[:, None, None] * spread[:, :, None] * spread[:, None, :]).sum(axis=0)
     eigenvalues, eigenvectors = np.linalg.eigh(covariance / weight.sum())
-    normal = eigenvectors[:, 0]
     cut_radius = math.sqrt(max(eigenvalues[1] + eigenvalues[2], 1e-300))
-    offsets = []
-    for label in key:
-        inside = labels == label
-        offsets.append(float(areas[inside] @ ((centres[inside] - centre) @ normal)) / areas[inside].sum())
-    if offsets[0] * offsets[1] >= 0.0:
-        return 0.0
-    return min(abs(offsets[0]), abs(offsets[1])) / cut_radius
+    # A flat cut (round a knife's blade) is nearly a line, so its plane's normal is either of
+    # the two smallest axes: take the one that separates the regions better.
+    best = 0.0
+    for normal in eigenvectors[:, :2].T:
+        offsets = []
+        for label in key:
+            inside = labels == label
+            offsets.append(float(areas[inside] @ ((centres[inside] - centre) @ normal)) / areas[inside].sum())
+        if offsets[0] * offsets[1] < 0.0:
+            best = max(best, min(abs(offsets[0]), abs(offsets[1])) / cut_radius)
+    return best
 
 
 def merge_regions(
