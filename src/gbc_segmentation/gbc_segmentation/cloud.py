@@ -47,6 +47,16 @@ def _check_cloud(points: np.ndarray, normals: np.ndarray | None, params: CloudTo
     return points, normals
 
 
+def _drop_small_components(vertices: np.ndarray, faces: np.ndarray, min_fraction: float) -> np.ndarray:
+    """The faces of the connected pieces holding at least `min_fraction` of the area."""
+    import trimesh
+
+    mesh = trimesh.Trimesh(vertices, faces, process=False)
+    component = trimesh.graph.connected_component_labels(mesh.face_adjacency, node_count=len(faces))
+    area = np.bincount(component, mesh.area_faces)
+    return faces[area[component] >= min_fraction * area.sum()]
+
+
 def cloud_to_mesh(
     points: np.ndarray,
     normals: np.ndarray | None = None,
@@ -89,6 +99,7 @@ def cloud_to_mesh(
     faces = faces[keep_face]
     if faces.shape[0] == 0:
         raise GbcError(ErrorCode.DEGENERATE_GEOMETRY, "no reconstructed surface lies near the cloud")
+    faces = _drop_small_components(vertices, faces, params.min_component_fraction)
     used, inverse = np.unique(faces.reshape(-1), return_inverse=True)
     trimmed = o3d.geometry.TriangleMesh(
         o3d.utility.Vector3dVector(vertices[used]),

@@ -59,7 +59,7 @@ class SegmentationParams(StageParams):
         0.5,
     )
     crease_angle: float = param(
-        25.0,
+        15.0,
         "edges whose concave dihedral turning exceeds this many degrees are creases: they "
         "separate minima and count as concave boundary",
         5.0,
@@ -89,7 +89,13 @@ class CloudToMeshParams(StageParams):
     normal_neighbours: int = param(
         20, "neighbours used to estimate and orient normals", 5, 200
     )
-    poisson_depth: int = param(7, "octree depth of the Poisson reconstruction", 5, 12)
+    poisson_depth: int = param(
+        6,
+        "octree depth of the Poisson reconstruction (6 smooths away scanner noise of about "
+        "0.5 % of the object's size; raise it for clean, dense clouds)",
+        5,
+        12,
+    )
     smoothing_iterations: int = param(
         20, "Taubin smoothing iterations on the reconstructed mesh (0: none)", 0, 500
     )
@@ -105,6 +111,13 @@ class CloudToMeshParams(StageParams):
         "(no balloon surfaces where there were no points)",
         0.5,
         50.0,
+    )
+    min_component_fraction: float = param(
+        0.02,
+        "connected pieces of the trimmed surface with less than this share of its area are "
+        "dropped (trimming leaves islands that would each become a part)",
+        0.0,
+        0.5,
     )
     min_points: int = param(20, "fewest points accepted", 4, 1000000)
     seed: int = param(0, "seed for open3d's randomised steps", 0, 2**31 - 1)
