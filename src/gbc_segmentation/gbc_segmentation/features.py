@@ -5,8 +5,8 @@ distance of a point to the area-weighted average plane of its neighbourhood) are
 over a neighbourhood of radius `radius_fraction` x bounding-box diagonal, not a fixed number
 of rings. To make them independent of the tessellation, the surface is represented by
 area-weighted samples (a fixed number per neighbourhood area): each sample carries its share
-of area, area-weighted normal and position, and of the vertices' angle deficits spread over
-their incident faces by area. Sums over each sample's neighbourhood are one sparse
+of area, its normal and position, and the exact angle deficits of the vertices nearest to
+it. Sums over each sample's neighbourhood are one sparse
 matrix-vector product; faces take the features of their nearest sample (by position and
 normal). By Gauss-Bonnet the deficit sum over a patch is its integrated curvature, so the
 629- and 180,000-vertex versions of an object see the same features.
@@ -63,40 +63,14 @@ def angle_defects(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     return defects
 
 
-def face_curvature_density(vertices: np.ndarray, faces: np.ndarray, areas: np.ndarray) -> np.ndarray:
-    """Angle deficit per unit area on each face: each vertex's deficit spread over its
-    incident faces in proportion to their area (eq. 1 with A = the star's area)."""
-    count = vertices.shape[0]
-    star_area = np.bincount(faces.reshape(-1), np.repeat(areas, 3), count)
-    per_area = np.divide(
-        angle_defects(vertices, faces), star_area, out=np.zeros(count), where=star_area > 0
+def vertex_normals(faces: np.ndarray, face_normal: np.ndarray, vertex_count: int) -> np.ndarray:
+    """Unit mean of the incident faces' normals (zero for unused vertices)."""
+    corners = faces.reshape(-1)
+    summed = np.column_stack(
+        [np.bincount(corners, np.repeat(face_normal[:, k], 3), vertex_count) for k in range(3)]
     )
-    return per_area[faces].sum(axis=1)
-
-
-def vertex_deficits_to_samples(
-    vertices: np.ndarray,
-    faces: np.ndarray,
-    face_normal: np.ndarray,
-    points: np.ndarray,
-    sample_normals: np.ndarray,
-    radius: float,
-) -> np.ndarray:
-    """Each vertex's angle deficit given whole to its nearest sample (by position and normal).
-
-    Summing exact deficits, rather than reading a density at random sample points, keeps
-    Gauss-Bonnet exact over every neighbourhood: the large opposite deficits of scanner
-    noise cancel inside a disc instead of adding variance.
-    """
-    count = vertices.shape[0]
-    vertex_normal = np.zeros((count, 3))
-    np.add.at(vertex_normal, faces.reshape(-1), np.repeat(face_normal, 3, axis=0))
-    length = np.linalg.norm(vertex_normal, axis=1, keepdims=True)
-    vertex_normal = np.divide(vertex_normal, length, out=np.zeros_like(vertex_normal), where=length > 0)
-    normal_scale = 0.5 * radius
-    lookup = cKDTree(np.hstack([points, sample_normals * normal_scale]))
-    _, nearest = lookup.query(np.hstack([vertices, vertex_normal * normal_scale]))
-    return np.bincount(nearest, angle_defects(vertices, faces), points.shape[0])
+    length = np.linalg.norm(summed, axis=1, keepdims=True)
+    return np.divide(summed, length, out=np.zeros_like(summed), where=length > 0)
 
 
 def sample_count(area: float, radius: float, samples_per_neighbourhood: float, cap: int) -> int:
@@ -124,7 +98,17 @@ def surface_features(
     samples = sample_surface(mesh, count, seed)
     points, sample_normals = samples.points, samples.normals
     sample_area = total_area / count
-    deficit = vertex_deficits_to_samples(vertices, faces, normals, points, sample_normals, radius)
+    # Samples are looked up by position and normal, so that a face or vertex at a crease
+    # or on a thin wall reads the sample on its own side.
+    normal_scale = 0.5 * radius
+    lookup = cKDTree(np.hstack([points, sample_normals * normal_scale]))
+    # Each vertex's exact angle deficit goes whole to its nearest sample. Summing exact
+    # deficits, rather than reading a density at random sample points, keeps Gauss-Bonnet
+    # exact over every neighbourhood: the large opposite deficits of scanner noise cancel
+    # inside a disc instead of adding variance.
+    vertex_normal = vertex_normals(faces, normals, vertices.shape[0])
+    _, vertex_sample = lookup.query(np.hstack([vertices, vertex_normal * normal_scale]))
+    deficit = np.bincount(vertex_sample, angle_defects(vertices, faces), count)
 
     # Neighbourhood weights: a smooth bump of the distance, zero across thin walls.
     tree = cKDTree(points)
@@ -152,11 +136,7 @@ def surface_features(
     centre = pooled[:, 5:8] / pooled_weight[:, None]
     concaveness = np.einsum("ij,ij->i", centre - points, average_normal) / radius
 
-    # Each face takes the sample nearest in position and normal (so a face at a crease
-    # reads the sample on its own side).
     face_centres = vertices[faces].mean(axis=1)
-    normal_scale = 0.5 * radius
-    lookup = cKDTree(np.hstack([points, sample_normals * normal_scale]))
     _, nearest = lookup.query(np.hstack([face_centres, normals * normal_scale]))
     return SurfaceFeatures(
         curvature=curvature[nearest],
