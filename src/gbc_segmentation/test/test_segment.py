@@ -171,3 +171,52 @@ def test_self_intersecting_pieces_are_separate_parts():
 def test_bad_parameters_are_rejected():
     with pytest.raises(GbcError, match="radius_fraction"):
         segment(make_object("mug", 0, 629).mesh, SegmentationParams(radius_fraction=5.0))
+
+
+@pytest.mark.parametrize("sigma, max_hyperbolic", [(0.002, 0.0), (0.005, 0.1)])
+def test_curvature_of_a_noisy_sphere_stays_close_to_analytic(sigma, max_hyperbolic):
+    # Scanner-like noise makes large opposite angle deficits at neighbouring vertices;
+    # pooling the exact deficits makes most of them cancel (Gauss-Bonnet). Reading a
+    # deficit density at random sample points instead left 12 % (sigma 0.2 % of the
+    # radius) and 48 % (0.5 %) of this sphere's faces hyperbolic.
+    radius = 0.05
+    sphere = trimesh.creation.icosphere(subdivisions=5, radius=radius)
+    rng = np.random.default_rng(0)
+    noisy = sphere.vertices * (1.0 + rng.normal(0.0, sigma, (len(sphere.vertices), 1)))
+    features = surface_features(noisy, sphere.faces, 0.1, 20, 40000, 0)
+    expected = (features.radius / radius) ** 2
+    assert np.median(features.curvature) == pytest.approx(expected, rel=0.1)
+    hyperbolic = features.curvature < -SegmentationParams().hyperbolic_threshold
+    assert hyperbolic.mean() <= max_hyperbolic
+
+
+def _arc_over_plate() -> tuple[ObjectMesh, np.ndarray]:
+    """A plate with a half-ring handle standing on it (attached at two places)."""
+    plate = trimesh.creation.box(extents=[0.3, 0.15, 0.02])
+    ring = trimesh.creation.torus(major_radius=0.09, minor_radius=0.012, major_sections=64,
+                                  minor_sections=16)
+    ring.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [1, 0, 0]))
+    upper = trimesh.creation.box(extents=[0.4, 0.4, 0.2])
+    upper.apply_translation([0.0, 0.0, 0.1])
+    arc = trimesh.boolean.intersection([ring, upper], engine="manifold")
+    union = trimesh.boolean.union([plate, arc], engine="manifold")
+    centres = union.triangles_center
+    on_arc = centres[:, 2] > 0.0101  # above the plate's top face
+    return ObjectMesh(union.vertices, union.faces), on_arc
+
+
+def test_handle_attached_at_two_places_is_its_own_part():
+    # The plate lies in the plane of the cut, like a cup's floor; what tells them apart is
+    # that the handle meets the plate along two separate loops.
+    mesh, on_arc = _arc_over_plate()
+    result = segment(mesh)
+    assert len(result.parts) == 2
+    assert handle_iou(result.face_labels, on_arc) > 0.9
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_knife_blade_and_handle_are_cut_apart(seed):
+    # A blade's cut is nearly a line: its plane normal must be found along the knife.
+    labelled = make_object("knife", seed)
+    result = segment(labelled.mesh)
+    assert handle_iou(result.face_labels, labelled.handle_face_mask()) > 0.9
