@@ -228,6 +228,50 @@ def _protrusion(
     return best
 
 
+LINING_SHARE = 0.95  # of a region's area inside its neighbour's hull: it lines a cavity
+LINING_MARGIN = 0.01  # of the bounding-box diagonal: how far inside the hull counts as inside
+LINING_POINTS = 1500  # faces per region the lining test looks at
+
+
+def _lining_pair(
+    labels: np.ndarray, areas: np.ndarray, centres: np.ndarray, keys: np.ndarray
+) -> tuple[int, int] | None:
+    """(host, lining) for the first adjacent pair where one region lies inside the convex
+    hull of the other (the inside of a bowl or cup, cut off at a concave kink)."""
+    from scipy.spatial import ConvexHull, QhullError
+
+    margin = LINING_MARGIN * float(np.linalg.norm(np.ptp(centres, axis=0)))
+    hulls: dict[int, np.ndarray | None] = {}
+
+    def spread_subset(label: int) -> np.ndarray:
+        # An even subset of the faces keeps the hull and the test small on big meshes.
+        faces = np.flatnonzero(labels == label)
+        return faces[:: max(1, faces.size // LINING_POINTS)]
+
+    def planes(label: int) -> np.ndarray | None:
+        if label not in hulls:
+            try:
+                hulls[label] = ConvexHull(centres[spread_subset(label)]).equations
+            except (QhullError, ValueError):
+                hulls[label] = None
+        return hulls[label]
+
+    low = {int(k): centres[labels == k].min(axis=0) for k in np.unique(keys)}
+    high = {int(k): centres[labels == k].max(axis=0) for k in np.unique(keys)}
+    for host, lining in [(int(x), int(y)) for x, y in keys] + [(int(y), int(x)) for x, y in keys]:
+        if (low[lining] < low[host] - margin).any() or (high[lining] > high[host] + margin).any():
+            continue  # sticks out of the host's box, so out of its hull (cheap test first)
+        equations = planes(host)
+        if equations is None:
+            continue
+        inside = spread_subset(lining)
+        depth = centres[inside] @ equations[:, :3].T + equations[:, 3]
+        share = areas[inside][depth.max(axis=1) < -margin].sum() / areas[inside].sum()
+        if share >= LINING_SHARE:
+            return host, lining
+    return None
+
+
 def merge_regions(
     graph: DualGraph,
     labels: np.ndarray,
@@ -261,6 +305,11 @@ def merge_regions(
         worst = int(np.argmax(weakness))
         if weakness[worst] > 0:
             keep, drop = stats.keys[worst]
+            labels[labels == drop] = keep
+            continue
+        lining = _lining_pair(labels, areas, centres, stats.keys)
+        if lining is not None:
+            keep, drop = lining
             labels[labels == drop] = keep
             continue
         label_count = int(labels.max()) + 1

@@ -220,3 +220,16 @@ def test_knife_blade_and_handle_are_cut_apart(seed):
     labelled = make_object("knife", seed)
     result = segment(labelled.mesh)
     assert handle_iou(result.face_labels, labelled.handle_face_mask()) > 0.9
+
+
+def test_inside_of_a_kinked_bowl_stays_with_the_bowl():
+    # The inner wall of a bowl whose profile turns (convex outside, so concave inside) is
+    # cut off at the kink; it lies inside the bowl's hull, so it lines a cavity and is no
+    # part of its own.
+    from gbc_common.objects import parts
+
+    radius, height = 0.04, 0.08
+    curve = [(0.0, 0.0), (radius * 0.55, height * 0.12), (radius, height * 0.55), (radius * 0.8, height)]
+    bowl = parts.vessel(curve, 0.0025, parts.Resolution(edge=0.003, min_segments=12)).to_mesh()
+    mesh = ObjectMesh(np.asarray(bowl.vert_properties)[:, :3], np.asarray(bowl.tri_verts))
+    assert len(segment(mesh).parts) == 1
