@@ -83,10 +83,42 @@ def cloud_to_mesh(
             cloud.normals = o3d.utility.Vector3dVector(-oriented)
     else:
         cloud.normals = o3d.utility.Vector3dVector(normals)
+    if params.fine_poisson_depth > params.poisson_depth:
+        # A finer octree keeps the creases at part junctions sharp, but where noise is
+        # comparable to a wall's thickness it turns the surface into spurious creases; then
+        # the coarse depth is used.
+        try:
+            fine = _reconstruct(cloud, points, spacing, params.fine_poisson_depth, params)
+        except GbcError:
+            fine = None
+        if fine is not None and (
+            _crease_fraction(fine, params.crease_angle) <= params.max_crease_fraction
+        ):
+            return fine
+    return _reconstruct(cloud, points, spacing, params.poisson_depth, params)
+
+
+def _crease_fraction(mesh: ObjectMesh, angle_degrees: float) -> float:
+    """Share of interior edges that are concave creases sharper than `angle_degrees`."""
+    import trimesh
+
+    surface = trimesh.Trimesh(mesh.vertices, mesh.faces, process=False)
+    angles = surface.face_adjacency_angles
+    if angles.size == 0:
+        return 1.0
+    concave = ~surface.face_adjacency_convex
+    return float(np.mean((angles > np.radians(angle_degrees)) & concave))
+
+
+def _reconstruct(
+    cloud, points: np.ndarray, spacing: float, depth: int, params: CloudToMeshParams
+) -> ObjectMesh:
+    """Poisson surface at `depth`, trimmed to the cloud, islands dropped, Taubin-smoothed."""
+    import open3d as o3d
 
     with o3d.utility.VerbosityContextManager(o3d.utility.VerbosityLevel.Error):
         poisson, densities = o3d.geometry.TriangleMesh.create_from_point_cloud_poisson(
-            cloud, depth=params.poisson_depth, linear_fit=True, n_threads=1  # deterministic
+            cloud, depth=depth, linear_fit=True, n_threads=1  # deterministic
         )
     vertices = np.asarray(poisson.vertices)
     faces = np.asarray(poisson.triangles, dtype=np.int64)

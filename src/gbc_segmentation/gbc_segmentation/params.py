@@ -91,10 +91,27 @@ class CloudToMeshParams(StageParams):
     )
     poisson_depth: int = param(
         6,
-        "octree depth of the Poisson reconstruction (6 smooths away scanner noise of about "
-        "0.5 % of the object's size; raise it for clean, dense clouds)",
+        "coarse octree depth of the Poisson reconstruction, used when the fine one is too "
+        "creased (6 smooths away scanner noise of about 0.5 % of the object's size)",
         5,
         12,
+    )
+    fine_poisson_depth: int = param(
+        7,
+        "finer octree depth tried first (keeps part junctions sharp); its surface is used "
+        "unless noise made too many creases (max_crease_fraction); 0: only poisson_depth",
+        0,
+        12,
+    )
+    max_crease_fraction: float = param(
+        0.058,
+        "the fine-depth surface is rejected when more than this share of its edges are "
+        "concave creases sharper than crease_angle (noise, not shape)",
+        0.0,
+        1.0,
+    )
+    crease_angle: float = param(
+        15.0, "dihedral angle in degrees above which a concave edge counts as a crease", 1.0, 90.0
     )
     smoothing_iterations: int = param(
         20, "Taubin smoothing iterations on the reconstructed mesh (0: none)", 0, 500

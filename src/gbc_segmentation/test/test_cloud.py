@@ -58,3 +58,14 @@ def test_nan_points_are_dropped_and_normals_checked():
     points[:5] = np.nan
     mesh = cloud_to_mesh(points, points / 0.05, CloudToMeshParams(smoothing_iterations=0))
     assert np.isfinite(mesh.vertices).all()
+
+
+def test_fine_depth_is_kept_only_while_it_is_not_creased():
+    points = _sphere_cloud(4000, 0.05, 2)
+    coarse = cloud_to_mesh(points, None, CloudToMeshParams(fine_poisson_depth=0))
+    # A clean sphere has no concave creases: the finer octree is used (more vertices).
+    fine = cloud_to_mesh(points, None, CloudToMeshParams(fine_poisson_depth=7))
+    assert fine.vertex_count > coarse.vertex_count
+    # With no creases tolerated at all and a tiny crease angle, it falls back to the coarse.
+    strict = CloudToMeshParams(fine_poisson_depth=7, max_crease_fraction=0.0, crease_angle=1.0)
+    assert cloud_to_mesh(points, None, strict).vertex_count == coarse.vertex_count
