@@ -15,6 +15,7 @@ log-odds round robins) on the same segmented and fitted test objects.
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 import time
 from pathlib import Path
@@ -32,7 +33,7 @@ from gbc_common.objects.catalog import make_object, shared_objects
 from gbc_handle import HandleParams, choose_handle, load_model
 from gbc_handle.archetypes import ARCHETYPE_NAMES
 from gbc_handle.classify import usable_parts
-from gbc_handle.train import SHIPPED_CONFIG, TrainConfig, cross_validate, train_members
+from gbc_handle.train import SHIPPED_CONFIG, TrainConfig, cross_validate, train, train_members
 
 TITLE = "Handle classifier (natural grasping component, paper section 5)"
 
@@ -264,6 +265,7 @@ def _sheet(report, rows: list[dict], meshes: list[LabelledMesh]) -> None:
 
 
 ABLATION_SEEDS = 10
+RECIPE_REPEATS = 5
 
 
 def _variant_handle(segmented, model, per_pair_sizes=True, weighting="none", log_odds=False) -> int:
@@ -331,6 +333,22 @@ def _ablation(report, data, shipped, rows1, rows2, test1, test2) -> None:
         got = score(lambda s, o=options: _variant_handle(s, shipped, **o))
         table.append([name, label, *got])
         results[label] = got
+    # The same ensemble trained on the 864 pairs alone: what the jittered copies add.
+    plain = train(data.pairs, data.first_is_handle, dataclasses.replace(SHIPPED_CONFIG, augment_copies=0))
+    got = score(lambda s: _variant_handle(s, plain))
+    table.append([f"mean of {SHIPPED_CONFIG.members} 5-unit nets, no jittered copies", "round robin", *got])
+    results["no jittered copies"] = got
+    # The same recipe from other seeds (nets and jitter): how much of a test score is luck.
+    recipe = [score(lambda s: _variant_handle(s, shipped))]
+    for repeat in range(1, RECIPE_REPEATS):
+        report.progress(f"ablation: shipped recipe, repeat {repeat + 1}/{RECIPE_REPEATS}")
+        config = dataclasses.replace(SHIPPED_CONFIG, seed=repeat * SHIPPED_CONFIG.members)
+        model = train(data.pairs, data.first_is_handle, config)
+        recipe.append(score(lambda s, m=model: _variant_handle(s, m)))
+    r1, r2 = [a for a, _ in recipe], [b for _, b in recipe]
+    table.append([f"shipped recipe, {RECIPE_REPEATS} seeds (0 shipped) mean [min-max]", "round robin",
+                  f"{np.mean(r1):.1f} [{min(r1)}-{max(r1)}]", f"{np.mean(r2):.1f} [{min(r2)}-{max(r2)}]"])
+    results["shipped recipe t1"], results["shipped recipe t2"] = r1, r2
     pairwise = score(
         lambda s: choose_handle(s, HandleParams(reduction="pairwise", seed=0)).handle_part
     )
@@ -356,6 +374,7 @@ def run(report) -> None:
                     "than the pipeline now uses; `gbc train-handle --rebuild` refreshes them.")
     model = load_model()
     fallbacks = int(data.ground_truth_fallback.sum())
+    trained = model.metadata.get("train_config", {})
     report.text(
         f"Training set `{data.metadata['data_version']}` (seed {data.metadata['data_seed']}): "
         f"{len(data)} two-part examples; segmentation gave other than two matching parts for "
@@ -363,6 +382,8 @@ def run(report) -> None:
         f"ground-truth split instead. Shipped weights: mean of "
         f"{model.metadata.get('train_config', {}).get('members', 1)} nets of "
         f"{model.metadata.get('train_config', {}).get('hidden_units', model.hidden_units)} hidden units, "
+        f"trained on the examples plus {trained.get('augment_copies', 0)} "
+        f"jittered copies of each (noise {trained.get('augment_noise', 0.0)}), "
         f"train accuracy {100 * model.metadata.get('train_accuracy', float('nan')):.2f} %."
     )
     per_archetype = [

@@ -38,13 +38,49 @@ class TrainConfig:
     weight_decay: float = 1e-4
     seed: int = 0
     members: int = 1  # nets averaged (seeds seed, seed + 1, ...); 1 = the paper's single net
+    augment_copies: int = 0  # jittered copies of every training pair (0: the paper's data only)
+    augment_noise: float = 0.0  # jitter scale, see jitter_pairs
 
     def as_dict(self) -> dict[str, float | int]:
         return dataclasses.asdict(self)
 
 
-# What the shipped weights are: the mean of 5 of the paper's 5-unit nets (seeds 0-4).
-SHIPPED_CONFIG = TrainConfig(members=5)
+# What the shipped weights are: the mean of 5 of the paper's 5-unit nets (seeds 0-4),
+# trained on the pairs plus 8 jittered copies of each. The jitter was chosen by
+# leave-one-archetype-out accuracy on the training set (0.68 without; 0.77, 0.76, 0.76 at
+# noise 0.15, 0.2, 0.25), a stand-in for objects of unseen kinds that uses no test object.
+SHIPPED_CONFIG = TrainConfig(members=5, augment_copies=8, augment_noise=0.15)
+
+# Jitter of each code entry, in units of augment_noise.
+SIZE_JITTER, EXPONENT_JITTER, TAPER_JITTER, BEND_JITTER = 1.0, 1.0, 0.5, 1.5
+MIN_EXPONENT = 0.05
+
+
+def jitter_pairs(
+    pairs: np.ndarray, first_is_handle: np.ndarray, copies: int, noise: float, seed: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """The pairs followed by `copies` jittered copies (same labels), seeded.
+
+    Fitted codes of one shape vary from mesh to mesh (exponents, a small taper or bend
+    the fit picks up); training on jittered codes keeps the net from hanging its answer on
+    such details. Sizes are scaled by exp(N(0, noise)), exponents and tapers shifted, the
+    bending angle shifted and kept >= 0 (its canonical sign).
+    """
+    rng = np.random.default_rng(seed)
+    jittered = np.repeat(pairs[None], copies, axis=0)
+    shape = jittered[..., 0].shape
+    jittered[..., 0:3] *= np.exp(rng.normal(0.0, SIZE_JITTER * noise, (*shape, 3)))
+    jittered[..., 3:5] = np.maximum(
+        jittered[..., 3:5] + rng.normal(0.0, EXPONENT_JITTER * noise, (*shape, 2)), MIN_EXPONENT
+    )
+    jittered[..., 5:7] = np.clip(
+        jittered[..., 5:7] + rng.normal(0.0, TAPER_JITTER * noise, (*shape, 2)), -1.0, 1.0
+    )
+    jittered[..., 7] = np.abs(jittered[..., 7] + rng.normal(0.0, BEND_JITTER * noise, shape))
+    return (
+        np.concatenate([pairs, jittered.reshape(-1, *pairs.shape[1:])]),
+        np.concatenate([first_is_handle, np.tile(first_is_handle, copies)]),
+    )
 
 
 def _check(pairs: np.ndarray, first_is_handle: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -130,6 +166,13 @@ def train_members(
     if config.members < 1 or config.hidden_units < 1 or config.epochs < 1:
         raise GbcError(ErrorCode.INVALID_PARAMETER, f"members, hidden_units and epochs must be "
                        f">= 1, got {config}")
+    if config.augment_copies < 0 or not 0.0 <= config.augment_noise <= 1.0:
+        raise GbcError(ErrorCode.INVALID_PARAMETER, f"augment_copies must be >= 0 and "
+                       f"augment_noise in [0, 1], got {config}")
+    if config.augment_copies > 0 and config.augment_noise > 0.0:
+        pairs, labels = jitter_pairs(
+            pairs, labels, config.augment_copies, config.augment_noise, config.seed
+        )
     codes_a, codes_b, targets = _both_orders(pairs, labels)
     every_code = np.concatenate([codes_a, codes_b])
     mean = every_code.mean(axis=0)

@@ -85,3 +85,29 @@ def test_averaging_needs_one_standardisation_and_bad_configs_are_rejected(
     pairs, labels = _thinner_is_handle(make_codes, 10, 5)
     with pytest.raises(GbcError, match="members"):
         train(pairs, labels, TrainConfig(epochs=5, members=0))
+
+
+def test_jittered_copies_keep_labels_and_valid_codes_and_are_seeded(make_codes):
+    from gbc_handle.train import MIN_EXPONENT, jitter_pairs
+
+    pairs, labels = _thinner_is_handle(make_codes, 40, 5)
+    more, more_labels = jitter_pairs(pairs, labels, 3, 0.2, seed=7)
+    assert more.shape == (160, 2, 8)
+    np.testing.assert_array_equal(more[:40], pairs)
+    np.testing.assert_array_equal(more_labels, np.tile(labels, 4))
+    assert (more[..., 0:3] > 0).all() and (more[..., 3:5] >= MIN_EXPONENT).all()
+    assert (np.abs(more[..., 5:7]) <= 1.0).all() and (more[..., 7] >= 0).all()
+    assert not np.allclose(more[40:80], pairs)
+    again, _ = jitter_pairs(pairs, labels, 3, 0.2, seed=7)
+    np.testing.assert_array_equal(again, more)
+
+
+def test_training_on_jittered_copies_still_learns_and_rejects_bad_settings(make_codes):
+    pairs, labels = _thinner_is_handle(make_codes, 300, 6)
+    test_pairs, test_labels = _thinner_is_handle(make_codes, 300, 60)
+    model = train(pairs, labels, dataclasses.replace(FAST, augment_copies=3, augment_noise=0.1))
+    assert accuracy(model, test_pairs, test_labels) > 0.85
+    with pytest.raises(GbcError):
+        train(pairs, labels, dataclasses.replace(FAST, augment_copies=-1))
+    with pytest.raises(GbcError):
+        train(pairs, labels, dataclasses.replace(FAST, augment_noise=5.0))
