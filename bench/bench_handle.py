@@ -81,6 +81,58 @@ def _test2_objects(quick: bool) -> list[tuple[str, int]]:
     return [(name, seed) for seed in seeds for name in NOVEL_CATEGORIES]
 
 
+DEV_SEEDS = (301, 302, 303)  # catalogue seeds of the development set (tests use 101-103, 201-203)
+RECIPE_SEEDS = (0, 5, 10, 15, 20)  # first net seeds of independent 5-net ensembles
+
+
+def _dev_objects() -> list[LabelledMesh]:
+    names = TRAINING_CATEGORIES + NOVEL_CATEGORIES
+    return [make_object(name, seed, VERTICES) for seed in DEV_SEEDS for name in names]
+
+
+def _recipe_selection(report, data) -> None:
+    """Training recipes scored on the development set, the basis of SHIPPED_CONFIG's epochs.
+
+    The development set is every catalogue category at seeds no test uses, so choosing on
+    it looks at no test object; each recipe is trained from several seeds because one
+    ensemble's score moves by a few objects with its seed.
+    """
+    meshes = _dev_objects()
+    config = PipelineConfig()
+    rows = []
+    for index, labelled in enumerate(meshes, 1):
+        fitted = run_pipeline(labelled.mesh, config, until="fit")
+        rows.append({"segmented": fitted.segmented if fitted.status.success else None})
+        if index % 10 == 0:
+            report.progress(f"development set: fitted {index}/{len(meshes)}")
+    candidates = [
+        ("paper's data only, 2000 epochs",
+         dataclasses.replace(SHIPPED_CONFIG, epochs=2000, augment_copies=0)),
+        ("jittered copies, 2000 epochs", dataclasses.replace(SHIPPED_CONFIG, epochs=2000)),
+        ("jittered copies, 1000 epochs", dataclasses.replace(SHIPPED_CONFIG, epochs=1000)),
+        ("jittered copies, 500 epochs", dataclasses.replace(SHIPPED_CONFIG, epochs=500)),
+    ]
+    table, results = [], {}
+    for label, candidate in candidates:
+        got = []
+        for seed in RECIPE_SEEDS:
+            report.progress(f"development set: {label}, seed {seed}")
+            model = train(data.pairs, data.first_is_handle, dataclasses.replace(candidate, seed=seed))
+            got.append(_successes(rows, meshes, lambda s, m=model: _variant_handle(s, m)))
+        shipped = " (shipped)" if candidate == SHIPPED_CONFIG else ""
+        spread = f"{min(got)}-{max(got)}"
+        table.append([label + shipped, float(np.mean(got)), spread, " ".join(map(str, got))])
+        results[label] = got
+    report.table(
+        ["recipe (5 x 5-unit nets)", f"mean handles found (of {len(meshes)})", "min-max", "per seed"],
+        table,
+        caption=f"Recipe selection on the development set: the {len(meshes)} catalogue objects at "
+        f"seeds {DEV_SEEDS[0]}-{DEV_SEEDS[-1]} (no test object), round robin, IoU >= 0.5, "
+        f"ensembles from first seeds {', '.join(map(str, RECIPE_SEEDS))}",
+    )
+    report.result("recipe_selection", results)
+
+
 def _cross_validation(report, data) -> None:
     widths = (5,) if report.quick else (2, 3, 5, 8, 16)
     configs = [(f"{w}", TrainConfig(hidden_units=w)) for w in widths]
@@ -382,7 +434,8 @@ def run(report) -> None:
         f"ground-truth split instead. Shipped weights: mean of "
         f"{model.metadata.get('train_config', {}).get('members', 1)} nets of "
         f"{model.metadata.get('train_config', {}).get('hidden_units', model.hidden_units)} hidden units, "
-        f"trained on the examples plus {trained.get('augment_copies', 0)} "
+        f"trained for {trained.get('epochs', '?')} epochs on the examples plus "
+        f"{trained.get('augment_copies', 0)} "
         f"jittered copies of each (noise {trained.get('augment_noise', 0.0)}), "
         f"train accuracy {100 * model.metadata.get('train_accuracy', float('nan')):.2f} %."
     )
@@ -407,6 +460,8 @@ def run(report) -> None:
     report.result("training_examples", len(data))
     report.result("training_fallbacks", fallbacks)
     _cross_validation(report, data)
+    if not report.quick:
+        _recipe_selection(report, data)
 
     test1 = [make_object(name, seed, VERTICES) for name, seed in _test1_objects(report.quick)]
     test2 = [make_object(name, seed, VERTICES) for name, seed in _test2_objects(report.quick)]
