@@ -129,7 +129,7 @@ def run_pipeline(
                 timings, "handle", choose_handle, result.segmented, config.seeded(config.handle)
             )
         if UNTIL[until] >= 4:
-            from gbc_grasp import plan_grasp
+            from gbc_grasp import fallback_note, plan_grasp
 
             grasp_params = config.seeded(config.grasp)
             if time_budget is not None:
@@ -142,6 +142,7 @@ def run_pipeline(
                     grasp_params, time_budget=min(grasp_params.time_budget, remaining)
                 )
             result.grasp = _timed(timings, "grasp", plan_grasp, result.segmented, grasp_params)
+            result.status.message = fallback_note(result.segmented, result.grasp)
     except GbcError as error:
         result.status = Status.failure(error, timings)
     timings["total"] = time.perf_counter() - start

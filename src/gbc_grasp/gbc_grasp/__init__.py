@@ -1,8 +1,10 @@
 """Force-closure grasp synthesis on the handle part (paper section 6).
 
 Public API:
-- `plan_grasp(segmented, params) -> Grasp`: the best verified grasp on the handle part;
-  `plan_grasp_with_result` also returns the search's first/best grasps and counts.
+- `plan_grasp(segmented, params) -> Grasp`: the best verified grasp on the handle part
+  (or, when the handle provably cannot carry one, on the next part by handle score;
+  `fallback_note` says so); `plan_grasp_with_result` also returns the search's first/best
+  grasps and counts.
 - `GraspParams`: fingers, friction_coefficient, cone_edges, threshold, nmax, time_budget,
   seed, ...
 - `friction_cone_edges(normal, mu, edges)`: unit edge directions of one contact's cone
@@ -15,6 +17,8 @@ from gbc_grasp.params import GraspParams
 from gbc_grasp.planner import (
     FoundGrasp,
     SearchResult,
+    fallback_note,
+    graspable_part,
     plan_grasp,
     plan_grasp_with_result,
     search_grasps,
@@ -27,8 +31,10 @@ __all__ = [
     "FoundGrasp",
     "GraspParams",
     "SearchResult",
+    "fallback_note",
     "ferrari_canny_epsilon",
     "friction_cone_edges",
+    "graspable_part",
     "hull_force_closure",
     "lp_force_closure",
     "plan_grasp",

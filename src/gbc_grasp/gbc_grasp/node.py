@@ -10,7 +10,7 @@ from gbc_common import convert, markers
 from gbc_common.model import Grasp, SegmentedObject, Status
 from gbc_common.stage_node import PIPELINE_QOS, StageNode, spin_node
 from gbc_grasp.params import GraspParams
-from gbc_grasp.planner import plan_grasp
+from gbc_grasp.planner import fallback_note, plan_grasp
 from gbc_grasp.wrench import friction_cone_edges
 from gbc_interfaces.msg import Grasp as GraspMsg
 from gbc_interfaces.msg import SegmentedObject as SegmentedObjectMsg
@@ -39,7 +39,10 @@ class GraspNode(StageNode):
             self.marker_publisher.publish(
                 markers.marker_array(grasp_markers(grasp, segmented, msg.header), msg.header)
             )
-        return convert.grasp_to_msg(grasp, msg.header, Status(), object_id=msg.object_id)
+        note = fallback_note(segmented, grasp)
+        if note:
+            self.get_logger().warning(f"{msg.object_id}: {note}")
+        return convert.grasp_to_msg(grasp, msg.header, Status(message=note), object_id=msg.object_id)
 
     def failure(self, msg: SegmentedObjectMsg, status: Status) -> GraspMsg:
         return convert.grasp_to_msg(None, msg.header, status, object_id=msg.object_id)

@@ -50,6 +50,11 @@ class GraspParams(StageParams):
     grasps_to_refine: int = param(
         4, "best screened grasps whose exact Ferrari-Canny epsilon is computed", 1, 1000000
     )
+    fallback_to_next_part: bool = param(
+        True,
+        "when the handle part provably cannot carry the grasp (flat, one-sided, too small "
+        "for n separated contacts), grasp the next part by handle score instead of failing",
+    )
     seed: int = param(0, "seed of every random choice (contact sampling and search)", 0,
                       2**32 - 1)
 

@@ -315,18 +315,13 @@ def plan_grasp_with_result(
     """`plan_grasp`, also returning the search's first/best grasps, counts and timings."""
     params.validate()
     _check_fingers(params.fingers)
-    faces = handle_faces(segmented)
-    candidates = sample_candidates(
-        segmented.mesh, faces, params.candidate_count, params.friction_coefficient,
-        params.cone_edges, params.seed,
-    )
-    check_graspable(candidates, params)
+    part, candidates = graspable_part(segmented, params)
     result = search_grasps(candidates, params)
     if result.best is None:
         raise GbcError(
             ErrorCode.NO_FORCE_CLOSURE,
             f"no {params.fingers}-finger force-closure grasp with mu = "
-            f"{params.friction_coefficient} found on part {segmented.handle_part} within "
+            f"{params.friction_coefficient} found on part {part} within "
             f"{params.time_budget} s ({result.placements_tried} placements, "
             f"{result.nth_finger_tests} nth-finger tests)",
         )
@@ -348,10 +343,52 @@ def plan_grasp_with_result(
         basis_quality=best.basis_quality,
         epsilon=best.epsilon,
         grasp_quality=best.epsilon,
-        handle_part=segmented.handle_part,
+        handle_part=part,
         object_id=segmented.object_id,
     )
     return grasp, result
+
+
+def fallback_note(segmented: SegmentedObject, grasp: Grasp) -> str:
+    """What to tell the caller when the grasp is not on the chosen handle ('' when it is)."""
+    if grasp.handle_part == segmented.handle_part:
+        return ""
+    return (f"handle part {segmented.handle_part} cannot carry the grasp; grasped part "
+            f"{grasp.handle_part}, the next by handle score")
+
+
+def graspable_part(
+    segmented: SegmentedObject, params: GraspParams = DEFAULT_PARAMS
+) -> tuple[int, ContactCandidates]:
+    """The part to grasp and its contact candidates: the handle, or, when it provably
+    cannot carry the grasp and params.fallback_to_next_part, the next part by handle score
+    that can (a classifier's near-tie on a noisy scan should not cost the robot its grasp).
+
+    Raises the handle's own DEGENERATE_GEOMETRY error when no part qualifies.
+    """
+    handle_faces(segmented)  # NO_HANDLE / empty handle errors come first
+    order = [segmented.handle_part]
+    if params.fallback_to_next_part:
+        others = [p for p in segmented.parts if p.label != segmented.handle_part]
+        others.sort(key=lambda p: -p.handle_score if np.isfinite(p.handle_score) else np.inf)
+        order += [p.label for p in others]
+    handle_error = None
+    for label in order:
+        faces = segmented.part_faces(label)
+        try:
+            candidates = sample_candidates(
+                segmented.mesh, faces, params.candidate_count, params.friction_coefficient,
+                params.cone_edges, params.seed,
+            )
+            check_graspable(candidates, params)
+        except GbcError as error:
+            if handle_error is None:  # the handle's own failure is the one reported
+                if error.code != ErrorCode.DEGENERATE_GEOMETRY:
+                    raise
+                handle_error = error
+            continue
+        return label, candidates
+    raise handle_error
 
 
 def check_graspable(candidates: ContactCandidates, params: GraspParams) -> None:

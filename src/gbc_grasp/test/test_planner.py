@@ -3,8 +3,8 @@ import pytest
 
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.geometry import face_normals
-from gbc_common.model import NO_HANDLE, SegmentedObject
-from gbc_grasp import GraspParams, plan_grasp, plan_grasp_with_result
+from gbc_common.model import NO_HANDLE, ObjectMesh, Part, SegmentedObject
+from gbc_grasp import GraspParams, fallback_note, plan_grasp, plan_grasp_with_result
 from gbc_grasp.closure import ferrari_canny_epsilon, hull_force_closure, lp_force_closure
 from gbc_grasp.sampler import part_center_and_length
 from gbc_grasp.wrench import primitive_wrenches
@@ -202,3 +202,35 @@ def test_first_and_best_are_verified_and_ranking_screens_then_refines(two_part):
     assert len(first_only.grasps) == 1 and first_only.best is first_only.first
     assert first_only.first.force_closure
     np.testing.assert_array_equal(first_only.first.indices, result.first.indices)
+
+
+def _with_flat_handle(base: SegmentedObject, flat: SegmentedObject,
+                      scores: tuple[float, float]) -> SegmentedObject:
+    """The two-part object plus a flat patch (label 2) chosen as the handle; the body and
+    the cylinder carry the given handle scores."""
+    patch = flat.mesh
+    mesh = ObjectMesh(
+        vertices=np.vstack([base.mesh.vertices, patch.vertices + np.array([0.0, 0.0, 0.3])]),
+        faces=np.vstack([base.mesh.faces, patch.faces + base.mesh.vertex_count]),
+        object_id="flat_handle",
+    )
+    labels = np.r_[base.face_labels, [2, 2]]
+    parts = [*base.parts, Part(label=2, face_count=2)]
+    for part, score in zip(parts, (*scores, 0.9), strict=True):
+        part.handle_score = score
+    return SegmentedObject(mesh=mesh, face_labels=labels, parts=parts, handle_part=2)
+
+
+@pytest.mark.parametrize(("scores", "expected"), [((0.2, 0.5), 1), ((0.6, 0.3), 0)])
+def test_ungraspable_handle_falls_back_to_the_next_part_by_score(two_part, flat, scores, expected):
+    segmented = _with_flat_handle(two_part, flat, scores)
+    grasp = plan_grasp(segmented, FAST)
+    assert grasp.handle_part == expected and grasp.force_closure
+    assert set(segmented.face_labels[[c.face for c in grasp.contacts]]) == {expected}
+    assert lp_force_closure(_independent_wrenches(segmented, grasp))
+    assert fallback_note(segmented, grasp) == (
+        f"handle part 2 cannot carry the grasp; grasped part {expected}, the next by handle score"
+    )
+    with pytest.raises(GbcError) as error:
+        plan_grasp(segmented, FAST.replace(fallback_to_next_part=False))
+    assert error.value.code == ErrorCode.DEGENERATE_GEOMETRY and "flat" in str(error.value)
