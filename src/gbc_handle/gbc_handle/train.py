@@ -48,11 +48,11 @@ class TrainConfig:
 # What the shipped weights are: the mean of 5 of the paper's 5-unit nets (seeds 0-4),
 # trained for 500 epochs on the pairs plus 8 jittered copies of each. The jitter was chosen
 # by leave-one-archetype-out accuracy on the training set (0.68 without; 0.77, 0.76, 0.76
-# at noise 0.15, 0.2, 0.25). The epochs were chosen on a development set of multi-part
-# catalogue objects at seeds disjoint from the test seeds (bench_handle's DEV_SEEDS): over
-# 8 seeds of the recipe, 500 and 1000 epochs each recover about 61.3 of its 69 handles,
-# 2000 epochs 59.7; stopping early keeps the nets from fitting fine detail of the training
-# codes, and 500 is the cheaper of the tie.
+# at noise 0.15, 0.2, 0.25). The epochs were chosen on a development set of 69 multi-part
+# catalogue objects at seeds disjoint from the test seeds (bench_handle's DEV_SEEDS):
+# averaged over 5 ensembles of each recipe, 500 epochs recover 61.8 handles, 1000 61.0,
+# 2000 59.2 (2000 without jitter: 60.0); stopping early keeps the nets from fitting fine
+# detail of the training codes.
 SHIPPED_CONFIG = TrainConfig(members=5, epochs=500, augment_copies=8, augment_noise=0.15)
 
 # Jitter of each code entry, in units of augment_noise.
