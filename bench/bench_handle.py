@@ -131,6 +131,31 @@ def _recipe_selection(report, data) -> None:
         f"ensembles from first seeds {', '.join(map(str, RECIPE_SEEDS))}",
     )
     report.result("recipe_selection", results)
+    # The default reduction is chosen on the same set, with the shipped weights.
+    round_robin = _successes(
+        rows, meshes, lambda s: choose_handle(s, HandleParams(reduction="round_robin")).handle_part
+    )
+    pairwise = [
+        _successes(rows, meshes,
+                   lambda s, k=k: choose_handle(s, HandleParams(reduction="pairwise", seed=k)).handle_part)
+        for k in range(PAIRWISE_SEEDS)
+    ]
+    report.table(
+        ["many-part reduction (shipped weights)", f"handles found (of {len(meshes)})"],
+        [["round robin (default)", round_robin],
+         [f"paper's pairwise, mean of {PAIRWISE_SEEDS} orders [min-max]",
+          f"{np.mean(pairwise):.1f} [{min(pairwise)}-{max(pairwise)}]"]],
+        caption="Default reduction, chosen on the development set",
+    )
+    report.result("reduction_selection", {"round_robin": round_robin, "pairwise": pairwise})
+    if np.mean(pairwise) <= round_robin:
+        report.text("Round robin stays the default: it is at least as good here, does not depend "
+                    "on an order, and ranks every part (the grasp stage falls back along that "
+                    "ranking when a handle cannot carry a grasp). The generalisation tests below "
+                    "score both reductions but choose nothing.")
+    else:
+        report.text("The paper's pairwise reduction finds more handles here than round robin, "
+                    "which is the default: switch HandleParams.reduction.")
 
 
 def _cross_validation(report, data) -> None:
