@@ -81,6 +81,7 @@ class PlanGraspService(Node):
             self.get_logger().info(
                 f"{object_id or 'object'}: handle {result.segmented.handle_part}, "
                 f"epsilon {result.grasp.epsilon:.4f}, {status.timings['total']:.3f} s"
+                + (f" ({status.message})" if status.message else "")
             )
             if self.marker_publisher.get_subscription_count():
                 drawn = object_markers(result.segmented, result.grasp, header)
