@@ -382,10 +382,11 @@ def graspable_part(
             )
             check_graspable(candidates, params)
         except GbcError as error:
-            if handle_error is None:  # the handle's own failure is the one reported
-                if error.code != ErrorCode.DEGENERATE_GEOMETRY:
-                    raise
-                handle_error = error
+            # Only a proof that the handle cannot carry a grasp lets another part stand in,
+            # and the handle's own failure is the one reported.
+            if label == segmented.handle_part and error.code != ErrorCode.DEGENERATE_GEOMETRY:
+                raise
+            handle_error = handle_error or error
             continue
         return label, candidates
     raise handle_error
