@@ -33,6 +33,7 @@ from gbc_common.objects.catalog import make_object, shared_objects
 from gbc_handle import HandleParams, choose_handle, load_model
 from gbc_handle.archetypes import ARCHETYPE_NAMES
 from gbc_handle.classify import usable_parts
+from gbc_handle.model import HandleModel
 from gbc_handle.train import SHIPPED_CONFIG, TrainConfig, cross_validate, train, train_members
 
 TITLE = "Handle classifier (natural grasping component, paper section 5)"
@@ -82,7 +83,17 @@ def _test2_objects(quick: bool) -> list[tuple[str, int]]:
 
 
 DEV_SEEDS = (301, 302, 303)  # catalogue seeds of the development set (tests use 101-103, 201-203)
-RECIPE_SEEDS = (0, 5, 10, 15, 20)  # first net seeds of independent 5-net ensembles
+# First net seeds of independent ensembles of the shipped recipe (0: the shipped one).
+RECIPE_SEEDS = tuple(k * SHIPPED_CONFIG.members for k in range(5))
+_TRAINED: dict[TrainConfig, HandleModel] = {}
+
+
+def _trained(data, config: TrainConfig) -> HandleModel:
+    """The model of `config` on the training set; trained once per benchmark run (training
+    is deterministic, and recipe selection and the ablation need the same ensembles)."""
+    if config not in _TRAINED:
+        _TRAINED[config] = train(data.pairs, data.first_is_handle, config)
+    return _TRAINED[config]
 
 
 def _dev_objects() -> list[LabelledMesh]:
@@ -117,7 +128,7 @@ def _recipe_selection(report, data) -> None:
         got = []
         for seed in RECIPE_SEEDS:
             report.progress(f"development set: {label}, seed {seed}")
-            model = train(data.pairs, data.first_is_handle, dataclasses.replace(candidate, seed=seed))
+            model = _trained(data, dataclasses.replace(candidate, seed=seed))
             got.append(_successes(rows, meshes, lambda s, m=model: _variant_handle(s, m)))
         shipped = " (shipped)" if candidate == SHIPPED_CONFIG else ""
         spread = f"{min(got)}-{max(got)}"
@@ -342,7 +353,6 @@ def _sheet(report, rows: list[dict], meshes: list[LabelledMesh]) -> None:
 
 
 ABLATION_SEEDS = 10
-RECIPE_REPEATS = 5
 
 
 def _variant_handle(segmented, model, per_pair_sizes=True, weighting="none", log_odds=False) -> int:
@@ -417,13 +427,12 @@ def _ablation(report, data, shipped, rows1, rows2, test1, test2) -> None:
     results["no jittered copies"] = got
     # The same recipe from other seeds (nets and jitter): how much of a test score is luck.
     recipe = [score(lambda s: _variant_handle(s, shipped))]
-    for repeat in range(1, RECIPE_REPEATS):
-        report.progress(f"ablation: shipped recipe, repeat {repeat + 1}/{RECIPE_REPEATS}")
-        config = dataclasses.replace(SHIPPED_CONFIG, seed=repeat * SHIPPED_CONFIG.members)
-        model = train(data.pairs, data.first_is_handle, config)
+    for repeat, seed in enumerate(RECIPE_SEEDS[1:], 2):
+        report.progress(f"ablation: shipped recipe, repeat {repeat}/{len(RECIPE_SEEDS)}")
+        model = _trained(data, dataclasses.replace(SHIPPED_CONFIG, seed=seed))
         recipe.append(score(lambda s, m=model: _variant_handle(s, m)))
     r1, r2 = [a for a, _ in recipe], [b for _, b in recipe]
-    table.append([f"shipped recipe, {RECIPE_REPEATS} seeds (0 shipped) mean [min-max]", "round robin",
+    table.append([f"shipped recipe, {len(RECIPE_SEEDS)} seeds (0 shipped) mean [min-max]", "round robin",
                   f"{np.mean(r1):.1f} [{min(r1)}-{max(r1)}]", f"{np.mean(r2):.1f} [{min(r2)}-{max(r2)}]"])
     results["shipped recipe t1"], results["shipped recipe t2"] = r1, r2
     pairwise = score(
