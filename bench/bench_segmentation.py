@@ -19,6 +19,7 @@ from gbc_segmentation import cloud_to_mesh, segment
 TITLE = "Segmentation (gbc_segmentation)"
 SEEDS = (0, 1, 2)
 SPEED_SIZES = (629, 1725, 7613, 30000, 90000, 180000)
+CLOUD_NOISE = 0.005  # Gaussian noise, fraction of the bounding-box diagonal
 
 
 def rand_error(predicted: np.ndarray, truth: np.ndarray) -> float:
@@ -54,6 +55,52 @@ def objects(quick: bool, report) -> list:
     return result + shared_objects()
 
 
+def cloud_results(library: list, noise_fraction: float, true_normals: bool, report):
+    """Per-object rows and handle IoUs through `cloud_to_mesh` on sampled clouds.
+
+    Object i gets 2,000-20,000 samples and noise drawn from seed i, so every variant sees
+    the same points (before noise) as the headline run.
+    """
+    rows, ious = [], []
+    for index, labelled in enumerate(library):
+        rng = np.random.default_rng(index)
+        count = int(rng.integers(2000, 20001))
+        samples = sample_surface(labelled.mesh, count, seed=index)
+        noise = noise_fraction * labelled.mesh.bounding_box_diagonal()
+        points = samples.points + rng.normal(0.0, 1.0, samples.points.shape) * noise
+        mesh = cloud_to_mesh(points, samples.normals if true_normals else None)
+        result = segment(mesh)
+        truth_centres = labelled.mesh.vertices[labelled.mesh.faces].mean(axis=1)
+        _, nearest = cKDTree(mesh.vertices[mesh.faces].mean(axis=1)).query(truth_centres)
+        iou = handle_iou(result.face_labels[nearest], labelled.handle_face_mask())
+        ious.append(iou)
+        rows.append([labelled.mesh.object_id, count, mesh.vertex_count, len(result.parts), iou])
+        report.progress(f"cloud {index + 1}/{len(library)} {labelled.mesh.object_id}: {iou:.2f}")
+    return rows, np.array(ious)
+
+
+def cloud_loss_ablation(library: list, cloud_ious: np.ndarray, mesh_ious: np.ndarray, report) -> None:
+    """Where the point-cloud shortfall comes from: the same samples without noise, and with
+    the true normals instead of estimated ones, against the meshes themselves."""
+    rows = [["mesh itself (no cloud)", float(np.mean(mesh_ious >= 0.7)), float(np.mean(mesh_ious))]]
+    results = {"mesh": rows[0][1]}
+    for key, label, noise, true_normals in (
+        ("headline", "cloud, noise 0.5 %, estimated normals (headline)", CLOUD_NOISE, False),
+        ("no_noise", "cloud, no noise, estimated normals", 0.0, False),
+        ("true_normals", "cloud, noise 0.5 %, true normals", CLOUD_NOISE, True),
+    ):
+        if noise == CLOUD_NOISE and not true_normals:
+            ious = cloud_ious
+        else:
+            report.progress(f"cloud ablation: {label}")
+            _, ious = cloud_results(library, noise, true_normals, report)
+        rows.append([label, float(np.mean(ious >= 0.7)), float(np.mean(ious))])
+        results[key] = rows[-1][1]
+    report.result("cloud_ablation_handle_iou_ge_0.7", results)
+    report.table(["input", "handle IoU >= 0.7 (share)", "mean handle IoU"], rows,
+                 caption="Point-cloud ablation (same objects and samples)")
+
+
 def run(report) -> None:
     library = objects(report.quick, report)
     rows, errors, ious = [], [], []
@@ -81,23 +128,8 @@ def run(report) -> None:
     report.result("mesh_handle_iou_ge_0.8", float(np.mean(ious >= 0.8)))
     report.result("mesh_objects", len(library))
 
-    cloud_rows, cloud_ious = [], []
     cloud_library = library[::3] if report.quick else library
-    for index, labelled in enumerate(cloud_library):
-        rng = np.random.default_rng(index)
-        count = int(rng.integers(2000, 20001))
-        samples = sample_surface(labelled.mesh, count, seed=index)
-        noise = 0.005 * labelled.mesh.bounding_box_diagonal()
-        points = samples.points + rng.normal(0.0, noise, samples.points.shape)
-        mesh = cloud_to_mesh(points, None)
-        result = segment(mesh)
-        truth_centres = labelled.mesh.vertices[labelled.mesh.faces].mean(axis=1)
-        _, nearest = cKDTree(mesh.vertices[mesh.faces].mean(axis=1)).query(truth_centres)
-        iou = handle_iou(result.face_labels[nearest], labelled.handle_face_mask())
-        cloud_ious.append(iou)
-        cloud_rows.append([labelled.mesh.object_id, count, mesh.vertex_count, len(result.parts), iou])
-        report.progress(f"cloud {index + 1}/{len(cloud_library)} {labelled.mesh.object_id}: {iou:.2f}")
-    cloud_ious = np.array(cloud_ious)
+    cloud_rows, cloud_ious = cloud_results(cloud_library, CLOUD_NOISE, False, report)
     report.text(
         f"**Point clouds** ({len(cloud_library)} objects; 2,000-20,000 surface samples, "
         "Gaussian noise 0.5 % of the bounding-box diagonal, no normals; `cloud_to_mesh` then "
@@ -107,6 +139,7 @@ def run(report) -> None:
     report.table(["object", "points", "mesh vertices", "parts", "handle IoU"], cloud_rows,
                  caption="Per object, point-cloud input")
     report.result("cloud_handle_iou_ge_0.7", float(np.mean(cloud_ious >= 0.7)))
+    cloud_loss_ablation(cloud_library, cloud_ious, ious, report)
 
     speed_rows = []
     sizes = SPEED_SIZES[:4] if report.quick else SPEED_SIZES
