@@ -14,12 +14,15 @@ from timing import median_time, peak_python_memory
 
 from gbc_common.geometry import sample_surface
 from gbc_common.objects.catalog import catalog, make_object, shared_objects
-from gbc_segmentation import cloud_to_mesh, segment
+from gbc_segmentation import CloudToMeshParams, cloud_to_mesh, segment
+from gbc_segmentation.cloud import estimate_outward_normals
 
 TITLE = "Segmentation (gbc_segmentation)"
 SEEDS = (0, 1, 2)
 SPEED_SIZES = (629, 1725, 7613, 30000, 90000, 180000)
 CLOUD_NOISE = 0.005  # Gaussian noise, fraction of the bounding-box diagonal
+DEV_SEEDS = (301, 302, 303)  # catalogue seeds no test or benchmark table uses
+DEV_CLOUD_SEED = 1000  # first sampling seed of the development clouds
 
 
 def rand_error(predicted: np.ndarray, truth: np.ndarray) -> float:
@@ -46,6 +49,15 @@ def handle_iou(labels: np.ndarray, handle: np.ndarray) -> float:
     )
 
 
+def reconstructed_handle_iou(labelled, result) -> float:
+    """Handle IoU of a segmented reconstruction, its labels carried to the ground-truth faces
+    by nearest face centroid."""
+    mesh = result.mesh
+    truth_centres = labelled.mesh.vertices[labelled.mesh.faces].mean(axis=1)
+    _, nearest = cKDTree(mesh.vertices[mesh.faces].mean(axis=1)).query(truth_centres)
+    return handle_iou(result.face_labels[nearest], labelled.handle_face_mask())
+
+
 def objects(quick: bool, report) -> list:
     result = []
     for seed in SEEDS[:1] if quick else SEEDS:
@@ -55,50 +67,106 @@ def objects(quick: bool, report) -> list:
     return result + shared_objects()
 
 
-def cloud_results(library: list, noise_fraction: float, true_normals: bool, report):
-    """Per-object rows and handle IoUs through `cloud_to_mesh` on sampled clouds.
+def sampled_cloud(labelled, index: int, noise_fraction: float):
+    """Object `index`'s benchmark cloud: 2,000-20,000 samples and noise from seed `index`,
+    so every variant sees the same points (before noise) as the headline run."""
+    rng = np.random.default_rng(index)
+    count = int(rng.integers(2000, 20001))
+    samples = sample_surface(labelled.mesh, count, seed=index)
+    noise = noise_fraction * labelled.mesh.bounding_box_diagonal()
+    return samples.points + rng.normal(0.0, 1.0, samples.points.shape) * noise, samples.normals
 
-    Object i gets 2,000-20,000 samples and noise drawn from seed i, so every variant sees
-    the same points (before noise) as the headline run.
-    """
+
+def cloud_results(
+    library: list, noise_fraction: float, true_normals: bool, report, params=None
+):
+    """Per-object rows and handle IoUs through `cloud_to_mesh` (default or `params`)."""
     rows, ious = [], []
     for index, labelled in enumerate(library):
-        rng = np.random.default_rng(index)
-        count = int(rng.integers(2000, 20001))
-        samples = sample_surface(labelled.mesh, count, seed=index)
-        noise = noise_fraction * labelled.mesh.bounding_box_diagonal()
-        points = samples.points + rng.normal(0.0, 1.0, samples.points.shape) * noise
-        mesh = cloud_to_mesh(points, samples.normals if true_normals else None)
+        points, normals = sampled_cloud(labelled, index, noise_fraction)
+        mesh = cloud_to_mesh(points, normals if true_normals else None, params or CloudToMeshParams())
         result = segment(mesh)
-        truth_centres = labelled.mesh.vertices[labelled.mesh.faces].mean(axis=1)
-        _, nearest = cKDTree(mesh.vertices[mesh.faces].mean(axis=1)).query(truth_centres)
-        iou = handle_iou(result.face_labels[nearest], labelled.handle_face_mask())
+        iou = reconstructed_handle_iou(labelled, result)
         ious.append(iou)
-        rows.append([labelled.mesh.object_id, count, mesh.vertex_count, len(result.parts), iou])
+        rows.append([labelled.mesh.object_id, len(points), mesh.vertex_count, len(result.parts), iou])
         report.progress(f"cloud {index + 1}/{len(library)} {labelled.mesh.object_id}: {iou:.2f}")
     return rows, np.array(ious)
 
 
 def cloud_loss_ablation(library: list, cloud_ious: np.ndarray, mesh_ious: np.ndarray, report) -> None:
-    """Where the point-cloud shortfall comes from: the same samples without noise, and with
-    the true normals instead of estimated ones, against the meshes themselves."""
+    """Where the point-cloud shortfall comes from: the same samples without noise, with the
+    true normals, and with normals oriented along a minimum spanning tree instead of by
+    visibility, against the meshes themselves."""
     rows = [["mesh itself (no cloud)", float(np.mean(mesh_ious >= 0.7)), float(np.mean(mesh_ious))]]
     results = {"mesh": rows[0][1]}
-    for key, label, noise, true_normals in (
-        ("headline", "cloud, noise 0.5 %, estimated normals (headline)", CLOUD_NOISE, False),
-        ("no_noise", "cloud, no noise, estimated normals", 0.0, False),
-        ("true_normals", "cloud, noise 0.5 %, true normals", CLOUD_NOISE, True),
+    tree = CloudToMeshParams(visibility_views=0)
+    for key, label, noise, true_normals, params in (
+        ("headline", "cloud, noise 0.5 %, estimated normals (headline)", CLOUD_NOISE, False, None),
+        ("tree_oriented", "cloud, noise 0.5 %, normals oriented along a tree", CLOUD_NOISE, False, tree),
+        ("no_noise", "cloud, no noise, estimated normals", 0.0, False, None),
+        ("no_noise_tree_oriented", "cloud, no noise, normals oriented along a tree", 0.0, False, tree),
+        ("true_normals", "cloud, noise 0.5 %, true normals", CLOUD_NOISE, True, None),
     ):
-        if noise == CLOUD_NOISE and not true_normals:
+        if key == "headline":
             ious = cloud_ious
         else:
             report.progress(f"cloud ablation: {label}")
-            _, ious = cloud_results(library, noise, true_normals, report)
+            _, ious = cloud_results(library, noise, true_normals, report, params)
         rows.append([label, float(np.mean(ious >= 0.7)), float(np.mean(ious))])
         results[key] = rows[-1][1]
     report.result("cloud_ablation_handle_iou_ge_0.7", results)
     report.table(["input", "handle IoU >= 0.7 (share)", "mean handle IoU"], rows,
                  caption="Point-cloud ablation (same objects and samples)")
+
+
+def normal_orientation(library: list, report) -> None:
+    """Share of estimated normals on the outward side (true sampled normal), visibility
+    against tree orientation, on the benchmark clouds with and without noise."""
+    import open3d as o3d
+
+    rows, results = [], {}
+    for noise, noise_label in ((CLOUD_NOISE, "0.5 %"), (0.0, "none")):
+        shares = {"visibility": [], "tree": []}
+        for index, labelled in enumerate(library):
+            points, truth = sampled_cloud(labelled, index, noise)
+            for method, params in (("visibility", CloudToMeshParams()),
+                                   ("tree", CloudToMeshParams(visibility_views=0))):
+                cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
+                normals = estimate_outward_normals(cloud, params)
+                shares[method].append(float(np.mean(np.einsum("ij,ij->i", normals, truth) > 0)))
+        visibility, tree = np.array(shares["visibility"]), np.array(shares["tree"])
+        rows.append([noise_label, float(np.median(tree)), float(np.median(visibility)),
+                     int(np.sum(tree < 0.9)), int(np.sum(visibility < 0.9))])
+        results[noise_label] = {"tree_median": rows[-1][1], "visibility_median": rows[-1][2]}
+        report.progress(f"normal orientation, noise {noise_label}: {rows[-1][1]:.3f} -> {rows[-1][2]:.3f}")
+    report.table(
+        ["noise", "outward share, tree (median)", "outward share, visibility (median)",
+         "objects < 90 % outward, tree", "objects < 90 % outward, visibility"],
+        rows,
+        caption=f"Normal orientation on the benchmark clouds ({len(library)} objects)",
+    )
+    report.result("normal_orientation_outward_share", results)
+
+
+def orientation_on_dev(report) -> None:
+    """Visibility against tree orientation, scored on a development set of clouds (catalogue
+    objects at DEV_SEEDS): the basis of the default `visibility_views`."""
+    library = [make_object(name, seed) for seed in DEV_SEEDS for name in catalog()]
+    rows, results = [], {}
+    for method, params in (("visibility (default)", CloudToMeshParams()),
+                           ("tree", CloudToMeshParams(visibility_views=0))):
+        found = 0
+        for index, labelled in enumerate(library):
+            points, _ = sampled_cloud(labelled, DEV_CLOUD_SEED + index, CLOUD_NOISE)
+            result = segment(cloud_to_mesh(points, None, params))
+            found += reconstructed_handle_iou(labelled, result) >= 0.7
+        report.progress(f"development clouds, {method}: {found}/{len(library)}")
+        rows.append([method, f"{found}/{len(library)}"])
+        results[method.split()[0]] = found / len(library)
+    report.table(["normal orientation", "handle IoU >= 0.7"], rows,
+                 caption=f"Development clouds ({len(library)} catalogue objects at seeds "
+                 f"{DEV_SEEDS}, noise 0.5 %)")
+    report.result("dev_cloud_handle_iou_ge_0.7", results)
 
 
 def run(report) -> None:
@@ -140,6 +208,9 @@ def run(report) -> None:
                  caption="Per object, point-cloud input")
     report.result("cloud_handle_iou_ge_0.7", float(np.mean(cloud_ious >= 0.7)))
     cloud_loss_ablation(cloud_library, cloud_ious, ious, report)
+    normal_orientation(cloud_library, report)
+    if not report.quick:
+        orientation_on_dev(report)
 
     speed_rows = []
     sizes = SPEED_SIZES[:4] if report.quick else SPEED_SIZES

@@ -1,10 +1,10 @@
 """Scanner front end: a point cloud (optionally with normals) to an object mesh, with open3d.
 
-Normals are estimated from neighbours when missing and oriented consistently (a minimum
-spanning tree over tangent planes), then flipped as a whole so most point away from the
-centroid. Screened Poisson reconstruction closes the surface; it also invents surface
-where there were no points ("balloons"), so vertices of low support density and faces far
-from every input point are trimmed off.
+Normals are estimated from neighbours when missing and oriented outwards by visibility
+(see gbc_segmentation.orientation), or by a minimum spanning tree over tangent planes.
+Screened Poisson reconstruction closes the surface; it also invents surface where there were
+no points ("balloons"), so vertices of low support density and faces far from every input
+point are trimmed off.
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ from scipy.spatial import cKDTree
 
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.model import ObjectMesh
+from gbc_segmentation.orientation import orient_by_visibility
 from gbc_segmentation.params import CloudToMeshParams
 
 DEFAULT_PARAMS = CloudToMeshParams()
@@ -57,6 +58,22 @@ def _drop_small_components(vertices: np.ndarray, faces: np.ndarray, min_fraction
     return faces[area[component] >= min_fraction * area.sum()]
 
 
+def estimate_outward_normals(cloud, params: CloudToMeshParams = DEFAULT_PARAMS) -> np.ndarray:
+    """Unit normals of an open3d cloud from its neighbours, oriented outwards."""
+    import open3d as o3d
+
+    cloud.estimate_normals(o3d.geometry.KDTreeSearchParamKNN(params.normal_neighbours))
+    if params.visibility_views:
+        return orient_by_visibility(cloud, params.visibility_views, params.normal_neighbours)
+    cloud.orient_normals_consistent_tangent_plane(params.normal_neighbours)
+    oriented = np.asarray(cloud.normals)
+    # The tree fixes relative signs only: make most normals point outwards.
+    points = np.asarray(cloud.points)
+    if np.einsum("ij,ij->", oriented, points - points.mean(axis=0)) < 0:
+        oriented = -oriented
+    return oriented
+
+
 def cloud_to_mesh(
     points: np.ndarray,
     normals: np.ndarray | None = None,
@@ -75,14 +92,8 @@ def cloud_to_mesh(
     cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
     spacing = float(np.mean(cKDTree(points).query(points, k=2)[0][:, 1]))
     if normals is None:
-        cloud.estimate_normals(o3d.geometry.KDTreeSearchParamKNN(params.normal_neighbours))
-        cloud.orient_normals_consistent_tangent_plane(params.normal_neighbours)
-        oriented = np.asarray(cloud.normals)
-        # The tree fixes relative signs only: make most normals point outwards.
-        if np.einsum("ij,ij->", oriented, points - points.mean(axis=0)) < 0:
-            cloud.normals = o3d.utility.Vector3dVector(-oriented)
-    else:
-        cloud.normals = o3d.utility.Vector3dVector(normals)
+        normals = estimate_outward_normals(cloud, params)
+    cloud.normals = o3d.utility.Vector3dVector(normals)
     if params.fine_poisson_depth > params.poisson_depth:
         # A finer octree keeps the creases at part junctions sharp, but where noise is
         # comparable to a wall's thickness it turns the surface into spurious creases; then

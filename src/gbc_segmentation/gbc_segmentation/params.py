@@ -89,6 +89,13 @@ class CloudToMeshParams(StageParams):
     normal_neighbours: int = param(
         20, "neighbours used to estimate and orient normals", 5, 200
     )
+    visibility_views: int = param(
+        32,
+        "viewpoints around the cloud; each point's normal turns towards those that see it "
+        "(0: orient along a minimum spanning tree, which flips across thin walls)",
+        0,
+        1000,
+    )
     poisson_depth: int = param(
         6,
         "coarse octree depth of the Poisson reconstruction, used when the fine one is too "
