@@ -4,6 +4,7 @@ meshes and through point clouds, and segmentation time against vertex count."""
 from __future__ import annotations
 
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -84,11 +85,14 @@ def cloud_results(
     rows, ious = [], []
     for index, labelled in enumerate(library):
         points, normals = sampled_cloud(labelled, index, noise_fraction)
+        start = time.perf_counter()
         mesh = cloud_to_mesh(points, normals if true_normals else None, params or CloudToMeshParams())
+        seconds = time.perf_counter() - start
         result = segment(mesh)
         iou = reconstructed_handle_iou(labelled, result)
         ious.append(iou)
-        rows.append([labelled.mesh.object_id, len(points), mesh.vertex_count, len(result.parts), iou])
+        rows.append([labelled.mesh.object_id, len(points), mesh.vertex_count, len(result.parts), iou,
+                     seconds])
         report.progress(f"cloud {index + 1}/{len(library)} {labelled.mesh.object_id}: {iou:.2f}")
     return rows, np.array(ious)
 
@@ -127,21 +131,27 @@ def normal_orientation(library: list, report) -> None:
     rows, results = [], {}
     for noise, noise_label in ((CLOUD_NOISE, "0.5 %"), (0.0, "none")):
         shares = {"visibility": [], "tree": []}
+        seconds = {"visibility": [], "tree": []}
         for index, labelled in enumerate(library):
             points, truth = sampled_cloud(labelled, index, noise)
             for method, params in (("visibility", CloudToMeshParams()),
                                    ("tree", CloudToMeshParams(visibility_views=0))):
                 cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
+                start = time.perf_counter()
                 normals = estimate_outward_normals(cloud, params)
+                seconds[method].append(time.perf_counter() - start)
                 shares[method].append(float(np.mean(np.einsum("ij,ij->i", normals, truth) > 0)))
         visibility, tree = np.array(shares["visibility"]), np.array(shares["tree"])
         rows.append([noise_label, float(np.median(tree)), float(np.median(visibility)),
-                     int(np.sum(tree < 0.9)), int(np.sum(visibility < 0.9))])
-        results[noise_label] = {"tree_median": rows[-1][1], "visibility_median": rows[-1][2]}
+                     int(np.sum(tree < 0.9)), int(np.sum(visibility < 0.9)),
+                     float(np.median(seconds["tree"])), float(np.median(seconds["visibility"]))])
+        results[noise_label] = {"tree_median": rows[-1][1], "visibility_median": rows[-1][2],
+                                "tree_s": rows[-1][5], "visibility_s": rows[-1][6]}
         report.progress(f"normal orientation, noise {noise_label}: {rows[-1][1]:.3f} -> {rows[-1][2]:.3f}")
     report.table(
         ["noise", "outward share, tree (median)", "outward share, visibility (median)",
-         "objects < 90 % outward, tree", "objects < 90 % outward, visibility"],
+         "objects < 90 % outward, tree", "objects < 90 % outward, visibility",
+         "time s, tree (median)", "time s, visibility (median)"],
         rows,
         caption=f"Normal orientation on the benchmark clouds ({len(library)} objects)",
     )
@@ -204,8 +214,13 @@ def run(report) -> None:
         "`segment`; predicted labels mapped to ground-truth faces by nearest face centroid). "
         f"Target: handle IoU >= 0.7 on >= 80 %. Measured: **{100 * np.mean(cloud_ious >= 0.7):.0f} %**."
     )
-    report.table(["object", "points", "mesh vertices", "parts", "handle IoU"], cloud_rows,
-                 caption="Per object, point-cloud input")
+    report.table(["object", "points", "mesh vertices", "parts", "handle IoU", "cloud_to_mesh s"],
+                 cloud_rows, caption="Per object, point-cloud input (one timed run each)")
+    report.text(
+        "`cloud_to_mesh` time per cloud: median "
+        f"{np.median([row[-1] for row in cloud_rows]):.2f} s, max {max(row[-1] for row in cloud_rows):.2f} s."
+    )
+    report.result("cloud_to_mesh_median_s", float(np.median([row[-1] for row in cloud_rows])))
     report.result("cloud_handle_iou_ge_0.7", float(np.mean(cloud_ious >= 0.7)))
     cloud_loss_ablation(cloud_library, cloud_ious, ious, report)
     normal_orientation(cloud_library, report)
