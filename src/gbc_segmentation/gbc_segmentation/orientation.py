@@ -17,8 +17,9 @@ from scipy.spatial import cKDTree
 
 # Viewpoints sit this many bounding-box diagonals from the centroid.
 VIEW_DISTANCE = 3.0
-# Katz's spherical-flip radius, as a multiple of the viewpoint distance: larger sees more
-# points as visible (10^2.5 suits noisy scans, Mehra et al. 2010).
+# Katz's spherical-flip radius, as a multiple of the viewpoint distance: larger counts more
+# points as visible (Mehra et al. 2010 discuss the choice for noisy clouds). 10^2.5 turned
+# more normals outwards on the benchmark's noisy clouds than 10^1.5 or 10^3.5.
 FLIP_RADIUS_FACTOR = 10.0**2.5
 # Rounds of sign propagation into unseen points before the rest face away from the centroid.
 PROPAGATION_ROUNDS = 50
