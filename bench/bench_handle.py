@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from dev_set import DEV_SEEDS
 from timing import median_time
 
 from gbc_bringup.handle_data import face_iou, stale_entries, training_set
@@ -82,7 +83,6 @@ def _test2_objects(quick: bool) -> list[tuple[str, int]]:
     return [(name, seed) for seed in seeds for name in NOVEL_CATEGORIES]
 
 
-DEV_SEEDS = (301, 302, 303)  # catalogue seeds of the development set (tests use 101-103, 201-203)
 # First net seeds of independent ensembles of the shipped recipe (0: the shipped one).
 RECIPE_SEEDS = tuple(k * SHIPPED_CONFIG.members for k in range(5))
 _TRAINED: dict[TrainConfig, HandleModel] = {}

@@ -11,6 +11,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from dev_set import DEV_SEEDS
 from timing import median_time, peak_python_memory
 
 from gbc_common.geometry import sample_surface
@@ -22,8 +23,9 @@ TITLE = "Segmentation (gbc_segmentation)"
 SEEDS = (0, 1, 2)
 SPEED_SIZES = (629, 1725, 7613, 30000, 90000, 180000)
 CLOUD_NOISE = 0.005  # Gaussian noise, fraction of the bounding-box diagonal
-DEV_SEEDS = (301, 302, 303)  # catalogue seeds no test or benchmark table uses
 DEV_CLOUD_SEED = 1000  # first sampling seed of the development clouds
+# The two normal orientations the cloud tables compare: the default and the old tree one.
+ORIENTATIONS = {"visibility": CloudToMeshParams(), "tree": CloudToMeshParams(visibility_views=0)}
 
 
 def rand_error(predicted: np.ndarray, truth: np.ndarray) -> float:
@@ -79,12 +81,13 @@ def sampled_cloud(labelled, index: int, noise_fraction: float):
 
 
 def cloud_results(
-    library: list, noise_fraction: float, true_normals: bool, report, params=None
+    library: list, noise_fraction: float, true_normals: bool, report, params=None, first_seed=0
 ):
-    """Per-object rows and handle IoUs through `cloud_to_mesh` (default or `params`)."""
+    """Per-object rows and handle IoUs through `cloud_to_mesh` (default or `params`); object
+    i's cloud is drawn from seed first_seed + i."""
     rows, ious = [], []
     for index, labelled in enumerate(library):
-        points, normals = sampled_cloud(labelled, index, noise_fraction)
+        points, normals = sampled_cloud(labelled, first_seed + index, noise_fraction)
         start = time.perf_counter()
         mesh = cloud_to_mesh(points, normals if true_normals else None, params or CloudToMeshParams())
         seconds = time.perf_counter() - start
@@ -103,7 +106,7 @@ def cloud_loss_ablation(library: list, cloud_ious: np.ndarray, mesh_ious: np.nda
     visibility, against the meshes themselves."""
     rows = [["mesh itself (no cloud)", float(np.mean(mesh_ious >= 0.7)), float(np.mean(mesh_ious))]]
     results = {"mesh": rows[0][1]}
-    tree = CloudToMeshParams(visibility_views=0)
+    tree = ORIENTATIONS["tree"]
     for key, label, noise, true_normals, params in (
         ("headline", "cloud, noise 0.5 %, estimated normals (headline)", CLOUD_NOISE, False, None),
         ("tree_oriented", "cloud, noise 0.5 %, normals oriented along a tree", CLOUD_NOISE, False, tree),
@@ -134,8 +137,7 @@ def normal_orientation(library: list, report) -> None:
         seconds = {"visibility": [], "tree": []}
         for index, labelled in enumerate(library):
             points, truth = sampled_cloud(labelled, index, noise)
-            for method, params in (("visibility", CloudToMeshParams()),
-                                   ("tree", CloudToMeshParams(visibility_views=0))):
+            for method, params in ORIENTATIONS.items():
                 cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
                 start = time.perf_counter()
                 normals = estimate_outward_normals(cloud, params)
@@ -163,16 +165,13 @@ def orientation_on_dev(report) -> None:
     objects at DEV_SEEDS): the basis of the default `visibility_views`."""
     library = [make_object(name, seed) for seed in DEV_SEEDS for name in catalog()]
     rows, results = [], {}
-    for method, params in (("visibility (default)", CloudToMeshParams()),
-                           ("tree", CloudToMeshParams(visibility_views=0))):
-        found = 0
-        for index, labelled in enumerate(library):
-            points, _ = sampled_cloud(labelled, DEV_CLOUD_SEED + index, CLOUD_NOISE)
-            result = segment(cloud_to_mesh(points, None, params))
-            found += reconstructed_handle_iou(labelled, result) >= 0.7
-        report.progress(f"development clouds, {method}: {found}/{len(library)}")
-        rows.append([method, f"{found}/{len(library)}"])
-        results[method.split()[0]] = found / len(library)
+    for method, params in ORIENTATIONS.items():
+        report.progress(f"development clouds, {method} orientation")
+        _, ious = cloud_results(library, CLOUD_NOISE, False, report, params, DEV_CLOUD_SEED)
+        found = int(np.sum(ious >= 0.7))
+        rows.append([method + (" (default)" if method == "visibility" else ""),
+                     f"{found}/{len(library)}"])
+        results[method] = found / len(library)
     report.table(["normal orientation", "handle IoU >= 0.7"], rows,
                  caption=f"Development clouds ({len(library)} catalogue objects at seeds "
                  f"{DEV_SEEDS}, noise 0.5 %)")
@@ -216,11 +215,12 @@ def run(report) -> None:
     )
     report.table(["object", "points", "mesh vertices", "parts", "handle IoU", "cloud_to_mesh s"],
                  cloud_rows, caption="Per object, point-cloud input (one timed run each)")
+    mesh_seconds = [row[-1] for row in cloud_rows]
     report.text(
-        "`cloud_to_mesh` time per cloud: median "
-        f"{np.median([row[-1] for row in cloud_rows]):.2f} s, max {max(row[-1] for row in cloud_rows):.2f} s."
+        f"`cloud_to_mesh` time per cloud: median {np.median(mesh_seconds):.2f} s, "
+        f"max {max(mesh_seconds):.2f} s."
     )
-    report.result("cloud_to_mesh_median_s", float(np.median([row[-1] for row in cloud_rows])))
+    report.result("cloud_to_mesh_median_s", float(np.median(mesh_seconds)))
     report.result("cloud_handle_iou_ge_0.7", float(np.mean(cloud_ious >= 0.7)))
     cloud_loss_ablation(cloud_library, cloud_ious, ious, report)
     normal_orientation(cloud_library, report)
