@@ -25,13 +25,13 @@ class SegmentationParams(StageParams):
         12000, "upper bound on surface samples (caps time on very large objects)", 500, 1000000
     )
     hyperbolic_threshold: float = param(
-        0.15,
+        0.05,
         "a face is hyperbolic (boundary) when Gaussian curvature x radius^2 < -this",
         0.0,
         10.0,
     )
     concave_threshold: float = param(
-        0.04,
+        0.02,
         "a face is concave (boundary) when its signed distance to the average plane, "
         "divided by the radius, exceeds this",
         0.0,
@@ -52,7 +52,7 @@ class SegmentationParams(StageParams):
         100.0,
     )
     min_part_fraction: float = param(
-        0.02,
+        0.01,
         "regions smaller than this fraction of their component's area are merged into "
         "the neighbour they share the longest boundary with",
         0.0,
@@ -66,9 +66,10 @@ class SegmentationParams(StageParams):
         180.0,
     )
     weak_boundary_fraction: float = param(
-        0.5,
+        0.0,
         "two regions merge when less than this share of their shared boundary lies on a "
-        "crease or on concave faces (the cut is not at a concavity)",
+        "crease or on concave faces (0: off, since the convex-union test below tells "
+        "noise cuts from junctions better)",
         0.0,
         1.0,
     )
@@ -78,6 +79,22 @@ class SegmentationParams(StageParams):
         "each by at least this fraction of the cut's radius (a cavity floor lies in it)",
         0.0,
         10.0,
+    )
+    convex_merge_depth: float = param(
+        0.005,
+        "two regions merge when their union reaches at most this much deeper inside its "
+        "convex hull than the deeper of the two alone, as a fraction of the bounding-box "
+        "diagonal (together they are one convex part that scan noise split at bumps); "
+        "0: off",
+        0.0,
+        1.0,
+    )
+    sharp_cut_share: float = param(
+        0.7,
+        "a cut with at least this share of its length on concave creases (crease_angle) "
+        "is kept even when the union is nearly convex (a shallow ladle's bowl on its handle)",
+        0.0,
+        1.0,
     )
     seed: int = param(0, "seed of the surface sampling that pools the features", 0, 2**31 - 1)
 

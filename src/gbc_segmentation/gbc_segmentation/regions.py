@@ -6,8 +6,8 @@
   walking costs distance plus a penalty per degree of concave turning (one multi-source
   Dijkstra). The penalty sums dihedral angles, so a sharp union crease and a rounded scan
   crease cost alike and erosion fronts meet at the crease.
-- Region merging: regions whose shared boundary is not concave, and regions below a size
-  criterion, fold into their neighbours.
+- Region merging: regions whose shared boundary is not concave, regions below a size
+  criterion, and pairs whose union is about as convex as its parts fold together.
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components, dijkstra
+from scipy.spatial import ConvexHull, QhullError
 
 from gbc_segmentation.params import SegmentationParams
 
@@ -145,6 +146,18 @@ class RegionPairs:
     protrusion: np.ndarray  # (K,) how far the two sides stand apart across the cut
 
 
+def _cuts(graph: DualGraph, labels: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The cuts between adjacent regions: (keys (K, 2) as (low, high) labels, the dual
+    edges that cross a cut, and for each of those the index of its key)."""
+    a, b = graph.pairs[:, 0], graph.pairs[:, 1]
+    across = np.flatnonzero(labels[a] != labels[b])
+    la, lb = labels[a[across]], labels[b[across]]
+    keys, inverse = np.unique(
+        np.stack([np.minimum(la, lb), np.maximum(la, lb)], axis=1), axis=0, return_inverse=True
+    )
+    return keys, across, inverse.reshape(-1)
+
+
 def region_pairs(
     graph: DualGraph,
     labels: np.ndarray,
@@ -153,12 +166,7 @@ def region_pairs(
     centres: np.ndarray,
 ) -> RegionPairs:
     a, b = graph.pairs[:, 0], graph.pairs[:, 1]
-    across = np.flatnonzero(labels[a] != labels[b])
-    la, lb = labels[a[across]], labels[b[across]]
-    keys, inverse = np.unique(
-        np.stack([np.minimum(la, lb), np.maximum(la, lb)], axis=1), axis=0, return_inverse=True
-    )
-    inverse = inverse.reshape(-1)
+    keys, across, inverse = _cuts(graph, labels)
     pair_count = keys.shape[0]
     edge_length = graph.edge_length[across]
     length = np.bincount(inverse, edge_length, pair_count)
@@ -231,6 +239,29 @@ def _protrusion(
 LINING_SHARE = 0.95  # of a region's area inside its neighbour's hull: it lines a cavity
 LINING_MARGIN = 0.01  # of the bounding-box diagonal: how far inside the hull counts as inside
 LINING_POINTS = 1500  # faces per region the lining test looks at
+CONVEXITY_POINTS = 400  # faces per union the convexity test looks at
+
+
+def _spread_subset(faces: np.ndarray, count: int) -> np.ndarray:
+    """An even subset of about `count` of `faces`: keeps hulls and tests small on big meshes."""
+    return faces[:: max(1, faces.size // count)]
+
+
+def _hull_planes(points: np.ndarray) -> np.ndarray | None:
+    """Facet planes (n, d) of the convex hull, n.x + d <= 0 inside; None when flat."""
+    try:
+        return ConvexHull(points).equations
+    except (QhullError, ValueError):
+        return None
+
+
+def hull_depth(points: np.ndarray) -> float:
+    """How deep the deepest of `points` lies inside their convex hull (0 when flat)."""
+    planes = _hull_planes(points) if points.shape[0] >= 4 else None
+    if planes is None:
+        return 0.0
+    depth = -(points @ planes[:, :3].T + planes[:, 3]).max(axis=1)
+    return float(max(depth.max(), 0.0))
 
 
 def _lining_pair(
@@ -238,38 +269,91 @@ def _lining_pair(
 ) -> tuple[int, int] | None:
     """(host, lining) for the first adjacent pair where one region lies inside the convex
     hull of the other (the inside of a bowl or cup, cut off at a concave kink)."""
-    from scipy.spatial import ConvexHull, QhullError
-
     margin = LINING_MARGIN * float(np.linalg.norm(np.ptp(centres, axis=0)))
     hulls: dict[int, np.ndarray | None] = {}
 
-    def spread_subset(label: int) -> np.ndarray:
-        # An even subset of the faces keeps the hull and the test small on big meshes.
-        faces = np.flatnonzero(labels == label)
-        return faces[:: max(1, faces.size // LINING_POINTS)]
+    def subset(label: int) -> np.ndarray:
+        return _spread_subset(np.flatnonzero(labels == label), LINING_POINTS)
 
     def planes(label: int) -> np.ndarray | None:
         if label not in hulls:
-            try:
-                hulls[label] = ConvexHull(centres[spread_subset(label)]).equations
-            except (QhullError, ValueError):
-                hulls[label] = None
+            hulls[label] = _hull_planes(centres[subset(label)])
         return hulls[label]
 
-    low = {int(k): centres[labels == k].min(axis=0) for k in np.unique(keys)}
-    high = {int(k): centres[labels == k].max(axis=0) for k in np.unique(keys)}
+    # Bounding boxes of all regions in one sorted pass.
+    order = np.argsort(labels, kind="stable")
+    region_ids, starts = np.unique(labels[order], return_index=True)
+    box_low = np.minimum.reduceat(centres[order], starts, axis=0)
+    box_high = np.maximum.reduceat(centres[order], starts, axis=0)
+    row = {int(k): i for i, k in enumerate(region_ids)}
     for host, lining in [(int(x), int(y)) for x, y in keys] + [(int(y), int(x)) for x, y in keys]:
-        if (low[lining] < low[host] - margin).any() or (high[lining] > high[host] + margin).any():
+        h, g = row[host], row[lining]
+        if (box_low[g] < box_low[h] - margin).any() or (box_high[g] > box_high[h] + margin).any():
             continue  # sticks out of the host's box, so out of its hull (cheap test first)
         equations = planes(host)
         if equations is None:
             continue
-        inside = spread_subset(lining)
+        inside = subset(lining)
         depth = centres[inside] @ equations[:, :3].T + equations[:, 3]
         share = areas[inside][depth.max(axis=1) < -margin].sum() / areas[inside].sum()
         if share >= LINING_SHARE:
             return host, lining
     return None
+
+
+def merge_convex_unions(
+    graph: DualGraph,
+    labels: np.ndarray,
+    centres: np.ndarray,
+    crease: np.ndarray,
+    params: SegmentationParams,
+) -> np.ndarray:
+    """Fold together adjacent regions whose union is about as convex as its parts.
+
+    Scan noise leaves bumps whose small concavities split one part into several; two parts
+    that meet at a real junction (a handle on a body) make a union whose convex hull
+    spans empty space, so some of their surface lies deep inside it. A pair merges when
+    the union reaches at most `convex_merge_depth` (of the object's diagonal) deeper
+    inside its hull than the deeper of the two alone, unless `sharp_cut_share` of the
+    cut runs along sharp creases: a sharp junction (a shallow ladle's bowl on its
+    handle) is a part boundary even where the union is nearly convex. Shallowest union
+    first.
+    """
+    if params.convex_merge_depth <= 0.0:
+        return labels
+    labels = labels.copy()
+    limit = params.convex_merge_depth * float(np.linalg.norm(np.ptp(centres, axis=0)))
+    depths: dict[tuple[int, ...], float] = {}
+
+    def depth(regions: tuple[int, ...]) -> float:
+        if regions not in depths:
+            faces = _spread_subset(np.flatnonzero(np.isin(labels, regions)), CONVEXITY_POINTS)
+            depths[regions] = hull_depth(centres[faces])
+        return depths[regions]
+
+    while True:
+        keys, across, inverse = _cuts(graph, labels)
+        if keys.shape[0] == 0:
+            break
+        edge_length = graph.edge_length[across]
+        sharp_share = np.bincount(inverse, edge_length * crease[across], keys.shape[0]) / (
+            np.maximum(np.bincount(inverse, edge_length, keys.shape[0]), 1e-300)
+        )
+        gain = np.array(
+            [
+                math.inf
+                if share >= params.sharp_cut_share
+                else depth((int(low), int(high))) - max(depth((int(low),)), depth((int(high),)))
+                for (low, high), share in zip(keys, sharp_share, strict=True)
+            ]
+        )
+        best = int(np.argmin(gain))
+        if gain[best] > limit:
+            break
+        keep, drop = (int(k) for k in keys[best])
+        labels[labels == drop] = keep
+        depths = {key: value for key, value in depths.items() if keep not in key and drop not in key}
+    return labels
 
 
 def merge_regions(
@@ -287,7 +371,8 @@ def merge_regions(
     concave crease or concave band (they are one smooth part), or when they do not lie on
     opposite sides of their cut (a cavity floor, such as the bottom inside a cup, lies in
     the plane of its cut); then regions below the size criterion join the neighbour with
-    the longest shared boundary.
+    the longest shared boundary; last, pairs whose union is about as convex as its parts
+    fold together (merge_convex_unions).
     """
     labels = labels.copy()
     component_area = np.bincount(face_component, areas)
@@ -326,7 +411,7 @@ def merge_regions(
         best = involved[np.argmax(stats.length[involved])]
         keep = stats.keys[best, 0] if stats.keys[best, 1] == drop else stats.keys[best, 1]
         labels[labels == drop] = keep
-    return labels
+    return merge_convex_unions(graph, labels, centres, crease, params)
 
 
 def order_labels(labels: np.ndarray, areas: np.ndarray) -> np.ndarray:

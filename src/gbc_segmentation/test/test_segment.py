@@ -12,6 +12,7 @@ from gbc_common.model import ObjectMesh
 from gbc_common.objects.catalog import make_object
 from gbc_segmentation import SegmentationParams, segment, vertex_labels
 from gbc_segmentation.features import surface_features
+from gbc_segmentation.regions import hull_depth
 
 
 def rand_error(predicted: np.ndarray, truth: np.ndarray) -> float:
@@ -186,8 +187,46 @@ def test_curvature_of_a_noisy_sphere_stays_close_to_analytic(sigma, max_hyperbol
     features = surface_features(noisy, sphere.faces, 0.1, 20, 40000, 0)
     expected = (features.radius / radius) ** 2
     assert np.median(features.curvature) == pytest.approx(expected, rel=0.1)
-    hyperbolic = features.curvature < -SegmentationParams().hyperbolic_threshold
+    # Saddles of Gaussian curvature x radius^2 below -0.15, several times the sphere's
+    # +0.01 (the default threshold is lower: merging convex unions absorbs what is left).
+    hyperbolic = features.curvature < -0.15
     assert hyperbolic.mean() <= max_hyperbolic
+
+
+def _noisy_sphere(sigma: float) -> ObjectMesh:
+    sphere = trimesh.creation.icosphere(subdivisions=5, radius=0.05)
+    rng = np.random.default_rng(0)
+    return ObjectMesh(sphere.vertices * (1.0 + rng.normal(0.0, sigma, (len(sphere.vertices), 1))),
+                      sphere.faces)
+
+
+def test_noise_bumps_on_one_convex_part_do_not_split_it():
+    # Noise of 0.5 % of the radius splits the sphere at its dimples; every union of the
+    # pieces is as convex as the pieces, so they merge back.
+    mesh = _noisy_sphere(0.005)
+    assert len(segment(mesh).parts) == 1
+    assert len(segment(mesh, SegmentationParams(convex_merge_depth=0.0)).parts) > 3
+
+
+def test_hull_depth_matches_the_geometry():
+    corners = np.array(np.meshgrid([-1.0, 1.0], [-1.0, 1.0], [-1.0, 1.0])).reshape(3, -1).T
+    inner = np.array([[0.0, 0.0, 0.0], [0.5, 0.0, 0.0], [0.0, 0.9, 0.2]])
+    # The deepest inner point is the centre, one half-side from every face.
+    assert hull_depth(np.vstack([corners, inner])) == pytest.approx(1.0)
+    assert hull_depth(corners) == pytest.approx(0.0, abs=1e-12)
+    flat = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 1.0, 0.0]])
+    assert hull_depth(flat) == 0.0
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_sharp_junction_is_kept_although_the_union_is_nearly_convex(seed):
+    # These ladles' bowls and handles make nearly convex unions (their bowls are shallow);
+    # the crease where they meet is what keeps them apart.
+    labelled = make_object("ladle", seed)
+    handle = labelled.handle_face_mask()
+    assert handle_iou(segment(labelled.mesh).face_labels, handle) > 0.8
+    unprotected = segment(labelled.mesh, SegmentationParams(sharp_cut_share=1.0))
+    assert handle_iou(unprotected.face_labels, handle) < 0.8
 
 
 def _arc_over_plate() -> tuple[ObjectMesh, np.ndarray]:
