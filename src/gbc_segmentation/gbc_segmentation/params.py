@@ -104,7 +104,7 @@ class CloudToMeshParams(StageParams):
     """Point cloud to object mesh (normal estimation, Poisson, trimming to the cloud)."""
 
     normal_neighbours: int = param(
-        20, "neighbours used to estimate and orient normals", 5, 200
+        30, "neighbours used to estimate and orient normals", 5, 200
     )
     visibility_views: int = param(
         32,
