@@ -16,7 +16,7 @@ from timing import median_time, peak_python_memory
 
 from gbc_common.geometry import sample_surface
 from gbc_common.objects.catalog import catalog, make_object, shared_objects
-from gbc_segmentation import CloudToMeshParams, cloud_to_mesh, segment
+from gbc_segmentation import CloudToMeshParams, SegmentationParams, cloud_to_mesh, segment
 from gbc_segmentation.cloud import estimate_outward_normals
 
 TITLE = "Segmentation (gbc_segmentation)"
@@ -26,6 +26,13 @@ CLOUD_NOISE = 0.005  # Gaussian noise, fraction of the bounding-box diagonal
 DEV_CLOUD_SEED = 1000  # first sampling seed of the development clouds
 # The two normal orientations the cloud tables compare: the default and the old tree one.
 ORIENTATIONS = {"visibility": CloudToMeshParams(), "tree": CloudToMeshParams(visibility_views=0)}
+# Point-cloud variants, each one change from the defaults: (meshing, segmentation) params.
+CLOUD_VARIANTS = {
+    "default": (CloudToMeshParams(), SegmentationParams()),
+    "normals oriented along a tree": (ORIENTATIONS["tree"], SegmentationParams()),
+    "normals from 20 neighbours (before)": (CloudToMeshParams(normal_neighbours=20), SegmentationParams()),
+    "no convex-union merge": (CloudToMeshParams(), SegmentationParams(convex_merge_depth=0.0)),
+}
 
 
 def rand_error(predicted: np.ndarray, truth: np.ndarray) -> float:
@@ -81,17 +88,23 @@ def sampled_cloud(labelled, index: int, noise_fraction: float):
 
 
 def cloud_results(
-    library: list, noise_fraction: float, true_normals: bool, report, params=None, first_seed=0
+    library: list,
+    noise_fraction: float,
+    true_normals: bool,
+    report,
+    params=None,
+    first_seed=0,
+    segmentation=None,
 ):
-    """Per-object rows and handle IoUs through `cloud_to_mesh` (default or `params`); object
-    i's cloud is drawn from seed first_seed + i."""
+    """Per-object rows and handle IoUs through `cloud_to_mesh` (default or `params`) and
+    `segment` (default or `segmentation`); object i's cloud is drawn from seed first_seed + i."""
     rows, ious = [], []
     for index, labelled in enumerate(library):
         points, normals = sampled_cloud(labelled, first_seed + index, noise_fraction)
         start = time.perf_counter()
         mesh = cloud_to_mesh(points, normals if true_normals else None, params or CloudToMeshParams())
         seconds = time.perf_counter() - start
-        result = segment(mesh)
+        result = segment(mesh, segmentation or SegmentationParams())
         iou = reconstructed_handle_iou(labelled, result)
         ious.append(iou)
         rows.append([labelled.mesh.object_id, len(points), mesh.vertex_count, len(result.parts), iou,
@@ -101,24 +114,34 @@ def cloud_results(
 
 
 def cloud_loss_ablation(library: list, cloud_ious: np.ndarray, mesh_ious: np.ndarray, report) -> None:
-    """Where the point-cloud shortfall comes from: the same samples without noise, with the
-    true normals, and with normals oriented along a minimum spanning tree instead of by
-    visibility, against the meshes themselves."""
+    """Where the point-cloud shortfall comes from and what each default contributes: the same
+    samples without noise, with the true normals, with normals oriented along a minimum
+    spanning tree instead of by visibility, with normals from 20 neighbours, and segmented
+    without the convex-union merge, against the meshes themselves."""
     rows = [["mesh itself (no cloud)", float(np.mean(mesh_ious >= 0.7)), float(np.mean(mesh_ious))]]
     results = {"mesh": rows[0][1]}
     tree = ORIENTATIONS["tree"]
-    for key, label, noise, true_normals, params in (
-        ("headline", "cloud, noise 0.5 %, estimated normals (headline)", CLOUD_NOISE, False, None),
-        ("tree_oriented", "cloud, noise 0.5 %, normals oriented along a tree", CLOUD_NOISE, False, tree),
-        ("no_noise", "cloud, no noise, estimated normals", 0.0, False, None),
-        ("no_noise_tree_oriented", "cloud, no noise, normals oriented along a tree", 0.0, False, tree),
-        ("true_normals", "cloud, noise 0.5 %, true normals", CLOUD_NOISE, True, None),
+    twenty, _ = CLOUD_VARIANTS["normals from 20 neighbours (before)"]
+    _, no_merge = CLOUD_VARIANTS["no convex-union merge"]
+    for key, label, noise, true_normals, params, segmentation in (
+        ("headline", "cloud, noise 0.5 %, estimated normals (headline)", CLOUD_NOISE, False, None, None),
+        ("tree_oriented", "cloud, noise 0.5 %, normals oriented along a tree", CLOUD_NOISE, False, tree,
+         None),
+        ("twenty_neighbours", "cloud, noise 0.5 %, normals from 20 neighbours (before)", CLOUD_NOISE,
+         False, twenty, None),
+        ("no_convex_merge", "cloud, noise 0.5 %, segmented without the convex-union merge",
+         CLOUD_NOISE, False, None, no_merge),
+        ("no_noise", "cloud, no noise, estimated normals", 0.0, False, None, None),
+        ("no_noise_tree_oriented", "cloud, no noise, normals oriented along a tree", 0.0, False, tree,
+         None),
+        ("true_normals", "cloud, noise 0.5 %, true normals", CLOUD_NOISE, True, None, None),
     ):
         if key == "headline":
             ious = cloud_ious
         else:
             report.progress(f"cloud ablation: {label}")
-            _, ious = cloud_results(library, noise, true_normals, report, params)
+            _, ious = cloud_results(library, noise, true_normals, report, params,
+                                    segmentation=segmentation)
         rows.append([label, float(np.mean(ious >= 0.7)), float(np.mean(ious))])
         results[key] = rows[-1][1]
     report.result("cloud_ablation_handle_iou_ge_0.7", results)
@@ -160,19 +183,20 @@ def normal_orientation(library: list, report) -> None:
     report.result("normal_orientation_outward_share", results)
 
 
-def orientation_on_dev(report) -> None:
-    """Visibility against tree orientation, scored on a development set of clouds (catalogue
-    objects at DEV_SEEDS): the basis of the default `visibility_views`."""
+def variants_on_dev(report) -> None:
+    """The defaults against one change each (CLOUD_VARIANTS), scored on a development set of
+    clouds (catalogue objects at DEV_SEEDS): the basis on which the point-cloud defaults
+    (visibility orientation, 30 normal neighbours, the convex-union merge) were chosen."""
     library = [make_object(name, seed) for seed in DEV_SEEDS for name in catalog()]
     rows, results = [], {}
-    for method, params in ORIENTATIONS.items():
-        report.progress(f"development clouds, {method} orientation")
-        _, ious = cloud_results(library, CLOUD_NOISE, False, report, params, DEV_CLOUD_SEED)
+    for variant, (params, segmentation) in CLOUD_VARIANTS.items():
+        report.progress(f"development clouds, {variant}")
+        _, ious = cloud_results(library, CLOUD_NOISE, False, report, params, DEV_CLOUD_SEED,
+                                segmentation)
         found = int(np.sum(ious >= 0.7))
-        rows.append([method + (" (default)" if method == "visibility" else ""),
-                     f"{found}/{len(library)}"])
-        results[method] = found / len(library)
-    report.table(["normal orientation", "handle IoU >= 0.7"], rows,
+        rows.append([variant, f"{found}/{len(library)}"])
+        results[variant] = found / len(library)
+    report.table(["variant", "handle IoU >= 0.7"], rows,
                  caption=f"Development clouds ({len(library)} catalogue objects at seeds "
                  f"{DEV_SEEDS}, noise 0.5 %)")
     report.result("dev_cloud_handle_iou_ge_0.7", results)
@@ -225,7 +249,7 @@ def run(report) -> None:
     cloud_loss_ablation(cloud_library, cloud_ious, ious, report)
     normal_orientation(cloud_library, report)
     if not report.quick:
-        orientation_on_dev(report)
+        variants_on_dev(report)
 
     speed_rows = []
     sizes = SPEED_SIZES[:4] if report.quick else SPEED_SIZES
