@@ -256,8 +256,9 @@ def _hull_planes(points: np.ndarray) -> np.ndarray | None:
 
 
 def hull_depth(points: np.ndarray) -> float:
-    """How deep the deepest of `points` lies inside their convex hull (0 when flat)."""
-    planes = _hull_planes(points) if points.shape[0] >= 4 else None
+    """How deep the deepest of `points` lies inside their convex hull (0 when flat or
+    fewer than four)."""
+    planes = _hull_planes(points)
     if planes is None:
         return 0.0
     depth = -(points @ planes[:, :3].T + planes[:, 3]).max(axis=1)

@@ -174,30 +174,32 @@ def test_bad_parameters_are_rejected():
         segment(make_object("mug", 0, 629).mesh, SegmentationParams(radius_fraction=5.0))
 
 
+SPHERE_RADIUS = 0.05
+
+
+def _noisy_sphere(sigma: float) -> ObjectMesh:
+    """An icosphere with radial noise of `sigma` times its radius at each vertex."""
+    sphere = trimesh.creation.icosphere(subdivisions=5, radius=SPHERE_RADIUS)
+    rng = np.random.default_rng(0)
+    return ObjectMesh(sphere.vertices * (1.0 + rng.normal(0.0, sigma, (len(sphere.vertices), 1))),
+                      sphere.faces)
+
+
 @pytest.mark.parametrize("sigma, max_hyperbolic", [(0.002, 0.0), (0.005, 0.1)])
 def test_curvature_of_a_noisy_sphere_stays_close_to_analytic(sigma, max_hyperbolic):
     # Scanner-like noise makes large opposite angle deficits at neighbouring vertices;
     # pooling the exact deficits makes most of them cancel (Gauss-Bonnet). Reading a
     # deficit density at random sample points instead left 12 % (sigma 0.2 % of the
     # radius) and 48 % (0.5 %) of this sphere's faces hyperbolic.
-    radius = 0.05
-    sphere = trimesh.creation.icosphere(subdivisions=5, radius=radius)
-    rng = np.random.default_rng(0)
-    noisy = sphere.vertices * (1.0 + rng.normal(0.0, sigma, (len(sphere.vertices), 1)))
-    features = surface_features(noisy, sphere.faces, 0.1, 20, 40000, 0)
-    expected = (features.radius / radius) ** 2
+    noisy = _noisy_sphere(sigma)
+    features = surface_features(noisy.vertices, noisy.faces, 0.1, 20, 40000, 0)
+    expected = (features.radius / SPHERE_RADIUS) ** 2
     assert np.median(features.curvature) == pytest.approx(expected, rel=0.1)
-    # Saddles of Gaussian curvature x radius^2 below -0.15, several times the sphere's
-    # +0.01 (the default threshold is lower: merging convex unions absorbs what is left).
+    # Saddles of Gaussian curvature x radius^2 below -0.15, as far below zero as the
+    # sphere's own +0.12 lies above it (the default threshold is lower: merging convex
+    # unions absorbs what is left).
     hyperbolic = features.curvature < -0.15
     assert hyperbolic.mean() <= max_hyperbolic
-
-
-def _noisy_sphere(sigma: float) -> ObjectMesh:
-    sphere = trimesh.creation.icosphere(subdivisions=5, radius=0.05)
-    rng = np.random.default_rng(0)
-    return ObjectMesh(sphere.vertices * (1.0 + rng.normal(0.0, sigma, (len(sphere.vertices), 1))),
-                      sphere.faces)
 
 
 def test_noise_bumps_on_one_convex_part_do_not_split_it():
