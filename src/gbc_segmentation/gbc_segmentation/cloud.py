@@ -2,9 +2,10 @@
 
 Normals are estimated from neighbours when missing and oriented outwards by visibility
 (see gbc_segmentation.orientation), or by a minimum spanning tree over tangent planes.
-Screened Poisson reconstruction closes the surface; it also invents surface where there were
-no points ("balloons"), so vertices of low support density and faces far from every input
-point are trimmed off.
+Points can be moved slightly outwards along their normals, so that thin walls keep two
+sides; screened Poisson reconstruction closes the surface; it also invents surface where
+there were no points ("balloons"), so vertices of low support density and faces far from
+every input point are trimmed off.
 """
 
 from __future__ import annotations
@@ -94,6 +95,8 @@ def cloud_to_mesh(
     if normals is None:
         normals = estimate_outward_normals(cloud, params)
     cloud.normals = o3d.utility.Vector3dVector(normals)
+    if params.outward_offset > 0.0:
+        cloud.points = o3d.utility.Vector3dVector(_offset_outwards(points, normals, params))
     if params.fine_poisson_depth > params.poisson_depth:
         # A finer octree keeps the creases at part junctions sharp, but where noise is
         # comparable to a wall's thickness it turns the surface into spurious creases; then
@@ -107,6 +110,42 @@ def cloud_to_mesh(
         ):
             return fine
     return _reconstruct(cloud, points, spacing, params.poisson_depth, params)
+
+
+def _offset_outwards(
+    points: np.ndarray, normals: np.ndarray, params: CloudToMeshParams
+) -> np.ndarray:
+    """The points moved `outward_offset` x the scan noise along their normals.
+
+    Where a wall or handle is about as thin as the scan noise, the points of its two sides
+    interleave with opposite normals and Poisson's gradient field cancels there: holed pan
+    walls, broken bucket bails. Pulled apart, the two sides enclose a thin solid. Trimming
+    still measures distances to the points as scanned.
+    """
+    length = np.linalg.norm(normals, axis=1, keepdims=True)
+    unit = np.divide(normals, length, out=np.zeros_like(normals), where=length > 0.0)
+    return points + params.outward_offset * scan_noise(points, unit, params.normal_neighbours) * unit
+
+
+def scan_noise(points: np.ndarray, normals: np.ndarray, neighbours: int) -> float:
+    """Standard deviation of the points about their surface: the spread of each point's
+    distance along its normal to the centroid of its same-facing neighbours.
+
+    Neighbours facing the other way lie on the far side of a thin wall; counting them would
+    report the wall's thickness as noise. The median absolute deviation ignores both the
+    curvature's constant bias and edges and corners.
+    """
+    count = min(neighbours + 1, points.shape[0])
+    _, near = cKDTree(points).query(points, k=count)
+    near = near[:, 1:]
+    same_side = np.einsum("ij,ikj->ik", normals, normals[near]) > 0.5
+    weight = same_side / np.maximum(same_side.sum(axis=1, keepdims=True), 1)
+    centroid = np.einsum("ik,ikj->ij", weight, points[near])
+    height = np.einsum("ij,ij->i", points - centroid, normals)[same_side.any(axis=1)]
+    if height.size == 0:
+        return 0.0
+    # 1.4826 x the median absolute deviation estimates a Gaussian's standard deviation.
+    return 1.4826 * float(np.median(np.abs(height - np.median(height))))
 
 
 def _crease_fraction(mesh: ObjectMesh, angle_degrees: float) -> float:

@@ -113,6 +113,15 @@ class CloudToMeshParams(StageParams):
         0,
         1000,
     )
+    outward_offset: float = param(
+        0.0,
+        "points move this many times the estimated scan noise outwards along their normals "
+        "before Poisson, so that the two sides of a wall about as thin as the noise stay "
+        "apart instead of cancelling (holed pan walls); the surface grows by as much. Off "
+        "by default: on the noisy benchmark clouds it helps thin walls but costs others",
+        0.0,
+        10.0,
+    )
     poisson_depth: int = param(
         6,
         "coarse octree depth of the Poisson reconstruction, used when the fine one is too "

@@ -1,4 +1,5 @@
-"""cloud_to_mesh: a sphere cloud becomes a sphere mesh; degenerate clouds raise."""
+"""cloud_to_mesh: a sphere cloud becomes a sphere mesh; thin noisy walls stay whole;
+degenerate clouds raise."""
 
 from __future__ import annotations
 
@@ -6,7 +7,10 @@ import numpy as np
 import pytest
 
 from gbc_common.errors import GbcError
+from gbc_common.geometry import face_areas, sample_surface
+from gbc_common.objects.catalog import make_object
 from gbc_segmentation import CloudToMeshParams, cloud_to_mesh
+from gbc_segmentation.cloud import scan_noise
 
 
 def _sphere_cloud(count: int, radius: float, seed: int) -> np.ndarray:
@@ -69,3 +73,43 @@ def test_fine_depth_is_kept_only_while_it_is_not_creased():
     # With no creases tolerated at all and a tiny crease angle, it falls back to the coarse.
     strict = CloudToMeshParams(fine_poisson_depth=7, max_crease_fraction=0.0, crease_angle=1.0)
     assert cloud_to_mesh(points, None, strict).vertex_count == coarse.vertex_count
+
+
+def test_scan_noise_is_the_spread_about_the_surface_not_a_wall_thickness():
+    rng = np.random.default_rng(30)
+    sphere = _sphere_cloud(6000, 0.05, 3)
+    normals = sphere / 0.05
+    noisy = sphere + rng.normal(0.0, 0.0005, sphere.shape)
+    assert scan_noise(noisy, normals, 30) == pytest.approx(0.0005, rel=0.25)
+    assert scan_noise(sphere, normals, 30) < 0.0001
+    # The two faces of a clean 2 mm plate, facing away from each other: each point's
+    # neighbours on the far face must not count, or the noise would read about 1 mm.
+    face = np.column_stack([rng.random((3000, 2)) * 0.1, np.zeros(3000)])
+    plate = np.vstack([face, face + np.array([0.0, 0.0, 0.002])])
+    plate_normals = np.repeat([[0.0, 0.0, -1.0], [0.0, 0.0, 1.0]], 3000, axis=0)
+    assert scan_noise(plate, plate_normals, 30) < 0.0001
+
+
+def _hole_length(mesh) -> float:
+    """Total length of the edges that bound only one face."""
+    edges = np.sort(mesh.faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
+    unique, counts = np.unique(edges, axis=0, return_counts=True)
+    ends = mesh.vertices[unique[counts == 1]]
+    return float(np.linalg.norm(ends[:, 1] - ends[:, 0], axis=1).sum())
+
+
+def test_outward_offset_keeps_a_thin_noisy_pan_wall_whole():
+    pan = make_object("pan", 7).mesh
+    diagonal = pan.bounding_box_diagonal()
+    samples = sample_surface(pan, 8000, seed=1)
+    rng = np.random.default_rng(1)
+    points = samples.points + rng.normal(0.0, 0.005 * diagonal, samples.points.shape)
+    truth_area = face_areas(pan).sum()
+    offset = cloud_to_mesh(points, None, CloudToMeshParams(outward_offset=1.0))
+    # Both sides of the wall come back: about the true area and hardly any holes.
+    assert face_areas(offset).sum() == pytest.approx(truth_area, rel=0.1)
+    assert _hole_length(offset) < 2.0 * diagonal
+    # Without the offset the two sides' opposite normals cancel: a holed sheet.
+    plain = cloud_to_mesh(points)
+    assert face_areas(plain).sum() < 0.9 * truth_area
+    assert _hole_length(plain) > 3.0 * diagonal
