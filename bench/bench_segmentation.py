@@ -26,12 +26,17 @@ CLOUD_NOISE = 0.005  # Gaussian noise, fraction of the bounding-box diagonal
 DEV_CLOUD_SEED = 1000  # first sampling seed of the development clouds
 # The two normal orientations the cloud tables compare: the default and the old tree one.
 ORIENTATIONS = {"visibility": CloudToMeshParams(), "tree": CloudToMeshParams(visibility_views=0)}
-# Point-cloud variants, each one change from the defaults: (meshing, segmentation) params.
+# Point-cloud variants, each one change from the defaults: key -> (what changes, meshing
+# params, segmentation params). The ablation scores each on the benchmark clouds, the
+# development table on the development clouds.
 CLOUD_VARIANTS = {
-    "default": (CloudToMeshParams(), SegmentationParams()),
-    "normals oriented along a tree": (ORIENTATIONS["tree"], SegmentationParams()),
-    "normals from 20 neighbours (before)": (CloudToMeshParams(normal_neighbours=20), SegmentationParams()),
-    "no convex-union merge": (CloudToMeshParams(), SegmentationParams(convex_merge_depth=0.0)),
+    "tree_oriented": ("normals oriented along a tree", ORIENTATIONS["tree"], SegmentationParams()),
+    "twenty_neighbours": ("normals from 20 neighbours (before)",
+                          CloudToMeshParams(normal_neighbours=20), SegmentationParams()),
+    "no_convex_merge": ("segmented without the convex-union merge", CloudToMeshParams(),
+                        SegmentationParams(convex_merge_depth=0.0)),
+    "outward_offset": ("points moved outwards by the scan noise (outward_offset 1)",
+                       CloudToMeshParams(outward_offset=1.0), SegmentationParams()),
 }
 
 
@@ -115,27 +120,20 @@ def cloud_results(
 
 def cloud_loss_ablation(library: list, cloud_ious: np.ndarray, mesh_ious: np.ndarray, report) -> None:
     """Where the point-cloud shortfall comes from and what each default contributes: the same
-    samples without noise, with the true normals, with normals oriented along a minimum
-    spanning tree instead of by visibility, with normals from 20 neighbours, and segmented
-    without the convex-union merge, against the meshes themselves."""
+    samples with each of CLOUD_VARIANTS, without noise (default, tree-oriented and offset
+    normals) and with the true normals, against the meshes themselves."""
     rows = [["mesh itself (no cloud)", float(np.mean(mesh_ious >= 0.7)), float(np.mean(mesh_ious))]]
     results = {"mesh": rows[0][1]}
-    tree = ORIENTATIONS["tree"]
-    twenty, _ = CLOUD_VARIANTS["normals from 20 neighbours (before)"]
-    _, no_merge = CLOUD_VARIANTS["no convex-union merge"]
-    for key, label, noise, true_normals, params, segmentation in (
-        ("headline", "cloud, noise 0.5 %, estimated normals (headline)", CLOUD_NOISE, False, None, None),
-        ("tree_oriented", "cloud, noise 0.5 %, normals oriented along a tree", CLOUD_NOISE, False, tree,
-         None),
-        ("twenty_neighbours", "cloud, noise 0.5 %, normals from 20 neighbours (before)", CLOUD_NOISE,
-         False, twenty, None),
-        ("no_convex_merge", "cloud, noise 0.5 %, segmented without the convex-union merge",
-         CLOUD_NOISE, False, None, no_merge),
-        ("no_noise", "cloud, no noise, estimated normals", 0.0, False, None, None),
-        ("no_noise_tree_oriented", "cloud, no noise, normals oriented along a tree", 0.0, False, tree,
-         None),
-        ("true_normals", "cloud, noise 0.5 %, true normals", CLOUD_NOISE, True, None, None),
-    ):
+    cases = [("headline", "cloud, noise 0.5 %, estimated normals (headline)", CLOUD_NOISE, False,
+              None, None)]
+    cases += [(key, f"cloud, noise 0.5 %, {label}", CLOUD_NOISE, False, params, segmentation)
+              for key, (label, params, segmentation) in CLOUD_VARIANTS.items()]
+    cases.append(("no_noise", "cloud, no noise, estimated normals", 0.0, False, None, None))
+    for key in ("tree_oriented", "outward_offset"):
+        label, params, _ = CLOUD_VARIANTS[key]
+        cases.append((f"no_noise_{key}", f"cloud, no noise, {label}", 0.0, False, params, None))
+    cases.append(("true_normals", "cloud, noise 0.5 %, true normals", CLOUD_NOISE, True, None, None))
+    for key, label, noise, true_normals, params, segmentation in cases:
         if key == "headline":
             ious = cloud_ious
         else:
@@ -186,16 +184,18 @@ def normal_orientation(library: list, report) -> None:
 def variants_on_dev(report) -> None:
     """The defaults against one change each (CLOUD_VARIANTS), scored on a development set of
     clouds (catalogue objects at DEV_SEEDS): the basis on which the point-cloud defaults
-    (visibility orientation, 30 normal neighbours, the convex-union merge) were chosen."""
+    (visibility orientation, 30 normal neighbours, the convex-union merge, no outward
+    offset) were chosen."""
     library = [make_object(name, seed) for seed in DEV_SEEDS for name in catalog()]
     rows, results = [], {}
-    for variant, (params, segmentation) in CLOUD_VARIANTS.items():
-        report.progress(f"development clouds, {variant}")
+    variants = {"default": ("default", CloudToMeshParams(), SegmentationParams()), **CLOUD_VARIANTS}
+    for key, (label, params, segmentation) in variants.items():
+        report.progress(f"development clouds, {label}")
         _, ious = cloud_results(library, CLOUD_NOISE, False, report, params, DEV_CLOUD_SEED,
                                 segmentation)
         found = int(np.sum(ious >= 0.7))
-        rows.append([variant, f"{found}/{len(library)}"])
-        results[variant] = found / len(library)
+        rows.append([label, f"{found}/{len(library)}"])
+        results[key] = found / len(library)
     report.table(["variant", "handle IoU >= 0.7"], rows,
                  caption=f"Development clouds ({len(library)} catalogue objects at seeds "
                  f"{DEV_SEEDS}, noise 0.5 %)")
