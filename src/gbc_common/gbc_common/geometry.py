@@ -24,11 +24,15 @@ def face_areas(mesh: ObjectMesh) -> np.ndarray:
     return 0.5 * np.linalg.norm(face_cross(mesh), axis=1)
 
 
+def unit_rows(vectors: np.ndarray) -> np.ndarray:
+    """Each row scaled to unit length; zero rows stay zero."""
+    length = np.linalg.norm(vectors, axis=1, keepdims=True)
+    return np.divide(vectors, length, out=np.zeros_like(vectors), where=length > 0)
+
+
 def face_normals(mesh: ObjectMesh) -> np.ndarray:
     """Unit face normals; zero for degenerate faces."""
-    cross = face_cross(mesh)
-    length = np.linalg.norm(cross, axis=1, keepdims=True)
-    return np.divide(cross, length, out=np.zeros_like(cross), where=length > 0)
+    return unit_rows(face_cross(mesh))
 
 
 @dataclass

@@ -68,15 +68,19 @@ def edge_face_pairs(faces: np.ndarray, vertex_count: int) -> tuple[np.ndarray, n
     return pairs, corners[first]
 
 
-def boundary_vertex_mask(faces: np.ndarray, vertex_count: int) -> np.ndarray:
-    """True for vertices on an open boundary (an edge used by exactly one face)."""
+def boundary_edges(faces: np.ndarray, vertex_count: int) -> np.ndarray:
+    """The open-boundary edges (used by exactly one face), as (B, 2) vertex pairs."""
     corners = np.sort(faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
     keys = corners[:, 0] * np.int64(vertex_count) + corners[:, 1]
     unique, counts = np.unique(keys, return_counts=True)
     single = unique[counts == 1]
+    return np.stack([single // vertex_count, single % vertex_count], axis=1)
+
+
+def boundary_vertex_mask(faces: np.ndarray, vertex_count: int) -> np.ndarray:
+    """True for vertices on an open boundary (an edge used by exactly one face)."""
     mask = np.zeros(vertex_count, dtype=bool)
-    mask[single // vertex_count] = True
-    mask[single % vertex_count] = True
+    mask[boundary_edges(faces, vertex_count).reshape(-1)] = True
     return mask
 
 

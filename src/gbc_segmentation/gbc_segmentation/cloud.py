@@ -14,6 +14,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from gbc_common.errors import ErrorCode, GbcError
+from gbc_common.geometry import unit_rows
 from gbc_common.model import ObjectMesh
 from gbc_segmentation.orientation import orient_by_visibility
 from gbc_segmentation.params import CloudToMeshParams
@@ -122,8 +123,7 @@ def _offset_outwards(
     walls, broken bucket bails. Pulled apart, the two sides enclose a thin solid. Trimming
     still measures distances to the points as scanned.
     """
-    length = np.linalg.norm(normals, axis=1, keepdims=True)
-    unit = np.divide(normals, length, out=np.zeros_like(normals), where=length > 0.0)
+    unit = unit_rows(normals)
     return points + params.outward_offset * scan_noise(points, unit, params.normal_neighbours) * unit
 
 

@@ -21,7 +21,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.spatial import cKDTree
 
-from gbc_common.geometry import face_areas, face_normals, sample_surface
+from gbc_common.geometry import face_areas, face_normals, sample_surface, unit_rows
 from gbc_common.model import ObjectMesh
 from gbc_segmentation.cleanup import boundary_vertex_mask
 
@@ -69,8 +69,7 @@ def vertex_normals(faces: np.ndarray, face_normal: np.ndarray, vertex_count: int
     summed = np.column_stack(
         [np.bincount(corners, np.repeat(face_normal[:, k], 3), vertex_count) for k in range(3)]
     )
-    length = np.linalg.norm(summed, axis=1, keepdims=True)
-    return np.divide(summed, length, out=np.zeros_like(summed), where=length > 0)
+    return unit_rows(summed)
 
 
 def sample_count(area: float, radius: float, samples_per_neighbourhood: float, cap: int) -> int:

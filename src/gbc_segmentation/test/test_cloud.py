@@ -10,6 +10,7 @@ from gbc_common.errors import GbcError
 from gbc_common.geometry import face_areas, sample_surface
 from gbc_common.objects.catalog import make_object
 from gbc_segmentation import CloudToMeshParams, cloud_to_mesh
+from gbc_segmentation.cleanup import boundary_edges
 from gbc_segmentation.cloud import scan_noise
 
 
@@ -92,9 +93,7 @@ def test_scan_noise_is_the_spread_about_the_surface_not_a_wall_thickness():
 
 def _hole_length(mesh) -> float:
     """Total length of the edges that bound only one face."""
-    edges = np.sort(mesh.faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
-    unique, counts = np.unique(edges, axis=0, return_counts=True)
-    ends = mesh.vertices[unique[counts == 1]]
+    ends = mesh.vertices[boundary_edges(mesh.faces, mesh.vertex_count)]
     return float(np.linalg.norm(ends[:, 1] - ends[:, 0], axis=1).sum())
 
 
