@@ -21,7 +21,7 @@ def run(report) -> None:
 
     from gbc_bringup.client import GraspClient, GraspRequest, build_request
     from gbc_bringup.pipeline import load_config, run_pipeline
-    from gbc_bringup.ros_harness import Collector, spin_until, wait_for_pipeline
+    from gbc_bringup.ros_harness import Collector, probe_mesh, spin_until, wait_for_link
     from gbc_bringup.suite import Suite, default_params_file
     from gbc_common import convert
     from gbc_common.objects import make_object
@@ -79,20 +79,15 @@ def run(report) -> None:
         # Throughput of the topic pipeline, every stage its own process.
         count = 4 if report.quick else 10
         meshes = [make_object(OBJECT, seed=s, target_vertices=7613).mesh for s in range(count)]
-        wait_for_pipeline(node, poll=suite.poll)
         publisher = node.create_publisher(ObjectMeshMsg, "gbc/mesh", PIPELINE_QOS)
         grasps = Collector(node, GraspMsg, "gbc/grasp")
-        spin_until(
-            node,
-            lambda: node.count_publishers("gbc/grasp") > 0 and publisher.get_subscription_count() > 0,
-            timeout=60,
-        )
+        wait_for_link(node, publisher, grasps, probe_mesh, timeout=180, poll=suite.poll)
         start = time.perf_counter()
         for mesh in meshes:
             publisher.publish(convert.mesh_to_msg(mesh))
-        spin_until(node, lambda: len(grasps.messages) >= count, timeout=600, step=0.005)
+        spin_until(node, lambda: len(grasps.objects()) >= count, timeout=600, step=0.005)
         elapsed = time.perf_counter() - start
-        throughput = len(grasps.messages) / elapsed
+        throughput = len(grasps.objects()) / elapsed
         report.result("topic_throughput_objects_per_s_7613", throughput)
     finally:
         suite.stop()
@@ -117,7 +112,7 @@ def run(report) -> None:
     )
     report.text(
         "Topic pipeline (segmentation, superquadric, handle, grasp nodes as separate processes, 2 cores): "
-        f"{count} meshes of 7,613 vertices published at once, {len(grasps.messages)} grasps in "
+        f"{count} meshes of 7,613 vertices published at once, {len(grasps.objects())} grasps in "
         f"{elapsed:.2f} s: **{throughput:.2f} objects/s**. Speed-up = paper time / our service time "
         "(the paper's machine is older; the ratio is what the issue asks for). Service overhead = "
         "service round trip minus the offline pipeline on the same mesh."

@@ -29,7 +29,7 @@ def run(report) -> None:
 
     from bench.timing import median_time
     from gbc_bringup.processes import start_process, stop_process
-    from gbc_bringup.ros_harness import Collector, spin_until
+    from gbc_bringup.ros_harness import Collector, probe_mesh, spin_until, wait_for_link
     from gbc_common import convert
     from gbc_common.stage_node import PIPELINE_QOS
     from gbc_interfaces.msg import ObjectMesh as ObjectMeshMsg
@@ -42,8 +42,7 @@ def run(report) -> None:
     try:
         publisher = node.create_publisher(ObjectMeshMsg, "gbc_bench/in", PIPELINE_QOS)
         received = Collector(node, ObjectMeshMsg, "gbc_bench/out")
-        spin_until(node, lambda: publisher.get_subscription_count() > 0, timeout=60)
-        spin_until(node, lambda: node.count_publishers("gbc_bench/out") > 0, timeout=60)
+        wait_for_link(node, publisher, received, probe_mesh, 60)
         for size in SIZES:
             mesh = random_mesh(size)
             msg = convert.mesh_to_msg(mesh)

@@ -23,7 +23,7 @@ from std_msgs.msg import Header  # noqa: E402
 
 from gbc_bringup.client import GraspClient, GraspRequest, build_request  # noqa: E402
 from gbc_bringup.processes import stop_process  # noqa: E402
-from gbc_bringup.ros_harness import Collector, is_probe, spin_until  # noqa: E402
+from gbc_bringup.ros_harness import Collector, is_probe, probe_mesh, spin_until, wait_for_link  # noqa: E402
 from gbc_common import convert  # noqa: E402
 from gbc_common.geometry import sample_surface  # noqa: E402
 from gbc_common.objects import make_object  # noqa: E402
@@ -53,9 +53,9 @@ def pipeline(suite, test_node):
     mesh_pub = test_node.create_publisher(ObjectMeshMsg, "gbc/mesh", PIPELINE_QOS)
     cloud_pub = test_node.create_publisher(PointCloud2, "gbc/cloud", PIPELINE_QOS)
     grasps = Collector(test_node, GraspMsg, "gbc/grasp")
-    # Publish only once both publishers are matched: earlier messages would be lost.
-    matched = lambda: mesh_pub.get_subscription_count() > 0 and cloud_pub.get_subscription_count() > 0  # noqa: E731
-    assert spin_until(test_node, matched, timeout=60)
+    # Publish only once every hop is matched, back to our collector: earlier messages would be lost.
+    wait_for_link(test_node, mesh_pub, grasps, probe_mesh, timeout=60)
+    assert spin_until(test_node, lambda: cloud_pub.get_subscription_count() > 0, timeout=60)
     return mesh_pub, cloud_pub, grasps
 
 

@@ -10,7 +10,7 @@ rclpy = pytest.importorskip("rclpy")
 from std_msgs.msg import Header  # noqa: E402
 
 from gbc_bringup.processes import start_process, stop_process  # noqa: E402
-from gbc_bringup.ros_harness import Collector, spin_until, wait_for_subscribers  # noqa: E402
+from gbc_bringup.ros_harness import Collector, probe_mesh, spin_until, wait_for_link  # noqa: E402
 from gbc_common import convert  # noqa: E402
 from gbc_common.model import ObjectMesh  # noqa: E402
 from gbc_common.stage_node import PIPELINE_QOS  # noqa: E402
@@ -38,18 +38,17 @@ def test_mesh_crosses_processes_intact(ros_node):
     try:
         publisher = ros_node.create_publisher(ObjectMeshMsg, "gbc_test/in", PIPELINE_QOS)
         received = Collector(ros_node, ObjectMeshMsg, "gbc_test/out")
-        assert wait_for_subscribers(ros_node, publisher, 1, timeout=30), "echo node never subscribed"
-        spin_until(ros_node, lambda: ros_node.count_publishers("gbc_test/out") >= 1, timeout=30)
+        wait_for_link(ros_node, publisher, received, probe_mesh, 60)
         sent = [random_mesh(n, seed) for seed, n in enumerate((10, 5_000, 100_000))]
         for index, mesh in enumerate(sent):
             header = Header(frame_id=mesh.frame_id)
             header.stamp.sec = index + 1
             publisher.publish(convert.mesh_to_msg(mesh, header))
-        assert spin_until(ros_node, lambda: len(received.messages) >= len(sent), timeout=30)
+        assert spin_until(ros_node, lambda: len(received.objects()) >= len(sent), timeout=30)
     finally:
         assert stop_process(echo) == 0, "echo node did not shut down cleanly on SIGTERM"
-    assert len(received.messages) == len(sent)
-    for index, (mesh, msg) in enumerate(zip(sent, received.messages, strict=True)):
+    assert len(received.objects()) == len(sent)
+    for index, (mesh, msg) in enumerate(zip(sent, received.objects(), strict=True)):
         back = convert.mesh_from_msg(msg)
         assert msg.header.stamp.sec == index + 1 and back.object_id == mesh.object_id
         assert back.frame_id == "scanner"

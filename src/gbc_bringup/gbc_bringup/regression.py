@@ -47,6 +47,7 @@ def replay(node: Node, inputs: list[BagMessage], timeout: float, rate: float | N
     result = Replay()
     publishers = input_publishers(node)
     subscriptions = []
+    probed_topics: set[str] = set()  # outputs a probe reached: their publishers match us
     for topic, msgtype in OUTPUT_TOPICS.items():
         cls = message_class(msgtype)
 
@@ -55,11 +56,13 @@ def replay(node: Node, inputs: list[BagMessage], timeout: float, rate: float | N
 
             msg = deserialize_message(data, cls)
             if is_probe(msg):
+                probed_topics.add(topic)
                 return
             result.outputs.setdefault(msg.object_id, {})[topic] = (msg, data)
 
         subscriptions.append(node.create_subscription(cls, topic, on_message, PIPELINE_QOS, raw=True))
     wait_for_pipeline(node)
+    spin_until(node, lambda: len(probed_topics) == len(OUTPUT_TOPICS), timeout=30)
     spin_until(node, lambda: all(p.get_subscription_count() > 0 for p in publishers.values()), timeout=30)
     play(inputs, lambda m: publishers[m.topic].publish(m.data), rate=rate, spin=lambda s: _spin(node, s))
     spin_until(node, lambda: result.grasp_count() >= len(inputs), timeout=timeout)

@@ -11,6 +11,7 @@ import rclpy
 from rclpy.node import Node
 
 from gbc_common.stage_node import PIPELINE_QOS
+from gbc_interfaces.msg import Grasp, ObjectMesh
 
 
 class Collector:
@@ -19,6 +20,10 @@ class Collector:
     def __init__(self, node: Node, msg_type: type, topic: str) -> None:
         self.messages: list[Any] = []
         self.subscription = node.create_subscription(msg_type, topic, self.messages.append, PIPELINE_QOS)
+
+    def objects(self) -> list[Any]:
+        """The messages received, less link probes (`wait_for_link`)."""
+        return [msg for msg in self.messages if not is_probe(msg)]
 
 
 def spin_until(node: Node, condition: Callable[[], bool], timeout: float, step: float = 0.05) -> bool:
@@ -31,38 +36,53 @@ def spin_until(node: Node, condition: Callable[[], bool], timeout: float, step: 
     return condition()
 
 
-def wait_for_subscribers(node: Node, publisher: Any, count: int, timeout: float) -> bool:
-    return spin_until(node, lambda: publisher.get_subscription_count() >= count, timeout)
-
-
 PROBE_PREFIX = "__probe"
+
+
+def wait_for_link(
+    node: Node,
+    publisher: Any,
+    answers: Collector,
+    make_probe: Callable[[int], Any],
+    timeout: float,
+    poll: Callable[[], Any] | None = None,
+) -> None:
+    """Until a probe published on `publisher` comes back into `answers`.
+
+    Seeing the far side's endpoints in the graph is not enough: each side discovers the
+    other on its own, and an output published before the far publisher matched our
+    subscription is lost (volatile QoS). A probe answered end to end proves every hop is
+    matched. Probes carry an id `__probe_<n>` that callers skip (`is_probe`); `poll`
+    runs between probes (e.g. Suite.poll).
+    """
+    deadline = time.monotonic() + timeout
+    for attempt in range(1_000_000):
+        if poll is not None:
+            poll()
+        publisher.publish(make_probe(attempt))
+        if spin_until(node, lambda: any(map(is_probe, answers.messages)), timeout=2.0):
+            return
+        if time.monotonic() > deadline:
+            raise TimeoutError(f"no probe came back within {timeout:g} s")
 
 
 def wait_for_pipeline(node: Node, timeout: float = 180.0, poll: Callable[[], Any] | None = None) -> None:
     """Until an object travels the whole topic pipeline (gbc/mesh -> ... -> gbc/grasp).
 
-    Every link between the node processes is then discovered and matched: an output
-    published before its subscriber matched would be lost (volatile QoS). The probe is
-    an empty mesh with id `__probe_<n>`, answered with a failure at each stage; callers
-    ignore those ids (`is_probe`). `poll` runs between probes (e.g. Suite.poll).
+    The probe is an empty mesh, answered with a failure at each stage (`wait_for_link`).
     """
-    from gbc_interfaces.msg import Grasp, ObjectMesh
-
     publisher = node.create_publisher(ObjectMesh, "gbc/mesh", PIPELINE_QOS)
     answers = Collector(node, Grasp, "gbc/grasp")
-    deadline = time.monotonic() + timeout
     try:
-        for attempt in range(1_000_000):
-            if poll is not None:
-                poll()
-            publisher.publish(ObjectMesh(object_id=f"{PROBE_PREFIX}_{attempt}"))
-            if spin_until(node, lambda: bool(answers.messages), timeout=2.0):
-                return
-            if time.monotonic() > deadline:
-                raise TimeoutError(f"the pipeline did not answer a probe within {timeout:g} s")
+        wait_for_link(node, publisher, answers, probe_mesh, timeout, poll)
     finally:
         node.destroy_subscription(answers.subscription)
         node.destroy_publisher(publisher)
+
+
+def probe_mesh(attempt: int) -> ObjectMesh:
+    """An empty mesh that stages answer with a failure and callers skip (`is_probe`)."""
+    return ObjectMesh(object_id=f"{PROBE_PREFIX}_{attempt}")
 
 
 def is_probe(msg: Any) -> bool:
