@@ -278,11 +278,16 @@ def test_rviz_markers_show_parts_superquadrics_and_contacts(pipeline, test_node)
     topics = ("gbc/markers", "gbc/superquadric/markers", "gbc/grasp/markers")
     arrays = {topic: Collector(test_node, MarkerArray, topic) for topic in topics}
     assert spin_until(test_node, lambda: all(test_node.count_publishers(t) for t in topics), timeout=30)
-    spin_until(test_node, lambda: False, timeout=1.0)  # let the marker subscriptions match
     mesh = make_object("mug", seed=12, target_vertices=TEST_VERTICES).mesh
-    got = send_and_collect(test_node, mesh_pub, [convert.mesh_to_msg(mesh, stamped(600))], grasps, 1)
-    assert got[0].status.success
-    assert spin_until(test_node, lambda: all(a.messages for a in arrays.values()), timeout=30)
+    # Nodes publish markers only to matched subscribers, and a node may not have matched
+    # ours yet: resend until every marker topic has answered once.
+    for attempt in range(6):
+        message = convert.mesh_to_msg(mesh, stamped(600 + attempt))
+        got = send_and_collect(test_node, mesh_pub, [message], grasps, 1)
+        assert got[0].status.success
+        if spin_until(test_node, lambda: all(a.messages for a in arrays.values()), timeout=5):
+            break
+    assert all(a.messages for a in arrays.values()), [t for t, a in arrays.items() if not a.messages]
     combined = arrays["gbc/markers"].messages[-1].markers
     assert combined[0].action == Marker.DELETEALL
     namespaces = {m.ns for m in combined[1:]}
