@@ -35,8 +35,11 @@ CLOUD_VARIANTS = {
                           CloudToMeshParams(normal_neighbours=20), SegmentationParams()),
     "no_convex_merge": ("segmented without the convex-union merge", CloudToMeshParams(),
                         SegmentationParams(convex_merge_depth=0.0)),
-    "outward_offset": ("points moved outwards by the scan noise (outward_offset 1)",
-                       CloudToMeshParams(outward_offset=1.0), SegmentationParams()),
+    "no_offset": ("plain surface only, no offset retry where it is holed (before)",
+                  CloudToMeshParams(outward_offset=0.0), SegmentationParams()),
+    "always_offset": ("surface from the offset points always",
+                      CloudToMeshParams(offset_min_open_boundary=0.0, offset_max_boundary_share=1e9),
+                      SegmentationParams()),
 }
 
 
@@ -120,8 +123,8 @@ def cloud_results(
 
 def cloud_loss_ablation(library: list, cloud_ious: np.ndarray, mesh_ious: np.ndarray, report) -> None:
     """Where the point-cloud shortfall comes from and what each default contributes: the same
-    samples with each of CLOUD_VARIANTS, without noise (default, tree-oriented and offset
-    normals) and with the true normals, against the meshes themselves."""
+    samples with each of CLOUD_VARIANTS, without noise (default, tree-oriented normals, with
+    and without the offset retry) and with the true normals, against the meshes themselves."""
     rows = [["mesh itself (no cloud)", float(np.mean(mesh_ious >= 0.7)), float(np.mean(mesh_ious))]]
     results = {"mesh": rows[0][1]}
     cases = [("headline", "cloud, noise 0.5 %, estimated normals (headline)", CLOUD_NOISE, False,
@@ -129,7 +132,7 @@ def cloud_loss_ablation(library: list, cloud_ious: np.ndarray, mesh_ious: np.nda
     cases += [(key, f"cloud, noise 0.5 %, {label}", CLOUD_NOISE, False, params, segmentation)
               for key, (label, params, segmentation) in CLOUD_VARIANTS.items()]
     cases.append(("no_noise", "cloud, no noise, estimated normals", 0.0, False, None, None))
-    for key in ("tree_oriented", "outward_offset"):
+    for key in ("tree_oriented", "no_offset", "always_offset"):
         label, params, _ = CLOUD_VARIANTS[key]
         cases.append((f"no_noise_{key}", f"cloud, no noise, {label}", 0.0, False, params, None))
     cases.append(("true_normals", "cloud, noise 0.5 %, true normals", CLOUD_NOISE, True, None, None))
@@ -184,8 +187,8 @@ def normal_orientation(library: list, report) -> None:
 def variants_on_dev(report) -> None:
     """The defaults against one change each (CLOUD_VARIANTS), scored on a development set of
     clouds (catalogue objects at DEV_SEEDS): the basis on which the point-cloud defaults
-    (visibility orientation, 30 normal neighbours, the convex-union merge, no outward
-    offset) were chosen."""
+    (visibility orientation, 30 normal neighbours, the convex-union merge, the offset retry
+    where the surface is holed) were chosen."""
     library = [make_object(name, seed) for seed in DEV_SEEDS for name in catalog()]
     rows, results = [], {}
     variants = {"default": ("default", CloudToMeshParams(), SegmentationParams()), **CLOUD_VARIANTS}

@@ -77,6 +77,12 @@ def boundary_edges(faces: np.ndarray, vertex_count: int) -> np.ndarray:
     return np.stack([single // vertex_count, single % vertex_count], axis=1)
 
 
+def open_boundary_length(vertices: np.ndarray, faces: np.ndarray) -> float:
+    """Total length of the open-boundary edges: holes and rims."""
+    ends = vertices[boundary_edges(faces, len(vertices))]
+    return float(np.linalg.norm(ends[:, 1] - ends[:, 0], axis=1).sum())
+
+
 def boundary_vertex_mask(faces: np.ndarray, vertex_count: int) -> np.ndarray:
     """True for vertices on an open boundary (an edge used by exactly one face)."""
     mask = np.zeros(vertex_count, dtype=bool)

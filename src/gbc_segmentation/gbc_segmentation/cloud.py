@@ -2,10 +2,11 @@
 
 Normals are estimated from neighbours when missing and oriented outwards by visibility
 (see gbc_segmentation.orientation), or by a minimum spanning tree over tangent planes.
-Points can be moved slightly outwards along their normals, so that thin walls keep two
-sides; screened Poisson reconstruction closes the surface; it also invents surface where
-there were no points ("balloons"), so vertices of low support density and faces far from
-every input point are trimmed off.
+Screened Poisson reconstruction closes the surface; it also invents surface where there
+were no points ("balloons"), so vertices of low support density and faces far from every
+input point are trimmed off. Where the surface comes out holed (a wall about as thin as
+the noise), it is rebuilt from points moved slightly outwards along their normals, and
+that surface is kept if it closed the holes.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from scipy.spatial import cKDTree
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.geometry import unit_rows
 from gbc_common.model import ObjectMesh
+from gbc_segmentation.cleanup import open_boundary_length
 from gbc_segmentation.orientation import orient_by_visibility
 from gbc_segmentation.params import CloudToMeshParams
 
@@ -96,8 +98,26 @@ def cloud_to_mesh(
     if normals is None:
         normals = estimate_outward_normals(cloud, params)
     cloud.normals = o3d.utility.Vector3dVector(normals)
-    if params.outward_offset > 0.0:
-        cloud.points = o3d.utility.Vector3dVector(_offset_outwards(points, normals, params))
+    plain = _reconstruct_at_best_depth(cloud, points, spacing, params)
+    if params.outward_offset <= 0.0:
+        return plain
+    diagonal = float(np.linalg.norm(np.ptp(points, axis=0)))
+    plain_boundary = open_boundary_length(plain.vertices, plain.faces) / diagonal
+    if plain_boundary < params.offset_min_open_boundary:
+        return plain
+    cloud.points = o3d.utility.Vector3dVector(_offset_outwards(points, normals, params))
+    try:
+        offset = _reconstruct_at_best_depth(cloud, points, spacing, params)
+    except GbcError:
+        return plain
+    offset_boundary = open_boundary_length(offset.vertices, offset.faces) / diagonal
+    return offset if offset_boundary <= params.offset_max_boundary_share * plain_boundary else plain
+
+
+def _reconstruct_at_best_depth(
+    cloud, points: np.ndarray, spacing: float, params: CloudToMeshParams
+) -> ObjectMesh:
+    """The fine-depth surface unless it is too creased, else the coarse one."""
     if params.fine_poisson_depth > params.poisson_depth:
         # A finer octree keeps the creases at part junctions sharp, but where noise is
         # comparable to a wall's thickness it turns the surface into spurious creases; then

@@ -114,13 +114,28 @@ class CloudToMeshParams(StageParams):
         1000,
     )
     outward_offset: float = param(
-        0.0,
-        "points move this many times the estimated scan noise outwards along their normals "
-        "before Poisson, so that the two sides of a wall about as thin as the noise stay "
-        "apart instead of cancelling (holed pan walls); the surface grows by as much. Off "
-        "by default: on the noisy benchmark clouds it helps thin walls but costs others",
+        1.0,
+        "a second reconstruction moves the points this many times the estimated scan "
+        "noise outwards along their normals, so that the two sides of a wall about as thin "
+        "as the noise stay apart instead of cancelling (holed pan walls); the surface grows "
+        "by as much. 0: never",
         0.0,
         10.0,
+    )
+    offset_min_open_boundary: float = param(
+        1.0,
+        "the offset reconstruction is tried only when the plain one has at least this much "
+        "open boundary, in bounding-box diagonals (holes, or a container's rim)",
+        0.0,
+        1000.0,
+    )
+    offset_max_boundary_share: float = param(
+        0.5,
+        "the offset reconstruction replaces the plain one only when its open boundary is at "
+        "most this share of the plain one's: it closed the holes. Elsewhere the offset "
+        "thickens parts and moves junctions, so the plain surface is kept",
+        0.0,
+        1e9,
     )
     poisson_depth: int = param(
         6,

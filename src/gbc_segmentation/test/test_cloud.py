@@ -1,5 +1,6 @@
-"""cloud_to_mesh: a sphere cloud becomes a sphere mesh; thin noisy walls stay whole;
-degenerate clouds raise."""
+"""cloud_to_mesh: a sphere cloud becomes a sphere mesh; thin noisy walls stay whole (the
+offset reconstruction closes their holes) while rims and closed surfaces keep the plain
+one; degenerate clouds raise."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ from gbc_common.errors import GbcError
 from gbc_common.geometry import face_areas, sample_surface
 from gbc_common.objects.catalog import make_object
 from gbc_segmentation import CloudToMeshParams, cloud_to_mesh
-from gbc_segmentation.cleanup import boundary_edges
+from gbc_segmentation.cleanup import open_boundary_length
 from gbc_segmentation.cloud import scan_noise
 
 
@@ -92,23 +93,59 @@ def test_scan_noise_is_the_spread_about_the_surface_not_a_wall_thickness():
 
 
 def _hole_length(mesh) -> float:
-    """Total length of the edges that bound only one face."""
-    ends = mesh.vertices[boundary_edges(mesh.faces, mesh.vertex_count)]
-    return float(np.linalg.norm(ends[:, 1] - ends[:, 0], axis=1).sum())
+    return open_boundary_length(mesh.vertices, mesh.faces)
 
 
-def test_outward_offset_keeps_a_thin_noisy_pan_wall_whole():
+NO_OFFSET = CloudToMeshParams(outward_offset=0.0)
+
+
+def test_open_boundary_length_of_a_square_sheet_is_its_perimeter():
+    vertices = np.array([[0.0, 0, 0], [2, 0, 0], [2, 1, 0], [0, 1, 0], [1, 0.5, 0]])
+    faces = np.array([[0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4]])
+    assert open_boundary_length(vertices, faces) == pytest.approx(6.0)
+    # Closed: a tetrahedron has no open edge.
+    tetrahedron = np.array([[0, 1, 2], [0, 3, 1], [1, 3, 2], [2, 3, 0]])
+    assert open_boundary_length(vertices[:4], tetrahedron) == 0.0
+
+
+def test_a_thin_noisy_pan_wall_comes_back_whole_from_the_offset_points():
     pan = make_object("pan", 7).mesh
     diagonal = pan.bounding_box_diagonal()
     samples = sample_surface(pan, 8000, seed=1)
     rng = np.random.default_rng(1)
     points = samples.points + rng.normal(0.0, 0.005 * diagonal, samples.points.shape)
     truth_area = face_areas(pan).sum()
-    offset = cloud_to_mesh(points, None, CloudToMeshParams(outward_offset=1.0))
-    # Both sides of the wall come back: about the true area and hardly any holes.
-    assert face_areas(offset).sum() == pytest.approx(truth_area, rel=0.1)
-    assert _hole_length(offset) < 2.0 * diagonal
     # Without the offset the two sides' opposite normals cancel: a holed sheet.
-    plain = cloud_to_mesh(points)
+    plain = cloud_to_mesh(points, None, NO_OFFSET)
     assert face_areas(plain).sum() < 0.9 * truth_area
     assert _hole_length(plain) > 3.0 * diagonal
+    # By default the holes trigger the offset reconstruction, which closes them: both sides
+    # of the wall come back, about the true area.
+    mesh = cloud_to_mesh(points)
+    assert face_areas(mesh).sum() == pytest.approx(truth_area, rel=0.1)
+    assert _hole_length(mesh) < 2.0 * diagonal
+
+
+def test_surfaces_without_holes_keep_the_plain_reconstruction():
+    # Closed: nothing to close, the offset is never tried.
+    sphere = _sphere_cloud(4000, 0.05, 0)
+    plain_sphere = cloud_to_mesh(sphere, None, NO_OFFSET)
+    np.testing.assert_array_equal(cloud_to_mesh(sphere).vertices, plain_sphere.vertices)
+    # A noisy half sphere's rim is open boundary (over two diagonals) that the offset
+    # cannot close: its surface is rejected and the plain one kept.
+    half = _sphere_cloud(6000, 0.05, 1)
+    half = half[half[:, 2] > 0]
+    diagonal = float(np.linalg.norm(np.ptp(half, axis=0)))
+    noise = 0.005 * diagonal
+    half = half + np.random.default_rng(3).normal(0.0, noise, half.shape)
+    plain = cloud_to_mesh(half, None, NO_OFFSET)
+    assert _hole_length(plain) > 2.0 * diagonal
+    np.testing.assert_array_equal(cloud_to_mesh(half).vertices, plain.vertices)
+    # Always taking it (any boundary, any share): a surface grown by about the noise.
+    always = CloudToMeshParams(offset_min_open_boundary=0.0, offset_max_boundary_share=1e9)
+    grown = cloud_to_mesh(half, None, always)
+
+    def mean_radius(mesh) -> float:
+        return float(np.linalg.norm(mesh.vertices, axis=1).mean())
+
+    assert 0.5 * noise < mean_radius(grown) - mean_radius(plain) < 1.5 * noise
