@@ -238,7 +238,8 @@ def run(report) -> None:
         f"**Point clouds** ({len(cloud_library)} objects; 2,000-20,000 surface samples, "
         "Gaussian noise 0.5 % of the bounding-box diagonal, no normals; `cloud_to_mesh` then "
         "`segment`; predicted labels mapped to ground-truth faces by nearest face centroid). "
-        f"Target: handle IoU >= 0.7 on >= 80 %. Measured: **{100 * np.mean(cloud_ious >= 0.7):.0f} %**."
+        f"Target: handle IoU >= 0.7 on >= 80 %. Measured: **{100 * np.mean(cloud_ious >= 0.7):.1f} % "
+        f"({int(np.sum(cloud_ious >= 0.7))}/{len(cloud_ious)})**."
     )
     report.table(["object", "points", "mesh vertices", "parts", "handle IoU", "cloud_to_mesh s"],
                  cloud_rows, caption="Per object, point-cloud input (one timed run each)")
