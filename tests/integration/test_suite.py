@@ -280,15 +280,22 @@ def test_rviz_markers_show_parts_superquadrics_and_contacts(pipeline, test_node)
     assert spin_until(test_node, lambda: all(test_node.count_publishers(t) for t in topics), timeout=30)
     mesh = make_object("mug", seed=12, target_vertices=TEST_VERTICES).mesh
     # Nodes publish markers only to matched subscribers, and a node may not have matched
-    # ours yet: resend until every marker topic has answered once.
+    # ours yet: resend until every marker topic has answered for one of our stamps (markers
+    # of an earlier test's object may still arrive).
+    stamps: set[int] = set()
+
+    def ours(topic: str) -> list:
+        return [a for a in arrays[topic].messages if any(m.header.stamp.sec in stamps for m in a.markers)]
+
     for attempt in range(6):
+        stamps.add(600 + attempt)
         message = convert.mesh_to_msg(mesh, stamped(600 + attempt))
         got = send_and_collect(test_node, mesh_pub, [message], grasps, 1)
         assert got[0].status.success
-        if spin_until(test_node, lambda: all(a.messages for a in arrays.values()), timeout=5):
+        if spin_until(test_node, lambda: all(ours(t) for t in topics), timeout=5):
             break
-    assert all(a.messages for a in arrays.values()), [t for t, a in arrays.items() if not a.messages]
-    combined = arrays["gbc/markers"].messages[-1].markers
+    assert all(ours(t) for t in topics), [t for t in topics if not ours(t)]
+    combined = ours("gbc/markers")[-1].markers
     assert combined[0].action == Marker.DELETEALL
     namespaces = {m.ns for m in combined[1:]}
     assert {"parts", "superquadrics", "contacts", "contacts_cones"} <= namespaces
@@ -296,7 +303,7 @@ def test_rviz_markers_show_parts_superquadrics_and_contacts(pipeline, test_node)
     assert len(parts.points) == 3 * mesh.face_count and len(parts.colors) == len(parts.points)
     contacts = next(m for m in combined if m.ns == "contacts")
     assert len(contacts.points) == 4
-    assert {m.ns for m in arrays["gbc/superquadric/markers"].messages[-1].markers[1:]} == {"superquadrics"}
+    assert {m.ns for m in ours("gbc/superquadric/markers")[-1].markers[1:]} == {"superquadrics"}
 
 
 def test_suite_command_stops_cleanly_on_sigterm():
