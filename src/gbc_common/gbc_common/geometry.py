@@ -24,6 +24,11 @@ def face_areas(mesh: ObjectMesh) -> np.ndarray:
     return 0.5 * np.linalg.norm(face_cross(mesh), axis=1)
 
 
+def bounding_diagonal(points: np.ndarray) -> float:
+    """Length of the diagonal of the points' axis-aligned bounding box."""
+    return float(np.linalg.norm(np.ptp(points, axis=0)))
+
+
 def unit_rows(vectors: np.ndarray) -> np.ndarray:
     """Each row scaled to unit length; zero rows stay zero."""
     length = np.linalg.norm(vectors, axis=1, keepdims=True)

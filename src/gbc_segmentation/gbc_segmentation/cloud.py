@@ -15,7 +15,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from gbc_common.errors import ErrorCode, GbcError
-from gbc_common.geometry import unit_rows
+from gbc_common.geometry import bounding_diagonal, unit_rows
 from gbc_common.model import ObjectMesh
 from gbc_segmentation.cleanup import open_boundary_length
 from gbc_segmentation.orientation import orient_by_visibility
@@ -101,7 +101,7 @@ def cloud_to_mesh(
     plain = _reconstruct_at_best_depth(cloud, points, spacing, params)
     if params.outward_offset <= 0.0:
         return plain
-    diagonal = float(np.linalg.norm(np.ptp(points, axis=0)))
+    diagonal = bounding_diagonal(points)
     plain_boundary = open_boundary_length(plain.vertices, plain.faces) / diagonal
     if plain_boundary < params.offset_min_open_boundary:
         return plain

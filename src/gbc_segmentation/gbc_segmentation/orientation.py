@@ -15,6 +15,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
+from gbc_common.geometry import bounding_diagonal
+
 # Viewpoints sit this many bounding-box diagonals from the centroid.
 VIEW_DISTANCE = 3.0
 # Katz's spherical-flip radius, as a multiple of the viewpoint distance: larger counts more
@@ -41,7 +43,7 @@ def orient_by_visibility(cloud, views: int, neighbours: int) -> np.ndarray:
     points = np.asarray(cloud.points)
     normals = np.asarray(cloud.normals).copy()
     centre = points.mean(axis=0)
-    diagonal = float(np.linalg.norm(np.ptp(points, axis=0))) or 1.0
+    diagonal = bounding_diagonal(points) or 1.0
     vote = np.zeros(points.shape[0])
     seen = np.zeros(points.shape[0], dtype=bool)
     for direction in sphere_directions(views):

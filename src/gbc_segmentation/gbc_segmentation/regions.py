@@ -20,6 +20,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components, dijkstra
 from scipy.spatial import ConvexHull, QhullError
 
+from gbc_common.geometry import bounding_diagonal
 from gbc_segmentation.params import SegmentationParams
 
 
@@ -270,7 +271,7 @@ def _lining_pair(
 ) -> tuple[int, int] | None:
     """(host, lining) for the first adjacent pair where one region lies inside the convex
     hull of the other (the inside of a bowl or cup, cut off at a concave kink)."""
-    margin = LINING_MARGIN * float(np.linalg.norm(np.ptp(centres, axis=0)))
+    margin = LINING_MARGIN * bounding_diagonal(centres)
     hulls: dict[int, np.ndarray | None] = {}
 
     def subset(label: int) -> np.ndarray:
@@ -323,7 +324,7 @@ def merge_convex_unions(
     if params.convex_merge_depth <= 0.0:
         return labels
     labels = labels.copy()
-    limit = params.convex_merge_depth * float(np.linalg.norm(np.ptp(centres, axis=0)))
+    limit = params.convex_merge_depth * bounding_diagonal(centres)
     depths: dict[tuple[int, ...], float] = {}
 
     def depth(regions: tuple[int, ...]) -> float:

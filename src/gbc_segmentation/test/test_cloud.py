@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from gbc_common.errors import GbcError
-from gbc_common.geometry import face_areas, sample_surface
+from gbc_common.geometry import bounding_diagonal, face_areas, sample_surface
 from gbc_common.objects.catalog import make_object
 from gbc_segmentation import CloudToMeshParams, cloud_to_mesh
 from gbc_segmentation.cleanup import open_boundary_length
@@ -135,7 +135,7 @@ def test_surfaces_without_holes_keep_the_plain_reconstruction():
     # cannot close: its surface is rejected and the plain one kept.
     half = _sphere_cloud(6000, 0.05, 1)
     half = half[half[:, 2] > 0]
-    diagonal = float(np.linalg.norm(np.ptp(half, axis=0)))
+    diagonal = bounding_diagonal(half)
     noise = 0.005 * diagonal
     half = half + np.random.default_rng(3).normal(0.0, noise, half.shape)
     plain = cloud_to_mesh(half, None, NO_OFFSET)
