@@ -11,7 +11,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from dev_set import DEV_SEEDS
+from dev_set import DEV_SEEDS, SECOND_DEV_SEEDS
 from timing import median_time, peak_python_memory
 
 from gbc_common.geometry import sample_surface
@@ -40,7 +40,13 @@ CLOUD_VARIANTS = {
     "always_offset": ("surface from the offset points always",
                       CloudToMeshParams(offset_min_open_boundary=0.0, offset_max_boundary_share=1e9),
                       SegmentationParams()),
+    "old_boundary_thresholds": ("boundary thresholds hyperbolic 0.05, concave 0.02 (before)",
+                                CloudToMeshParams(),
+                                SegmentationParams(hyperbolic_threshold=0.05, concave_threshold=0.02)),
 }
+# The second development set (other objects and samples) scores the default against these.
+SECOND_DEV_CLOUD_SEED = 1500
+SECOND_DEV_VARIANTS = ("old_boundary_thresholds",)
 
 
 def rand_error(predicted: np.ndarray, truth: np.ndarray) -> float:
@@ -188,7 +194,9 @@ def variants_on_dev(report) -> None:
     """The defaults against one change each (CLOUD_VARIANTS), scored on a development set of
     clouds (catalogue objects at DEV_SEEDS): the basis on which the point-cloud defaults
     (visibility orientation, 30 normal neighbours, the convex-union merge, the offset retry
-    where the surface is holed) were chosen."""
+    where the surface is holed) were chosen. The boundary thresholds were chosen on both
+    development sets together (SECOND_DEV_SEEDS too): the middle of the range of
+    hyperbolic 0.025-0.035 and concave 0.0225-0.03 that scored best on them."""
     library = [make_object(name, seed) for seed in DEV_SEEDS for name in catalog()]
     rows, results = [], {}
     variants = {"default": ("default", CloudToMeshParams(), SegmentationParams()), **CLOUD_VARIANTS}
@@ -203,6 +211,21 @@ def variants_on_dev(report) -> None:
                  caption=f"Development clouds ({len(library)} catalogue objects at seeds "
                  f"{DEV_SEEDS}, noise 0.5 %)")
     report.result("dev_cloud_handle_iou_ge_0.7", results)
+
+    library = [make_object(name, seed) for seed in SECOND_DEV_SEEDS for name in catalog()]
+    rows, results = [], {}
+    for key in ("default", *SECOND_DEV_VARIANTS):
+        label, params, segmentation = variants[key]
+        report.progress(f"second development clouds, {label}")
+        _, ious = cloud_results(library, CLOUD_NOISE, False, report, params,
+                                SECOND_DEV_CLOUD_SEED, segmentation)
+        found = int(np.sum(ious >= 0.7))
+        rows.append([label, f"{found}/{len(library)}"])
+        results[key] = found / len(library)
+    report.table(["variant", "handle IoU >= 0.7"], rows,
+                 caption=f"Second development clouds ({len(library)} catalogue objects at seeds "
+                 f"{SECOND_DEV_SEEDS}, noise 0.5 %)")
+    report.result("second_dev_cloud_handle_iou_ge_0.7", results)
 
 
 def run(report) -> None:

@@ -6,3 +6,6 @@ on them looks at no object it is later scored on.
 """
 
 DEV_SEEDS = (301, 302, 303)
+# A second development set, for choices the first one cannot tell apart (the segmentation
+# boundary thresholds): no test or benchmark table uses these seeds either.
+SECOND_DEV_SEEDS = (304, 305, 306)

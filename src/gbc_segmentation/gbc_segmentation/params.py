@@ -25,13 +25,13 @@ class SegmentationParams(StageParams):
         12000, "upper bound on surface samples (caps time on very large objects)", 500, 1000000
     )
     hyperbolic_threshold: float = param(
-        0.05,
+        0.03,
         "a face is hyperbolic (boundary) when Gaussian curvature x radius^2 < -this",
         0.0,
         10.0,
     )
     concave_threshold: float = param(
-        0.02,
+        0.025,
         "a face is concave (boundary) when its signed distance to the average plane, "
         "divided by the radius, exceeds this",
         0.0,
