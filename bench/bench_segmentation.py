@@ -197,35 +197,29 @@ def variants_on_dev(report) -> None:
     where the surface is holed) were chosen. The boundary thresholds were chosen on both
     development sets together (SECOND_DEV_SEEDS too): the middle of the range of
     hyperbolic 0.025-0.035 and concave 0.0225-0.03 that scored best on them."""
-    library = [make_object(name, seed) for seed in DEV_SEEDS for name in catalog()]
-    rows, results = [], {}
     variants = {"default": ("default", CloudToMeshParams(), SegmentationParams()), **CLOUD_VARIANTS}
+    dev_table(report, "development clouds", DEV_SEEDS, DEV_CLOUD_SEED, variants,
+              "dev_cloud_handle_iou_ge_0.7")
+    second = {key: variants[key] for key in ("default", *SECOND_DEV_VARIANTS)}
+    dev_table(report, "second development clouds", SECOND_DEV_SEEDS, SECOND_DEV_CLOUD_SEED,
+              second, "second_dev_cloud_handle_iou_ge_0.7")
+
+
+def dev_table(report, name: str, seeds: tuple, first_seed: int, variants: dict, result: str) -> None:
+    """One table row (handles found) per variant on the catalogue objects at `seeds`."""
+    library = [make_object(object_name, seed) for seed in seeds for object_name in catalog()]
+    rows, results = [], {}
     for key, (label, params, segmentation) in variants.items():
-        report.progress(f"development clouds, {label}")
-        _, ious = cloud_results(library, CLOUD_NOISE, False, report, params, DEV_CLOUD_SEED,
+        report.progress(f"{name}, {label}")
+        _, ious = cloud_results(library, CLOUD_NOISE, False, report, params, first_seed,
                                 segmentation)
         found = int(np.sum(ious >= 0.7))
         rows.append([label, f"{found}/{len(library)}"])
         results[key] = found / len(library)
     report.table(["variant", "handle IoU >= 0.7"], rows,
-                 caption=f"Development clouds ({len(library)} catalogue objects at seeds "
-                 f"{DEV_SEEDS}, noise 0.5 %)")
-    report.result("dev_cloud_handle_iou_ge_0.7", results)
-
-    library = [make_object(name, seed) for seed in SECOND_DEV_SEEDS for name in catalog()]
-    rows, results = [], {}
-    for key in ("default", *SECOND_DEV_VARIANTS):
-        label, params, segmentation = variants[key]
-        report.progress(f"second development clouds, {label}")
-        _, ious = cloud_results(library, CLOUD_NOISE, False, report, params,
-                                SECOND_DEV_CLOUD_SEED, segmentation)
-        found = int(np.sum(ious >= 0.7))
-        rows.append([label, f"{found}/{len(library)}"])
-        results[key] = found / len(library)
-    report.table(["variant", "handle IoU >= 0.7"], rows,
-                 caption=f"Second development clouds ({len(library)} catalogue objects at seeds "
-                 f"{SECOND_DEV_SEEDS}, noise 0.5 %)")
-    report.result("second_dev_cloud_handle_iou_ge_0.7", results)
+                 caption=f"{name.capitalize()} ({len(library)} catalogue objects at seeds "
+                 f"{seeds}, noise 0.5 %)")
+    report.result(result, results)
 
 
 def run(report) -> None:
