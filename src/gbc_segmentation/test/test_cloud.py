@@ -92,10 +92,6 @@ def test_scan_noise_is_the_spread_about_the_surface_not_a_wall_thickness():
     assert scan_noise(plate, plate_normals, 30) < 0.0001
 
 
-def _hole_length(mesh) -> float:
-    return open_boundary_length(mesh.vertices, mesh.faces)
-
-
 NO_OFFSET = CloudToMeshParams(outward_offset=0.0)
 
 
@@ -118,12 +114,12 @@ def test_a_thin_noisy_pan_wall_comes_back_whole_from_the_offset_points():
     # Without the offset the two sides' opposite normals cancel: a holed sheet.
     plain = cloud_to_mesh(points, None, NO_OFFSET)
     assert face_areas(plain).sum() < 0.9 * truth_area
-    assert _hole_length(plain) > 3.0 * diagonal
+    assert open_boundary_length(plain.vertices, plain.faces) > 3.0 * diagonal
     # By default the holes trigger the offset reconstruction, which closes them: both sides
     # of the wall come back, about the true area.
     mesh = cloud_to_mesh(points)
     assert face_areas(mesh).sum() == pytest.approx(truth_area, rel=0.1)
-    assert _hole_length(mesh) < 2.0 * diagonal
+    assert open_boundary_length(mesh.vertices, mesh.faces) < 2.0 * diagonal
 
 
 def test_surfaces_without_holes_keep_the_plain_reconstruction():
@@ -139,7 +135,7 @@ def test_surfaces_without_holes_keep_the_plain_reconstruction():
     noise = 0.005 * diagonal
     half = half + np.random.default_rng(3).normal(0.0, noise, half.shape)
     plain = cloud_to_mesh(half, None, NO_OFFSET)
-    assert _hole_length(plain) > 2.0 * diagonal
+    assert open_boundary_length(plain.vertices, plain.faces) > 2.0 * diagonal
     np.testing.assert_array_equal(cloud_to_mesh(half).vertices, plain.vertices)
     # Always taking it (any boundary, any share): a surface grown by about the noise.
     always = CloudToMeshParams(offset_min_open_boundary=0.0, offset_max_boundary_share=1e9)
