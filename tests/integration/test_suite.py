@@ -123,7 +123,9 @@ def test_bad_messages_get_failure_statuses_and_nodes_stay_up(pipeline, test_node
     by_id = {m.object_id: m for m in got}
     assert set(by_id) == {"empty", "nan_mesh", "bad_index"}
     for msg in got:
-        assert not msg.status.success and msg.status.code == StatusMsg.UPSTREAM_FAILURE
+        # The first failure arrives unchanged: its own code, the stage that raised it.
+        assert not msg.status.success and msg.status.code == StatusMsg.INVALID_INPUT
+        assert msg.status.stage == "segmentation" and "upstream" not in msg.status.message
     assert "no vertices" in by_id["empty"].status.message
     assert "NaN" in by_id["nan_mesh"].status.message
     assert "indices" in by_id["bad_index"].status.message

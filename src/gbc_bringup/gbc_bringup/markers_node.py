@@ -6,6 +6,7 @@ Pairs each Grasp with the SegmentedObject of the same object id from `gbc/handle
 
 from __future__ import annotations
 
+import traceback
 from collections import OrderedDict
 
 from rclpy.node import Node
@@ -13,6 +14,7 @@ from visualization_msgs.msg import MarkerArray
 
 from gbc_common import convert, markers
 from gbc_common.errors import GbcError
+from gbc_common.memory import release_freed_memory
 from gbc_common.model import Grasp, SegmentedObject
 from gbc_common.stage_node import PIPELINE_QOS, spin_node
 from gbc_grasp.node import grasp_markers
@@ -39,22 +41,30 @@ class MarkersNode(Node):
         self.create_subscription(GraspMsg, "gbc/grasp", self.on_grasp, PIPELINE_QOS)
 
     def on_handled(self, msg: SegmentedObjectMsg) -> None:
+        # Nothing is kept or drawn while nobody looks: markers cost memory and time.
+        if not self.publisher.get_subscription_count() or msg.status.code != msg.status.OK:
+            return
         self.handled[msg.object_id] = msg
         while len(self.handled) > KEEP_OBJECTS:
             self.handled.popitem(last=False)
 
     def on_grasp(self, msg: GraspMsg) -> None:
         handled = self.handled.pop(msg.object_id, None)
-        if handled is None or handled.status.code != handled.status.OK:
+        if handled is None or not self.publisher.get_subscription_count():
             return
         try:
             segmented = convert.segmented_from_msg(handled)
             grasp = convert.grasp_from_msg(msg) if msg.status.code == msg.status.OK else None
-            drawn = object_markers(segmented, grasp, msg.header)
+            self.publisher.publish(
+                markers.marker_array(object_markers(segmented, grasp, msg.header), msg.header)
+            )
         except GbcError as error:
             self.get_logger().warning(f"no markers for {msg.object_id!r}: {error}")
-            return
-        self.publisher.publish(markers.marker_array(drawn, msg.header))
+        except Exception:  # a bug must not take the node down
+            self.get_logger().error(f"markers for {msg.object_id!r} failed:\n{traceback.format_exc()}")
+        finally:
+            del handled
+            release_freed_memory()
 
 
 def main(args: list[str] | None = None) -> None:

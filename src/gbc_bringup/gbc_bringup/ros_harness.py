@@ -10,7 +10,7 @@ from typing import Any
 import rclpy
 from rclpy.node import Node
 
-from gbc_common.stage_node import PIPELINE_QOS
+from gbc_common.stage_node import INPUT_QOS, PIPELINE_QOS
 from gbc_interfaces.msg import Grasp, ObjectMesh
 
 
@@ -19,7 +19,7 @@ class Collector:
 
     def __init__(self, node: Node, msg_type: type, topic: str) -> None:
         self.messages: list[Any] = []
-        self.subscription = node.create_subscription(msg_type, topic, self.messages.append, PIPELINE_QOS)
+        self.subscription = node.create_subscription(msg_type, topic, self.messages.append, INPUT_QOS)
 
     def objects(self) -> list[Any]:
         """The messages received, less link probes (`wait_for_link`)."""

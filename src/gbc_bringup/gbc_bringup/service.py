@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+import traceback
 
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
@@ -26,7 +27,9 @@ from gbc_bringup.pipeline import (
     stage_params_types,
 )
 from gbc_common import convert, markers
+from gbc_common.deadline import Deadline
 from gbc_common.errors import ErrorCode, GbcError
+from gbc_common.memory import release_freed_memory
 from gbc_common.model import Status
 from gbc_common.pointcloud import cloud_to_arrays
 from gbc_common.stage_node import PIPELINE_QOS, DeclaredParams, spin_node
@@ -66,48 +69,73 @@ class PlanGraspService(Node):
         return config
 
     def handle_request(self, request: PlanGrasp.Request, response: PlanGrasp.Response) -> PlanGrasp.Response:
+        """Every request gets a response: nothing a request holds may raise out of here (a
+        callback's exception would end the executor's next dispatch, and the node)."""
         start = time.perf_counter()
-        header = request.mesh.header if len(request.mesh.triangles) else request.cloud.header
-        object_id = request.mesh.object_id
-        result = plan_from_request(self, request)
-        result.status.timings["service"] = time.perf_counter() - start
+        try:
+            header = request.mesh.header if len(request.mesh.triangles) else request.cloud.header
+            object_id = request.mesh.object_id
+            result = plan_from_request(self, request)
+            result.status.timings["service"] = time.perf_counter() - start
+            self._fill(response, result, header, object_id, request.hand_name)
+        except Exception as error:
+            self.get_logger().error(f"plan_grasp crashed:\n{traceback.format_exc()}")
+            failure = GbcError(ErrorCode.INTERNAL_ERROR, f"{type(error).__name__}: {error}")
+            status = Status.failure(failure, {"service": time.perf_counter() - start}, stage="service")
+            response = PlanGrasp.Response()
+            response.status = convert.status_to_msg(status)
+            response.grasp.status = response.status
+            response.segmented_object.status = response.status
+        return response
+
+    def _fill(
+        self, response: PlanGrasp.Response, result: PipelineResult, header, object_id: str, hand_name: str
+    ) -> None:
         status = result.status
         response.status = convert.status_to_msg(status)
         response.segmented_object = convert.segmented_to_msg(result.segmented, header, status, object_id)
         response.grasp = convert.grasp_to_msg(result.grasp, header, status, object_id)
         if result.grasp is not None:
-            response.grasp.hand_name = request.hand_name
-        if status.success:
-            self.get_logger().info(
-                f"{object_id or 'object'}: handle {result.segmented.handle_part}, "
-                f"epsilon {result.grasp.epsilon:.4f}, {status.timings['total']:.3f} s"
-                + (f" ({status.message})" if status.message else "")
-            )
-            if self.marker_publisher.get_subscription_count():
-                drawn = object_markers(result.segmented, result.grasp, header)
-                self.marker_publisher.publish(markers.marker_array(drawn, header))
-        else:
-            self.get_logger().warning(f"{object_id or 'object'}: {status.code.name}: {status.message}")
-        return response
+            response.grasp.hand_name = hand_name
+        if not status.success:
+            where = f"{status.code.name} in {status.stage or 'request'}"
+            self.get_logger().warning(f"{object_id or 'object'}: {where}: {status.message}")
+            return
+        self.get_logger().info(
+            f"{object_id or 'object'}: handle {result.segmented.handle_part}, "
+            f"epsilon {result.grasp.epsilon:.4f}, {status.timings['total']:.3f} s"
+            + (f" ({status.message})" if status.message else "")
+        )
+        if self.marker_publisher.get_subscription_count():
+            drawn = object_markers(result.segmented, result.grasp, header)
+            self.marker_publisher.publish(markers.marker_array(drawn, header))
+            release_freed_memory()
 
 
 def plan_from_request(node: PlanGraspService, request: PlanGrasp.Request) -> PipelineResult:
     """The request's mesh (or cloud) through the pipeline; never raises."""
     timings: dict[str, float] = {}
+    stage = "request"
     try:
         config = node.config(request)
+        deadline = Deadline(config.grasp.time_budget)
         if len(request.mesh.triangles):
             mesh = convert.mesh_from_msg(request.mesh)
         elif request.cloud.width * request.cloud.height:
+            stage = "cloud_to_mesh"
             points, normals = cloud_to_arrays(request.cloud)
             mesh = mesh_from_cloud(points, normals, config, timings)
             mesh.object_id, mesh.frame_id = request.mesh.object_id, request.cloud.header.frame_id
+            deadline.check(stage)
         else:
             raise GbcError(ErrorCode.INVALID_INPUT, "request has neither mesh triangles nor cloud points")
     except GbcError as error:
-        return PipelineResult(status=Status.failure(error, timings))
-    budget = config.grasp.time_budget - sum(timings.values())
-    result = run_pipeline(mesh, config, "grasp", time_budget=budget)
+        return PipelineResult(status=Status.failure(error, timings, stage=stage))
+    except Exception as error:  # a bug in a native library (open3d) or ours
+        node.get_logger().error(f"{stage} crashed:\n{traceback.format_exc()}")
+        failure = GbcError(ErrorCode.INTERNAL_ERROR, f"{type(error).__name__}: {error}")
+        return PipelineResult(status=Status.failure(failure, timings, stage=stage))
+    result = run_pipeline(mesh, config, "grasp", time_budget=max(deadline.remaining(), 1e-6))
     result.status.timings = {**timings, **result.status.timings}
     if "cloud_to_mesh" in timings:
         result.status.timings["total"] += timings["cloud_to_mesh"]

@@ -56,6 +56,7 @@ def status_to_msg(status: model.Status) -> StatusMsg:
         code=int(status.code),
         message=status.message,
         timings=[StageTiming(stage=k, seconds=float(v)) for k, v in status.timings.items()],
+        stage=status.stage,
     )
 
 
@@ -69,6 +70,7 @@ def status_from_msg(msg: StatusMsg) -> model.Status:
         code=code,
         message=msg.message,
         timings={t.stage: float(t.seconds) for t in msg.timings},
+        stage=msg.stage,
     )
 
 
@@ -239,6 +241,10 @@ def segmented_from_msg(msg: SegmentedObjectMsg) -> model.SegmentedObject:
         )
     parts = [part_from_msg(p) for p in msg.parts]
     known = {p.label for p in parts}
+    if len(known) != len(parts) or any(label < 0 for label in known):
+        raise GbcError(ErrorCode.INVALID_INPUT, "part labels must be distinct and non-negative")
+    if labels.size and labels.min() < 0:
+        raise GbcError(ErrorCode.INVALID_INPUT, f"face_labels has negative label {int(labels.min())}")
     unknown = set(np.unique(labels).tolist()) - known
     if unknown:
         raise GbcError(ErrorCode.INVALID_INPUT, f"face_labels use labels {sorted(unknown)} with no Part")

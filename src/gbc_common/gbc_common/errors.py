@@ -17,11 +17,13 @@ class ErrorCode(enum.IntEnum):
     TIMEOUT = 6
     UPSTREAM_FAILURE = 7
     INTERNAL_ERROR = 8
+    OVERLOADED = 9
 
 
 class GbcError(Exception):
     """A failure with a clear message naming the problem and an ErrorCode."""
 
-    def __init__(self, code: ErrorCode, message: str) -> None:
+    def __init__(self, code: ErrorCode, message: str, stage: str = "") -> None:
         super().__init__(message)
         self.code = ErrorCode(code)
+        self.stage = stage  # the pipeline stage that failed, when known

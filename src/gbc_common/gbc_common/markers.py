@@ -17,7 +17,10 @@ from visualization_msgs.msg import Marker, MarkerArray
 from gbc_common.colours import CONTACT_COLOUR, SUPERQUADRIC_COLOUR, face_colours
 from gbc_common.model import Contact, SegmentedObject
 
-MAX_MARKER_FACES = 60_000  # RViz and rclpy slow down past this; an even subset is drawn
+# Bounds on what one object draws (a Point object per triangle corner is the cost in rclpy):
+MAX_MARKER_FACES = 20_000  # mesh faces drawn; an even subset of larger meshes
+MAX_SURFACES = 32  # fitted superquadric surfaces drawn, the largest parts first
+SURFACE_RESOLUTION = 12  # latitude rows of a drawn superquadric (about 1,150 triangles)
 
 
 def _points(array: np.ndarray) -> list[Point]:

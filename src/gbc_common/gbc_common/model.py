@@ -252,10 +252,20 @@ class Status:
     code: ErrorCode = ErrorCode.OK
     message: str = ""
     timings: dict[str, float] = field(default_factory=dict)
+    stage: str = ""  # on failure: the stage that failed (segmentation, grasp, ...)
 
     @classmethod
-    def failure(cls, error: GbcError, timings: dict[str, float] | None = None) -> Status:
-        return cls(success=False, code=error.code, message=str(error), timings=dict(timings or {}))
+    def failure(
+        cls, error: GbcError, timings: dict[str, float] | None = None, stage: str = ""
+    ) -> Status:
+        """The failure `error` describes; `stage` names where it happened unless it says."""
+        return cls(
+            success=False,
+            code=error.code,
+            message=str(error),
+            timings=dict(timings or {}),
+            stage=error.stage or stage,
+        )
 
 
 def quaternion_to_matrix(quaternion: np.ndarray) -> np.ndarray:

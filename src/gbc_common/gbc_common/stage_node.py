@@ -9,6 +9,8 @@ message is logged and answered while the node keeps running.
 from __future__ import annotations
 
 import dataclasses
+import queue
+import threading
 import time
 import traceback
 from collections.abc import Callable
@@ -26,15 +28,22 @@ from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
+from gbc_common import convert
+from gbc_common.deadline import Deadline
+from gbc_common.dedup import RecentKeys, input_key
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.model import Status
+from gbc_common.node_params import NodeParams
 from gbc_common.params import StageParams
 from gbc_common.shutdown import STOP, ignore_further_signals, install_stop_handlers
 from gbc_interfaces.msg import StageTiming
 from gbc_interfaces.msg import Status as StatusMsg
 
-# Reliable with a deep queue: a burst of objects must not drop any (one output per input).
+# Publishers and outside subscribers: reliable with a deep queue.
 PIPELINE_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
+# Stage inputs keep every sample until the node has taken it: a burst larger than any depth
+# is delivered in full (the node then queues it, or answers OVERLOADED past its limit).
+INPUT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_ALL)
 _BIG = 1e300
 
 
@@ -97,8 +106,17 @@ def _descriptor(row: dict[str, Any]) -> ParameterDescriptor:
 class StageNode(Node):
     """Base of the stage nodes: subscribe, process, publish exactly one output per input.
 
-    Subclasses implement `process(msg, params) -> output message` (raise GbcError on bad
-    input) and `failure(msg, status) -> output message`.
+    Subclasses implement `process(msg, params, deadline) -> output message` (raise
+    GbcError on bad input; check `deadline` between units of work) and
+    `failure(msg, status) -> output message`.
+
+    Inputs are taken off the DDS reader by the executor thread as they arrive (the
+    subscription keeps all samples, so a burst is never overwritten) and processed in
+    arrival order by a worker thread. An input that finds `node.queue_limit` others
+    waiting is answered at once with OVERLOADED; one that repeats a recent successful
+    input (same object id, stamp, frame and geometry: a second suite or publisher on the
+    domain) is dropped, so duplicates do not multiply down the pipeline. A failure from
+    upstream is passed on with its code, stage and message unchanged.
     """
 
     stage = "stage"
@@ -116,41 +134,111 @@ class StageNode(Node):
         # Parameters are namespaced by stage (e.g. `grasp.fingers`), the same names the
         # full-grasp service declares, so one YAML `/**` section configures both alike.
         self._declared = DeclaredParams(self, params_type, prefix=f"{self.stage}.")
+        self._node_declared = DeclaredParams(self, NodeParams, prefix="node.")
+        self._recent = RecentKeys(self.node_params.duplicate_window)
+        self._inputs: queue.Queue = queue.Queue()
+        self._stopping = threading.Event()
         self.publisher = self.create_publisher(output_type, output_topic, PIPELINE_QOS)
-        self.subscription = self.create_subscription(input_type, input_topic, self._on_input, PIPELINE_QOS)
+        self.subscription = self.create_subscription(input_type, input_topic, self._on_input, INPUT_QOS)
+        self._worker = threading.Thread(target=self._work, name=f"{self.stage}_worker", daemon=True)
+        self._worker.start()
         self.get_logger().info(f"{self.stage}: {input_topic} -> {output_topic}")
 
     @property
     def params(self) -> StageParams:
         return self._declared.value
 
-    def process(self, msg: Any, params: StageParams) -> Any:  # pragma: no cover - abstract
+    @property
+    def node_params(self) -> NodeParams:
+        return self._node_declared.value
+
+    def process(self, msg: Any, params: StageParams, deadline: Deadline) -> Any:  # pragma: no cover
         raise NotImplementedError
 
     def failure(self, msg: Any, status: Status) -> Any:  # pragma: no cover - abstract
         raise NotImplementedError
 
+    def pending(self) -> int:
+        """Inputs received and not yet processed."""
+        return self._inputs.qsize()
+
+    def destroy_node(self) -> None:
+        self._stopping.set()
+        self._worker.join(timeout=1.0)  # a long computation is abandoned (daemon thread)
+        super().destroy_node()
+
     def _on_input(self, msg: Any) -> None:
+        """Executor thread: queue the input, or answer it at once (overload, duplicate)."""
+        received = time.perf_counter()
+        try:
+            if not is_failure(msg) and self._is_duplicate(msg):
+                return
+            limit = self.node_params.queue_limit
+            if self._inputs.qsize() >= limit:
+                error = GbcError(
+                    ErrorCode.OVERLOADED,
+                    f"{self.stage}: {limit} inputs already waiting (node.queue_limit); input not processed",
+                )
+                self.get_logger().warning(f"{_object_id(msg)!r}: {error}", throttle_duration_sec=5.0)
+                self._publish(msg, Status.failure(error, stage=self.stage), received)
+                return
+            self._inputs.put((msg, received))
+        except Exception:  # a bug must not take the node down
+            self.get_logger().error(f"{self.stage}: receiving failed:\n{traceback.format_exc()}")
+
+    def _is_duplicate(self, msg: Any) -> bool:
+        self._recent.capacity = self.node_params.duplicate_window
+        if not self._recent.seen(input_key(msg)):
+            return False
+        self.get_logger().warning(
+            f"{self.stage}: dropped {_object_id(msg)!r}, a repeat of an input already taken "
+            "(same id, stamp and geometry): is a second suite or publisher running on this ROS "
+            "domain and namespace?",
+            throttle_duration_sec=10.0,
+        )
+        return True
+
+    def _work(self) -> None:
+        """Worker thread: one input at a time, in arrival order."""
+        while not self._stopping.is_set():
+            try:
+                msg, received = self._inputs.get(timeout=0.1)
+            except queue.Empty:
+                continue
+            try:
+                self._publish(msg, None, received)
+            except Exception:  # a bug must not take the node down
+                self.get_logger().error(f"{self.stage}: answering failed:\n{traceback.format_exc()}")
+
+    def _publish(self, msg: Any, status: Status | None, received: float) -> None:
+        """Answer `msg`: with `status` when given, else with the result of processing it."""
         start = time.perf_counter()
         upstream = upstream_timings(msg)
+        if status is not None:
+            output = self.failure(msg, status)
+        elif is_failure(msg):
+            output = self.failure(msg, convert.status_from_msg(msg.status))
+        else:
+            output = self._processed(msg)
+        timings = {**upstream, self.stage: time.perf_counter() - start}
+        if start - received > 0.001:
+            timings[f"{self.stage}_queue"] = start - received
+        output.status.timings = [StageTiming(stage=k, seconds=v) for k, v in timings.items()]
+        self.publisher.publish(output)
+
+    def _processed(self, msg: Any) -> Any:
         try:
-            if is_failure(msg):
-                # Pass an upstream failure along, so the final topic still gets one output.
-                raise GbcError(ErrorCode.UPSTREAM_FAILURE, f"upstream failure: {msg.status.message}")
-            output = self.process(msg, self.params)
+            return self.process(msg, self.params, Deadline(self.node_params.time_limit))
         except GbcError as error:
-            output = self.failure(msg, Status.failure(error))
-            if error.code is not ErrorCode.UPSTREAM_FAILURE and not _object_id(msg).startswith("__probe"):
+            if not _object_id(msg).startswith("__probe"):
                 self.get_logger().warning(f"{self.stage} failed for {_object_id(msg)!r}: {error}")
-        except Exception as error:  # a bug must not take the node down
+            return self.failure(msg, Status.failure(error, stage=self.stage))
+        except Exception as error:  # a bug: report it as one, keep running
             self.get_logger().error(
                 f"{self.stage} crashed for {_object_id(msg)!r}:\n{traceback.format_exc()}"
             )
             error = GbcError(ErrorCode.INTERNAL_ERROR, f"{type(error).__name__}: {error}")
-            output = self.failure(msg, Status.failure(error))
-        timings = {**upstream, self.stage: time.perf_counter() - start}
-        output.status.timings = [StageTiming(stage=k, seconds=v) for k, v in timings.items()]
-        self.publisher.publish(output)
+            return self.failure(msg, Status.failure(error, stage=self.stage))
 
 
 def is_failure(msg: Any) -> bool:
@@ -187,7 +275,12 @@ def spin_node(factory: Callable[[], Node], args: list[str] | None = None, thread
         executor = MultiThreadedExecutor(num_threads=threads) if threads > 1 else SingleThreadedExecutor()
         executor.add_node(node)
         while not STOP.is_set() and rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
+            try:
+                executor.spin_once(timeout_sec=0.1)
+            except (KeyboardInterrupt, ExternalShutdownException):
+                raise
+            except Exception:  # an exception a callback let out must not end the node
+                node.get_logger().error(f"callback raised:\n{traceback.format_exc()}")
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

@@ -7,6 +7,7 @@ from __future__ import annotations
 from visualization_msgs.msg import MarkerArray
 
 from gbc_common import convert, markers
+from gbc_common.deadline import Deadline
 from gbc_common.model import Grasp, SegmentedObject, Status
 from gbc_common.stage_node import PIPELINE_QOS, StageNode, spin_node
 from gbc_grasp.params import GraspParams
@@ -32,9 +33,9 @@ class GraspNode(StageNode):
         super().__init__("grasp", GraspParams, SegmentedObjectMsg, "gbc/handled", GraspMsg, "gbc/grasp")
         self.marker_publisher = self.create_publisher(MarkerArray, "gbc/grasp/markers", PIPELINE_QOS)
 
-    def process(self, msg: SegmentedObjectMsg, params: GraspParams) -> GraspMsg:
+    def process(self, msg: SegmentedObjectMsg, params: GraspParams, deadline: Deadline) -> GraspMsg:
         segmented = convert.segmented_from_msg(msg)
-        grasp = plan_grasp(segmented, params)
+        grasp = plan_grasp(segmented, params, deadline)
         if self.marker_publisher.get_subscription_count():
             self.marker_publisher.publish(
                 markers.marker_array(grasp_markers(grasp, segmented, msg.header), msg.header)

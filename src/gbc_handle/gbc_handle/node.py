@@ -4,6 +4,7 @@ per-part handle scores and `handle_part` on `gbc/handled`."""
 from __future__ import annotations
 
 from gbc_common import convert
+from gbc_common.deadline import Deadline
 from gbc_common.model import Status
 from gbc_common.stage_node import StageNode, spin_node
 from gbc_handle.classify import choose_handle
@@ -19,8 +20,10 @@ class HandleNode(StageNode):
             "handle", HandleParams, SegmentedObjectMsg, "gbc/fitted", SegmentedObjectMsg, "gbc/handled"
         )
 
-    def process(self, msg: SegmentedObjectMsg, params: HandleParams) -> SegmentedObjectMsg:
-        handled = choose_handle(convert.segmented_from_msg(msg), params)
+    def process(
+        self, msg: SegmentedObjectMsg, params: HandleParams, deadline: Deadline
+    ) -> SegmentedObjectMsg:
+        handled = choose_handle(convert.segmented_from_msg(msg), params, deadline)
         return convert.segmented_to_msg(handled, msg.header, Status())
 
     def failure(self, msg: SegmentedObjectMsg, status: Status) -> SegmentedObjectMsg:

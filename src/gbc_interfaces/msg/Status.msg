@@ -8,9 +8,12 @@ uint8 NO_FORCE_CLOSURE = 5     # no force-closure grasp found within the time bu
 uint8 TIMEOUT = 6              # the request's time budget ran out
 uint8 UPSTREAM_FAILURE = 7     # an earlier stage failed; its message is carried along
 uint8 INTERNAL_ERROR = 8       # a bug: please report it
+uint8 OVERLOADED = 9           # the stage's input queue was full; the input was not processed
 
 bool success                   # false: the output carries only header, object id and this status
                                # (a message whose code is OK, the default, counts as success)
 uint8 code                     # one of the constants above
 string message                 # human-readable; names the problem on failure
 StageTiming[] timings          # per-stage wall times accumulated along the pipeline
+string stage                   # on failure: the stage that failed (segmentation, grasp, ...),
+                               # carried unchanged to the end of the pipeline

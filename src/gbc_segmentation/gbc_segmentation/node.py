@@ -11,6 +11,7 @@ from __future__ import annotations
 from sensor_msgs.msg import PointCloud2
 
 from gbc_common import convert
+from gbc_common.deadline import Deadline
 from gbc_common.model import ObjectMesh, Status
 from gbc_common.pointcloud import cloud_to_arrays
 from gbc_common.stage_node import StageNode, spin_node
@@ -28,8 +29,10 @@ class SegmentationNode(StageNode):
             "segmentation", SegmentationParams, ObjectMeshMsg, "gbc/mesh", SegmentedObjectMsg, "gbc/segmented"
         )
 
-    def process(self, msg: ObjectMeshMsg, params: SegmentationParams) -> SegmentedObjectMsg:
-        segmented = segment(convert.mesh_from_msg(msg), params)
+    def process(
+        self, msg: ObjectMeshMsg, params: SegmentationParams, deadline: Deadline
+    ) -> SegmentedObjectMsg:
+        segmented = segment(convert.mesh_from_msg(msg), params, deadline)
         return convert.segmented_to_msg(segmented, msg.header, Status())
 
     def failure(self, msg: ObjectMeshMsg, status: Status) -> SegmentedObjectMsg:
@@ -48,11 +51,12 @@ class CloudToMeshNode(StageNode):
             "cloud_to_mesh", CloudToMeshParams, PointCloud2, "gbc/cloud", ObjectMeshMsg, "gbc/mesh"
         )
 
-    def process(self, msg: PointCloud2, params: CloudToMeshParams) -> ObjectMeshMsg:
+    def process(self, msg: PointCloud2, params: CloudToMeshParams, deadline: Deadline) -> ObjectMeshMsg:
         from gbc_segmentation.cloud import cloud_to_mesh  # open3d: loaded by this node only
 
         points, normals = cloud_to_arrays(msg)
         mesh = cloud_to_mesh(points, normals, params)
+        deadline.check(self.stage)
         mesh.object_id, mesh.frame_id = cloud_object_id(msg), msg.header.frame_id
         return convert.mesh_to_msg(mesh, msg.header)
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 from visualization_msgs.msg import MarkerArray
 
 from gbc_common import convert, markers
+from gbc_common.deadline import Deadline
 from gbc_common.model import SegmentedObject, Status
 from gbc_common.stage_node import PIPELINE_QOS, StageNode, spin_node
 from gbc_interfaces.msg import SegmentedObject as SegmentedObjectMsg
@@ -16,12 +17,15 @@ from gbc_superquadric.params import FitParams
 
 
 def superquadric_markers(segmented: SegmentedObject, header) -> list:
-    """One translucent surface per fitted part (namespace `superquadrics`, id = label)."""
+    """A translucent surface per fitted part (namespace `superquadrics`, id = label), for
+    the markers.MAX_SURFACES largest parts only, at markers.SURFACE_RESOLUTION: a scan of
+    thousands of fragments would otherwise cost gigabytes of marker points."""
+    fitted = [part for part in segmented.parts if part.superquadric is not None]
+    fitted.sort(key=lambda part: (-part.area, part.label))
     out = []
-    for part in segmented.parts:
-        if part.superquadric is not None:
-            vertices, faces = superquadric_mesh(part.superquadric)
-            out.append(markers.surface_marker(vertices, faces, header, "superquadrics", part.label))
+    for part in fitted[: markers.MAX_SURFACES]:
+        vertices, faces = superquadric_mesh(part.superquadric, markers.SURFACE_RESOLUTION)
+        out.append(markers.surface_marker(vertices, faces, header, "superquadrics", part.label))
     return out
 
 
@@ -34,8 +38,8 @@ class SuperquadricNode(StageNode):
         )
         self.marker_publisher = self.create_publisher(MarkerArray, "gbc/superquadric/markers", PIPELINE_QOS)
 
-    def process(self, msg: SegmentedObjectMsg, params: FitParams) -> SegmentedObjectMsg:
-        fitted = fit_parts(convert.segmented_from_msg(msg), params)
+    def process(self, msg: SegmentedObjectMsg, params: FitParams, deadline: Deadline) -> SegmentedObjectMsg:
+        fitted = fit_parts(convert.segmented_from_msg(msg), params, deadline)
         if self.marker_publisher.get_subscription_count():
             self.marker_publisher.publish(
                 markers.marker_array(superquadric_markers(fitted, msg.header), msg.header)

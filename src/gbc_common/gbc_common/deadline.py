@@ -1,0 +1,50 @@
+"""Time budgets that every stage checks: one Deadline per request or per input.
+
+A stage library takes an optional `deadline` and calls `deadline.check(stage)` between
+units of work (a part, a merge round, a restart batch), so a request answers TIMEOUT
+soon after its budget instead of running on. No dependencies beyond gbc_common.errors.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+from gbc_common.errors import ErrorCode, GbcError
+
+
+class Deadline:
+    """A point in time `seconds` from now (None: never); monotonic clock."""
+
+    def __init__(self, seconds: float | None = None) -> None:
+        if seconds is not None and not seconds > 0:
+            raise GbcError(ErrorCode.INVALID_PARAMETER, f"time budget must be > 0 s, got {seconds}")
+        self.budget = seconds
+        self._end = math.inf if seconds is None else time.monotonic() + seconds
+
+    @classmethod
+    def never(cls) -> Deadline:
+        return cls(None)
+
+    def remaining(self) -> float:
+        """Seconds left (inf when there is no deadline; <= 0 once expired)."""
+        return self._end - time.monotonic()
+
+    def expired(self) -> bool:
+        return self.remaining() <= 0.0
+
+    def check(self, stage: str) -> None:
+        """Raise GbcError(TIMEOUT) naming `stage` once the deadline has passed."""
+        if self.expired():
+            raise GbcError(
+                ErrorCode.TIMEOUT, f"{stage}: time budget of {self.budget:.3g} s used up", stage=stage
+            )
+
+    def capped(self, seconds: float) -> float:
+        """`seconds`, or the time left if that is shorter (for searches that take a budget)."""
+        return min(seconds, max(self.remaining(), 0.0))
+
+
+def as_deadline(deadline: Deadline | None) -> Deadline:
+    """`deadline`, or one that never expires."""
+    return deadline if deadline is not None else Deadline.never()

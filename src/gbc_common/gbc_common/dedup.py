@@ -1,0 +1,58 @@
+"""Recognising the same input delivered twice (two suites or two publishers on one
+domain), so that a stage answers it once. No rclpy: message classes only by duck typing."""
+
+from __future__ import annotations
+
+import hashlib
+from collections import OrderedDict
+from typing import Any
+
+# Bulk fields whose bytes tell two objects with the same id and stamp apart.
+_BULK_FIELDS = ("vertices", "triangles", "face_labels", "data")
+
+
+def _bulk_bytes(msg: Any) -> list[bytes]:
+    chunks = []
+    for holder in (msg, getattr(msg, "mesh", None)):
+        if holder is None:
+            continue
+        for name in _BULK_FIELDS:
+            value = getattr(holder, name, None)
+            if value is not None and len(value):
+                chunks.append(memoryview(value).cast("B").tobytes())
+    return chunks
+
+
+def input_key(msg: Any) -> tuple:
+    """(object id, stamp, frame, digest of the geometry) of a pipeline message."""
+    header = msg.header
+    digest = hashlib.blake2b(digest_size=16)
+    for chunk in _bulk_bytes(msg):
+        digest.update(len(chunk).to_bytes(8, "little"))
+        digest.update(chunk)
+    return (
+        getattr(msg, "object_id", ""),
+        int(header.stamp.sec),
+        int(header.stamp.nanosec),
+        header.frame_id,
+        digest.digest(),
+    )
+
+
+class RecentKeys:
+    """The last `capacity` keys seen; `seen(key)` records it and says if it was there."""
+
+    def __init__(self, capacity: int) -> None:
+        self.capacity = capacity
+        self._keys: OrderedDict[tuple, None] = OrderedDict()
+
+    def seen(self, key: tuple) -> bool:
+        if self.capacity <= 0:
+            return False
+        if key in self._keys:
+            self._keys.move_to_end(key)
+            return True
+        self._keys[key] = None
+        while len(self._keys) > self.capacity:
+            self._keys.popitem(last=False)
+        return False

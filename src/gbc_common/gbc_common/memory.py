@@ -1,0 +1,22 @@
+"""Giving freed heap back to the operating system after a large transient allocation."""
+
+from __future__ import annotations
+
+import ctypes
+import ctypes.util
+import functools
+
+
+@functools.cache
+def _libc():
+    name = ctypes.util.find_library("c")
+    return ctypes.CDLL(name) if name else None
+
+
+def release_freed_memory() -> None:
+    """glibc's malloc_trim(0): millions of small freed objects (marker points) otherwise
+    stay in the process's arenas. A no-op where libc has no malloc_trim."""
+    libc = _libc()
+    trim = getattr(libc, "malloc_trim", None) if libc is not None else None
+    if trim is not None:
+        trim(0)
