@@ -12,9 +12,10 @@ BEGIN, END = "<!-- parameters -->", "<!-- /parameters -->"
 
 def render() -> str:
     from gbc_bringup.pipeline import stage_params_types
+    from gbc_common.node_params import NodeParams
 
     lines = []
-    for namespace, params in stage_params_types().items():
+    for namespace, params in {**stage_params_types(), "node": NodeParams}.items():
         module, name = params.__module__.split(".")[0], params.__name__
         lines += [
             f"**{namespace}.*** (`{module}.{name}`)",

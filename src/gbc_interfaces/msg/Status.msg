@@ -6,7 +6,7 @@ uint8 INVALID_PARAMETER = 3    # a parameter outside its documented range
 uint8 NO_HANDLE = 4            # no part could be chosen as handle
 uint8 NO_FORCE_CLOSURE = 5     # no force-closure grasp found within the time budget
 uint8 TIMEOUT = 6              # the request's time budget ran out
-uint8 UPSTREAM_FAILURE = 7     # an earlier stage failed; its message is carried along
+uint8 UPSTREAM_FAILURE = 7     # a failure message was handed to a stage (nodes pass failures on with their own code)
 uint8 INTERNAL_ERROR = 8       # a bug: please report it
 uint8 OVERLOADED = 9           # the stage's input queue was full; the input was not processed
 
