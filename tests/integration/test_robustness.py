@@ -10,7 +10,6 @@ import pytest
 
 rclpy = pytest.importorskip("rclpy")
 
-import trimesh  # noqa: E402
 from sensor_msgs.msg import PointCloud2  # noqa: E402
 from std_msgs.msg import Header  # noqa: E402
 
@@ -19,9 +18,8 @@ from gbc_bringup.processes import start_process, stop_process  # noqa: E402
 from gbc_bringup.ros_harness import Collector, spin_until  # noqa: E402
 from gbc_bringup.suite import default_params_file  # noqa: E402
 from gbc_common import convert  # noqa: E402
-from gbc_common.model import ObjectMesh  # noqa: E402
 from gbc_common.objects import make_object  # noqa: E402
-from gbc_common.pointcloud import arrays_to_cloud  # noqa: E402
+from gbc_common.objects.hostile import absurd_clouds, small_sphere  # noqa: E402
 from gbc_common.stage_node import PIPELINE_QOS  # noqa: E402
 from gbc_interfaces.msg import ObjectMesh as ObjectMeshMsg  # noqa: E402
 from gbc_interfaces.msg import SegmentedObject as SegmentedObjectMsg  # noqa: E402
@@ -36,27 +34,6 @@ def stamped(seconds: int, frame: str = "world") -> Header:
     header = Header(frame_id=frame)
     header.stamp.sec = seconds
     return header
-
-
-def small_sphere(index: int) -> ObjectMesh:
-    sphere = trimesh.creation.icosphere(subdivisions=1, radius=0.03 + 0.0001 * index)
-    return ObjectMesh(sphere.vertices, sphere.faces, object_id=f"sphere_{index}")
-
-
-def absurd_clouds() -> dict[str, PointCloud2]:
-    """The clouds that crashed the service: huge float32 and float64 coordinates, and
-    little-endian data flagged big-endian (decoded points span up to 3e38)."""
-    rng = np.random.default_rng(5)
-    points = rng.normal(size=(500, 3)) * 0.05
-    huge32 = arrays_to_cloud(points * 1e30 / 0.05, None, stamped(700))
-    huge64 = arrays_to_cloud(points, None, stamped(701))
-    for field in huge64.fields:
-        field.datatype, field.offset = 8, 8 * "xyz".index(field.name)
-    huge64.point_step, huge64.row_step = 24, 24 * huge64.width
-    huge64.data = np.ascontiguousarray(points * 1e200, dtype="<f8").tobytes()
-    swapped = arrays_to_cloud(points, None, stamped(702))
-    swapped.is_bigendian = True
-    return {"float32 1e30": huge32, "float64 1e200": huge64, "big-endian flag": swapped}
 
 
 def test_absurd_clouds_are_refused_and_the_service_keeps_serving(suite, test_node):
@@ -120,10 +97,10 @@ def lone_segmentation(test_node, request):
     try:
         assert spin_until(
             test_node,
-            lambda: publisher.get_subscription_count() > 0 and test_node.count_publishers(
-                f"{namespace}/gbc/segmented"
-            )
-            > 0,
+            lambda: (
+                publisher.get_subscription_count() > 0
+                and test_node.count_publishers(f"{namespace}/gbc/segmented") > 0
+            ),
             timeout=60,
         )
         # Our subscription is matched on the node's side once a probe comes back.
@@ -148,9 +125,9 @@ def test_a_burst_beyond_the_dds_depth_is_answered_in_full(lone_segmentation, tes
     count = 150
     for index in range(count):
         publisher.publish(convert.mesh_to_msg(small_sphere(index), stamped(800)))
-    assert spin_until(
-        test_node, lambda: len(_answers_for(answers, "sphere_")) >= count, timeout=180
-    ), f"{len(_answers_for(answers, 'sphere_'))} of {count} answered"
+    assert spin_until(test_node, lambda: len(_answers_for(answers, "sphere_")) >= count, timeout=180), (
+        f"{len(_answers_for(answers, 'sphere_'))} of {count} answered"
+    )
     got = _answers_for(answers, "sphere_")
     assert sorted(m.object_id for m in got) == sorted(f"sphere_{i}" for i in range(count))
     assert all(m.status.success for m in got)

@@ -1,0 +1,544 @@
+"""Reliability: the hostile inputs, loads and faults an outside tester used to break GBC,
+each run the way a user meets it (command line, service, topics, the suite process), and
+counted as handled or not.
+
+Corpus: `gbc_common.objects.hostile` (broken NPZ files, corrupt or lying mesh files,
+absurd scales, inside-out meshes, a mug with 500 floating fragments, a triangle soup) and
+clouds with huge float32 / float64 coordinates or little-endian data flagged big-endian).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+TITLE = "Reliability: hostile inputs, load and faults"
+ROOT = Path(__file__).resolve().parent.parent
+CLI = [sys.executable, "-m", "gbc_bringup.cli"]
+BUDGET = 2.0
+
+
+@dataclass
+class Outcome:
+    defect: int
+    case: str
+    expected: str
+    observed: str
+    passed: bool
+    seconds: float
+
+
+def _cli(args: list[str], timeout: float = 300.0, env: dict | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [*CLI, *args], capture_output=True, text=True, timeout=timeout, env={**os.environ, **(env or {})}
+    )
+
+
+def _first_line(text: str) -> str:
+    lines = [line for line in text.strip().splitlines() if line.strip()]
+    return (lines[-1] if lines else "")[:110]
+
+
+def file_cases(work: Path) -> list[Outcome]:
+    """Defects 9, 11, 13: broken NPZ, corrupt mesh files, absurd scales (`gbc grasp FILE`)."""
+    from gbc_common.meshio import save_mesh
+    from gbc_common.objects import hostile, make_object
+
+    mug = make_object("mug", seed=0, target_vertices=900).mesh
+    groups = [
+        (9, hostile.broken_npz_files(work / "npz", mug), (2,)),
+        (11, hostile.corrupt_mesh_files(work / "mesh", mug), (2,)),
+        (13, hostile.absurd_scale_files(work / "scale", mug), (1, 2)),
+    ]
+    outcomes = []
+    for defect, paths, codes in groups:
+        for name, path in paths.items():
+            start = time.perf_counter()
+            done = _cli(["grasp", str(path), "--json"])
+            seconds = time.perf_counter() - start
+            clean = "Traceback" not in done.stderr
+            refused = done.returncode in codes and clean
+            if done.returncode == 1:  # a pipeline failure must say so in its JSON
+                refused &= not json.loads(done.stdout or "{}").get("success", True)
+            message = _first_line(done.stderr) or _first_line(done.stdout)
+            outcomes.append(
+                Outcome(
+                    defect,
+                    name,
+                    f"exit {'/'.join(map(str, codes))}, a message",
+                    f"exit {done.returncode}: {message}",
+                    refused,
+                    seconds,
+                )
+            )
+    # Defect 12: an inside-out mesh gives the grasp of the right-side-out one.
+    right = save_mesh(mug, work / "mug.ply")
+    flipped = save_mesh(hostile.inside_out(mug), work / "mug_inside_out.ply")
+    start = time.perf_counter()
+    answers = [json.loads(_cli(["grasp", str(p), "--json"]).stdout or "{}") for p in (right, flipped)]
+    same = (
+        answers[1].get("success")
+        and answers[0].get("handle_part") == answers[1].get("handle_part")
+        and np.allclose(
+            [c["normal"] for c in answers[0]["contacts"]], [c["normal"] for c in answers[1]["contacts"]]
+        )
+    )
+    outcomes.append(
+        Outcome(
+            12,
+            "every face flipped",
+            "same handle and outward normals as the original",
+            "same grasp" if same else f"differs: {answers[1].get('message', '')[:80]}",
+            bool(same),
+            time.perf_counter() - start,
+        )
+    )
+    return outcomes
+
+
+def interrupt_cases(work: Path) -> list[Outcome]:
+    """Defect 15: Ctrl-C early in a command exits 130 quietly."""
+    from gbc_common.meshio import save_mesh
+    from gbc_common.objects import make_object
+
+    path = save_mesh(make_object("mug", seed=0, target_vertices=900).mesh, work / "interrupt.ply")
+    outcomes = []
+    for delay in (0.05, 0.2, 0.5, 1.0, 2.0):
+        process = subprocess.Popen([*CLI, "grasp", str(path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        time.sleep(delay)
+        process.send_signal(signal.SIGINT)
+        _, stderr = process.communicate(timeout=60)
+        quiet = b"Traceback" not in stderr
+        outcomes.append(
+            Outcome(
+                15,
+                f"SIGINT after {delay:g} s",
+                "exit 130, no traceback",
+                f"exit {process.returncode}{'' if quiet else ', traceback'}",
+                process.returncode in (130, -signal.SIGINT) and quiet,
+                delay,
+            )
+        )
+    return outcomes
+
+
+def _children(pid: int) -> list[int]:
+    found = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            found.append(int(stat.parent.name))
+    return found
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+def _start_suite(domain: int, nodes: list[str] | None = None, params: Path | None = None) -> subprocess.Popen:
+    args = [*CLI, "suite"]
+    if nodes:
+        args += ["--nodes", *nodes]
+    if params:
+        args += ["--params-file", str(params)]
+    env = {**os.environ, "ROS_DOMAIN_ID": str(domain), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
+    return subprocess.Popen(args, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _wait_children(process: subprocess.Popen, count: int, timeout: float = 60.0) -> list[int]:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        children = _children(process.pid)
+        if len(children) >= count:
+            return children
+        time.sleep(0.2)
+    return _children(process.pid)
+
+
+def supervision_cases(domain: int, work: Path) -> list[Outcome]:
+    """Defects 5, 6, 8: orphans on SIGHUP / SIGKILL, a bad parameter file, two suites."""
+    outcomes = []
+    for signum in (signal.SIGHUP, signal.SIGKILL):
+        suite = _start_suite(domain, ["segmentation", "handle"])
+        children = _wait_children(suite, 2)
+        time.sleep(3.0)  # nodes are up and spinning
+        start = time.perf_counter()
+        suite.send_signal(signum)
+        suite.wait(timeout=60)
+        deadline = time.monotonic() + 15
+        while any(map(_alive, children)) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        left = [pid for pid in children if _alive(pid)]
+        for pid in left:
+            os.kill(pid, signal.SIGKILL)
+        outcomes.append(
+            Outcome(
+                6,
+                f"{signal.Signals(signum).name} to gbc suite",
+                "every node exits with it",
+                f"{len(children) - len(left)} of {len(children)} nodes gone",
+                bool(children) and not left,
+                time.perf_counter() - start,
+            )
+        )
+    bad = work / "bad.yaml"
+    bad.write_text("/**:\n  ros__parameters:\n    grasp:\n      fingers: 50\n")
+    start = time.perf_counter()
+    suite = _start_suite(domain, params=bad)
+    try:
+        _, stderr = suite.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        suite.kill()
+        _, stderr = suite.communicate()
+    outcomes.append(
+        Outcome(
+            8,
+            "grasp.fingers: 50 in the parameter file",
+            "exit 2 naming the parameter, no node",
+            f"exit {suite.returncode}: {_first_line(stderr)}",
+            suite.returncode == 2 and "fingers" in stderr,
+            time.perf_counter() - start,
+        )
+    )
+    first = _start_suite(domain, ["markers"])
+    try:
+        _wait_children(first, 1)
+        time.sleep(3.0)
+        start = time.perf_counter()
+        second = _start_suite(domain, ["markers"])
+        try:
+            _, stderr = second.communicate(timeout=60)
+        except subprocess.TimeoutExpired:
+            second.send_signal(signal.SIGTERM)
+            _, stderr = second.communicate(timeout=60)
+        outcomes.append(
+            Outcome(
+                5,
+                "a second suite on the same domain",
+                "refused (exit 2) naming the nodes",
+                f"exit {second.returncode}: {_first_line(stderr)}",
+                second.returncode == 2,
+                time.perf_counter() - start,
+            )
+        )
+    finally:
+        first.send_signal(signal.SIGTERM)
+        first.wait(timeout=60)
+    return outcomes
+
+
+def _rss_mb(pid: int) -> float:
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) / 1024.0
+    return float("nan")
+
+
+def _node_pid(suite_pid: int, name: str) -> int | None:
+    for pid in _children(suite_pid):
+        try:
+            command = Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")
+        except OSError:
+            continue
+        if name.encode() in command:
+            return pid
+    return None
+
+
+def ros_cases(domain: int, report) -> list[Outcome]:
+    """Defects 1-4, 7, 10, 12-14 through a running suite: the service and the topics."""
+    import rclpy
+    from sensor_msgs.msg import PointCloud2
+    from std_msgs.msg import Header
+    from visualization_msgs.msg import MarkerArray
+
+    from gbc_bringup.client import GraspClient, GraspRequest, build_request
+    from gbc_bringup.ros_harness import Collector, probe_mesh, spin_until, wait_for_link
+    from gbc_common import convert
+    from gbc_common.objects import hostile, make_object
+    from gbc_common.objects.hostile import absurd_clouds, small_sphere
+    from gbc_common.stage_node import PIPELINE_QOS
+    from gbc_interfaces.msg import Grasp as GraspMsg
+    from gbc_interfaces.msg import ObjectMesh as ObjectMeshMsg
+    from gbc_interfaces.msg import Status as StatusMsg
+
+    def stamped(seconds: int) -> Header:
+        header = Header(frame_id="world")
+        header.stamp.sec = seconds
+        return header
+
+    outcomes: list[Outcome] = []
+    suite = _start_suite(domain)
+    rclpy.init()
+    node = rclpy.create_node("gbc_bench_reliability")
+    try:
+        mesh_pub = node.create_publisher(ObjectMeshMsg, "gbc/mesh", PIPELINE_QOS)
+        cloud_pub = node.create_publisher(PointCloud2, "gbc/cloud", PIPELINE_QOS)
+        grasps = Collector(node, GraspMsg, "gbc/grasp")
+        meshes = Collector(node, ObjectMeshMsg, "gbc/mesh")
+        report.progress("waiting for the suite")
+        wait_for_link(node, mesh_pub, grasps, probe_mesh, timeout=240)
+        client = GraspClient(node)
+        client.wait(120)
+        mug = make_object("mug", seed=8, target_vertices=900).mesh
+
+        def serves() -> bool:
+            return client.call(build_request(GraspRequest(fingers=3), mug), 120).status.success
+
+        report.progress("service cases")
+        for name, cloud in absurd_clouds().items():
+            request = build_request(GraspRequest(), None, np.zeros((0, 3)), None, stamped(710))
+            request.cloud = cloud
+            start = time.perf_counter()
+            result = client.call(request, 120)
+            seconds = time.perf_counter() - start
+            ok = result.status.code == StatusMsg.INVALID_INPUT and serves()
+            outcomes.append(
+                Outcome(
+                    1,
+                    f"service: cloud with {name}",
+                    "INVALID_INPUT, next request served",
+                    f"{result.status.code.name}: {result.status.message[:70]}",
+                    ok,
+                    seconds,
+                )
+            )
+        for name, mesh in (
+            ("mug with 500 floating fragments", hostile.fragmented_mug(500)),
+            ("3,922 random triangles", hostile.triangle_soup(3922)),
+        ):
+            start = time.perf_counter()
+            result = client.call(build_request(GraspRequest(time_budget=BUDGET), mesh), 300)
+            seconds = time.perf_counter() - start
+            served = result.status.timings.get("service", float("nan"))
+            outcomes.append(
+                Outcome(
+                    7,
+                    f"service, {BUDGET:g} s budget: {name}",
+                    f"answered within {1.1 * BUDGET:g} s",
+                    f"{result.status.code.name} after {served:.2f} s in the service",
+                    served <= 1.1 * BUDGET,
+                    seconds,
+                )
+            )
+        for seed in (2**31, 2**32 - 1):
+            start = time.perf_counter()
+            result = client.call(build_request(GraspRequest(fingers=3, seed=seed), mug), 120)
+            outcomes.append(
+                Outcome(
+                    14,
+                    f"service: seed {seed}",
+                    "accepted",
+                    result.status.code.name,
+                    result.status.success,
+                    time.perf_counter() - start,
+                )
+            )
+        huge = convert.mesh_from_msg(convert.mesh_to_msg(mug))
+        huge.vertices = huge.vertices * 1e37
+        start = time.perf_counter()
+        result = client.call(build_request(GraspRequest(), huge), 120)
+        outcomes.append(
+            Outcome(
+                13,
+                "service: mesh at 1e37 m",
+                "INVALID_INPUT",
+                f"{result.status.code.name}: {result.status.message[:70]}",
+                result.status.code == StatusMsg.INVALID_INPUT,
+                time.perf_counter() - start,
+            )
+        )
+
+        report.progress("topic cases")
+        stamps = {c.header.stamp.sec for c in absurd_clouds().values()}
+        for cloud in absurd_clouds().values():
+            cloud_pub.publish(cloud)
+        start = time.perf_counter()
+        spin_until(node, lambda: len([m for m in meshes.messages if m.header.stamp.sec in stamps]) >= 3, 60)
+        answered = [m for m in meshes.messages if m.header.stamp.sec in stamps]
+        outcomes.append(
+            Outcome(
+                2,
+                "gbc/cloud: the three absurd clouds",
+                "three INVALID_INPUT answers, node up",
+                f"{len(answered)} answers: {sorted({m.status.code for m in answered})}",
+                len(answered) == 3
+                and all(m.status.code == StatusMsg.INVALID_INPUT for m in answered)
+                and _node_pid(suite.pid, "cloud_to_mesh") is not None,
+                time.perf_counter() - start,
+            )
+        )
+        empty = ObjectMeshMsg(header=stamped(1200), object_id="empty_mesh")
+        before = len(grasps.messages)
+        mesh_pub.publish(empty)
+        start = time.perf_counter()
+        spin_until(node, lambda: any(m.object_id == "empty_mesh" for m in grasps.messages[before:]), 60)
+        got = [m for m in grasps.messages[before:] if m.object_id == "empty_mesh"]
+        carried = bool(got) and got[0].status.code == StatusMsg.INVALID_INPUT
+        carried &= bool(got) and got[0].status.stage == "segmentation"
+        carried &= bool(got) and "upstream" not in got[0].status.message
+        outcomes.append(
+            Outcome(
+                10,
+                "gbc/mesh: empty mesh, answer on gbc/grasp",
+                "INVALID_INPUT from segmentation",
+                f"code {got[0].status.code} in {got[0].status.stage}: {got[0].status.message[:50]}"
+                if got
+                else "no answer",
+                carried,
+                time.perf_counter() - start,
+            )
+        )
+        count = 150
+        before = len(grasps.messages)
+        start = time.perf_counter()
+        for index in range(count):
+            mesh_pub.publish(convert.mesh_to_msg(small_sphere(index), stamped(1300)))
+
+        def burst() -> list:
+            return [m for m in grasps.messages[before:] if m.object_id.startswith("sphere_")]
+
+        spin_until(node, lambda: len(burst()) >= count, timeout=600)
+        seconds = time.perf_counter() - start
+        outcomes.append(
+            Outcome(
+                4,
+                f"gbc/mesh: {count} meshes at once",
+                f"{count} answers",
+                f"{len(burst())} answers ({sum(m.status.success for m in burst())} grasps)",
+                len(burst()) == count,
+                seconds,
+            )
+        )
+        soup = hostile.triangle_soup(3922)
+        before = len(grasps.messages)
+        start = time.perf_counter()
+        mesh_pub.publish(convert.mesh_to_msg(soup, stamped(1400)))
+        mesh_pub.publish(convert.mesh_to_msg(mug, stamped(1401)))
+        spin_until(node, lambda: any(m.object_id == mug.object_id for m in grasps.messages[before:]), 600)
+        seconds = time.perf_counter() - start
+        outcomes.append(
+            Outcome(
+                7,
+                "gbc/mesh: random triangles, then a mug",
+                "the mug answered within 30 s",
+                f"mug answered after {seconds:.1f} s",
+                seconds <= 30.0,
+                seconds,
+            )
+        )
+
+        report.progress("markers memory")
+        markers_pid = _node_pid(suite.pid, "markers")
+        fragments = hostile.fragmented_mug(500)
+        rows = []
+        for watching in (False, True):
+            collector = Collector(node, MarkerArray, "gbc/markers") if watching else None
+            spin_until(node, lambda: False, timeout=2.0)
+            base = _rss_mb(markers_pid)
+            before = len(grasps.messages)
+            peak = base
+            mesh_pub.publish(convert.mesh_to_msg(fragments, stamped(1500 + int(watching))))
+
+            def done(b=before) -> bool:
+                return any(m.object_id == fragments.object_id for m in grasps.messages[b:])
+
+            deadline = time.monotonic() + 300
+            while not done() and time.monotonic() < deadline:
+                spin_until(node, lambda: False, timeout=0.2)
+                peak = max(peak, _rss_mb(markers_pid))
+            for _ in range(25):
+                spin_until(node, lambda: False, timeout=0.2)
+                peak = max(peak, _rss_mb(markers_pid))
+            after = _rss_mb(markers_pid)
+            points = 0
+            if collector is not None:
+                points = max((sum(len(m.points) for m in a.markers) for a in collector.messages), default=0)
+                node.destroy_subscription(collector.subscription)
+            rows.append((watching, base, peak, after, points))
+            outcomes.append(
+                Outcome(
+                    3,
+                    f"markers, 502-part object, {'with' if watching else 'no'} subscriber",
+                    "bounded: < 300 MB growth, memory returned",
+                    f"RSS {base:.0f} -> peak {peak:.0f} -> {after:.0f} MB, {points} marker points",
+                    peak - base < 300 and after - base < 100,
+                    0.0,
+                )
+            )
+        report.result("markers_rss_mb", [list(r) for r in rows])
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+        suite.send_signal(signal.SIGTERM)
+        try:
+            suite.wait(timeout=60)
+        except subprocess.TimeoutExpired:
+            suite.kill()
+    return outcomes
+
+
+def run(report) -> None:
+    domain = 150 + os.getpid() % 50
+    os.environ["ROS_DOMAIN_ID"] = str(domain)
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    outcomes: list[Outcome] = []
+    stages: list[tuple[str, Callable[[], list[Outcome]]]] = []
+    with tempfile.TemporaryDirectory() as directory:
+        work = Path(directory)
+        stages = [
+            ("files", lambda: file_cases(work)),
+            ("interrupts", lambda: interrupt_cases(work)),
+            ("suite", lambda: ros_cases(domain, report)),
+            ("supervision", lambda: supervision_cases((domain + 7) % 230, work)),
+        ]
+        for name, stage in stages:
+            report.progress(f"{name} cases")
+            outcomes += stage()
+    outcomes.sort(key=lambda o: o.defect)
+    passed = sum(o.passed for o in outcomes)
+    report.text(
+        f"{passed} of {len(outcomes)} hostile cases handled. Each case is one defect of issue 22 "
+        "met the way a user meets it; `python bench/run.py --only reliability` reruns them. "
+        "Files go through `gbc grasp FILE --json`; service and topic cases through one "
+        "`gbc suite` on a private ROS domain; supervision cases start their own suites."
+    )
+    report.table(
+        ["defect", "case", "expected", "observed", "handled", "s"],
+        [
+            [o.defect, o.case, o.expected, o.observed, "yes" if o.passed else "NO", o.seconds]
+            for o in outcomes
+        ],
+    )
+    report.result("handled", passed)
+    report.result("cases", len(outcomes))
+    report.result(
+        "outcomes",
+        [
+            {
+                "defect": o.defect,
+                "case": o.case,
+                "passed": o.passed,
+                "observed": o.observed,
+                "seconds": o.seconds,
+            }
+            for o in outcomes
+        ],
+    )
