@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from gbc_common.deadline import Deadline
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.model import Grasp, ObjectMesh, SegmentedObject, Status
 
@@ -101,51 +102,70 @@ def run_pipeline(
 ) -> PipelineResult:
     """Run the stages up to `until` (segment, fit, handle, grasp) on one mesh.
 
-    Never raises for bad input: failures come back as a Status naming the problem, with
-    the results of the stages that did run. `time_budget` (s) caps the whole run; the
-    grasp search gets what the earlier stages left.
+    Never raises for bad input or for a bug inside a stage: failures come back as a Status
+    naming the problem and the stage (`status.stage`), with the results of the stages
+    that did run and their timings. A GbcError keeps its code; any other exception is
+    INTERNAL_ERROR with the message "ExceptionType: message". `time_budget` (s) caps the
+    whole run: one Deadline goes to every stage, each checks it between units of work and
+    answers TIMEOUT naming itself once it has passed; the grasp search gets what the
+    earlier stages left (at most grasp.time_budget).
     """
     if until not in UNTIL:
         raise GbcError(ErrorCode.INVALID_PARAMETER, f"until must be one of {sorted(UNTIL)}, got {until!r}")
     start = time.perf_counter()
     timings: dict[str, float] = {}
     result = PipelineResult(status=Status(timings=timings), mesh=mesh)
+    stage = STAGES[0]  # input and parameter checks count as the stage they belong to
     try:
-        config = (config or PipelineConfig()).validate()
+        deadline = Deadline(time_budget)
+        config = config or PipelineConfig()
+        stage_params = (config.segmentation, config.fit, config.handle, config.grasp, config.cloud)
+        for name, params in zip((*STAGES, "cloud_to_mesh"), stage_params, strict=True):
+            stage = name  # a bad parameter fails as its stage
+            params.validate()
+        stage = STAGES[0]
+        config.validate()  # whatever else a PipelineConfig checks
         mesh.validate()
         from gbc_segmentation import segment
 
-        result.segmented = _timed(timings, "segmentation", segment, mesh, config.seeded(config.segmentation))
+        result.segmented = _timed(
+            timings, stage, segment, mesh, config.seeded(config.segmentation), deadline
+        )
         if UNTIL[until] >= 2:
             from gbc_superquadric import fit_parts
 
+            stage = "superquadric"
             result.segmented = _timed(
-                timings, "superquadric", fit_parts, result.segmented, config.seeded(config.fit)
+                timings, stage, fit_parts, result.segmented, config.seeded(config.fit), deadline
             )
         if UNTIL[until] >= 3:
             from gbc_handle import choose_handle
 
+            stage = "handle"
             result.segmented = _timed(
-                timings, "handle", choose_handle, result.segmented, config.seeded(config.handle)
+                timings, stage, choose_handle, result.segmented, config.seeded(config.handle),
+                deadline,
             )
         if UNTIL[until] >= 4:
             from gbc_grasp import fallback_note, plan_grasp
 
-            grasp_params = config.seeded(config.grasp)
-            if time_budget is not None:
-                remaining = time_budget - (time.perf_counter() - start)
-                if remaining <= 0:
-                    raise GbcError(
-                        ErrorCode.TIMEOUT, f"time budget of {time_budget:.3g} s used up before grasping"
-                    )
-                grasp_params = dataclasses.replace(
-                    grasp_params, time_budget=min(grasp_params.time_budget, remaining)
-                )
-            result.grasp = _timed(timings, "grasp", plan_grasp, result.segmented, grasp_params)
+            stage = "grasp"
+            result.grasp = _timed(
+                timings, stage, plan_grasp, result.segmented, config.seeded(config.grasp), deadline
+            )
             result.status.message = fallback_note(result.segmented, result.grasp)
     except GbcError as error:
-        result.status = Status.failure(error, timings)
+        result.status = Status.failure(error, timings, stage=stage)
+    except Exception as error:  # a bug in a stage: an answer, never a raise
+        result.status = Status(
+            success=False,
+            code=ErrorCode.INTERNAL_ERROR,
+            message=f"{type(error).__name__}: {error}",
+            timings=timings,
+            stage=stage,
+        )
     timings["total"] = time.perf_counter() - start
+    result.status.timings = timings
     return result
 
 

@@ -20,15 +20,21 @@ Determinism: every phase stops after a fixed count, so the result is a function 
 candidates, params and seed alone; `time_budget` is only a hard cap (phases stop at
 COLLECT_SHARE / SCREEN_SHARE / all of it). A result depends on timing only when a cap
 fires (a hard part, or a budget too small for the counts).
+
+`plan_grasp` takes an optional request-wide `deadline`: the search's budget is
+min(time_budget, what the deadline leaves); when the deadline is what cut the search short
+and nothing was found, the answer is TIMEOUT (stage "grasp"), not NO_FORCE_CLOSURE.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from gbc_common.deadline import Deadline, as_deadline
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.model import Contact, Grasp, SegmentedObject
 from gbc_grasp import sufficient
@@ -43,6 +49,9 @@ FIRST_TRY_WINDOW = 32
 COLLECT_SHARE = 0.15
 SCREEN_SHARE = 0.8
 DEFAULT_PARAMS = GraspParams()  # frozen, so one shared default is safe
+STAGE = "grasp"  # the stage name a TIMEOUT names
+# Smallest search budget GraspParams accepts (its time_budget range starts here).
+MIN_SEARCH_BUDGET = 1e-3
 
 
 @dataclass
@@ -297,27 +306,47 @@ def _test_window(
     return hit, quality
 
 
-def plan_grasp(segmented: SegmentedObject, params: GraspParams = DEFAULT_PARAMS) -> Grasp:
+def plan_grasp(
+    segmented: SegmentedObject, params: GraspParams = DEFAULT_PARAMS,
+    deadline: Deadline | None = None,
+) -> Grasp:
     """The best (by epsilon) verified force-closure grasp on `segmented.handle_part`.
 
     Raises GbcError: NO_HANDLE (no handle chosen), INVALID_INPUT (empty or unknown part),
     INVALID_PARAMETER (fingers, mu, cone edges out of range), DEGENERATE_GEOMETRY (the
     part cannot hold n separated contacts, or no set of its contacts is force-closure at
-    all), NO_FORCE_CLOSURE (none found within params.time_budget).
+    all), NO_FORCE_CLOSURE (none found within params.time_budget), TIMEOUT (stage "grasp":
+    `deadline` passed before the search, or cut it short with nothing found).
     """
-    grasp, _ = plan_grasp_with_result(segmented, params)
+    grasp, _ = plan_grasp_with_result(segmented, params, deadline)
     return grasp
 
 
 def plan_grasp_with_result(
-    segmented: SegmentedObject, params: GraspParams = DEFAULT_PARAMS
+    segmented: SegmentedObject, params: GraspParams = DEFAULT_PARAMS,
+    deadline: Deadline | None = None,
 ) -> tuple[Grasp, SearchResult]:
     """`plan_grasp`, also returning the search's first/best grasps, counts and timings."""
     params.validate()
     _check_fingers(params.fingers)
-    part, candidates = graspable_part(segmented, params)
-    result = search_grasps(candidates, params)
+    deadline = as_deadline(deadline)
+    deadline.check(STAGE)
+    part, candidates = graspable_part(segmented, params, deadline)
+    deadline.check(STAGE)
+    budget = deadline.capped(params.time_budget)
+    if budget < MIN_SEARCH_BUDGET:
+        raise _timeout(deadline, "before the grasp search")
+    cut_short = budget < params.time_budget
+    search_params = dataclasses.replace(params, time_budget=budget) if cut_short else params
+    result = search_grasps(candidates, search_params)
     if result.best is None:
+        if cut_short:
+            raise _timeout(
+                deadline,
+                f"with no force-closure grasp found on part {part} in the {budget:.3g} s left "
+                f"({result.placements_tried} placements, {result.nth_finger_tests} nth-finger "
+                "tests)",
+            )
         raise GbcError(
             ErrorCode.NO_FORCE_CLOSURE,
             f"no {params.fingers}-finger force-closure grasp with mu = "
@@ -349,6 +378,13 @@ def plan_grasp_with_result(
     return grasp, result
 
 
+def _timeout(deadline: Deadline, when: str) -> GbcError:
+    return GbcError(
+        ErrorCode.TIMEOUT, f"{STAGE}: time budget of {deadline.budget:.3g} s used up {when}",
+        stage=STAGE,
+    )
+
+
 def fallback_note(segmented: SegmentedObject, grasp: Grasp) -> str:
     """What to tell the caller when the grasp is not on the chosen handle ('' when it is)."""
     if grasp.handle_part == segmented.handle_part:
@@ -358,14 +394,17 @@ def fallback_note(segmented: SegmentedObject, grasp: Grasp) -> str:
 
 
 def graspable_part(
-    segmented: SegmentedObject, params: GraspParams = DEFAULT_PARAMS
+    segmented: SegmentedObject, params: GraspParams = DEFAULT_PARAMS,
+    deadline: Deadline | None = None,
 ) -> tuple[int, ContactCandidates]:
     """The part to grasp and its contact candidates: the handle, or, when it provably
     cannot carry the grasp and params.fallback_to_next_part, the next part by handle score
     that can (a classifier's near-tie on a noisy scan should not cost the robot its grasp).
 
-    Raises the handle's own DEGENERATE_GEOMETRY error when no part qualifies.
+    Raises the handle's own DEGENERATE_GEOMETRY error when no part qualifies, TIMEOUT when
+    `deadline` passes while looking (checked before every part).
     """
+    deadline = as_deadline(deadline)
     handle_faces(segmented)  # NO_HANDLE / empty handle errors come first
     order = [segmented.handle_part]
     if params.fallback_to_next_part:
@@ -374,6 +413,7 @@ def graspable_part(
         order += [p.label for p in others]
     handle_error = None
     for label in order:
+        deadline.check(STAGE)
         faces = segmented.part_faces(label)
         try:
             candidates = sample_candidates(

@@ -7,7 +7,12 @@ Defined behaviour for awkward input:
   (NaN features) take no part in the comparison and score 0; the others are compared as
   usual (one usable part: it is the handle, score 1);
 - no usable part among several: GbcError(NO_HANDLE) naming the parts;
-- any number of parts (20 and more): every pair is one row of a vectorised forward pass.
+- any number of parts (20 and more): every pair is one row of a vectorised forward pass
+  (in batches: reduce.PAIR_BATCH);
+- a `deadline` that passes before the answer: GbcError(TIMEOUT, stage="handle").
+
+Only usable parts are compared, so the cost follows the fitted parts: the superquadric
+stage fits at most `superquadric.max_parts` and flags the others degenerate.
 """
 
 from __future__ import annotations
@@ -17,11 +22,12 @@ import copy
 import numpy as np
 
 from gbc_common.coding import object_coding
+from gbc_common.deadline import Deadline, as_deadline
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.model import SegmentedObject
 from gbc_handle.model import load_model
 from gbc_handle.params import HandleParams
-from gbc_handle.reduce import reduce_parts
+from gbc_handle.reduce import STAGE, reduce_parts
 
 
 def usable_parts(segmented: SegmentedObject, codes: np.ndarray) -> np.ndarray:
@@ -34,36 +40,46 @@ def usable_parts(segmented: SegmentedObject, codes: np.ndarray) -> np.ndarray:
 
 
 DEFAULT_PARAMS = HandleParams()
+SHOWN_LABELS = 20  # an error message names at most this many part labels
 
 
 def choose_handle(
-    segmented: SegmentedObject, params: HandleParams = DEFAULT_PARAMS
+    segmented: SegmentedObject, params: HandleParams = DEFAULT_PARAMS,
+    deadline: Deadline | None = None,
 ) -> SegmentedObject:
     """A copy of `segmented` with `handle_score` on every part and `handle_part` set."""
     params.validate()
+    deadline = as_deadline(deadline)
+    deadline.check(STAGE)
     if not segmented.parts:
         raise GbcError(ErrorCode.INVALID_INPUT, "segmented object has no parts")
     labels = [part.label for part in segmented.parts]
     if len(set(labels)) != len(labels):
         raise GbcError(ErrorCode.INVALID_INPUT, f"part labels are not unique: {labels}")
-    result = copy.deepcopy(segmented)
-    scores = np.zeros(len(result.parts))
-    if len(result.parts) == 1:
+    scores = np.zeros(len(segmented.parts))
+    if len(segmented.parts) == 1:
         scores[0] = 1.0
         chosen = 0
     else:
-        codes = object_coding(result)
-        usable = np.flatnonzero(usable_parts(result, codes))
+        codes = object_coding(segmented)
+        usable = np.flatnonzero(usable_parts(segmented, codes))
         if usable.size == 0:
+            shown = labels if len(labels) <= SHOWN_LABELS else [*labels[:SHOWN_LABELS], "..."]
+            named = ", ".join(str(label) for label in shown)
             raise GbcError(
                 ErrorCode.NO_HANDLE,
-                f"none of the {len(labels)} parts (labels {labels}) has a usable superquadric "
+                f"none of the {len(labels)} parts (labels [{named}]) has a usable superquadric "
                 "(missing, degenerate or non-finite)",
             )
+        deadline.check(STAGE)
         model = load_model(params.weights_path)
-        winner, usable_scores = reduce_parts(codes[usable], model, params.reduction, params.seed)
+        winner, usable_scores = reduce_parts(
+            codes[usable], model, params.reduction, params.seed, deadline
+        )
         scores[usable] = usable_scores
         chosen = int(usable[winner])
+    deadline.check(STAGE)
+    result = copy.deepcopy(segmented)  # last: on a many-part object the copy is the cost
     for part, score in zip(result.parts, scores, strict=True):
         part.handle_score = float(score)
     result.handle_part = int(result.parts[chosen].label)

@@ -20,8 +20,12 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components, dijkstra
 from scipy.spatial import ConvexHull, QhullError
 
+from gbc_common.deadline import Deadline, as_deadline
 from gbc_common.geometry import bounding_diagonal
 from gbc_segmentation.params import SegmentationParams
+
+STAGE = "segmentation"  # the stage a TIMEOUT of the merge loops names
+CHECK_EVERY = 64  # per-pair loops check the deadline this often
 
 
 @dataclass
@@ -165,7 +169,9 @@ def region_pairs(
     concave_edge: np.ndarray,
     areas: np.ndarray,
     centres: np.ndarray,
+    deadline: Deadline | None = None,
 ) -> RegionPairs:
+    deadline = as_deadline(deadline)
     a, b = graph.pairs[:, 0], graph.pairs[:, 1]
     keys, across, inverse = _cuts(graph, labels)
     pair_count = keys.shape[0]
@@ -173,14 +179,16 @@ def region_pairs(
     length = np.bincount(inverse, edge_length, pair_count)
     concave_length = np.bincount(inverse, edge_length * concave_edge[across], pair_count)
     edge_vertices = graph.edge_vertices[across]
-    protrusion = np.array(
-        [
+    protrusion = np.empty(pair_count)
+    for k, key in enumerate(keys):
+        if k % CHECK_EVERY == CHECK_EVERY - 1:
+            deadline.check(STAGE)
+        on_cut = inverse == k
+        protrusion[k] = (
             math.inf
-            if _loop_count(edge_vertices[inverse == k], edge_length[inverse == k]) > 1
-            else _protrusion(labels, areas, centres, key, inverse == k, a[across], b[across], edge_length)
-            for k, key in enumerate(keys)
-        ]
-    )
+            if _loop_count(edge_vertices[on_cut], edge_length[on_cut]) > 1
+            else _protrusion(labels, areas, centres, key, on_cut, a[across], b[across], edge_length)
+        )
     return RegionPairs(keys, length, concave_length / np.maximum(length, 1e-300), protrusion)
 
 
@@ -267,10 +275,12 @@ def hull_depth(points: np.ndarray) -> float:
 
 
 def _lining_pair(
-    labels: np.ndarray, areas: np.ndarray, centres: np.ndarray, keys: np.ndarray
+    labels: np.ndarray, areas: np.ndarray, centres: np.ndarray, keys: np.ndarray,
+    deadline: Deadline | None = None,
 ) -> tuple[int, int] | None:
     """(host, lining) for the first adjacent pair where one region lies inside the convex
     hull of the other (the inside of a bowl or cup, cut off at a concave kink)."""
+    deadline = as_deadline(deadline)
     margin = LINING_MARGIN * bounding_diagonal(centres)
     hulls: dict[int, np.ndarray | None] = {}
 
@@ -288,7 +298,10 @@ def _lining_pair(
     box_low = np.minimum.reduceat(centres[order], starts, axis=0)
     box_high = np.maximum.reduceat(centres[order], starts, axis=0)
     row = {int(k): i for i, k in enumerate(region_ids)}
-    for host, lining in [(int(x), int(y)) for x, y in keys] + [(int(y), int(x)) for x, y in keys]:
+    ordered = [(int(x), int(y)) for x, y in keys] + [(int(y), int(x)) for x, y in keys]
+    for index, (host, lining) in enumerate(ordered):
+        if index % CHECK_EVERY == CHECK_EVERY - 1:
+            deadline.check(STAGE)
         h, g = row[host], row[lining]
         if (box_low[g] < box_low[h] - margin).any() or (box_high[g] > box_high[h] + margin).any():
             continue  # sticks out of the host's box, so out of its hull (cheap test first)
@@ -309,6 +322,7 @@ def merge_convex_unions(
     centres: np.ndarray,
     crease: np.ndarray,
     params: SegmentationParams,
+    deadline: Deadline | None = None,
 ) -> np.ndarray:
     """Fold together adjacent regions whose union is about as convex as its parts.
 
@@ -319,21 +333,25 @@ def merge_convex_unions(
     inside its hull than the deeper of the two alone, unless `sharp_cut_share` of the
     cut runs along sharp creases: a sharp junction (a shallow ladle's bowl on its
     handle) is a part boundary even where the union is nearly convex. Shallowest union
-    first.
+    first. Checks `deadline` every round and every CHECK_EVERY hulls.
     """
     if params.convex_merge_depth <= 0.0:
         return labels
+    deadline = as_deadline(deadline)
     labels = labels.copy()
     limit = params.convex_merge_depth * bounding_diagonal(centres)
     depths: dict[tuple[int, ...], float] = {}
 
     def depth(regions: tuple[int, ...]) -> float:
         if regions not in depths:
+            if len(depths) % CHECK_EVERY == CHECK_EVERY - 1:
+                deadline.check(STAGE)
             faces = _spread_subset(np.flatnonzero(np.isin(labels, regions)), CONVEXITY_POINTS)
             depths[regions] = hull_depth(centres[faces])
         return depths[regions]
 
     while True:
+        deadline.check(STAGE)
         keys, across, inverse = _cuts(graph, labels)
         if keys.shape[0] == 0:
             break
@@ -366,6 +384,7 @@ def merge_regions(
     concave_face: np.ndarray,
     face_component: np.ndarray,
     params: SegmentationParams,
+    deadline: Deadline | None = None,
 ) -> np.ndarray:
     """Fold regions into neighbours until every cut is a real part boundary.
 
@@ -374,15 +393,18 @@ def merge_regions(
     opposite sides of their cut (a cavity floor, such as the bottom inside a cup, lies in
     the plane of its cut); then regions below the size criterion join the neighbour with
     the longest shared boundary; last, pairs whose union is about as convex as its parts
-    fold together (merge_convex_unions).
+    fold together (merge_convex_unions). Raises GbcError(TIMEOUT) once `deadline` has
+    passed (checked every merge round and every CHECK_EVERY pairs within one).
     """
+    deadline = as_deadline(deadline)
     labels = labels.copy()
     component_area = np.bincount(face_component, areas)
     a, b = graph.pairs[:, 0], graph.pairs[:, 1]
     crease = graph.concave_angle >= math.radians(params.crease_angle)
     concave_edge = crease | concave_face[a] | concave_face[b]
     while True:
-        stats = region_pairs(graph, labels, concave_edge, areas, centres)
+        deadline.check(STAGE)
+        stats = region_pairs(graph, labels, concave_edge, areas, centres, deadline)
         if stats.keys.shape[0] == 0:
             break
         weakness = np.maximum(
@@ -394,7 +416,7 @@ def merge_regions(
             keep, drop = stats.keys[worst]
             labels[labels == drop] = keep
             continue
-        lining = _lining_pair(labels, areas, centres, stats.keys)
+        lining = _lining_pair(labels, areas, centres, stats.keys, deadline)
         if lining is not None:
             keep, drop = lining
             labels[labels == drop] = keep
@@ -413,7 +435,7 @@ def merge_regions(
         best = involved[np.argmax(stats.length[involved])]
         keep = stats.keys[best, 0] if stats.keys[best, 1] == drop else stats.keys[best, 1]
         labels[labels == drop] = keep
-    return merge_convex_unions(graph, labels, centres, crease, params)
+    return merge_convex_unions(graph, labels, centres, crease, params, deadline)
 
 
 def order_labels(labels: np.ndarray, areas: np.ndarray) -> np.ndarray:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from gbc_common.deadline import Deadline, as_deadline
 from gbc_common.geometry import face_areas, face_normals
 from gbc_common.model import ObjectMesh, Part, SegmentedObject
 from gbc_segmentation.cleanup import clean_mesh
@@ -18,18 +19,26 @@ from gbc_segmentation.regions import (
 )
 
 DEFAULT_PARAMS = SegmentationParams()
+STAGE = "segmentation"  # the stage name a TIMEOUT names
 
 
-def segment(mesh: ObjectMesh, params: SegmentationParams = DEFAULT_PARAMS) -> SegmentedObject:
+def segment(
+    mesh: ObjectMesh, params: SegmentationParams = DEFAULT_PARAMS, deadline: Deadline | None = None
+) -> SegmentedObject:
     """Split `mesh` into parts at deep concavities.
 
     Returns a SegmentedObject whose `.mesh` is the input mesh, with one label per input face
     (input order), labels 0..P-1 by decreasing part area (ties: smallest face index), and
     `parts[k]` describing label k. Every connected component is at least one part. Raises
-    GbcError for unusable input (NaN, no faces, every face degenerate, bad parameters).
+    GbcError for unusable input (NaN, no faces, every face degenerate, bad parameters), and
+    GbcError(TIMEOUT, stage="segmentation") once `deadline` has passed (checked between
+    steps and every merge round).
     """
     params.validate()
+    deadline = as_deadline(deadline)
+    deadline.check(STAGE)
     clean = clean_mesh(mesh)
+    deadline.check(STAGE)
     clean_object = ObjectMesh(clean.vertices, clean.faces)
     areas = face_areas(clean_object)
     normals = face_normals(clean_object)
@@ -41,6 +50,7 @@ def segment(mesh: ObjectMesh, params: SegmentationParams = DEFAULT_PARAMS) -> Se
         params.max_samples,
         params.seed,
     )
+    deadline.check(STAGE)
     graph = build_dual_graph(
         clean.vertices, clean.faces, clean.face_pairs, clean.pair_edges, normals
     )
@@ -53,6 +63,7 @@ def segment(mesh: ObjectMesh, params: SegmentationParams = DEFAULT_PARAMS) -> Se
     labels = erode_plateaus(
         graph, seeds, clean.face_component, features.radius, params.crease_penalty
     )
+    deadline.check(STAGE)
     concave_face = features.concaveness > params.concave_threshold
     labels = merge_regions(
         graph,
@@ -60,8 +71,9 @@ def segment(mesh: ObjectMesh, params: SegmentationParams = DEFAULT_PARAMS) -> Se
         areas,
         clean.vertices[clean.faces].mean(axis=1),
         concave_face,
-        clean.face_component, params
+        clean.face_component, params, deadline
     )
+    deadline.check(STAGE)
     input_areas = face_areas(mesh)
     face_labels = order_labels(clean.labels_for_input(labels, mesh), input_areas)
     parts = describe_parts(face_labels, input_areas)

@@ -31,6 +31,11 @@ Steps for one part (`fit_superquadric`):
    residuals, together with its square-section equivalent when the section exponent is
    near 2 (switching, `_switched_section`), and named (classes.py).
 
+`fit_parts` fits the `max_parts` largest parts (by area) this way; the rest of a
+pathological object (hundreds of floating fragments, a soup of random triangles) get the
+cheap best-effort box of their vertices, flagged degenerate. A `deadline` is checked before
+every part and between the steps of one fit.
+
 Bounds (normalised units, s = RMS radius of the centred points):
 - centre: within 3 s of the centroid in every coordinate (surface samples of a part
   surround its centre; a partial part's centre still lies close);
@@ -53,8 +58,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.spatial import cKDTree
 
+from gbc_common.deadline import Deadline, as_deadline
 from gbc_common.errors import ErrorCode, GbcError
-from gbc_common.geometry import sample_surface
+from gbc_common.geometry import face_areas, sample_surface
 from gbc_common.model import ModelClass, SegmentedObject, Superquadric, matrix_to_quaternion
 from gbc_superquadric import solver
 from gbc_superquadric.classes import Deformation, class_of
@@ -63,6 +69,7 @@ from gbc_superquadric.params import FitParams
 from gbc_superquadric.selection import coverage_distance, first_order_distance
 
 DEFAULT_PARAMS = FitParams()
+STAGE = "superquadric"  # the stage name a TIMEOUT names
 CENTRE_BOUND = 3.0
 ROTATION_STEP = 1.0
 SIZE_BOUNDS = (1e-3, 4.0)
@@ -429,7 +436,11 @@ def degenerate_box(points: np.ndarray, flat_size: float = 0.0) -> Superquadric:
         )
     centroid = points.mean(axis=0)
     centred = points - centroid
-    vt = np.linalg.svd(centred, full_matrices=True)[2] if points.shape[0] > 1 else np.eye(3)
+    # Full matrices only below three points (vt must be 3 x 3): above, U would be N x N.
+    vt = (
+        np.linalg.svd(centred, full_matrices=points.shape[0] < 3)[2]
+        if points.shape[0] > 1 else np.eye(3)
+    )
     frame = vt[::-1].T.copy()  # columns: smallest inertia axis as x ... largest as z
     if np.linalg.det(frame) < 0:
         frame[:, 0] = -frame[:, 0]
@@ -552,10 +563,15 @@ def _surface_scores(
     ]
 
 
-def fit_report(points: np.ndarray, params: FitParams = DEFAULT_PARAMS) -> FitReport:
-    """Fit one superquadric to surface points (N, 3); see the module docstring."""
+def fit_report(
+    points: np.ndarray, params: FitParams = DEFAULT_PARAMS, deadline: Deadline | None = None
+) -> FitReport:
+    """Fit one superquadric to surface points (N, 3); see the module docstring. Raises
+    GbcError(TIMEOUT, stage="superquadric") once `deadline` has passed (checked between
+    the screening, the coarse fits, the model choice and the refinement)."""
     started = time.perf_counter()
     params.validate()
+    deadline = as_deadline(deadline)
     points = _check_points(points)
     reason = _degeneracy(points, params) if points.shape[0] else "no points"
     if reason is not None:
@@ -576,6 +592,7 @@ def fit_report(points: np.ndarray, params: FitParams = DEFAULT_PARAMS) -> FitRep
     spreads = np.sqrt(np.maximum(moments, 0.0))
 
     screened = _candidates(coarse, screen, axes, spreads, params, lower, upper)
+    deadline.check(STAGE)
     vectors, frames, free = _stack([(v, f, FREE[d]) for d, v, f in screened])
     vectors, frames, costs = solver.levenberg_marquardt(
         vectors, frames, coarse, free, lower, upper, params.coarse_iterations
@@ -583,6 +600,7 @@ def fit_report(points: np.ndarray, params: FitParams = DEFAULT_PARAMS) -> FitRep
     candidates = [
         (deformation, vectors[i], frames[i]) for i, (deformation, _, _) in enumerate(screened)
     ]
+    deadline.check(STAGE)
     count = coarse.shape[0]
     rms, chamfer = {}, {}
     for (deformation, _, _), cost in zip(candidates, costs, strict=True):
@@ -609,6 +627,7 @@ def fit_report(points: np.ndarray, params: FitParams = DEFAULT_PARAMS) -> FitRep
     if choice == Deformation.BEND:
         chosen, chosen_frame = _trim_arc(chosen, chosen_frame, coarse)
 
+    deadline.check(STAGE)
     rows = [(chosen, chosen_frame, FREE[choice])]
     switched = _switched_section(chosen, chosen_frame, choice)
     if switched is not None:
@@ -645,7 +664,12 @@ def fit_superquadric(points: np.ndarray, params: FitParams = DEFAULT_PARAMS) -> 
 
 def part_points(segmented: SegmentedObject, label: int, params: FitParams) -> np.ndarray:
     """The fixed budget of area-weighted surface samples of one part (empty if no area)."""
-    faces = segmented.part_faces(label)
+    return _sampled_points(segmented, segmented.part_faces(label), label, params)
+
+
+def _sampled_points(
+    segmented: SegmentedObject, faces: np.ndarray, label: int, params: FitParams
+) -> np.ndarray:
     if faces.size == 0:
         return np.zeros((0, 3))
     try:
@@ -657,24 +681,65 @@ def part_points(segmented: SegmentedObject, label: int, params: FitParams) -> np
         return segmented.mesh.vertices[used]
 
 
+def _faces_by_part(segmented: SegmentedObject) -> list[np.ndarray]:
+    """The face indices of every part (in `segmented.parts` order), in one sort."""
+    labels = np.asarray(segmented.face_labels)
+    order = np.argsort(labels, kind="stable")
+    present, starts = np.unique(labels[order], return_index=True)
+    ends = np.append(starts[1:], order.size)
+    where = {int(label): (int(b), int(e)) for label, b, e in zip(present, starts, ends, strict=True)}
+    empty = np.zeros(0, dtype=np.int64)
+    return [order[slice(*where[part.label])] if part.label in where else empty
+            for part in segmented.parts]
+
+
+def fitted_parts(segmented: SegmentedObject, max_parts: int) -> np.ndarray:
+    """Indices (into `segmented.parts`) of the parts that get a full fit: the `max_parts`
+    largest by surface area (ties: earlier part), in part order."""
+    count = len(segmented.parts)
+    if count <= max_parts:
+        return np.arange(count)
+    areas = face_areas(segmented.mesh)
+    area = np.array([areas[faces].sum() for faces in _faces_by_part(segmented)])
+    largest = np.lexsort((np.arange(count), -area))[:max_parts]
+    return np.sort(largest)
+
+
 def fit_parts_timed(
-    segmented: SegmentedObject, params: FitParams = DEFAULT_PARAMS
+    segmented: SegmentedObject, params: FitParams = DEFAULT_PARAMS, deadline: Deadline | None = None
 ) -> tuple[SegmentedObject, list[float]]:
     """`fit_parts` plus the wall time (s) of each part's sampling and fit, in part order."""
     params.validate()
+    deadline = as_deadline(deadline)
+    deadline.check(STAGE)
     result = copy.deepcopy(segmented)
+    fitted = np.zeros(len(result.parts), dtype=bool)
+    fitted[fitted_parts(result, params.max_parts)] = True
+    faces_of = _faces_by_part(result)
     times = []
-    for part in result.parts:
+    for index, part in enumerate(result.parts):
+        if fitted[index] or index % 64 == 0:
+            deadline.check(STAGE)
         started = time.perf_counter()
-        part.superquadric = fit_superquadric(part_points(result, part.label, params), params)
+        if fitted[index]:
+            points = _sampled_points(result, faces_of[index], part.label, params)
+            part.superquadric = fit_report(points, params, deadline).superquadric
+        else:
+            # Beyond max_parts: the cheap box of its vertices, so later stages see every part.
+            used = np.unique(result.mesh.faces[faces_of[index]])
+            part.superquadric = degenerate_box(result.mesh.vertices[used])
         times.append(time.perf_counter() - started)
     return result, times
 
 
-def fit_parts(segmented: SegmentedObject, params: FitParams = DEFAULT_PARAMS) -> SegmentedObject:
+def fit_parts(
+    segmented: SegmentedObject, params: FitParams = DEFAULT_PARAMS, deadline: Deadline | None = None
+) -> SegmentedObject:
     """A copy of the segmented object with every part's superquadric fitted.
 
     Parts with no area, fewer than `min_points` distinct points, or collinear/coplanar
-    points get a best-effort box flagged `degenerate`.
+    points get a best-effort box flagged `degenerate`; so do all but the `max_parts`
+    largest parts (by area) of an object with more. Raises GbcError(TIMEOUT,
+    stage="superquadric") once `deadline` has passed (checked before every fitted part).
     """
-    return fit_parts_timed(segmented, params)[0]
+    return fit_parts_timed(segmented, params, deadline)[0]

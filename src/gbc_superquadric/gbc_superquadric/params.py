@@ -72,6 +72,15 @@ class FitParams(StageParams):
         0.1,
         1.9,
     )
+    max_parts: int = param(
+        64,
+        "at most this many parts, the largest by surface area, get a full fit; the others "
+        "(floating fragments of a bad scan) get a best-effort box of their vertices, "
+        "flagged degenerate (caps the time on pathological part counts; the objects of the "
+        "benchmarks have at most 6 parts)",
+        1,
+        100000,
+    )
     min_points: int = param(
         10, "parts with fewer distinct points are flagged degenerate (best-effort box)", 4, 1000
     )
