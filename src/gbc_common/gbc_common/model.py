@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gbc_common.errors import ErrorCode, GbcError
+from gbc_common.extent import check_extent
 
 NO_HANDLE = -1
 
@@ -58,7 +59,18 @@ class ObjectMesh:
         return int(self.faces.shape[0])
 
     def validate(self) -> ObjectMesh:
-        """Raise GbcError(INVALID_INPUT) naming the problem; return self when usable."""
+        """Raise GbcError(INVALID_INPUT) naming the problem; return self when usable.
+
+        Usable: the structure is sound (validate_structure) and the coordinates are metres
+        in the sane range of gbc_common.extent (no native code is handed 1e38 m).
+        """
+        self.validate_structure()
+        check_extent(self.vertices, "mesh vertices")
+        return self
+
+    def validate_structure(self) -> ObjectMesh:
+        """The checks that hold in any units: vertices and triangles present, coordinates
+        finite, indices in range (loaders run these before converting units)."""
         if self.vertex_count == 0:
             raise GbcError(ErrorCode.INVALID_INPUT, "mesh has no vertices")
         if self.face_count == 0:

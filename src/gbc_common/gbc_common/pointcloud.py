@@ -4,8 +4,9 @@ The message's PointFields describe a packed record per point (name, offset, data
 count); this builds the matching numpy structured dtype (byte order from is_bigendian,
 itemsize point_step, rows padded to row_step) and reads x/y/z (and normal_x/y/z when all
 three are present) as float64. Points with a NaN or inf coordinate are dropped, as
-organised clouds mark missing returns that way. sensor_msgs is imported inside the
-functions so this module loads without ROS.
+organised clouds mark missing returns that way; the rest must lie in the sane range of
+gbc_common.extent (data flagged with the wrong byte order decodes to 1e38 and is refused
+here). sensor_msgs is imported inside the functions so this module loads without ROS.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from gbc_common.errors import ErrorCode, GbcError
+from gbc_common.extent import check_extent
 
 # PointField datatype constants (sensor_msgs/PointField) -> numpy type codes.
 _NUMPY_TYPES = {1: "i1", 2: "u1", 3: "i2", 4: "u2", 5: "i4", 6: "u4", 7: "f4", 8: "f8"}
@@ -47,7 +49,11 @@ def _record_dtype(msg: Any) -> np.dtype:
 
 
 def cloud_to_arrays(msg: Any) -> tuple[np.ndarray, np.ndarray | None]:
-    """(points (N, 3) float64, normals (N, 3) float64 or None) of a PointCloud2."""
+    """(points (N, 3) float64, normals (N, 3) float64 or None) of a PointCloud2.
+
+    Non-finite points are dropped; GbcError(INVALID_INPUT) for a malformed message or
+    points outside the sane range (gbc_common.extent.check_extent).
+    """
     names = {field.name for field in msg.fields}
     missing = [axis for axis in _XYZ if axis not in names]
     if missing:
@@ -69,15 +75,19 @@ def cloud_to_arrays(msg: Any) -> tuple[np.ndarray, np.ndarray | None]:
         raw[row * row_step : row * row_step + width * point_step].view(dtype) for row in range(height)
     ]
     records = np.concatenate(rows) if height > 1 else rows[0]
-    points = np.column_stack([records[axis].astype(np.float64) for axis in _XYZ])
-    normals = None
-    if set(_NORMALS) <= names:
-        normals = np.column_stack([records[axis].astype(np.float64) for axis in _NORMALS])
+    # Wrong-endian or garbage data decodes to NaNs, which are dropped below.
+    with np.errstate(invalid="ignore"):
+        points = np.column_stack([records[axis].astype(np.float64) for axis in _XYZ])
+        normals = None
+        if set(_NORMALS) <= names:
+            normals = np.column_stack([records[axis].astype(np.float64) for axis in _NORMALS])
     finite = np.isfinite(points).all(axis=1)
     if normals is not None:
         finite &= np.isfinite(normals).all(axis=1)
         normals = normals[finite]
-    return points[finite], normals
+    points = points[finite]
+    check_extent(points, "point cloud")
+    return points, normals
 
 
 def arrays_to_cloud(

@@ -15,6 +15,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from gbc_common.errors import ErrorCode, GbcError
+from gbc_common.extent import check_extent
 from gbc_common.geometry import bounding_diagonal, unit_rows
 from gbc_common.model import ObjectMesh
 from gbc_segmentation.cleanup import open_boundary_length
@@ -25,7 +26,10 @@ DEFAULT_PARAMS = CloudToMeshParams()
 
 
 def _check_cloud(points: np.ndarray, normals: np.ndarray | None, params: CloudToMeshParams):
-    points = np.asarray(points, dtype=np.float64)
+    try:
+        points = np.asarray(points, dtype=np.float64)
+    except (TypeError, ValueError) as error:
+        raise GbcError(ErrorCode.INVALID_INPUT, f"points must be numbers: {error}") from None
     if points.ndim != 2 or points.shape[1] != 3:
         raise GbcError(ErrorCode.INVALID_INPUT, f"points must have shape (N, 3), got {points.shape}")
     finite = np.isfinite(points).all(axis=1)
@@ -41,6 +45,8 @@ def _check_cloud(points: np.ndarray, normals: np.ndarray | None, params: CloudTo
             ErrorCode.INVALID_INPUT,
             f"point cloud has {points.shape[0]} finite points; at least {params.min_points} needed",
         )
+    # Before any native code: open3d's Poisson segfaults on points spanning 1e38.
+    check_extent(points, "point cloud")
     centred = points - points.mean(axis=0)
     singular = np.linalg.svd(centred, compute_uv=False)
     if singular[1] <= 1e-9 * max(singular[0], 1e-300):
@@ -83,10 +89,10 @@ def cloud_to_mesh(
     normals: np.ndarray | None = None,
     params: CloudToMeshParams = DEFAULT_PARAMS,
 ) -> ObjectMesh:
-    """Mesh the surface the points were sampled from (same units as the points).
+    """Mesh the surface the points were sampled from (metres; the mesh is in metres too).
 
-    Raises GbcError for too few, collinear or planar clouds and when nothing survives
-    trimming.
+    Raises GbcError for too few, collinear or planar clouds, for points outside the sane
+    range of gbc_common.extent (metres), and when nothing survives trimming.
     """
     import open3d as o3d
 

@@ -30,10 +30,14 @@ def add_mesh_options(parser: argparse.ArgumentParser, png: bool = True) -> None:
 
 
 def load_input_mesh(args: argparse.Namespace) -> tuple[ObjectMesh, float]:
-    """The input mesh in metres, and the factor that turns metres back into input units."""
+    """The input mesh in metres, and the factor that turns metres back into input units.
+
+    GbcError(INVALID_INPUT) for a file that cannot be read or whose coordinates, in
+    metres, lie outside the sane range (gbc_common.extent): an input error, exit 2.
+    """
     to_metres = unit_scale(args.units)
     mesh = load_mesh(args.mesh)
-    return scaled(mesh, to_metres), 1.0 / to_metres
+    return scaled(mesh, to_metres).validate(), 1.0 / to_metres
 
 
 def to_jsonable(value: Any) -> Any:
