@@ -18,6 +18,10 @@ from typing import Any
 
 from gbc_common.errors import ErrorCode, GbcError
 
+# Largest seed of every stage: PlanGrasp.seed is a uint32, and one seed feeds all stages.
+# Libraries that take smaller seeds (open3d: int32) derive theirs from it.
+SEED_MAX = 2**32 - 1
+
 
 def param(
     default: Any,

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from gbc_common.errors import ErrorCode, GbcError
-from gbc_common.params import StageParams, param
+from gbc_common.params import SEED_MAX, StageParams, param
 
 
 @dataclass(frozen=True)
@@ -55,8 +55,9 @@ class GraspParams(StageParams):
         "when the handle part provably cannot carry the grasp (flat, one-sided, too small "
         "for n separated contacts), grasp the next part by handle score instead of failing",
     )
-    seed: int = param(0, "seed of every random choice (contact sampling and search)", 0,
-                      2**32 - 1)
+    seed: int = param(
+        0, "seed of every random choice (contact sampling and search)", 0, SEED_MAX
+    )
 
     def validate(self) -> GraspParams:
         super().validate()

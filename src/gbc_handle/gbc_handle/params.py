@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from gbc_common.params import StageParams, param
+from gbc_common.params import SEED_MAX, StageParams, param
 from gbc_handle.reduce import REDUCTIONS
 
 
@@ -16,7 +16,7 @@ class HandleParams(StageParams):
         "probability; order-independent) or pairwise (the paper's reduction in random order)",
         choices=REDUCTIONS,
     )
-    seed: int = param(0, "seed of the random order of the pairwise reduction", 0, 2**31 - 1)
+    seed: int = param(0, "seed of the random order of the pairwise reduction", 0, SEED_MAX)
     weights_path: str = param(
         "", "classifier weights JSON file; empty means the weights shipped with gbc_handle"
     )

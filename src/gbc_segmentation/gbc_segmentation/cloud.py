@@ -98,7 +98,8 @@ def cloud_to_mesh(
 
     params.validate()
     points, normals = _check_cloud(points, normals, params)
-    o3d.utility.random.seed(params.seed)
+    # open3d takes a signed 32-bit seed; the parameter spans uint32 (PlanGrasp.seed).
+    o3d.utility.random.seed(params.seed % 2**31)
     cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
     spacing = float(np.mean(cKDTree(points).query(points, k=2)[0][:, 1]))
     if normals is None:

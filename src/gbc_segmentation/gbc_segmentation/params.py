@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from gbc_common.params import StageParams, param
+from gbc_common.params import SEED_MAX, StageParams, param
 
 
 @dataclass(frozen=True)
@@ -96,7 +96,7 @@ class SegmentationParams(StageParams):
         0.0,
         1.0,
     )
-    seed: int = param(0, "seed of the surface sampling that pools the features", 0, 2**31 - 1)
+    seed: int = param(0, "seed of the surface sampling that pools the features", 0, SEED_MAX)
 
 
 @dataclass(frozen=True)
@@ -185,4 +185,4 @@ class CloudToMeshParams(StageParams):
         0.5,
     )
     min_points: int = param(20, "fewest points accepted", 4, 1000000)
-    seed: int = param(0, "seed for open3d's randomised steps", 0, 2**31 - 1)
+    seed: int = param(0, "seed for open3d's randomised steps", 0, SEED_MAX)

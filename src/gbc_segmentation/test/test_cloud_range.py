@@ -1,5 +1,5 @@
 """cloud_to_mesh refuses absurd coordinates before open3d sees them (its Poisson
-reconstruction segfaulted on points spanning 3e38)."""
+reconstruction segfaulted on points spanning 3e38), and takes every uint32 seed."""
 
 from __future__ import annotations
 
@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from gbc_common.errors import ErrorCode, GbcError
-from gbc_segmentation import cloud_to_mesh
+from gbc_common.params import SEED_MAX
+from gbc_segmentation import CloudToMeshParams, cloud_to_mesh
 
 # Run in a child process: a regression would crash the interpreter, not raise.
 _ABSURD_CLOUDS = textwrap.dedent(
@@ -61,3 +62,17 @@ def test_a_cloud_too_large_for_any_object_is_refused():
     with pytest.raises(GbcError, match="exceeds") as error:
         cloud_to_mesh(200.0 * directions / np.linalg.norm(directions, axis=1, keepdims=True))
     assert error.value.code is ErrorCode.INVALID_INPUT
+
+
+def test_every_uint32_seed_is_taken_and_derives_open3d_seed_deterministically():
+    directions = np.random.default_rng(2).normal(size=(2000, 3))
+    points = 0.05 * directions / np.linalg.norm(directions, axis=1, keepdims=True)
+    fast = CloudToMeshParams(visibility_views=0, outward_offset=0.0, fine_poisson_depth=0)
+    largest = cloud_to_mesh(points, None, fast.replace(seed=SEED_MAX))
+    again = cloud_to_mesh(points, None, fast.replace(seed=SEED_MAX))
+    assert largest.face_count > 100
+    np.testing.assert_array_equal(largest.vertices, again.vertices)
+    np.testing.assert_array_equal(largest.faces, again.faces)
+    with pytest.raises(GbcError) as error:
+        fast.replace(seed=SEED_MAX + 1)
+    assert error.value.code is ErrorCode.INVALID_PARAMETER

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from gbc_common.params import StageParams, param
+from gbc_common.params import SEED_MAX, StageParams, param
 
 
 @dataclass(frozen=True)
@@ -91,4 +91,4 @@ class FitParams(StageParams):
         0.0,
         0.5,
     )
-    seed: int = param(0, "seed of the surface samples and subsets", 0, 2**31 - 1)
+    seed: int = param(0, "seed of the surface samples and subsets", 0, SEED_MAX)
