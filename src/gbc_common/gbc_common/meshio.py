@@ -9,16 +9,20 @@ Plain meshes (PLY, OBJ, STL, OFF, GLB) load through trimesh without re-ordering 
 
 from __future__ import annotations
 
+import zipfile
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from gbc_common.errors import ErrorCode, GbcError
+from gbc_common.mesh_headers import check_declared_sizes, refuse
 from gbc_common.model import ObjectMesh
 
 UNIT_SCALE = {"m": 1.0, "mm": 1e-3}
 MESH_SUFFIXES = (".ply", ".obj", ".stl", ".off", ".glb")
+LABELLED_KEYS = ("vertices", "faces", "face_part", "part_names", "handle_parts")
 
 
 @dataclass
@@ -51,10 +55,16 @@ def unit_scale(units: str) -> float:
 
 
 def load_mesh(path: str | Path, object_id: str | None = None) -> ObjectMesh:
-    """Load a PLY/OBJ/STL/OFF/GLB or labelled NPZ file as an ObjectMesh, faces in file order."""
+    """Load a PLY/OBJ/STL/OFF/GLB or labelled NPZ file as an ObjectMesh, faces in file order.
+
+    GbcError(INVALID_INPUT) names the file and the problem when it cannot be read: missing,
+    empty, truncated or malformed, a header that declares more than the file holds, no
+    triangles, NaN coordinates or out-of-range indices. Units are the file's own (the
+    sane-range check of ObjectMesh.validate comes after converting them to metres).
+    """
     path = Path(path)
     if path.suffix.lower() == ".npz":
-        return load_labelled(path).mesh
+        return load_labelled(path, object_id).mesh
     if not path.is_file():
         raise GbcError(ErrorCode.INVALID_INPUT, f"mesh file not found: {path}")
     if path.suffix.lower() not in MESH_SUFFIXES:
@@ -62,43 +72,128 @@ def load_mesh(path: str | Path, object_id: str | None = None) -> ObjectMesh:
             ErrorCode.INVALID_INPUT,
             f"unsupported mesh format {path.suffix!r}; use one of {', '.join(MESH_SUFFIXES)}, .npz",
         )
+    check_declared_sizes(path)
     import trimesh
 
     try:
         # process=False keeps vertices and faces exactly as stored (no merge, no re-order).
         loaded = trimesh.load(path, process=False, force="mesh")
+        vertices = np.asarray(loaded.vertices, dtype=np.float64)
+        faces = np.asarray(loaded.faces, dtype=np.int64)
     except Exception as error:  # trimesh raises many types for malformed files
-        raise GbcError(ErrorCode.INVALID_INPUT, f"cannot read mesh {path}: {error}") from error
-    return ObjectMesh(
-        vertices=np.asarray(loaded.vertices, dtype=np.float64),
-        faces=np.asarray(loaded.faces, dtype=np.int64),
-        object_id=path.stem if object_id is None else object_id,
-    )
+        raise refuse(path, _one_line(error)) from error
+    if faces.size == 0 or vertices.size == 0:
+        raise refuse(path, "no triangles could be read")
+    mesh = ObjectMesh(vertices, faces, object_id=path.stem if object_id is None else object_id)
+    try:
+        return mesh.validate_structure()
+    except GbcError as error:
+        raise refuse(path, str(error)) from None
+
+
+def _one_line(error: BaseException) -> str:
+    """An exception's message on one line (the command line prints one line per error)."""
+    return " ".join(str(error).split()) or type(error).__name__
+
+
+def _read_npz(path: Path) -> dict[str, np.ndarray]:
+    """The arrays of the labelled keys, read without unpickling anything."""
+    try:
+        data = np.load(path, allow_pickle=False)
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as error:
+        raise GbcError(
+            ErrorCode.INVALID_INPUT,
+            f"cannot read labelled mesh {path}: not an NPZ archive or corrupt ({_one_line(error)})",
+        ) from None
+    if not isinstance(data, np.lib.npyio.NpzFile):
+        raise GbcError(
+            ErrorCode.INVALID_INPUT,
+            f"cannot read labelled mesh {path}: it holds a single array, not an NPZ archive "
+            f"with keys {', '.join(LABELLED_KEYS)}",
+        )
+    with data:
+        missing = [key for key in LABELLED_KEYS if key not in data.files]
+        if missing:
+            raise GbcError(ErrorCode.INVALID_INPUT, f"{path}: missing key(s) {missing}")
+        arrays = {}
+        for key in LABELLED_KEYS:
+            try:
+                arrays[key] = data[key]
+            except ValueError as error:
+                if "allow_pickle" not in str(error):
+                    raise GbcError(
+                        ErrorCode.INVALID_INPUT, f"{path}: {key} is corrupt ({_one_line(error)})"
+                    ) from None
+                raise GbcError(
+                    ErrorCode.INVALID_INPUT,
+                    f"{path}: {key} holds pickled Python objects, which are never loaded; "
+                    "store numbers or strings",
+                ) from None
+            except (OSError, EOFError, zipfile.BadZipFile, zlib.error) as error:
+                raise GbcError(
+                    ErrorCode.INVALID_INPUT, f"{path}: {key} is corrupt ({_one_line(error)})"
+                ) from None
+    return arrays
+
+
+def _checked(path: Path, key: str, array: np.ndarray, kinds: str, shape: tuple) -> np.ndarray:
+    """`array` if its dtype kind is one of `kinds` and its shape matches `shape` (None:
+    any length); else GbcError naming the key and the problem."""
+    names = {"f": "float", "i": "integer", "u": "integer", "U": "strings", "S": "strings"}
+    if array.dtype.kind not in kinds:
+        wanted = " or ".join(sorted({names[kind] for kind in kinds}))
+        raise GbcError(
+            ErrorCode.INVALID_INPUT, f"{path}: {key} must be {wanted}, got dtype {array.dtype}"
+        )
+    if array.ndim != len(shape) or any(
+        want is not None and got != want for got, want in zip(array.shape, shape, strict=True)
+    ):
+        expected = str(tuple("N" if want is None else want for want in shape)).replace("'", "")
+        raise GbcError(
+            ErrorCode.INVALID_INPUT, f"{path}: {key} must have shape {expected}, got {array.shape}"
+        )
+    return array
+
+
+def _names(path: Path, key: str, array: np.ndarray) -> list[str]:
+    """A 0-d or 1-d string array as a list of str."""
+    if array.ndim == 0:
+        array = array.reshape(1)
+    array = _checked(path, key, array, "US", (None,))
+    return [name.decode() if isinstance(name, bytes) else str(name) for name in array.tolist()]
 
 
 def load_labelled(path: str | Path, object_id: str | None = None) -> LabelledMesh:
-    """Load a labelled NPZ (the format above)."""
+    """Load a labelled NPZ (the format above); every key's dtype and shape is checked, and
+    GbcError(INVALID_INPUT) names the key and the problem."""
     path = Path(path)
     if not path.is_file():
         raise GbcError(ErrorCode.INVALID_INPUT, f"labelled mesh file not found: {path}")
-    with np.load(path, allow_pickle=False) as data:
-        missing = {"vertices", "faces", "face_part", "part_names", "handle_parts"} - set(data.files)
-        if missing:
-            raise GbcError(ErrorCode.INVALID_INPUT, f"{path} lacks {sorted(missing)}")
-        mesh = ObjectMesh(
-            vertices=data["vertices"],
-            faces=data["faces"],
-            object_id=path.stem if object_id is None else object_id,
+    arrays = _read_npz(path)
+    vertices = _checked(path, "vertices", arrays["vertices"], "fiu", (None, 3))
+    faces = _checked(path, "faces", arrays["faces"], "iu", (None, 3))
+    face_part = _checked(path, "face_part", arrays["face_part"], "iu", (faces.shape[0],))
+    part_names = _names(path, "part_names", arrays["part_names"])
+    handle_parts = _names(path, "handle_parts", arrays["handle_parts"])
+    if not part_names:
+        raise GbcError(ErrorCode.INVALID_INPUT, f"{path}: part_names is empty")
+    if len(set(part_names)) != len(part_names):
+        raise GbcError(ErrorCode.INVALID_INPUT, f"{path}: part_names has duplicates {part_names}")
+    if face_part.size and (face_part.min() < 0 or face_part.max() >= len(part_names)):
+        raise GbcError(
+            ErrorCode.INVALID_INPUT,
+            f"{path}: face_part must index part_names (0..{len(part_names) - 1}), found "
+            f"[{face_part.min()}, {face_part.max()}]",
         )
-        face_part = np.asarray(data["face_part"], dtype=np.int64)
-        part_names = [str(name) for name in np.atleast_1d(data["part_names"])]
-        handle_parts = [str(name) for name in np.atleast_1d(data["handle_parts"])]
-    if face_part.shape != (mesh.face_count,):
-        raise GbcError(ErrorCode.INVALID_INPUT, f"{path}: face_part does not match faces")
-    unknown = set(handle_parts) - set(part_names)
+    unknown = sorted(set(handle_parts) - set(part_names))
     if unknown:
         raise GbcError(ErrorCode.INVALID_INPUT, f"{path}: handle parts {unknown} not in part_names")
-    return LabelledMesh(mesh, face_part, part_names, handle_parts)
+    mesh = ObjectMesh(vertices, faces, object_id=path.stem if object_id is None else object_id)
+    try:
+        mesh.validate_structure()
+    except GbcError as error:
+        raise GbcError(error.code, f"{path}: {error}") from None
+    return LabelledMesh(mesh, face_part.astype(np.int64), part_names, handle_parts)
 
 
 def save_labelled(labelled: LabelledMesh, path: str | Path, **metadata: str) -> Path:
