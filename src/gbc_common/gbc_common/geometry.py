@@ -1,4 +1,5 @@
-"""Mesh geometry every stage needs: face areas and normals, area-weighted surface samples.
+"""Mesh geometry every stage needs: face areas and normals, outward orientation,
+area-weighted surface samples.
 
 One implementation here, so that superquadric fitting and contact sampling draw points the
 same way.
@@ -38,6 +39,39 @@ def unit_rows(vectors: np.ndarray) -> np.ndarray:
 def face_normals(mesh: ObjectMesh) -> np.ndarray:
     """Unit face normals; zero for degenerate faces."""
     return unit_rows(face_cross(mesh))
+
+
+def signed_volume(mesh: ObjectMesh, origin: np.ndarray) -> float:
+    """Sum of the signed volumes of the tetrahedra (origin, face): the enclosed volume,
+    positive when the faces wind counter-clockwise seen from outside, for a closed mesh
+    (any origin); an open mesh's depends on the origin."""
+    v = mesh.vertices[mesh.faces] - origin
+    return float(np.einsum("ij,ij->", v[:, 0], np.cross(v[:, 1], v[:, 2])) / 6.0)
+
+
+def outward_oriented(mesh: ObjectMesh) -> tuple[ObjectMesh, bool]:
+    """The mesh with its faces wound counter-clockwise seen from outside, and whether the
+    winding of every face had to be reversed (the mesh was inside out).
+
+    The sign of the enclosed volume tells the two apart, but only for a closed or nearly
+    closed surface: moving the origin by d changes an open mesh's signed volume by
+    A . d / 3, A the summed area vector of the faces (zero when closed, the projected area
+    of the holes otherwise). So the sign is trusted only when no origin within the bounding
+    box could change it, with a factor two to spare: |V| > |A| x diagonal / 3 about the box
+    centre. A bowl-like sheet such as a half sphere is ambiguous and left as it is. The
+    volume is global, not per connected piece, so an inner shell wound inwards (the wall of
+    a cavity) is kept. Reversing keeps the face order and the first corner of each face,
+    so face labels and face indices still refer to the input's faces. `mesh` must be valid
+    (ObjectMesh.validate).
+    """
+    low, high = mesh.vertices.min(axis=0), mesh.vertices.max(axis=0)
+    volume = signed_volume(mesh, (low + high) / 2.0)
+    area_vector = 0.5 * face_cross(mesh).sum(axis=0)
+    ambiguity = float(np.linalg.norm(area_vector)) * float(np.linalg.norm(high - low)) / 3.0
+    if volume >= 0.0 or -volume <= ambiguity:
+        return mesh, False
+    flipped = ObjectMesh(mesh.vertices, mesh.faces[:, [0, 2, 1]], mesh.object_id, mesh.frame_id)
+    return flipped, True
 
 
 @dataclass
