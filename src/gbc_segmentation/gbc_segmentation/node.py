@@ -12,6 +12,7 @@ from sensor_msgs.msg import PointCloud2
 
 from gbc_common import convert
 from gbc_common.deadline import Deadline
+from gbc_common.geometry import outward_oriented
 from gbc_common.model import ObjectMesh, Status
 from gbc_common.pointcloud import cloud_to_arrays
 from gbc_common.stage_node import StageNode, spin_node
@@ -32,7 +33,8 @@ class SegmentationNode(StageNode):
     def process(
         self, msg: ObjectMeshMsg, params: SegmentationParams, deadline: Deadline
     ) -> SegmentedObjectMsg:
-        segmented = segment(convert.mesh_from_msg(msg), params, deadline)
+        mesh, _ = outward_oriented(convert.mesh_from_msg(msg))  # inside-out input: winding reversed
+        segmented = segment(mesh, params, deadline)
         return convert.segmented_to_msg(segmented, msg.header, Status())
 
     def failure(self, msg: ObjectMeshMsg, status: Status) -> SegmentedObjectMsg:
