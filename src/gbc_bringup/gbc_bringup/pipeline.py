@@ -17,6 +17,7 @@ import numpy as np
 
 from gbc_common.deadline import Deadline
 from gbc_common.errors import ErrorCode, GbcError
+from gbc_common.geometry import outward_oriented
 from gbc_common.model import Grasp, ObjectMesh, SegmentedObject, Status
 
 # Stage names as they appear in Status timings, JSON `timings` and the README.
@@ -126,6 +127,8 @@ def run_pipeline(
         stage = STAGES[0]
         config.validate()  # whatever else a PipelineConfig checks
         mesh.validate()
+        mesh, _ = outward_oriented(mesh)  # inside-out input: winding reversed, face order kept
+        result.mesh = mesh
         from gbc_segmentation import segment
 
         result.segmented = _timed(

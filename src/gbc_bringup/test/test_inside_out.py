@@ -31,11 +31,6 @@ def test_the_restored_mesh_segments_exactly_like_the_original(mug):
     np.testing.assert_array_equal(segment(restored).face_labels, expected.face_labels)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="run_pipeline does not call gbc_common.geometry.outward_oriented yet; "
-    "remove this mark once it does",
-)
 def test_inside_out_mesh_gets_the_same_handle_and_outward_normals_through_the_pipeline(mug):
     config = PipelineConfig(seed=0)
     expected = run_pipeline(mug, config)
