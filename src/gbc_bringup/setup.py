@@ -25,10 +25,11 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            "gbc = gbc_bringup.cli:main",
-            "plan_grasp_service = gbc_bringup.service:main",
-            "suite = gbc_bringup.suite:main",
-            "markers_node = gbc_bringup.markers_node:main",
+            # Each through a main that sets up Ctrl-C handling before its heavy imports.
+            "gbc = gbc_bringup.cli:console_main",
+            "plan_grasp_service = gbc_bringup.nodes:plan_grasp_service",
+            "suite = gbc_bringup.cli:suite_console_main",
+            "markers_node = gbc_bringup.nodes:markers",
         ],
     },
 )

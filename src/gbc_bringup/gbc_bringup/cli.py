@@ -3,21 +3,34 @@
 Each subcommand lives in `gbc_bringup.commands.<name>` and exposes
 `register(subparsers) -> argparse.ArgumentParser` whose parser sets `func(args) -> int`.
 Shared options (`--json`, `--units`) come from `gbc_bringup.commands.common`.
+
+Ctrl-C exits 130 without a traceback at any moment. While the (seconds of) imports and
+argument parsing run, SIGINT ends the process at once: a KeyboardInterrupt raised there
+can unwind through an extension module's initialisation, which pybind11 turns into an
+abort. The command itself gets the usual KeyboardInterrupt (`gbc bag record` stops on it).
+So nothing is imported at module level beyond what the handlers need.
 """
 
 from __future__ import annotations
 
-import argparse
-import importlib
+import os
+import signal
 import sys
+from typing import TYPE_CHECKING, NoReturn
 
-from gbc_common.errors import GbcError
+if TYPE_CHECKING:
+    import argparse
+    from collections.abc import Callable
 
 # Order is the order of `gbc --help`; a module missing here is a stage not built yet.
 COMMAND_MODULES = ("objects", "segment", "fit", "handle", "grasp", "train_handle", "suite", "call", "bag")
+INTERRUPTED = 130  # what a shell reports for a command ended by SIGINT
 
 
 def build_parser() -> argparse.ArgumentParser:
+    import argparse
+    import importlib
+
     parser = argparse.ArgumentParser(
         prog="gbc",
         description="Grasping By Components: segment a mesh, fit superquadrics, pick the "
@@ -35,17 +48,75 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+def _run(argv: list[str] | None, parsed: Callable[[], object] = lambda: None) -> int:
+    from gbc_common.errors import GbcError
+
+    args = build_parser().parse_args(argv)
+    parsed()
     try:
         return int(args.func(args) or 0)
     except GbcError as error:
         print(f"gbc {args.command}: error [{error.code.name}]: {error}", file=sys.stderr)
         return 2
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run one `gbc` command in this process; 130 when interrupted by Ctrl-C."""
+    try:
+        return _run(argv)
     except KeyboardInterrupt:
-        return 130
+        return INTERRUPTED
+
+
+def _finish(code: int) -> NoReturn:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C must not disturb the exit
+    if code != INTERRUPTED:
+        sys.exit(code)
+    # An interrupt inside an extension's nested evaluation leaves CPython set to end the
+    # process with SIGINT instead of 130 at exit; half-imported libraries need no clean-up.
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):
+            pass
+    os._exit(code)
+
+
+def _exit_at_once(signum: int, frame: object) -> None:
+    _finish(INTERRUPTED)
+
+
+def _interruptible() -> None:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
+def exit_with(run: Callable[[], int]) -> NoReturn:
+    """Exit with what `run()` returns, or quietly with 130 on Ctrl-C. Until `run` calls
+    `_interruptible()` (once parsed), SIGINT exits at once."""
+    signal.signal(signal.SIGINT, _exit_at_once)
+    try:
+        code = run()
+    except KeyboardInterrupt:
+        code = INTERRUPTED
+    _finish(code)
+
+
+def console_main() -> NoReturn:
+    """Entry point of the `gbc` script and `python -m gbc_bringup.cli`."""
+    exit_with(lambda: _run(None, parsed=_interruptible))
+
+
+def _suite() -> int:
+    from gbc_bringup import suite
+
+    return suite.main()  # run_suite installs its own stop handlers
+
+
+def suite_console_main() -> NoReturn:
+    """Entry point of the `suite` script and `python -m gbc_bringup.suite`: the suite alone,
+    without building the whole `gbc` parser (whose subcommands import the stage libraries)."""
+    exit_with(_suite)
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    console_main()

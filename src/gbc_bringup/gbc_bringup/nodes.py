@@ -41,5 +41,15 @@ def main(argv: list[str] | None = None) -> None:
     entry_point(argv[0])(argv)  # rclpy.init skips argv[0], as for a program name
 
 
+def plan_grasp_service() -> None:
+    """The `plan_grasp_service` console script (stop handlers before its imports)."""
+    main(["plan_grasp_service", *sys.argv[1:]])
+
+
+def markers() -> None:
+    """The `markers_node` console script (stop handlers before its imports)."""
+    main(["markers", *sys.argv[1:]])
+
+
 if __name__ == "__main__":
     main()
