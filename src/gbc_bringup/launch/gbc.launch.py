@@ -42,8 +42,11 @@ def generate_launch_description() -> LaunchDescription:
                 executable=executable,
                 name=name,
                 parameters=[params_file],
+                # As `gbc suite`, though launch has no back-off: a fixed delay, and a node
+                # that dies more often than this stays down (the others keep running).
                 respawn=True,
                 respawn_delay=1.0,
+                respawn_max_retries=5,
                 output="screen",
                 condition=condition,
             )
