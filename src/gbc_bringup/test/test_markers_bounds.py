@@ -8,12 +8,12 @@ import pytest
 
 pytest.importorskip("rclpy")
 
-from std_msgs.msg import Header  # noqa: E402
+from std_msgs.msg import Header
 
-from gbc_bringup.markers_node import object_markers  # noqa: E402
-from gbc_common import markers  # noqa: E402
-from gbc_common.model import Part, SegmentedObject, Superquadric  # noqa: E402
-from gbc_common.objects.hostile import fragmented_mug  # noqa: E402
+from gbc_bringup.markers_node import object_markers
+from gbc_common import markers
+from gbc_common.model import Part, SegmentedObject, Superquadric
+from gbc_common.objects.hostile import fragmented_mug
 
 
 def test_markers_of_a_502_part_object_are_bounded():

@@ -41,9 +41,8 @@ def progress_bar(label: str, width: int = 30):
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    from gbc_handle.train import SHIPPED_CONFIG
-
-    defaults = SHIPPED_CONFIG
+    # No gbc_handle.train here: it imports torch (seconds), and every `gbc` command builds
+    # this parser. Options left unset take the shipped recipe's values in run().
     parser = subparsers.add_parser(
         "train-handle",
         help="retrain the handle classifier (reproduces the shipped weights)",
@@ -57,15 +56,14 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     parser.add_argument(
         "--check", action="store_true", help="compare the result with the shipped weights; write nothing"
     )
+    parser.add_argument("--hidden", type=int, help="hidden units of each net (default: shipped recipe)")
     parser.add_argument(
-        "--hidden", type=int, default=defaults.hidden_units, help="hidden units of each net"
+        "--members", type=int,
+        help="nets averaged (seeds --seed, --seed + 1, ...); 1 = the paper's single net "
+        "(default: shipped recipe)",
     )
-    parser.add_argument(
-        "--members", type=int, default=defaults.members,
-        help="nets averaged (seeds --seed, --seed + 1, ...); 1 = the paper's single net",
-    )
-    parser.add_argument("--epochs", type=int, default=defaults.epochs)
-    parser.add_argument("--seed", type=int, default=defaults.seed, help="training seed (first member)")
+    parser.add_argument("--epochs", type=int, help="training epochs (default: shipped recipe)")
+    parser.add_argument("--seed", type=int, help="seed of the first member (default: shipped recipe)")
     parser.add_argument("--json", action="store_true", help="print machine-readable JSON")
     parser.set_defaults(func=run)
     return parser
@@ -116,10 +114,8 @@ def run(args: argparse.Namespace) -> int:
     from gbc_handle.train import SHIPPED_CONFIG
 
     start = time.perf_counter()
-    config = dataclasses.replace(
-        SHIPPED_CONFIG, hidden_units=args.hidden, members=args.members, epochs=args.epochs,
-        seed=args.seed,
-    )
+    chosen = {"hidden_units": args.hidden, "members": args.members, "epochs": args.epochs, "seed": args.seed}
+    config = dataclasses.replace(SHIPPED_CONFIG, **{k: v for k, v in chosen.items() if v is not None})
     model, data, rebuilt = train_shipped_model(args.features, args.rebuild, config)
     payload = {
         "examples": len(data),
