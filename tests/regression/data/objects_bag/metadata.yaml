@@ -8,12 +8,12 @@ rosbag2_bagfile_information:
   - duration:
       nanoseconds: 11012000000
     message_count: 60
-    path: objects_bag.mcap
+    path: newbag.mcap
     starting_time:
       nanoseconds_since_epoch: 1000000000
   message_count: 60
   relative_file_paths:
-  - objects_bag.mcap
+  - newbag.mcap
   ros_distro: rosbags
   starting_time:
     nanoseconds_since_epoch: 1000000000
@@ -26,7 +26,7 @@ rosbag2_bagfile_information:
       serialization_format: cdr
       type: gbc_interfaces/msg/ObjectMesh
       type_description_hash: 
-        RIHS01_428109c957d2f269a2157ca2900a84308f5eb64be86801e1cd0459b271724908
+        RIHS01_94591ec54db8496c392b9865b1dd3eef78d74a98b5823fc0bc5f2211e03bf9ec
   - message_count: 12
     topic_metadata:
       name: /gbc/fitted
@@ -34,7 +34,7 @@ rosbag2_bagfile_information:
       serialization_format: cdr
       type: gbc_interfaces/msg/SegmentedObject
       type_description_hash: 
-        RIHS01_1c3a5f2828a0a65ef330294e2f0d5ba6f684f2d4e184ccb2ad69a0ab55fbfa00
+        RIHS01_f72f54f151d4052268907c4592b337ee7b0af18ab0ff0ac53cb9463a7f79752a
   - message_count: 12
     topic_metadata:
       name: /gbc/grasp
@@ -42,7 +42,7 @@ rosbag2_bagfile_information:
       serialization_format: cdr
       type: gbc_interfaces/msg/Grasp
       type_description_hash: 
-        RIHS01_5f88b3e53f7d954ca7fcb9c4afc62518196eecb0a98313e5bd794fb3f541f1c2
+        RIHS01_5296741a528a5aaa763549f85fa12650cd67dead700ad871155e84645d254753
   - message_count: 12
     topic_metadata:
       name: /gbc/handled
@@ -50,7 +50,7 @@ rosbag2_bagfile_information:
       serialization_format: cdr
       type: gbc_interfaces/msg/SegmentedObject
       type_description_hash: 
-        RIHS01_1c3a5f2828a0a65ef330294e2f0d5ba6f684f2d4e184ccb2ad69a0ab55fbfa00
+        RIHS01_f72f54f151d4052268907c4592b337ee7b0af18ab0ff0ac53cb9463a7f79752a
   - message_count: 12
     topic_metadata:
       name: /gbc/segmented
@@ -58,5 +58,5 @@ rosbag2_bagfile_information:
       serialization_format: cdr
       type: gbc_interfaces/msg/SegmentedObject
       type_description_hash: 
-        RIHS01_1c3a5f2828a0a65ef330294e2f0d5ba6f684f2d4e184ccb2ad69a0ab55fbfa00
+        RIHS01_f72f54f151d4052268907c4592b337ee7b0af18ab0ff0ac53cb9463a7f79752a
   version: 9
