@@ -1,0 +1,62 @@
+rosbag2_bagfile_information:
+  compression_format: ''
+  compression_mode: ''
+  custom_data: null
+  duration:
+    nanoseconds: 11012000000
+  files:
+  - duration:
+      nanoseconds: 11012000000
+    message_count: 60
+    path: objects_bag.mcap
+    starting_time:
+      nanoseconds_since_epoch: 1000000000
+  message_count: 60
+  relative_file_paths:
+  - objects_bag.mcap
+  ros_distro: rosbags
+  starting_time:
+    nanoseconds_since_epoch: 1000000000
+  storage_identifier: mcap
+  topics_with_message_count:
+  - message_count: 12
+    topic_metadata:
+      name: /gbc/mesh
+      offered_qos_profiles: []
+      serialization_format: cdr
+      type: gbc_interfaces/msg/ObjectMesh
+      type_description_hash: 
+        RIHS01_94591ec54db8496c392b9865b1dd3eef78d74a98b5823fc0bc5f2211e03bf9ec
+  - message_count: 12
+    topic_metadata:
+      name: /gbc/fitted
+      offered_qos_profiles: []
+      serialization_format: cdr
+      type: gbc_interfaces/msg/SegmentedObject
+      type_description_hash: 
+        RIHS01_f72f54f151d4052268907c4592b337ee7b0af18ab0ff0ac53cb9463a7f79752a
+  - message_count: 12
+    topic_metadata:
+      name: /gbc/grasp
+      offered_qos_profiles: []
+      serialization_format: cdr
+      type: gbc_interfaces/msg/Grasp
+      type_description_hash: 
+        RIHS01_5296741a528a5aaa763549f85fa12650cd67dead700ad871155e84645d254753
+  - message_count: 12
+    topic_metadata:
+      name: /gbc/handled
+      offered_qos_profiles: []
+      serialization_format: cdr
+      type: gbc_interfaces/msg/SegmentedObject
+      type_description_hash: 
+        RIHS01_f72f54f151d4052268907c4592b337ee7b0af18ab0ff0ac53cb9463a7f79752a
+  - message_count: 12
+    topic_metadata:
+      name: /gbc/segmented
+      offered_qos_profiles: []
+      serialization_format: cdr
+      type: gbc_interfaces/msg/SegmentedObject
+      type_description_hash: 
+        RIHS01_f72f54f151d4052268907c4592b337ee7b0af18ab0ff0ac53cb9463a7f79752a
+  version: 9
