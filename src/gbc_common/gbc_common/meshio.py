@@ -96,44 +96,87 @@ def _one_line(error: BaseException) -> str:
     return " ".join(str(error).split()) or type(error).__name__
 
 
+# What a damaged or hostile archive can make zipfile, zlib or numpy raise.
+_ARCHIVE_ERRORS = (
+    OSError,
+    EOFError,
+    ValueError,
+    zipfile.BadZipFile,
+    zlib.error,
+    RuntimeError,  # an entry flagged encrypted
+    NotImplementedError,  # an unknown compression method or zip version
+    MemoryError,
+    UnicodeDecodeError,
+)
+
+
 def _read_npz(path: Path) -> dict[str, np.ndarray]:
-    """The arrays of the labelled keys, read without unpickling anything."""
-    try:
-        data = np.load(path, allow_pickle=False)
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as error:
-        raise GbcError(
-            ErrorCode.INVALID_INPUT,
-            f"cannot read labelled mesh {path}: not an NPZ archive or corrupt ({_one_line(error)})",
-        ) from None
-    if not isinstance(data, np.lib.npyio.NpzFile):
+    """The arrays of the labelled keys, read without unpickling anything.
+
+    Each member's .npy header is read first and its declared size checked against the
+    member's real size, so no header can make numpy allocate what the file does not hold.
+    """
+    with path.open("rb") as handle:
+        single_array = handle.read(len(np.lib.format.MAGIC_PREFIX)) == np.lib.format.MAGIC_PREFIX
+    if single_array:
         raise GbcError(
             ErrorCode.INVALID_INPUT,
             f"cannot read labelled mesh {path}: it holds a single array, not an NPZ archive "
             f"with keys {', '.join(LABELLED_KEYS)}",
         )
-    with data:
-        missing = [key for key in LABELLED_KEYS if key not in data.files]
+    try:
+        archive = zipfile.ZipFile(path)
+    except _ARCHIVE_ERRORS as error:
+        raise GbcError(
+            ErrorCode.INVALID_INPUT,
+            f"cannot read labelled mesh {path}: not an NPZ archive or corrupt ({_one_line(error)})",
+        ) from None
+    with archive:
+        members = {info.filename.removesuffix(".npy"): info for info in archive.infolist()}
+        missing = [key for key in LABELLED_KEYS if key not in members]
         if missing:
             raise GbcError(ErrorCode.INVALID_INPUT, f"{path}: missing key(s) {missing}")
         arrays = {}
         for key in LABELLED_KEYS:
             try:
-                arrays[key] = data[key]
-            except ValueError as error:
-                if "allow_pickle" not in str(error):
-                    raise GbcError(
-                        ErrorCode.INVALID_INPUT, f"{path}: {key} is corrupt ({_one_line(error)})"
-                    ) from None
-                raise GbcError(
-                    ErrorCode.INVALID_INPUT,
-                    f"{path}: {key} holds pickled Python objects, which are never loaded; "
-                    "store numbers or strings",
-                ) from None
-            except (OSError, EOFError, zipfile.BadZipFile, zlib.error) as error:
+                arrays[key] = _read_member(path, key, archive, members[key])
+            except GbcError:
+                raise
+            except _ARCHIVE_ERRORS as error:
                 raise GbcError(
                     ErrorCode.INVALID_INPUT, f"{path}: {key} is corrupt ({_one_line(error)})"
                 ) from None
     return arrays
+
+
+_HEADER_READERS = {
+    (1, 0): np.lib.format.read_array_header_1_0,
+    (2, 0): np.lib.format.read_array_header_2_0,
+}
+
+
+def _read_member(path: Path, key: str, archive: zipfile.ZipFile, info: zipfile.ZipInfo) -> np.ndarray:
+    with archive.open(info) as handle:
+        version = np.lib.format.read_magic(handle)
+        if version not in _HEADER_READERS:
+            raise GbcError(ErrorCode.INVALID_INPUT, f"{path}: {key} has unsupported .npy version {version}")
+        shape, _, dtype = _HEADER_READERS[version](handle)
+        if dtype.hasobject:
+            raise GbcError(
+                ErrorCode.INVALID_INPUT,
+                f"{path}: {key} holds pickled Python objects, which are never loaded; "
+                "store numbers or strings",
+            )
+        declared = int(np.prod(shape, dtype=object)) * dtype.itemsize
+        stored = info.file_size - handle.tell()
+        if declared != stored:
+            raise GbcError(
+                ErrorCode.INVALID_INPUT,
+                f"{path}: {key} is corrupt: its header declares shape {shape} of {dtype} "
+                f"({declared} bytes) but it holds {stored} bytes",
+            )
+    with archive.open(info) as handle:
+        return np.lib.format.read_array(handle, allow_pickle=False)
 
 
 def _checked(path: Path, key: str, array: np.ndarray, kinds: str, shape: tuple) -> np.ndarray:
@@ -160,7 +203,10 @@ def _names(path: Path, key: str, array: np.ndarray) -> list[str]:
     if array.ndim == 0:
         array = array.reshape(1)
     array = _checked(path, key, array, "US", (None,))
-    return [name.decode() if isinstance(name, bytes) else str(name) for name in array.tolist()]
+    try:
+        return [name.decode() if isinstance(name, bytes) else str(name) for name in array.tolist()]
+    except UnicodeDecodeError:
+        raise GbcError(ErrorCode.INVALID_INPUT, f"{path}: {key} holds bytes that are not UTF-8") from None
 
 
 def load_labelled(path: str | Path, object_id: str | None = None) -> LabelledMesh:

@@ -33,6 +33,23 @@ def _as_float_array(value: object, shape: tuple[int, ...], name: str) -> np.ndar
     return array
 
 
+def _rows_of_three(value: object, name: str) -> np.ndarray:
+    """`value` as an (N, 3) array of real numbers: given as (N, 3), or flat with 3N entries."""
+    try:
+        array = np.asarray(value)
+    except (ValueError, TypeError) as error:  # ragged nested lists
+        raise GbcError(ErrorCode.INVALID_INPUT, f"{name} is not an array: {error}") from None
+    if array.size and array.dtype.kind not in "iuf":
+        raise GbcError(ErrorCode.INVALID_INPUT, f"{name} must be real numbers, got dtype {array.dtype}")
+    if array.ndim == 1 and array.shape[0] % 3 == 0:
+        return array.reshape(-1, 3)
+    if array.ndim != 2 or array.shape[1] != 3:
+        raise GbcError(
+            ErrorCode.INVALID_INPUT, f"{name} must have shape (N, 3) or (3N,), got {array.shape}"
+        )
+    return array
+
+
 @dataclass
 class ObjectMesh:
     """A triangle mesh of one object: vertices (N, 3) float64, faces (M, 3) int64."""
@@ -43,12 +60,12 @@ class ObjectMesh:
     frame_id: str = ""
 
     def __post_init__(self) -> None:
-        self.vertices = np.ascontiguousarray(self.vertices, dtype=np.float64).reshape(-1, 3)
-        faces = np.asarray(self.faces)
+        self.vertices = np.ascontiguousarray(_rows_of_three(self.vertices, "vertices"), dtype=np.float64)
+        faces = _rows_of_three(self.faces, "faces")
         if faces.size and not np.issubdtype(faces.dtype, np.integer):
             if not np.all(np.isfinite(faces)) or np.any(faces != np.round(faces)):
                 raise GbcError(ErrorCode.INVALID_INPUT, "triangle indices must be integers")
-        self.faces = np.ascontiguousarray(faces, dtype=np.int64).reshape(-1, 3)
+        self.faces = np.ascontiguousarray(faces, dtype=np.int64)
 
     @property
     def vertex_count(self) -> int:

@@ -75,6 +75,12 @@ def cloud_to_arrays(msg: Any) -> tuple[np.ndarray, np.ndarray | None]:
         raw[row * row_step : row * row_step + width * point_step].view(dtype) for row in range(height)
     ]
     records = np.concatenate(rows) if height > 1 else rows[0]
+    for axis in (*_XYZ, *(_NORMALS if set(_NORMALS) <= names else ())):
+        if records[axis].ndim != 1:
+            raise GbcError(
+                ErrorCode.INVALID_INPUT,
+                f"PointField {axis!r} has count {records[axis].shape[1]}; a coordinate has count 1",
+            )
     # Wrong-endian or garbage data decodes to NaNs, which are dropped below.
     with np.errstate(invalid="ignore"):
         points = np.column_stack([records[axis].astype(np.float64) for axis in _XYZ])

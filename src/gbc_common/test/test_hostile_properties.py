@@ -11,10 +11,9 @@ known crash cases: a big-endian flag over little-endian float32 data, float32 1e
 float64 1e200, pickled vertices, vertices (10, 2), faces (10, 4), string vertices, a PLY
 header claiming 10^12 vertices.
 
-Bugs these tests found are reproduced by the strict xfail tests at the end. Until each is
-fixed the property tests tolerate exactly its crash (KNOWN_CRASHES: exception type and
-message), so they keep guarding every other input; once a bug is fixed its xfail test
-passes, which fails the run: delete that test's xfail mark and its KNOWN_CRASHES entry.
+The crashes these tests found (bytes members, non-UTF-8 names, huge declared shapes,
+encrypted or unknown zip entries, normal fields of count 2, badly shaped arrays given to
+ObjectMesh) are kept as explicit regression tests at the end.
 """
 
 from __future__ import annotations
@@ -23,7 +22,6 @@ import array
 import functools
 import io
 import math
-import re
 import tempfile
 import zipfile
 from pathlib import Path
@@ -52,43 +50,15 @@ def _settings(max_examples: int) -> settings:
     )
 
 
-# --- Known bugs (reproduced by the xfail tests at the end) ---------------------------------
-
-KNOWN_CRASHES = {
-    # meshio._read_npz: NpzFile returns the raw bytes of a member without the .npy magic;
-    # meshio._checked / _names then read `.dtype` / `.ndim` of a bytes object.
-    "npz member that is not .npy": (AttributeError, "'bytes' object has no attribute '(dtype|ndim)'"),
-    # meshio._names: `name.decode()` of an S (bytes) part name that is not UTF-8.
-    "part names not UTF-8": (UnicodeDecodeError, "codec can't decode"),
-    # meshio._read_npz: numpy allocates the shape a .npy header declares before reading.
-    ".npy header declaring a huge shape": (MemoryError, "Unable to allocate"),
-    # meshio._read_npz: zipfile refuses an entry flagged encrypted with RuntimeError.
-    "zip entry flagged encrypted": (RuntimeError, "password required"),
-    # meshio._read_npz: zipfile raises NotImplementedError for an unknown compression
-    # method, a "version needed" above 6.3, or flag bits 5/6.
-    "zip feature not implemented": (
-        NotImplementedError,
-        "compression method|compression type|zip file version|flag bit",
-    ),
-}
-
-
 def event(text: str) -> None:
     """Count `text` in Hypothesis' statistics (a no-op outside a Hypothesis test)."""
     if currently_in_test_context():
         _event(text)
 
 
-def _known_crash(error: BaseException) -> str | None:
-    for name, (kind, says) in KNOWN_CRASHES.items():
-        if isinstance(error, kind) and re.search(says, str(error)):
-            return name
-    return None
-
-
 def _outcome(call, codes=(ErrorCode.INVALID_INPUT,), one_line: bool = False):
     """call()'s result, or None when it raised a proper GbcError (code in `codes`, a
-    non-empty message, on one line if asked) or a known crash; anything else propagates."""
+    non-empty message, on one line if asked); anything else propagates."""
     try:
         return call()
     except GbcError as error:
@@ -97,11 +67,6 @@ def _outcome(call, codes=(ErrorCode.INVALID_INPUT,), one_line: bool = False):
         assert message.strip(), "GbcError without a message"
         assert not one_line or "\n" not in message, f"message on several lines: {message!r}"
         event(f"refused: {error.code.name}")
-    except Exception as error:
-        known = _known_crash(error)
-        if known is None:
-            raise
-        event(f"known bug: {known}")
     return None
 
 
@@ -552,11 +517,6 @@ def test_cloud_to_arrays_decodes_sane_points_or_refuses(msgs, spec):
     points, normals = result
     _assert_in_sane_range(points)
     if normals is not None:
-        if normals.shape != points.shape and any(
-            name in NORMALS and count > 1 for name, _, _, count in spec["fields"]
-        ):
-            event("known bug: normal fields with count > 1")  # see the xfail test below
-            return
         assert normals.shape == points.shape and np.isfinite(normals).all()
 
 
@@ -669,15 +629,9 @@ def test_the_canary_tells_when_a_pickle_is_loaded(workdir):
     assert canary.exists()
 
 
-# --- Bugs found: strict xfails (see KNOWN_CRASHES) -----------------------------------------------
+# --- Crashes found by the properties above, kept as regression tests ----------------------------
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="model.ObjectMesh.__post_init__ reshapes with reshape(-1, 3) before any check: "
-    "vertices (10, 2), faces (10, 4), string or object vertices raise ValueError/TypeError; "
-    "vertices (6, 2) are silently read as (4, 3); complex vertices lose their imaginary part",
-)
 @_settings(max_examples=50)
 @given(vertices=any_arrays, faces=any_arrays)
 @example(vertices=np.zeros((10, 2)), faces=TETRA_FACES)
@@ -747,14 +701,7 @@ NPZ_BUGS = {
 
 @pytest.mark.parametrize(
     "build",
-    [
-        pytest.param(
-            build,
-            id=name,
-            marks=pytest.mark.xfail(strict=True, raises=raises, reason=f"{raises.__name__}: {where}"),
-        )
-        for name, (raises, where, build) in NPZ_BUGS.items()
-    ],
+    [pytest.param(build, id=name) for name, (_, _, build) in NPZ_BUGS.items()],
 )
 def test_npz_bug_is_fixed(workdir, build):
     path = build(workdir)
@@ -763,12 +710,6 @@ def test_npz_bug_is_fixed(workdir, build):
     assert error.value.code is ErrorCode.INVALID_INPUT and str(path) in str(error.value)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=AssertionError,
-    reason="pointcloud.cloud_to_arrays: a normal_x field with count 2 gives normals (N, 4) "
-    "next to points (N, 3) (only the points' shape is checked)",
-)
 def test_cloud_normals_with_a_field_count_above_one_are_refused_or_match_points(msgs):
     fields = [("x", 0, 7, 1), ("y", 4, 7, 1), ("z", 8, 7, 1),
               ("normal_x", 12, 7, 2), ("normal_y", 20, 7, 1), ("normal_z", 24, 7, 1)]  # fmt: skip
