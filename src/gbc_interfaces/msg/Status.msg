@@ -15,5 +15,4 @@ bool success                   # false: the output carries only header, object i
 uint8 code                     # one of the constants above
 string message                 # human-readable; names the problem on failure
 StageTiming[] timings          # per-stage wall times accumulated along the pipeline
-string stage                   # on failure: the stage that failed (segmentation, grasp, ...),
-                               # carried unchanged to the end of the pipeline
+string stage                   # on failure: the stage that failed, carried unchanged to the end
