@@ -51,6 +51,7 @@ def _first_line(text: str) -> str:
 
 def file_cases(work: Path) -> list[Outcome]:
     """Defects 9, 11, 13: broken NPZ, corrupt mesh files, absurd scales (`gbc grasp FILE`)."""
+    from gbc_common.geometry import face_normals
     from gbc_common.meshio import save_mesh
     from gbc_common.objects import hostile, make_object
 
@@ -86,20 +87,19 @@ def file_cases(work: Path) -> list[Outcome]:
     flipped = save_mesh(hostile.inside_out(mug), work / "mug_inside_out.ply")
     start = time.perf_counter()
     answers = [json.loads(_cli(["grasp", str(p), "--json"]).stdout or "{}") for p in (right, flipped)]
-    same = (
-        answers[1].get("success")
-        and answers[0].get("handle_part") == answers[1].get("handle_part")
-        and np.allclose(
-            [c["normal"] for c in answers[0]["contacts"]], [c["normal"] for c in answers[1]["contacts"]]
-        )
-    )
+    outward = face_normals(mug)
+    got = answers[1]
+    ok = bool(got.get("success")) and got.get("handle_part") == answers[0].get("handle_part")
+    dots = [float(np.dot(c["normal"], outward[c["face"]])) for c in got.get("contacts", [])]
+    ok &= bool(dots) and min(dots) > 0.99
     outcomes.append(
         Outcome(
             12,
             "every face flipped",
-            "same handle and outward normals as the original",
-            "same grasp" if same else f"differs: {answers[1].get('message', '')[:80]}",
-            bool(same),
+            "same handle as the original, contact normals outward",
+            f"handle {got.get('handle_part')} (original {answers[0].get('handle_part')}), "
+            f"min normal . outward {min(dots, default=float('nan')):.3f}",
+            ok,
             time.perf_counter() - start,
         )
     )
@@ -107,25 +107,33 @@ def file_cases(work: Path) -> list[Outcome]:
 
 
 def interrupt_cases(work: Path) -> list[Outcome]:
-    """Defect 15: Ctrl-C early in a command exits 130 quietly."""
+    """Defect 15: Ctrl-C early in a `gbc` command (the ./gbc script) never prints a
+    traceback. It ends the command with 130 (or, while the script's shell is still setting
+    up, with the shell killed by SIGINT, which a terminal shows as 130); in the interpreter's
+    start-up, before GBC code runs, it is ignored and the command runs on. The command is a
+    grasp of a 30,000-vertex mug, still running when the last signal comes."""
     from gbc_common.meshio import save_mesh
     from gbc_common.objects import make_object
 
-    path = save_mesh(make_object("mug", seed=0, target_vertices=900).mesh, work / "interrupt.ply")
+    path = save_mesh(make_object("mug", seed=0, target_vertices=30_000).mesh, work / "interrupt.ply")
     outcomes = []
-    for delay in (0.05, 0.2, 0.5, 1.0, 2.0):
-        process = subprocess.Popen([*CLI, "grasp", str(path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    for delay in (0.02, 0.1, 0.2, 0.3, 0.5, 1.0, 2.0):
+        process = subprocess.Popen(
+            [str(ROOT / "gbc"), "grasp", str(path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE
+        )
         time.sleep(delay)
+        running = process.poll() is None
         process.send_signal(signal.SIGINT)
-        _, stderr = process.communicate(timeout=60)
+        _, stderr = process.communicate(timeout=300)
         quiet = b"Traceback" not in stderr
+        code = process.returncode
         outcomes.append(
             Outcome(
                 15,
                 f"SIGINT after {delay:g} s",
-                "exit 130, no traceback",
-                f"exit {process.returncode}{'' if quiet else ', traceback'}",
-                process.returncode in (130, -signal.SIGINT) and quiet,
+                "exit 130 (or ignored in start-up), no traceback",
+                f"exit {code}{'' if quiet else ', traceback'}{'' if running else ', ended before'}",
+                running and quiet and (code in (130, -signal.SIGINT) or (code == 0 and delay < 0.5)),
                 delay,
             )
         )

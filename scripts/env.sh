@@ -12,6 +12,13 @@ if [ ! -f /opt/ros/jazzy/setup.bash ]; then
   export AMENT_PREFIX_PATH="$_gbc_venv${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
   export CMAKE_PREFIX_PATH="$_gbc_venv${CMAKE_PREFIX_PATH:+:$CMAKE_PREFIX_PATH}"
   export LD_LIBRARY_PATH="$_gbc_venv/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
+  # The wheels' bootstrapper (a .pth file) re-executes every Python start with these
+  # library folders on LD_LIBRARY_PATH unless told they are there: add them once here.
+  for _gbc_libs in "$_gbc_venv"/lib/python3*/site-packages/ros_*.libs; do
+    [ -d "$_gbc_libs" ] && LD_LIBRARY_PATH="$_gbc_libs:$LD_LIBRARY_PATH"
+  done
+  export _ROS_WHEELS_BOOTSTRAP_COMPLETE=1
+  unset _gbc_libs
 fi
 export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
 if [ "${1:-}" != "--no-install" ] && [ -f "$_gbc_root/install/setup.bash" ]; then

@@ -60,8 +60,9 @@ def outward_oriented(mesh: ObjectMesh) -> tuple[ObjectMesh, bool]:
     box could change it, with a factor two to spare: |V| > |A| x diagonal / 3 about the box
     centre. A bowl-like sheet such as a half sphere is ambiguous and left as it is. The
     volume is global, not per connected piece, so an inner shell wound inwards (the wall of
-    a cavity) is kept. Reversing keeps the face order and the first corner of each face,
-    so face labels and face indices still refer to the input's faces. `mesh` must be valid
+    a cavity) is kept. Reversing keeps the face order (face labels and face indices still
+    refer to the input's faces) and reverses each face's corners, as trimesh's `invert`
+    does, so a mesh inverted that way comes back exactly as it was. `mesh` must be valid
     (ObjectMesh.validate).
     """
     low, high = mesh.vertices.min(axis=0), mesh.vertices.max(axis=0)
@@ -70,7 +71,7 @@ def outward_oriented(mesh: ObjectMesh) -> tuple[ObjectMesh, bool]:
     ambiguity = float(np.linalg.norm(area_vector)) * float(np.linalg.norm(high - low)) / 3.0
     if volume >= 0.0 or -volume <= ambiguity:
         return mesh, False
-    flipped = ObjectMesh(mesh.vertices, mesh.faces[:, [0, 2, 1]], mesh.object_id, mesh.frame_id)
+    flipped = ObjectMesh(mesh.vertices, mesh.faces[:, ::-1], mesh.object_id, mesh.frame_id)
     return flipped, True
 
 
