@@ -7,8 +7,10 @@ Shared options (`--json`, `--units`) come from `gbc_bringup.commands.common`.
 Ctrl-C exits 130 without a traceback at any moment. While the (seconds of) imports and
 argument parsing run, SIGINT ends the process at once: a KeyboardInterrupt raised there
 can unwind through an extension module's initialisation, which pybind11 turns into an
-abort. The command itself gets the usual KeyboardInterrupt (`gbc bag record` stops on it).
-So nothing is imported at module level beyond what the handlers need.
+abort. The offline commands keep that (they hold nothing to clean up, and libraries such
+as trimesh swallow a KeyboardInterrupt raised in their lazy imports); a command that
+declares `keyboard_interrupt` (`gbc bag`, whose record closes its bag) gets the usual
+KeyboardInterrupt. So nothing is imported at module level beyond what the handlers need.
 """
 
 from __future__ import annotations
@@ -52,7 +54,8 @@ def _run(argv: list[str] | None, parsed: Callable[[], object] = lambda: None) ->
     from gbc_common.errors import GbcError
 
     args = build_parser().parse_args(argv)
-    parsed()
+    if getattr(args, "keyboard_interrupt", False):
+        parsed()
     try:
         return int(args.func(args) or 0)
     except GbcError as error:

@@ -43,7 +43,8 @@ def register(subparsers) -> argparse.ArgumentParser:
         action.add_argument("bag", type=Path)
         action.add_argument("--running", action="store_true", help="use an already running suite")
         action.add_argument("--timeout", type=float, default=300.0, help="seconds to wait for all outputs")
-    parser.set_defaults(func=run)
+    # Ctrl-C must reach the command as KeyboardInterrupt: record closes its bag on it.
+    parser.set_defaults(func=run, keyboard_interrupt=True)
     return parser
 
 
