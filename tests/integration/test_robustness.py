@@ -164,3 +164,16 @@ def test_a_duplicate_delivery_is_answered_once(lone_segmentation, test_node):
     spin_until(test_node, lambda: False, timeout=2.0)
     stamps = sorted(m.header.stamp.sec for m in _answers_for(answers, "sphere_0"))
     assert stamps == [1000, 1001]
+
+
+@pytest.mark.parametrize("lone_segmentation", [{"node.time_limit": 0.01}], indirect=True)
+def test_a_stage_past_its_time_limit_answers_timeout_and_takes_the_next(lone_segmentation, test_node):
+    publisher, answers, process = lone_segmentation
+    mug = make_object("mug", seed=5, target_vertices=10 * TEST_VERTICES).mesh  # ~0.1 s to segment
+    for index in range(2):
+        publisher.publish(convert.mesh_to_msg(mug, stamped(1100 + index)))
+    assert spin_until(test_node, lambda: len(_answers_for(answers, "mug_5")) >= 2, timeout=60)
+    for msg in _answers_for(answers, "mug_5"):
+        assert msg.status.code == StatusMsg.TIMEOUT and msg.status.stage == "segmentation"
+        assert "time budget" in msg.status.message
+    assert process.poll() is None
