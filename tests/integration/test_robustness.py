@@ -177,3 +177,15 @@ def test_a_stage_past_its_time_limit_answers_timeout_and_takes_the_next(lone_seg
         assert msg.status.code == StatusMsg.TIMEOUT and msg.status.stage == "segmentation"
         assert "time budget" in msg.status.message
     assert process.poll() is None
+
+
+@pytest.mark.parametrize("lone_segmentation", [{"node.duplicate_seconds": 1.0}], indirect=True)
+def test_the_same_input_sent_again_later_is_answered_again(lone_segmentation, test_node):
+    """A bag replayed a second time is a new request, not a duplicate delivery."""
+    publisher, answers, _ = lone_segmentation
+    message = convert.mesh_to_msg(small_sphere(1), stamped(1200))
+    publisher.publish(message)
+    assert spin_until(test_node, lambda: len(_answers_for(answers, "sphere_1")) >= 1, timeout=60)
+    spin_until(test_node, lambda: False, timeout=1.5)
+    publisher.publish(message)
+    assert spin_until(test_node, lambda: len(_answers_for(answers, "sphere_1")) >= 2, timeout=60)

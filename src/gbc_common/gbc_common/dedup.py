@@ -4,6 +4,8 @@ domain), so that a stage answers it once. No rclpy: message classes only by duck
 from __future__ import annotations
 
 import hashlib
+import math
+import time
 from collections import OrderedDict
 from typing import Any
 
@@ -40,19 +42,28 @@ def input_key(msg: Any) -> tuple:
 
 
 class RecentKeys:
-    """The last `capacity` keys seen; `seen(key)` records it and says if it was there."""
+    """The last `capacity` keys seen, each with when it was first seen.
 
-    def __init__(self, capacity: int) -> None:
+    `seen(key)` records the key and says whether it repeats one first seen less than
+    `seconds` ago: copies from a second suite arrive within the time the stages take,
+    while a bag replayed again later is a new request.
+    """
+
+    def __init__(self, capacity: int, seconds: float = math.inf) -> None:
         self.capacity = capacity
-        self._keys: OrderedDict[tuple, None] = OrderedDict()
+        self.seconds = seconds
+        self._first_seen: OrderedDict[tuple, float] = OrderedDict()
 
-    def seen(self, key: tuple) -> bool:
+    def seen(self, key: tuple, now: float | None = None) -> bool:
         if self.capacity <= 0:
             return False
-        if key in self._keys:
-            self._keys.move_to_end(key)
+        now = time.monotonic() if now is None else now
+        first = self._first_seen.get(key)
+        if first is not None and now - first < self.seconds:
+            self._first_seen.move_to_end(key)
             return True
-        self._keys[key] = None
-        while len(self._keys) > self.capacity:
-            self._keys.popitem(last=False)
+        self._first_seen[key] = now
+        self._first_seen.move_to_end(key)
+        while len(self._first_seen) > self.capacity:
+            self._first_seen.popitem(last=False)
         return False

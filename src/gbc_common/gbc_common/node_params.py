@@ -27,8 +27,15 @@ class NodeParams(StageParams):
     duplicate_window: int = param(
         256,
         "successful inputs remembered by (object id, stamp, frame, content); an input equal "
-        "to one of them is a duplicate delivery (a second suite or publisher on the domain) "
-        "and is dropped with a warning; 0: off",
+        "to one of them, within duplicate_seconds, is a duplicate delivery (a second suite or "
+        "publisher on the domain) and is dropped with a warning; 0: off",
         0,
         1_000_000,
+    )
+    duplicate_seconds: float = param(
+        30.0,
+        "how long after the first copy a repeat counts as a duplicate; later it is a new "
+        "request (a bag replayed again)",
+        0.0,
+        86_400.0,
     )

@@ -135,7 +135,7 @@ class StageNode(Node):
         # full-grasp service declares, so one YAML `/**` section configures both alike.
         self._declared = DeclaredParams(self, params_type, prefix=f"{self.stage}.")
         self._node_declared = DeclaredParams(self, NodeParams, prefix="node.")
-        self._recent = RecentKeys(self.node_params.duplicate_window)
+        self._recent = RecentKeys(self.node_params.duplicate_window, self.node_params.duplicate_seconds)
         self._inputs: queue.Queue = queue.Queue()
         self._stopping = threading.Event()
         self.publisher = self.create_publisher(output_type, output_topic, PIPELINE_QOS)
@@ -188,6 +188,7 @@ class StageNode(Node):
 
     def _is_duplicate(self, msg: Any) -> bool:
         self._recent.capacity = self.node_params.duplicate_window
+        self._recent.seconds = self.node_params.duplicate_seconds
         if not self._recent.seen(input_key(msg)):
             return False
         self.get_logger().warning(

@@ -48,6 +48,14 @@ def test_recent_keys_remember_the_last_capacity_keys():
     assert not off.seen("a") and not off.seen("a")
 
 
+def test_a_repeat_long_after_the_first_copy_is_a_new_request():
+    recent = RecentKeys(10, seconds=30.0)
+    assert not recent.seen("bag object", now=0.0)
+    assert recent.seen("bag object", now=29.0)  # a second suite's copy
+    assert not recent.seen("bag object", now=31.0)  # the bag replayed again
+    assert recent.seen("bag object", now=32.0)
+
+
 def test_input_keys_tell_geometry_stamp_and_id_apart():
     pytest.importorskip("rclpy")
     from std_msgs.msg import Header
