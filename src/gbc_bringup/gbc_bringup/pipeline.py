@@ -125,7 +125,6 @@ def run_pipeline(
             stage = name  # a bad parameter fails as its stage
             params.validate()
         stage = STAGES[0]
-        config.validate()  # whatever else a PipelineConfig checks
         mesh.validate()
         mesh, _ = outward_oriented(mesh)  # inside-out input: winding reversed, face order kept
         result.mesh = mesh
@@ -160,13 +159,8 @@ def run_pipeline(
     except GbcError as error:
         result.status = Status.failure(error, timings, stage=stage)
     except Exception as error:  # a bug in a stage: an answer, never a raise
-        result.status = Status(
-            success=False,
-            code=ErrorCode.INTERNAL_ERROR,
-            message=f"{type(error).__name__}: {error}",
-            timings=timings,
-            stage=stage,
-        )
+        bug = GbcError(ErrorCode.INTERNAL_ERROR, f"{type(error).__name__}: {error}")
+        result.status = Status.failure(bug, timings, stage=stage)
     timings["total"] = time.perf_counter() - start
     result.status.timings = timings
     return result

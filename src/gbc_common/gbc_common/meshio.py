@@ -140,8 +140,6 @@ def _read_npz(path: Path) -> dict[str, np.ndarray]:
         for key in LABELLED_KEYS:
             try:
                 arrays[key] = _read_member(path, key, archive, members[key])
-            except GbcError:
-                raise
             except _ARCHIVE_ERRORS as error:
                 raise GbcError(
                     ErrorCode.INVALID_INPUT, f"{path}: {key} is corrupt ({_one_line(error)})"

@@ -24,7 +24,7 @@ from gbc_common.deadline import Deadline, as_deadline
 from gbc_common.geometry import bounding_diagonal
 from gbc_segmentation.params import SegmentationParams
 
-STAGE = "segmentation"  # the stage a TIMEOUT of the merge loops names
+STAGE = "segmentation"  # the stage a TIMEOUT of segmentation names
 CHECK_EVERY = 64  # per-pair loops check the deadline this often
 
 

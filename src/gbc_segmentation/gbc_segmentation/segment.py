@@ -11,6 +11,7 @@ from gbc_segmentation.cleanup import clean_mesh
 from gbc_segmentation.features import surface_features
 from gbc_segmentation.params import SegmentationParams
 from gbc_segmentation.regions import (
+    STAGE,
     build_dual_graph,
     erode_plateaus,
     find_minima,
@@ -19,7 +20,6 @@ from gbc_segmentation.regions import (
 )
 
 DEFAULT_PARAMS = SegmentationParams()
-STAGE = "segmentation"  # the stage name a TIMEOUT names
 
 
 def segment(

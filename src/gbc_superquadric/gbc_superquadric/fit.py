@@ -693,14 +693,18 @@ def _faces_by_part(segmented: SegmentedObject) -> list[np.ndarray]:
             for part in segmented.parts]
 
 
-def fitted_parts(segmented: SegmentedObject, max_parts: int) -> np.ndarray:
+def fitted_parts(
+    segmented: SegmentedObject, max_parts: int, faces_of: list[np.ndarray] | None = None
+) -> np.ndarray:
     """Indices (into `segmented.parts`) of the parts that get a full fit: the `max_parts`
-    largest by surface area (ties: earlier part), in part order."""
+    largest by surface area (ties: earlier part), in part order. `faces_of`: the parts'
+    faces (`_faces_by_part`), when the caller has them."""
     count = len(segmented.parts)
     if count <= max_parts:
         return np.arange(count)
     areas = face_areas(segmented.mesh)
-    area = np.array([areas[faces].sum() for faces in _faces_by_part(segmented)])
+    faces_of = _faces_by_part(segmented) if faces_of is None else faces_of
+    area = np.array([areas[faces].sum() for faces in faces_of])
     largest = np.lexsort((np.arange(count), -area))[:max_parts]
     return np.sort(largest)
 
@@ -713,9 +717,9 @@ def fit_parts_timed(
     deadline = as_deadline(deadline)
     deadline.check(STAGE)
     result = copy.deepcopy(segmented)
-    fitted = np.zeros(len(result.parts), dtype=bool)
-    fitted[fitted_parts(result, params.max_parts)] = True
     faces_of = _faces_by_part(result)
+    fitted = np.zeros(len(result.parts), dtype=bool)
+    fitted[fitted_parts(result, params.max_parts, faces_of)] = True
     times = []
     for index, part in enumerate(result.parts):
         if fitted[index] or index % 64 == 0:
