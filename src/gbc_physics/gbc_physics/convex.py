@@ -1,0 +1,117 @@
+"""The object's collision geometry for MuJoCo: a convex decomposition (CoACD), cached.
+
+MuJoCo collides every mesh geom as its convex hull, so a mug's handle would close over
+its hole; CoACD splits the object into convex pieces that keep the hole. It costs seconds
+per object, so the pieces are cached by the mesh's content and the decomposition's
+settings: in memory for the process, and on disk (`$GBC_CACHE`, else `~/.cache/gbc`) as
+NPZ files read without pickle.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import open3d as o3d  # loaded before coacd: the other order makes open3d's import fail
+import trimesh
+
+from gbc_common.errors import ErrorCode, GbcError
+
+DECIMATED_FACES = 1500  # CoACD's time grows with the faces; the hulls do not need more
+CACHE_VERSION = 1
+
+
+@dataclass(frozen=True)
+class DecompositionSettings:
+    concavity: float = 0.08  # CoACD threshold: the concavity a piece may keep
+    max_pieces: int = 24
+    seed: int = 0
+
+
+def cache_directory() -> Path:
+    return Path(os.environ.get("GBC_CACHE", Path.home() / ".cache" / "gbc")) / "convex"
+
+
+def content_key(vertices: np.ndarray, faces: np.ndarray, settings: DecompositionSettings) -> str:
+    digest = hashlib.sha256()
+    digest.update(np.ascontiguousarray(vertices, dtype=np.float64).tobytes())
+    digest.update(np.ascontiguousarray(faces, dtype=np.int64).tobytes())
+    digest.update(repr((CACHE_VERSION, DECIMATED_FACES, settings)).encode())
+    return digest.hexdigest()[:32]
+
+
+def _decimated(mesh: trimesh.Trimesh) -> trimesh.Trimesh:
+    if len(mesh.faces) <= DECIMATED_FACES:
+        return mesh
+    legacy = o3d.geometry.TriangleMesh(
+        o3d.utility.Vector3dVector(mesh.vertices), o3d.utility.Vector3iVector(mesh.faces)
+    )
+    simple = legacy.simplify_quadric_decimation(DECIMATED_FACES)
+    return trimesh.Trimesh(np.asarray(simple.vertices), np.asarray(simple.triangles))
+
+
+def _decompose(mesh: trimesh.Trimesh, settings: DecompositionSettings) -> list[np.ndarray]:
+    import coacd  # after open3d (see the import above)
+
+    coacd.set_log_level("error")
+    simple = _decimated(mesh)
+    pieces = coacd.run_coacd(
+        coacd.Mesh(simple.vertices, simple.faces),
+        threshold=settings.concavity,
+        max_convex_hull=settings.max_pieces,
+        preprocess_mode="off" if simple.is_watertight else "on",
+        resolution=30,
+        mcts_iterations=30,
+        mcts_max_depth=2,
+        seed=settings.seed,
+    )
+    return [np.asarray(vertices, dtype=np.float64) for vertices, _ in pieces]
+
+
+_memory: dict[str, list[np.ndarray]] = {}
+
+
+def convex_pieces(
+    vertices: np.ndarray, faces: np.ndarray, settings: DecompositionSettings | None = None
+) -> list[np.ndarray]:
+    """The vertices of each convex piece (MuJoCo takes their hulls), object frame.
+
+    GbcError(INVALID_INPUT) for a mesh that is not a closed surface with a volume: a body
+    needs one for its mass, and its inside must be defined for the decomposition.
+    """
+    settings = settings or DecompositionSettings()
+    mesh = trimesh.Trimesh(vertices, faces, process=False)
+    if len(mesh.faces) == 0 or not mesh.is_watertight or not mesh.volume > 0:
+        raise GbcError(
+            ErrorCode.INVALID_INPUT,
+            f"the object is not a closed surface with a volume (watertight: {mesh.is_watertight}, "
+            f"volume {float(mesh.volume) if len(mesh.faces) else 0.0:.3g} m^3): it cannot be "
+            "given a mass or decomposed into convex pieces for the simulation",
+        )
+    key = content_key(mesh.vertices, mesh.faces, settings)
+    if key in _memory:
+        return _memory[key]
+    path = cache_directory() / f"{key}.npz"
+    pieces: list[np.ndarray] | None = None
+    if path.is_file():
+        try:
+            with np.load(path, allow_pickle=False) as stored:
+                pieces = [stored[f"piece_{i}"] for i in range(int(stored["count"]))]
+        except (OSError, ValueError, KeyError):
+            pieces = None  # a damaged cache entry is recomputed
+    if pieces is None:
+        pieces = _decompose(mesh, settings)
+        if not pieces:
+            pieces = [mesh.convex_hull.vertices]
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            temporary = path.with_suffix(f".{os.getpid()}.tmp.npz")
+            np.savez(temporary, count=len(pieces), **{f"piece_{i}": p for i, p in enumerate(pieces)})
+            temporary.replace(path)
+        except OSError:
+            pass  # a read-only cache only costs the decomposition next time
+    _memory[key] = pieces
+    return pieces
