@@ -112,7 +112,7 @@ def _add_actuators(spec: mujoco.MjSpec, hand: Hand, params: SimulationParams) ->
         kp = force * lever**2 / params.force_error
         actuator = spec.add_actuator(name=f"{joint}/position", target=joint,
                                      trntype=mujoco.mjtTrn.mjTRN_JOINT)
-        actuator.set_to_position(kp=kp, kv=0.05 * kp)
+        actuator.set_to_position(kp=kp, kv=0.02 * kp)
         actuator.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
         actuator.forcerange = [-force * lever, force * lever]
         actuator.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
@@ -176,7 +176,11 @@ def build_scene(hand: Hand, vertices: np.ndarray, faces: np.ndarray, pieces: lis
         if body.name != "world":
             body.gravcomp = 1.0
     for joint in spec.joints:
+        # URDF <dynamics> damping and friction are simulator-specific guesses (the Allegro's
+        # friction would stall its own actuators); the actuators' damping replaces them.
         joint.armature = ARMATURE
+        joint.damping = np.zeros(3)
+        joint.frictionloss = 0.0
     links = _add_hand_geometry(spec, hand, params)
     _add_couplings(spec, hand)
     _add_actuators(spec, hand, params)
