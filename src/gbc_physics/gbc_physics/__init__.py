@@ -9,9 +9,9 @@
 Imports gbc_common and gbc_hands; never rclpy, never a pipeline stage.
 """
 
-from gbc_physics.params import SimulationParams
+from gbc_physics.params import SimulationParams, ValidationParams
 from gbc_physics.trial import TEST_NAMES, TrialResult
 from gbc_physics.validate import Simulator, Validation, simulate_one, validate_grasps
 
 __all__ = ["TEST_NAMES", "SimulationParams", "Simulator", "TrialResult", "Validation",
-           "simulate_one", "validate_grasps"]
+           "ValidationParams", "simulate_one", "validate_grasps"]

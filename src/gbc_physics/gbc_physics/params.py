@@ -6,8 +6,30 @@ import math
 from dataclasses import dataclass, fields
 
 from gbc_common.errors import ErrorCode, GbcError
+from gbc_common.params import StageParams, param
 
 GRAVITY = 9.81  # m/s^2
+
+
+@dataclass(frozen=True)
+class ValidationParams(StageParams):
+    """Whether the pipeline, the service and the grasp node simulate their ranked hand grasps
+    (ROS parameters `validation.enabled`, `validation.budget`); what is simulated is
+    SimulationParams."""
+
+    enabled: bool = param(
+        False,
+        "simulate the ranked hand grasps in MuJoCo (gbc_physics: close, squeeze, lift and shake, "
+        "six gravity directions) and re-rank them by held share, which becomes grasp_quality; "
+        "grasps the budget does not reach are dropped. Needs a hand (grasp.hand not 'none')",
+    )
+    budget: float = param(
+        2.0,
+        "seconds of simulated trials for one ranked list (the first grasp is always simulated; "
+        "an object's first convex decomposition, seconds, is not counted)",
+        1e-3,
+        3600.0,
+    )
 
 
 @dataclass(frozen=True)
