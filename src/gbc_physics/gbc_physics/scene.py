@@ -29,6 +29,7 @@ ROLLING_FRICTION = 1e-4
 ARMATURE = 1e-3  # light finger links stay stable with the implicit integrator
 WRIST_TARGET = "wrist_target"
 WELD_TIME_CONSTANT = 0.005  # s: the arm holds the wrist this stiffly
+COUPLING_IMPEDANCE = (0.99, 0.999, 0.001, 0.5, 2.0)
 MIN_LEVER = 0.01  # m: a joint whose pad lever is shorter is capped as if it were this long
 
 
@@ -42,6 +43,7 @@ class Scene:
     root_qpos: int  # qpos address of the root's free joint (position, then quaternion)
     root_in_wrist: np.ndarray  # (4, 4) the mocap root link's pose in the wrist frame
     actuator_joints: np.ndarray  # (A,) qpos address of each actuated joint
+    moving_joints: np.ndarray  # (J,) qpos address of each moving joint (HandModel order)
     finger_of_body: dict[int, int]  # hand body -> finger that owns it
     hand_bodies: np.ndarray  # body ids of the hand
     link_bodies: dict[str, int]  # link name -> body id (links with geometry)
@@ -51,12 +53,14 @@ class Scene:
 
 
 def _pad_levers(hand: Hand, posture: np.ndarray) -> np.ndarray:
-    """Per actuated joint, the pad's displacement per unit of the joint (m/rad, or 1 for a
-    slide): the lever that turns the finger force limit into a joint force limit."""
+    """Per actuated joint, the pads' displacement per unit of the joint, summed over the
+    fingers it moves (m/rad, or m/m for a slide): by virtual work, the joint force that
+    lets each of those pads push with the hand's finger force limit is that limit times
+    this sum (a single-motor jaw needs twice its per-pad force)."""
     levers = np.zeros(len(hand.spec.actuated_joints))
     for finger in range(len(hand.spec.fingers)):
         _, _, jac_p, _ = hand.model.pad_jacobian(posture, finger)
-        levers = np.maximum(levers, np.linalg.norm(jac_p, axis=0))
+        levers += np.linalg.norm(jac_p, axis=0)
     return np.maximum(levers, MIN_LEVER)
 
 
@@ -87,8 +91,10 @@ def _add_hand_geometry(spec: mujoco.MjSpec, hand: Hand, params: SimulationParams
 def _add_couplings(spec: mujoco.MjSpec, hand: Hand) -> None:
     model = hand.model
     actuated = list(hand.spec.actuated_joints)
+    # MuJoCo's URDF import already writes <mimic> as joint equalities.
+    coupled = {e.name1 for e in spec.equalities if e.type == mujoco.mjtEq.mjEQ_JOINT}
     for row, offset, joint in zip(model.coupling, model.coupling_offset, model.moving_joints, strict=True):
-        if joint in actuated:
+        if joint in actuated or joint in coupled:
             continue
         sources = np.flatnonzero(np.abs(row) > 1e-12)
         if sources.size > 1:
@@ -108,7 +114,7 @@ def _add_actuators(spec: mujoco.MjSpec, hand: Hand, params: SimulationParams) ->
     levers = _pad_levers(hand, hand.spec.posture("closed"))
     force = hand.spec.max_finger_force
     for joint, lever in zip(hand.spec.actuated_joints, levers, strict=True):
-        # At `force_error` metres of pad error the actuator reaches the finger's force limit.
+        # About `force_error` metres of pad error bring the actuator to its force limit.
         kp = force * lever**2 / params.force_error
         actuator = spec.add_actuator(name=f"{joint}/position", target=joint,
                                      trntype=mujoco.mjtTrn.mjTRN_JOINT)
@@ -181,8 +187,17 @@ def build_scene(hand: Hand, vertices: np.ndarray, faces: np.ndarray, pieces: lis
         joint.armature = ARMATURE
         joint.damping = np.zeros(3)
         joint.frictionloss = 0.0
+        # The URDF's effort limits are not the grasp forces the YAML states; the actuators
+        # carry the YAML's limit (`_add_actuators`).
+        joint.actfrclimited = mujoco.mjtLimited.mjLIMITED_FALSE
     links = _add_hand_geometry(spec, hand, params)
     _add_couplings(spec, hand)
+    for equality in spec.equalities:
+        if equality.type == mujoco.mjtEq.mjEQ_JOINT:
+            # A coupling is a gear or a linkage: as stiff as the integrator allows, else a
+            # squeezed single-motor jaw gives way on its coupled side.
+            equality.solref = [2.0 * params.timestep, 1.0]
+            equality.solimp = list(COUPLING_IMPEDANCE)
     _add_actuators(spec, hand, params)
     mesh = trimesh.Trimesh(vertices, faces, process=False)
     com, mass = _add_object(spec, pieces, mesh, params)
@@ -194,15 +209,18 @@ def build_scene(hand: Hand, vertices: np.ndarray, faces: np.ndarray, pieces: lis
     data = mujoco.MjData(model)
     root = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, root_name)
     object_body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "object")
-    qpos = np.array([model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)]
-                     for j in hand.spec.actuated_joints])
+    def addresses(joints) -> np.ndarray:
+        return np.array([model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)]
+                         for j in joints])
+
     target = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, WRIST_TARGET)
     hand_bodies = np.array([b for b in range(1, model.nbody) if b not in (object_body, target)])
     root_in_wrist = hand.model.link_poses_of(hand.spec.posture("open"), [root_name])[root_name]
     return Scene(
         hand=hand, model=model, data=data, object_body=object_body, root_body=root,
         root_qpos=int(model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "hand/free")]),
-        root_in_wrist=root_in_wrist, actuator_joints=qpos,
+        root_in_wrist=root_in_wrist, actuator_joints=addresses(hand.spec.actuated_joints),
+        moving_joints=addresses(hand.model.moving_joints),
         finger_of_body=_finger_bodies(model, hand, root), hand_bodies=hand_bodies,
         link_bodies={link: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, link) for link in links},
         object_com=com, object_mass=mass, params=params,

@@ -169,7 +169,8 @@ def _steps(seconds: float, timestep: float) -> int:
     return max(1, round(seconds / timestep))
 
 
-def _judge(scene: Scene, name: str, wrist: np.ndarray, reference: tuple[np.ndarray, np.ndarray]) -> TestOutcome:
+def _judge(scene: Scene, name: str, wrist: np.ndarray,
+           reference: tuple[np.ndarray, np.ndarray]) -> TestOutcome:
     params = scene.params
     mujoco.mj_forward(scene.model, scene.data)
     com, rotation = _object_in_wrist(scene, wrist)
@@ -196,7 +197,9 @@ def simulate_grasp(scene: Scene, grasp: GraspToSimulate) -> TrialResult:
     _set_root(scene, pre_wrist)
     data.qpos[scene.root_qpos: scene.root_qpos + 3] = data.mocap_pos[0]
     data.qpos[scene.root_qpos + 3: scene.root_qpos + 7] = data.mocap_quat[0]
-    data.qpos[scene.actuator_joints] = grasp.pre_grasp_posture
+    # Every coupled joint where its coupling puts it: an equality violated at the start
+    # would snap the fingers.
+    data.qpos[scene.moving_joints] = scene.hand.model.full_positions(grasp.pre_grasp_posture)
     data.ctrl[:] = grasp.pre_grasp_posture
     mujoco.mj_forward(model, data)
     if params.record_every:

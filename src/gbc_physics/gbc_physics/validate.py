@@ -39,11 +39,16 @@ class Validation:
     timings: dict[str, float] = field(default_factory=dict)
 
 
-def grasp_to_simulate(grasp: Grasp, hand: Hand) -> GraspToSimulate:
-    """The simulation's view of a hand grasp; GbcError(INVALID_INPUT) when it has no hand."""
+def hand_of(grasp: Grasp) -> Hand:
+    """The grasp's hand; GbcError(INVALID_INPUT) for point contacts (no hand, no posture)."""
     if grasp.hand_name in ("", NO_HAND) or not grasp.grasp_posture.positions:
         raise GbcError(ErrorCode.INVALID_INPUT, "only hand grasps can be simulated: this grasp has "
                        f"hand {grasp.hand_name or NO_HAND!r} and no grasp posture")
+    return load_hand(grasp.hand_name)
+
+
+def grasp_to_simulate(grasp: Grasp, hand: Hand) -> GraspToSimulate:
+    """The simulation's view of a hand grasp; GbcError(INVALID_INPUT) naming what is missing."""
     joints = list(hand.spec.actuated_joints)
     for posture in (grasp.pre_grasp_posture, grasp.grasp_posture):
         if list(posture.joint_names) != joints or len(posture.positions) != len(joints):
@@ -93,7 +98,7 @@ class Simulator:
         return scene
 
     def simulate(self, mesh: ObjectMesh, grasp: Grasp, params: SimulationParams) -> TrialResult:
-        hand = load_hand(grasp.hand_name)
+        hand = hand_of(grasp)
         to_run = grasp_to_simulate(grasp, hand)
         return simulate_grasp(self.scene(mesh, hand, params), to_run)
 
@@ -110,7 +115,7 @@ class Simulator:
         for index, grasp in enumerate(grasps):
             if index and spent >= budget:
                 break
-            hand = load_hand(grasp.hand_name)
+            hand = hand_of(grasp)
             to_run = grasp_to_simulate(grasp, hand)
             scene = self.scene(mesh, hand, params)
             decomposition += self.last_decomposition_time

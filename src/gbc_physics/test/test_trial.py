@@ -1,0 +1,146 @@
+"""The physics check on cases whose answer is known: a box pinched by the Franka Hand."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import mujoco
+import numpy as np
+import pytest
+import trimesh
+
+from gbc_common.errors import ErrorCode, GbcError
+from gbc_common.model import ObjectMesh, Posture
+from gbc_hands.catalog import load_hand
+from gbc_physics import SimulationParams, Simulator
+from gbc_physics.params import GRAVITY
+from gbc_physics.trial import TEST_NAMES, simulate_grasp
+from gbc_physics.validate import grasp_to_simulate
+
+
+@pytest.fixture(scope="module")
+def simulator() -> Simulator:
+    return Simulator()
+
+
+def test_a_pinched_box_holds_in_every_test(box, simulator, pinch):
+    result = simulator.simulate(box, pinch(), SimulationParams())
+    assert [t.name for t in result.tests] == list(TEST_NAMES)
+    assert result.held and result.held_share == 1.0
+    assert result.fingers_after_squeeze == 2
+    assert result.displacement < 0.005 and result.rotation < 5.0
+
+
+def test_closing_on_air_does_not_hold(box, simulator, pinch):
+    result = simulator.simulate(box, pinch(opening=0.04), SimulationParams())  # stays open
+    assert not result.held
+    assert result.fingers_after_squeeze == 0
+    assert result.held_share < 0.5
+
+
+def test_one_face_only_does_not_hold(box, simulator, pinch):
+    # The wrist 4.5 cm to the side: one finger reaches the +y face, the other closes on air.
+    result = simulator.simulate(box, pinch(sideways=0.045), SimulationParams())
+    assert not result.held
+    assert result.fingers_after_squeeze < 2
+
+
+def test_an_object_heavier_than_the_grip_slips(box, simulator, pinch, half):
+    hand = load_hand("franka_hand")
+    volume = float(np.prod(2 * half))
+    # Friction can carry at most 2 mu F; make the box weigh twice that.
+    density = 2.0 * 2 * 0.5 * hand.spec.max_finger_force / GRAVITY / volume
+    heavy = simulator.simulate(box, pinch(), SimulationParams(density=density))
+    assert not heavy.held
+    lift = heavy.tests[0]
+    assert lift.name == "lift_shake" and not lift.held and lift.displacement > 0.02
+
+
+def test_the_squeeze_is_capped_by_the_hands_force_limit(box, pinch):
+    hand = load_hand("franka_hand")
+    params = SimulationParams()
+    simulator = Simulator()
+    scene = simulator.scene(box, hand, params)
+    to_run = grasp_to_simulate(pinch(), hand)
+    simulate_grasp(scene, dataclasses.replace(to_run))
+    # Back to the squeezed state: re-run approach, close and squeeze only.
+    short = dataclasses.replace(params, lift_time=params.timestep, shake_time=params.timestep,
+                                settle_time=params.timestep, gravity_time=params.timestep)
+    scene.params = short
+    simulate_grasp(scene, to_run)
+    model, data = scene.model, scene.data
+    mujoco.mj_forward(model, data)
+    per_body: dict[int, float] = {}
+    force = np.zeros(6)
+    for index in range(data.ncon):
+        contact = data.contact[index]
+        bodies = {int(model.geom_bodyid[contact.geom1]), int(model.geom_bodyid[contact.geom2])}
+        if scene.object_body in bodies:
+            mujoco.mj_contactForce(model, data, index, force)
+            other = (bodies - {scene.object_body}).pop()
+            per_body[other] = per_body.get(other, 0.0) + force[0]
+    finger_forces = [f for body, f in per_body.items() if body in scene.finger_of_body]
+    assert len(finger_forces) == 2
+    limit = hand.spec.max_finger_force
+    assert all(0.5 * limit < f < 1.1 * limit for f in finger_forces), finger_forces
+
+
+def test_the_check_is_deterministic_for_a_seed(box, simulator, pinch, half):
+    grasp = pinch(opening=half[1] + 0.002)
+    first = simulator.simulate(box, grasp, SimulationParams(seed=3))
+    again = simulator.simulate(box, grasp, SimulationParams(seed=3))
+    assert [t.displacement for t in first.tests] == [t.displacement for t in again.tests]
+    assert [t.rotation for t in first.tests] == [t.rotation for t in again.tests]
+
+
+def test_coupled_joints_follow_the_coupling_map():
+    """Robotiq's four-bar is URDF mimic joints; in the simulation they track the map the
+    planner uses (HandModel.full_positions) while the gripper closes on air, within 1.5
+    degrees (the equalities are stiff constraints, not exact)."""
+    hand = load_hand("robotiq_2f85")
+    far_away = trimesh.creation.box([0.02, 0.02, 0.02])
+    far_away.apply_translation([1.0, 1.0, 1.0])
+    mesh = ObjectMesh(far_away.vertices, far_away.faces, object_id="far")
+    scene = Simulator().scene(mesh, hand, SimulationParams())
+    model, data = scene.model, scene.data
+    mujoco.mj_resetData(model, data)
+    target = 0.5 * (hand.spec.posture("open") + hand.spec.posture("closed"))
+    data.ctrl[:] = target
+    for _ in range(500):
+        mujoco.mj_step(model, data)
+    actuated = data.qpos[scene.actuator_joints]
+    expected = hand.model.full_positions(actuated)
+    simulated = np.array([
+        data.qpos[model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, joint)]]
+        for joint in hand.model.moving_joints
+    ])
+    assert np.abs(actuated - target).max() < 0.02
+    assert np.abs(simulated - expected).max() < np.radians(1.5)
+
+
+def test_a_surface_with_no_volume_is_refused(simulator, pinch):
+    sheet = trimesh.creation.box([0.04, 0.04, 0.1])
+    open_mesh = ObjectMesh(sheet.vertices, sheet.faces[:-2], object_id="open_box")
+    with pytest.raises(GbcError) as error:
+        simulator.simulate(open_mesh, pinch(), SimulationParams())
+    assert error.value.code == ErrorCode.INVALID_INPUT
+    assert "closed surface" in str(error.value)
+
+
+def test_a_grasp_without_a_hand_is_refused(box, simulator, pinch):
+    point_contacts = dataclasses.replace(pinch(), hand_name="none", grasp_posture=Posture())
+    with pytest.raises(GbcError) as error:
+        simulator.simulate(box, point_contacts, SimulationParams())
+    assert error.value.code == ErrorCode.INVALID_INPUT
+    assert "hand" in str(error.value)
+
+
+@pytest.mark.parametrize("field, value", [
+    ("friction", 0.0), ("density", -1.0), ("timestep", 0.05), ("max_rotation", float("nan")),
+    ("min_fingers", 0), ("seed", -1),
+])
+def test_bad_simulation_parameters_are_refused_by_name(field, value):
+    with pytest.raises(GbcError) as error:
+        SimulationParams(**{field: value})
+    assert error.value.code == ErrorCode.INVALID_PARAMETER
+    assert field in str(error.value)
