@@ -14,6 +14,7 @@
   <exec_depend>gbc_handle</exec_depend>
   <exec_depend>gbc_grasp</exec_depend>
   <exec_depend>gbc_hands</exec_depend>
+  <exec_depend>gbc_physics</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>std_msgs</exec_depend>

@@ -10,6 +10,7 @@
   <exec_depend>gbc_common</exec_depend>
   <exec_depend>gbc_interfaces</exec_depend>
   <exec_depend>gbc_hands</exec_depend>
+  <exec_depend>gbc_physics</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>

@@ -29,6 +29,8 @@ class GraspRequest:
     time_budget: float = 0.0
     seed: int = 0
     hand_name: str = ""
+    validate: bool = False  # simulate and re-rank (False: the server's validation.enabled)
+    validation_budget: float = 0.0  # 0: the server's validation.budget
 
 
 def build_request(
@@ -45,6 +47,8 @@ def build_request(
         time_budget=request.time_budget,
         seed=request.seed,
         hand_name=request.hand_name,
+        validate=request.validate,
+        validation_budget=request.validation_budget,
     )
     # The service refuses an empty frame: every pose of its answer is in the input's frame.
     header = header or Header(frame_id=mesh.frame_id if mesh is not None else "")

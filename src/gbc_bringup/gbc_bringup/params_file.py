@@ -47,6 +47,7 @@ def node_declarations() -> dict[str, dict[str, type]]:
     table: dict[str, dict[str, type]] = {name: {} for name in NODES}
     for name, params_type in stages.items():
         table[name] = {name: params_type, "node": NodeParams}  # stage nodes (StageNode)
+    table["grasp"]["validation"] = stages["validation"]  # the grasp node validates too
     table["plan_grasp_service"] = dict(stages)
     return table
 

@@ -1,8 +1,11 @@
-"""The offline pipeline: segmentation -> superquadrics -> handle -> grasp, in one process.
+"""The offline pipeline: segmentation -> superquadrics -> handle -> grasp (-> validation),
+in one process.
 
 The composition root of the stage libraries: the command line, the full-grasp service and
 the benchmarks all run objects through `run_pipeline`, so every path gives the same result
-for the same input, parameters and seed.
+for the same input, parameters and seed. The optional validation step (`validation.enabled`)
+simulates the ranked hand grasps in MuJoCo (gbc_physics) and re-ranks them by held share;
+its time budget is wall-clock, so how many grasps it reaches depends on the machine.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ from gbc_common.model import Grasp, ObjectMesh, SegmentedObject, Status
 # Stage names as they appear in Status timings, JSON `timings` and the README.
 STAGES = ("segmentation", "superquadric", "handle", "grasp")
 UNTIL = {"segment": 1, "fit": 2, "handle": 3, "grasp": 4}
+VALIDATION = "validation"  # the optional step after "grasp": its Status stage and timings key
 
 
 def _default(module: str, name: str) -> Any:
@@ -38,6 +42,8 @@ class PipelineConfig:
     fit: Any = field(default_factory=lambda: _default("gbc_superquadric", "FitParams"))
     handle: Any = field(default_factory=lambda: _default("gbc_handle", "HandleParams"))
     grasp: Any = field(default_factory=lambda: _default("gbc_grasp", "GraspParams"))
+    validation: Any = field(default_factory=lambda: _default("gbc_physics.params", "ValidationParams"))
+    simulation: Any = field(default_factory=lambda: _default("gbc_physics.params", "SimulationParams"))
     seed: int = 0
 
     def seeded(self, params: Any) -> Any:
@@ -47,7 +53,7 @@ class PipelineConfig:
         return params
 
     def validate(self) -> PipelineConfig:
-        for params in (self.segmentation, self.cloud, self.fit, self.handle, self.grasp):
+        for params in (self.segmentation, self.cloud, self.fit, self.handle, self.grasp, self.validation):
             params.validate()
         return self
 
@@ -59,6 +65,7 @@ NAMESPACES = {
     "superquadric": "fit",
     "handle": "handle",
     "grasp": "grasp",
+    "validation": "validation",
 }
 
 
@@ -92,6 +99,7 @@ class PipelineResult:
     grasp: Grasp | None = None
     mesh: ObjectMesh | None = None
     grasps: list[Grasp] = field(default_factory=list)
+    validation: Any = None  # gbc_grasp.validation.Checked when the grasps were simulated
 
     def __post_init__(self) -> None:
         if self.grasp is not None and not self.grasps:
@@ -117,6 +125,12 @@ def run_pipeline(
     whole run: one Deadline goes to every stage, each checks it between units of work and
     answers TIMEOUT naming itself once it has passed; the grasp search gets what the
     earlier stages left (at most grasp.time_budget).
+
+    With `config.validation.enabled` (and `until` "grasp"), the ranked hand grasps are then
+    simulated for `config.validation.budget` s of trials (outside `time_budget`) with
+    `config.simulation` seeded from the pipeline seed, and re-ranked by held share
+    (grasp_quality); the grasps the budget did not reach are dropped. Validation with hand
+    "none" fails INVALID_PARAMETER (stage "validation") before any work.
     """
     if until not in UNTIL:
         raise GbcError(ErrorCode.INVALID_PARAMETER, f"until must be one of {sorted(UNTIL)}, got {until!r}")
@@ -136,6 +150,12 @@ def run_pipeline(
 
             stage = "grasp"  # an unknown hand fails before any work, not after segmentation
             check_hand(config.grasp.hand)
+            stage = VALIDATION
+            config.validation.validate()
+            if config.validation.enabled:
+                from gbc_grasp.validation import require_hand
+
+                require_hand(config.grasp.hand)
         stage = STAGES[0]
         mesh.validate()
         mesh, _ = outward_oriented(mesh)  # inside-out input: winding reversed, face order kept
@@ -170,6 +190,17 @@ def run_pipeline(
             )
             result.grasp = result.grasps[0]
             result.status.message = fallback_note(result.segmented, result.grasp)
+            if config.validation.enabled:
+                from gbc_grasp.validation import validate_ranked
+
+                stage = VALIDATION
+                checked = _timed(
+                    timings, stage, validate_ranked, result.segmented.mesh, result.grasps,
+                    config.validation.budget, config.seeded(config.simulation),
+                )
+                result.validation, result.grasps = checked, checked.grasps
+                result.grasp = result.grasps[0]
+                result.status.message = "; ".join(m for m in (result.status.message, checked.note()) if m)
     except GbcError as error:
         result.status = Status.failure(error, timings, stage=stage)
     except Exception as error:  # a bug in a stage: an answer, never a raise

@@ -4,6 +4,9 @@ A mesh or a scanner cloud in; status, segmented object (parts, superquadrics, ha
 the ranked grasps out (`grasp` = `grasps[0]`). Runs the same `pipeline.run_pipeline` as the
 command line, so for the same input, parameters and seed it returns the same grasps as the
 topic pipeline. The request's `hand_name` picks the hand ("" the node's `grasp.hand`).
+With `validate` (or the node's `validation.enabled`) the hand grasps are then simulated
+(gbc_physics) for `validation_budget` s of trials (0: `validation.budget`), on top of the
+request's time budget, and re-ranked by held share, which becomes grasp_quality.
 Every pose of the answer is in the input's `header.frame_id`, which must be set; a mesh or
 cloud given in its own frame is first moved by `object_pose` into that frame.
 Requests run concurrently (a reentrant callback group on a multi-threaded executor);
@@ -83,8 +86,14 @@ class PlanGraspService(Node):
             overrides["time_budget"] = float(request.time_budget)
         if request.hand_name:
             overrides["hand"] = request.hand_name
+        validation = {}
+        if request.validate:
+            validation["enabled"] = True
+        if request.validation_budget:
+            validation["budget"] = float(request.validation_budget)
         try:
             config.grasp = dataclasses.replace(config.grasp, **overrides).validate()
+            config.validation = dataclasses.replace(config.validation, **validation).validate()
             if request.hand_name:
                 check_hand(request.hand_name)
         except GbcError as error:

@@ -1,6 +1,10 @@
 """ROS node of the grasp stage: SegmentedObject with a handle on `gbc/handled` -> the ranked
 grasps on `gbc/grasps` (GraspList) and the best of them on `gbc/grasp` (Grasp), or a
-failure with its reason on both; contact + friction-cone markers on `gbc/grasp/markers`."""
+failure with its reason on both; contact + friction-cone markers on `gbc/grasp/markers`.
+
+With `validation.enabled` the planned hand grasps are simulated on the object's mesh
+(gbc_physics) for `validation.budget` s of trials and published re-ranked by held share
+(grasp_quality); with hand "none" every input is answered INVALID_PARAMETER."""
 
 from __future__ import annotations
 
@@ -12,15 +16,17 @@ from gbc_common.colours import HAND_COLOUR
 from gbc_common.deadline import Deadline
 from gbc_common.errors import GbcError
 from gbc_common.model import Grasp, SegmentedObject, Status
-from gbc_common.stage_node import PIPELINE_QOS, StageNode, spin_node
+from gbc_common.stage_node import PIPELINE_QOS, DeclaredParams, StageNode, spin_node
 from gbc_grasp.hand_planner import plan_grasps
 from gbc_grasp.params import GraspParams, check_hand
 from gbc_grasp.planner import fallback_note
+from gbc_grasp.validation import require_hand, validate_ranked
 from gbc_grasp.wrench import friction_cone_edges
 from gbc_hands.posed import grasp_and_pre_grasp
 from gbc_interfaces.msg import Grasp as GraspMsg
 from gbc_interfaces.msg import GraspList as GraspListMsg
 from gbc_interfaces.msg import SegmentedObject as SegmentedObjectMsg
+from gbc_physics.params import SimulationParams, ValidationParams
 
 HAND_PARAMETER = "grasp.hand"
 
@@ -73,6 +79,7 @@ class GraspNode(StageNode):
     def __init__(self) -> None:
         super().__init__("grasp", GraspParams, SegmentedObjectMsg, "gbc/handled", GraspListMsg, "gbc/grasps")
         self.best_publisher = self.create_publisher(GraspMsg, "gbc/grasp", PIPELINE_QOS)
+        self._validation = DeclaredParams(self, ValidationParams, prefix="validation.")
         self.marker_publisher = self.create_publisher(MarkerArray, "gbc/grasp/markers", PIPELINE_QOS)
         # rclpy calls the newest callback first: a bad hand is refused before DeclaredParams takes it.
         self.add_on_set_parameters_callback(self._on_set_hand)
@@ -87,7 +94,16 @@ class GraspNode(StageNode):
 
     def process(self, msg: SegmentedObjectMsg, params: GraspParams, deadline: Deadline) -> GraspListMsg:
         segmented = convert.segmented_from_msg(msg)
+        validation = self._validation.value
+        if validation.enabled:
+            require_hand(params.hand)  # before any work
         grasps = plan_grasps(segmented, params, deadline)
+        notes = [fallback_note(segmented, grasps[0])]
+        if validation.enabled:
+            simulation = SimulationParams(seed=params.seed)
+            checked = validate_ranked(segmented.mesh, grasps, validation.budget, simulation)
+            grasps = checked.grasps
+            notes.append(checked.note())
         if self.marker_publisher.get_subscription_count():
             self.marker_publisher.publish(
                 markers.marker_array(
@@ -95,9 +111,9 @@ class GraspNode(StageNode):
                     msg.header,
                 )
             )
-        note = fallback_note(segmented, grasps[0])
-        if note:
-            self.get_logger().warning(f"{msg.object_id}: {note}")
+        if notes[0]:
+            self.get_logger().warning(f"{msg.object_id}: {notes[0]}")
+        note = "; ".join(n for n in notes if n)
         return convert.grasp_list_to_msg(grasps, msg.header, Status(message=note), object_id=msg.object_id)
 
     def failure(self, msg: SegmentedObjectMsg, status: Status) -> GraspListMsg:

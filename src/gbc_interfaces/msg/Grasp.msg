@@ -15,7 +15,7 @@ uint32 cone_edges              # edges of the linearised friction cone
 bool force_closure             # verified with the exact LP test
 float64 basis_quality          # the paper's Q (eq. 7) of the certifying wrench basis
 float64 epsilon                # Ferrari-Canny L1 quality; -1 when not force-closure
-float64 grasp_quality          # what to rank by (= epsilon), as moveit_msgs/Grasp
+float64 grasp_quality          # what to rank by, as moveit_msgs/Grasp: epsilon, or with validation the simulated held share in [0, 1]
 # With a hand: the wrist (the hand's wrist_link, MoveIt's end-effector parent link) pose in
 # header.frame_id. With hand "none": the contact centroid, identity orientation.
 geometry_msgs/PoseStamped grasp_pose   # wrist pose (hand) or contact centroid (hand "none"), in header.frame_id

@@ -25,8 +25,9 @@ class ValidationParams(StageParams):
     )
     budget: float = param(
         2.0,
-        "seconds of simulated trials for one ranked list (the first grasp is always simulated; "
-        "an object's first convex decomposition, seconds, is not counted)",
+        "wall-clock seconds of trials for one ranked list: grasps are simulated in the "
+        "planner's order until it is spent (the first always); an object's first convex "
+        "decomposition (seconds, then cached) is not counted",
         1e-3,
         3600.0,
     )

@@ -1,0 +1,59 @@
+"""The physics check after planning, shared by the grasp node and the pipeline: the ranked
+hand grasps simulated (gbc_physics) within a budget and re-ranked by held share.
+
+One rule for every entry point: validation needs a hand (point contacts have no fingers to
+simulate), refused as INVALID_PARAMETER before any work; a mesh that cannot be simulated
+(not closed) is gbc_physics' INVALID_INPUT.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from gbc_common.errors import ErrorCode, GbcError
+from gbc_common.model import Grasp, ObjectMesh
+from gbc_grasp.params import NO_HAND
+
+
+@dataclass
+class Checked:
+    """A validated ranked list: `grasps` best first (grasp_quality = held share)."""
+
+    grasps: list[Grasp]
+    validation: Any  # gbc_physics.Validation: trials in the order of `grasps`
+    planner_ranks: list[int]  # rank in the planner's list of each of `grasps`
+    planned: list[Grasp]  # the planner's ranked list, as it was given
+
+    @property
+    def held(self) -> int:
+        return sum(trial.held for trial in self.validation.trials)
+
+    def note(self) -> str:
+        v = self.validation
+        return f"validated {v.simulated} of {v.offered} grasps in the budget, {self.held} held"
+
+
+def require_hand(hand: str) -> None:
+    """GbcError(INVALID_PARAMETER) when validation is asked of point contacts."""
+    if hand in ("", NO_HAND):
+        raise GbcError(
+            ErrorCode.INVALID_PARAMETER,
+            "validation needs a hand, and the hand is 'none' (point contacts have no fingers to "
+            "simulate): choose a hand of `gbc hands`, or switch validation off",
+        )
+
+
+def validate_ranked(mesh: ObjectMesh, grasps: list[Grasp], budget: float, simulation: Any = None) -> Checked:
+    """`gbc_physics.validate_grasps` on the planner's ranked `grasps` (mesh: the object they
+    were planned on), with each returned grasp's planner rank."""
+    from gbc_physics import validate_grasps
+
+    planned: dict[int, int] = {}
+
+    def progress(done: int, total: int, trial: Any) -> None:
+        planned[id(trial)] = done - 1
+
+    validation = validate_grasps(mesh, grasps, simulation, budget, progress)
+    ranks = [planned[id(trial)] for trial in validation.trials]
+    return Checked(validation.grasps, validation, ranks, list(grasps))
