@@ -1,7 +1,9 @@
 """`gbc call MESH`: the full grasp through the running suite's service (`gbc suite`).
 
 The mesh is sent in `--frame-id` (the service refuses an empty frame); `--hand` sets the
-request's hand_name. JSON as `gbc grasp`."""
+request's hand_name; `--validate` asks the service to simulate the hand grasps and re-rank
+them by held share (grasp_quality), `--validation-budget` its seconds of trials. JSON as
+`gbc grasp`."""
 
 from __future__ import annotations
 
@@ -35,6 +37,14 @@ def add_request_options(parser: argparse.ArgumentParser) -> None:
         help="frame the mesh is given in; every pose of the answer is in it (default world)",
     )
     parser.add_argument("--seed", type=int, default=0, help="seed of every random choice")
+    parser.add_argument(
+        "--validate", action="store_true",
+        help="simulate the hand grasps in MuJoCo and re-rank them by held share (needs a hand)",
+    )
+    parser.add_argument(
+        "--validation-budget", type=float, default=0.0, metavar="S",
+        help="seconds of simulated trials (default: server's validation.budget)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -45,14 +55,15 @@ def run(args: argparse.Namespace) -> int:
     from gbc_bringup.report import grasp_payload, grasp_summary, render_result
 
     mesh, to_units = load_input_mesh(args)
-    request = GraspRequest(args.fingers, args.mu, args.time_budget, args.seed, hand_name=args.hand)
+    request = GraspRequest(args.fingers, args.mu, args.time_budget, args.seed, hand_name=args.hand,
+                           validate=args.validate, validation_budget=args.validation_budget)
     rclpy.init()
     node = rclpy.create_node("gbc_call")
     try:
         client = GraspClient(node)
         if not client.wait(args.wait):
             raise GbcError(ErrorCode.TIMEOUT, "service gbc/plan_grasp not found; start it with `gbc suite`")
-        budget = args.time_budget or 30.0
+        budget = (args.time_budget or 30.0) + (args.validation_budget or 30.0) * args.validate
         header = Header(frame_id=args.frame_id)
         result = client.call(build_request(request, mesh, header=header), timeout=budget + 60.0)
     finally:
