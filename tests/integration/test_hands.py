@@ -76,6 +76,18 @@ def test_service_ranks_franka_hand_grasps_in_the_request_frame(client, mug):
             assert list(posture.joint_names) == joints and len(posture.points) == 1
             assert len(posture.points[0].positions) == len(joints)
         assert grasp.max_contact_force > 0 and grasp.force_closure
+    # validate: the same list simulated and re-ranked by held share (grasp_quality in [0, 1]).
+    request.validate, request.validation_budget = True, 0.5
+    validated = ask(client, request)
+    assert validated.status.success, f"{validated.status.code}: {validated.status.message}"
+    assert "grasps in the budget" in validated.status.message
+    shares = [g.grasp_quality for g in validated.grasps]
+    assert shares and all(0.0 <= s <= 1.0 for s in shares) and shares == sorted(shares, reverse=True)
+    assert [g.id for g in validated.grasps] == [f"{mug.object_id}/{r}" for r in range(len(shares))]
+    assert "validation" in {t.stage for t in validated.status.timings}
+    request.hand_name = "none"
+    refused = ask(client, request)
+    assert refused.status.code == StatusMsg.INVALID_PARAMETER and refused.status.stage == "validation"
 
 
 def test_bad_hand_name_is_invalid_parameter_and_the_next_request_is_served(client, mug, suite):
@@ -185,9 +197,11 @@ def answered(answers: Collector, seconds: int) -> bool:
     return any(m.header.stamp.sec == seconds for m in answers.objects())
 
 
-def lone_grasp_node(prefix: str, hand: str):
+def lone_grasp_node(prefix: str, hand: str, *parameters: str):
     """A grasp node process of its own, its topics moved under `prefix/`."""
     args = ["grasp", "--ros-args", "-r", f"__node:=grasp_{prefix}", "-p", f"grasp.hand:={hand}"]
+    for parameter in parameters:
+        args += ["-p", parameter]
     for topic in ("handled", "grasp", "grasps", "grasp/markers"):
         args += ["-r", f"gbc/{topic}:={prefix}/{topic}"]
     return start_process("gbc_bringup.nodes", args)
@@ -224,7 +238,8 @@ def handled_mug(seconds: int) -> SegmentedObjectMsg:
 def test_a_franka_grasp_node_draws_the_hand_at_its_grasp_and_pre_grasp(test_node):
     from visualization_msgs.msg import MarkerArray
 
-    process = lone_grasp_node("franka", "franka_hand")
+    # Validating too: the published list is re-ranked by simulated held share.
+    process = lone_grasp_node("franka", "franka_hand", "validation.enabled:=true", "validation.budget:=0.5")
     try:
         publisher = test_node.create_publisher(SegmentedObjectMsg, "franka/handled", PIPELINE_QOS)
         answers = Collector(test_node, GraspListMsg, "franka/grasps")
@@ -235,6 +250,9 @@ def test_a_franka_grasp_node_draws_the_hand_at_its_grasp_and_pre_grasp(test_node
         answer = next(m for m in answers.objects() if m.header.stamp.sec == 830)
         assert answer.status.success, answer.status.message
         assert answer.grasps[0].hand_name == "franka_hand"
+        shares = [g.grasp_quality for g in answer.grasps]
+        assert all(0.0 <= s <= 1.0 for s in shares) and shares == sorted(shares, reverse=True)
+        assert "grasps in the budget" in answer.status.message
         assert spin_until(test_node, lambda: any(
             m.header.stamp.sec == 830 for a in drawn.messages for m in a.markers), timeout=30)
         spaces = {m.ns for a in drawn.messages for m in a.markers if m.header.stamp.sec == 830}
