@@ -49,11 +49,5 @@ def validate_ranked(mesh: ObjectMesh, grasps: list[Grasp], budget: float, simula
     were planned on), with each returned grasp's planner rank."""
     from gbc_physics import validate_grasps
 
-    planned: dict[int, int] = {}
-
-    def progress(done: int, total: int, trial: Any) -> None:
-        planned[id(trial)] = done - 1
-
-    validation = validate_grasps(mesh, grasps, simulation, budget, progress)
-    ranks = [planned[id(trial)] for trial in validation.trials]
-    return Checked(validation.grasps, validation, ranks, list(grasps))
+    validation = validate_grasps(mesh, grasps, simulation, budget)
+    return Checked(validation.grasps, validation, validation.planner_ranks, list(grasps))

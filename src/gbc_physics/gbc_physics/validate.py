@@ -32,6 +32,7 @@ from gbc_physics.trial import GraspToSimulate, TrialResult, simulate_grasp
 class Validation:
     grasps: list[Grasp]  # simulated grasps, best first; grasp_quality = held share
     trials: list[TrialResult]  # one per returned grasp, same order
+    planner_ranks: list[int]  # each returned grasp's rank in the list given
     simulated: int  # grasps simulated (= len(grasps))
     offered: int  # grasps in the list given
     decomposition_time: float  # s spent on the object's convex pieces (0 when cached)
@@ -106,7 +107,7 @@ class Simulator:
                  budget: float = math.inf, progress=None) -> Validation:
         """Simulate `grasps` in order within `budget` seconds of trials; re-rank them."""
         if not grasps:
-            return Validation([], [], 0, 0, 0.0, 0.0)
+            return Validation([], [], [], 0, 0, 0.0, 0.0)
         if not budget > 0:
             raise GbcError(ErrorCode.INVALID_PARAMETER, f"validation budget must be > 0 s, got {budget}")
         decomposition = 0.0
@@ -134,7 +135,7 @@ class Simulator:
             ranked.append(grasp)
             results.append(trial)
         return Validation(
-            grasps=ranked, trials=results, simulated=len(trials), offered=len(grasps),
+            grasps=ranked, trials=results, planner_ranks=order, simulated=len(trials), offered=len(grasps),
             decomposition_time=decomposition, trial_time=spent,
             timings={"decomposition": decomposition, "simulation": spent},
         )
