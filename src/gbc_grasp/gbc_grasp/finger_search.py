@@ -229,8 +229,10 @@ def _close_finger(
 
 def search_finger_grasps(
     hand: Hand, target: ObjectCollider, candidates: ContactCandidates, params: GraspParams,
-    deadline: Deadline,
+    deadline: Deadline, on_part: np.ndarray | None = None,
 ) -> HandSearchResult:
+    """Multi-finger grasps whose contacts are all on the part (`on_part`: mask over the
+    object's faces; None: anywhere on the object)."""
     start = time.perf_counter()
     result = HandSearchResult()
     rng = np.random.default_rng(params.seed)
@@ -256,7 +258,8 @@ def search_finger_grasps(
             free = model.finger_joints[finger]
             free = free[~fixed[free]]
             if offered is None:
-                reached = _closed_contact(hand, target, finger, posture, free, wrist, rng, params)
+                reached = _closed_contact(hand, target, finger, posture, free, wrist, rng, params,
+                                          on_part)
             else:
                 reached = _ik_contact(hand, finger, posture, free, points, normals, candidates,
                                       offered, list(placed.values()), rng, params)
@@ -319,7 +322,7 @@ def _next_finger(hand: Hand, fixed: np.ndarray, placed: dict, skipped: set, reac
 
 def _closed_contact(hand: Hand, target: ObjectCollider, finger: int, posture: np.ndarray,
                     free: np.ndarray, wrist: np.ndarray, rng: np.random.Generator,
-                    params: GraspParams):
+                    params: GraspParams, on_part: np.ndarray | None = None):
     """A finger with too few joints to choose its contact: its joints that do not close
     (a spread) are drawn within limits, the others close until the fingertip touches."""
     model = hand.model
@@ -335,6 +338,8 @@ def _closed_contact(hand: Hand, target: ObjectCollider, finger: int, posture: np
     if hit is None:
         return None
     touching, point, local, normal, gap, face = hit
+    if on_part is not None and not on_part[face]:
+        return None  # it closed on another part: not a grasp of this one
     spec = hand.spec.fingers[finger]
     link = model.link_poses_of(touching, [spec.tip_link])[spec.tip_link]
     pad_normal = wrist[:3, :3] @ link[:3, :3] @ spec.pad_normal

@@ -80,7 +80,9 @@ def plan_hand_grasps(
             failures.append((part, error.code, str(error)))
             continue
         find = search_jaw_grasps if hand.spec.parallel_jaw else search_finger_grasps
-        search = find(hand, target, candidates, params, search_deadline)
+        on_part = np.zeros(segmented.mesh.face_count, dtype=bool)
+        on_part[faces] = True  # every contact on the part: a grasp of the handle holds the handle
+        search = find(hand, target, candidates, params, search_deadline, on_part)
         # The exact LP re-checks every grasp the search certified (qhull or the sufficient
         # condition); one it rejects is dropped and counted, never returned.
         verified = [g for g in search.grasps if lp_force_closure(g.wrenches.reshape(-1, 6))]

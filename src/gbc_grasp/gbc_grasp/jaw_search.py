@@ -51,9 +51,10 @@ def pad_distance_table(hand: Hand) -> tuple[np.ndarray, np.ndarray]:
 
 def antipodal_pairs(
     target: ObjectCollider, candidates: ContactCandidates, mu: float, width: tuple[float, float],
-    rng: np.random.Generator,
+    rng: np.random.Generator, on_part: np.ndarray | None = None,
 ) -> list[tuple[int, np.ndarray, np.ndarray, int]]:
-    """(candidate index, opposite point, opposite normal, opposite face) of antipodal pairs."""
+    """(candidate index, opposite point, opposite normal, opposite face) of antipodal pairs;
+    with `on_part` (a mask over the object's faces) the opposite face must be on the part."""
     picks = rng.permutation(candidates.count)[:RAYS]
     directions = -candidates.normals[picks]
     origins = candidates.points[picks] + 1e-6 * directions
@@ -65,6 +66,8 @@ def antipodal_pairs(
         if not width[0] <= length <= width[1]:
             continue
         index, face = int(picks[row]), int(faces[row])
+        if on_part is not None and not on_part[face]:
+            continue  # the ray left the part: the far pad would hold another part
         normal = target.mesh.face_normals[face]
         # Pad 0 pushes along the ray (into the object at the candidate), pad 1 against it;
         # the ray is the candidate's inward normal, so only the far side's cone is in doubt.
@@ -86,8 +89,10 @@ def _clear_rolls(target: ObjectCollider, points: np.ndarray, normals: np.ndarray
 
 def search_jaw_grasps(
     hand: Hand, target: ObjectCollider, candidates: ContactCandidates, params: GraspParams,
-    deadline: Deadline,
+    deadline: Deadline, on_part: np.ndarray | None = None,
 ) -> HandSearchResult:
+    """Parallel-jaw grasps whose pads both touch the part (`on_part`: mask over the object's
+    faces; None: anywhere on the object)."""
     start = time.perf_counter()
     result = HandSearchResult()
     rng = np.random.default_rng(params.seed)
@@ -95,7 +100,8 @@ def search_jaw_grasps(
     values, distances = pad_distance_table(hand)
     low, high = spec.aperture
     pairs = antipodal_pairs(target, candidates, params.friction_coefficient,
-                            (max(low, distances[0]), min(high, distances[-1]) - WIDTH_MARGIN), rng)
+                            (max(low, distances[0]), min(high, distances[-1]) - WIDTH_MARGIN), rng,
+                            on_part)
     if not pairs:
         result.rejections["aperture"] += 1
         return result

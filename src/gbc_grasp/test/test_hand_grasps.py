@@ -78,6 +78,9 @@ def test_every_returned_hand_grasp_rechecks(hammer: SegmentedObject, name: str) 
                          for f, local in zip(fingers, found.pad_points, strict=True)])
         contacts = np.array([c.position for c in grasp.contacts])
         assert np.linalg.norm(pads - contacts, axis=1).max() <= 1e-3
+        # Every contact, closing fingers' included, is on the part the grasp names.
+        faces = np.array([c.face for c in grasp.contacts])
+        assert np.all(hammer.face_labels[faces] == grasp.handle_part), faces
         assert lp_force_closure(found.wrenches.reshape(-1, 6))
         for link, mesh in hand.collider.meshes.items():
             if link in tips:
@@ -127,3 +130,18 @@ def test_point_contacts_stay_available_with_hand_none(mug: SegmentedObject) -> N
     assert len(grasps) == 1 and grasps[0].hand_name == "none"
     contacts = np.array([c.position for c in grasps[0].contacts])
     np.testing.assert_allclose(grasps[0].grasp_pose.position, contacts.mean(axis=0))
+
+
+@pytest.mark.parametrize("name", ["barrett_bh282", "franka_hand"])
+def test_contacts_stay_on_the_grasped_part(mug: SegmentedObject, name: str) -> None:
+    """A mug's handle closes onto its body: fingers that close until they touch (Barrett)
+    and jaw rays that cross the hole (Franka) must not count a touch of the body; no grasp
+    of the handle at all is an honest answer."""
+    try:
+        plan = plan_hand_grasps(mug, dataclasses.replace(PARAMS, hand=name, hand_poses=300))
+    except GbcError as error:
+        assert error.code in (ErrorCode.HAND_UNREACHABLE, ErrorCode.NO_FORCE_CLOSURE), error
+        return
+    for grasp in plan.grasps:
+        faces = np.array([c.face for c in grasp.contacts])
+        assert np.all(mug.face_labels[faces] == grasp.handle_part), (grasp.id, faces)
