@@ -14,10 +14,18 @@ from gbc_bringup.pipeline import PipelineConfig, run_pipeline
 from gbc_common.errors import ErrorCode
 from gbc_common.meshio import load_mesh
 from gbc_common.model import ObjectMesh
-from gbc_common.objects.catalog import default_shared_directory
+from gbc_common.objects import make_object
 
-HAMMER = default_shared_directory() / "hammer.ply"
-needs_hammer = pytest.mark.skipif(not HAMMER.is_file(), reason="shared meshes not available")
+
+@pytest.fixture(scope="module")
+def hammer_file(tmp_path_factory) -> str:
+    """The library's hammer as a PLY file named hammer.ply (ids "hammer/<rank>")."""
+    import trimesh
+
+    mesh = make_object("hammer", seed=0).mesh
+    path = tmp_path_factory.mktemp("meshes") / "hammer.ply"
+    trimesh.Trimesh(mesh.vertices, mesh.faces, process=False).export(path)
+    return str(path)
 
 
 def _config(hand: str, budget: float = 0.5) -> PipelineConfig:
@@ -27,10 +35,9 @@ def _config(hand: str, budget: float = 0.5) -> PipelineConfig:
     return config
 
 
-@needs_hammer
-def test_validated_grasps_are_ranked_by_held_share(tmp_path, monkeypatch):
+def test_validated_grasps_are_ranked_by_held_share(tmp_path, monkeypatch, hammer_file):
     monkeypatch.setenv("GBC_CACHE", str(tmp_path))
-    result = run_pipeline(load_mesh(HAMMER), _config("franka_hand"))
+    result = run_pipeline(load_mesh(hammer_file), _config("franka_hand"))
     status = result.status
     assert status.success, status.message
     qualities = [g.grasp_quality for g in result.grasps]
@@ -54,11 +61,10 @@ def test_validation_with_point_contacts_fails_before_any_work():
     assert "segmentation" not in status.timings and result.grasps == []
 
 
-@needs_hammer
-def test_simulate_reports_every_grasp_and_draws_the_best_trial(capsys, tmp_path, monkeypatch):
+def test_simulate_reports_every_grasp_and_draws_the_best_trial(capsys, tmp_path, monkeypatch, hammer_file):
     monkeypatch.setenv("GBC_CACHE", str(tmp_path))
     png, gif = tmp_path / "sim.png", tmp_path / "sim.gif"
-    code = main(["simulate", str(HAMMER), "--hand", "franka_hand", "--hand-grasps", "2",
+    code = main(["simulate", hammer_file, "--hand", "franka_hand", "--hand-grasps", "2",
                  "--time-budget", "5", "--json", "--png", str(png), "--gif", str(gif)])
     payload = json.loads(capsys.readouterr().out)
     assert code == 0 and payload["success"], payload["message"]
@@ -81,9 +87,8 @@ def test_simulate_reports_every_grasp_and_draws_the_best_trial(capsys, tmp_path,
     (["--hand", "no_such_hand"], "unknown hand 'no_such_hand'"),
     (["--hand", "franka_hand", "--budget", "0"], "budget"),
 ])
-def test_simulate_bad_input_is_one_line_and_exit_2(capsys, arguments, message):
-    mesh = str(HAMMER) if HAMMER.is_file() else "missing.ply"
-    assert main(["simulate", mesh, *arguments]) == 2
+def test_simulate_bad_input_is_one_line_and_exit_2(capsys, arguments, message, hammer_file):
+    assert main(["simulate", hammer_file, *arguments]) == 2
     error = capsys.readouterr().err.strip()
     assert error.startswith("gbc simulate: error [INVALID_PARAMETER]") and message in error
     assert len(error.splitlines()) == 1
