@@ -33,10 +33,10 @@ from gbc_grasp.finger_search import curl_axis, squeeze_centre
 from gbc_grasp.hand_placement import any_perpendicular, check_placement, frame_from_axes
 from gbc_grasp.hand_planner import _to_grasp, plan_grasps
 from gbc_grasp.hand_result import HandGraspCandidate
-from gbc_grasp.jaw_search import ROLLS, WIDTH_MARGIN, antipodal_pairs, pad_distance_table
+from gbc_grasp.jaw_search import ROLLS, antipodal_pairs, close_jaw, pad_torsion, pair_widths
 from gbc_grasp.params import GraspParams
 from gbc_grasp.sampler import ContactCandidates, part_center_and_length, sample_candidates
-from gbc_grasp.soft_contact import soft_wrenches, torsion_coefficient
+from gbc_grasp.soft_contact import soft_wrenches
 from gbc_grasp.wrench import primitive_wrenches
 from gbc_hands import Hand, ObjectCollider
 
@@ -56,38 +56,12 @@ def _assemble(found: HandGraspCandidate, hand: Hand, segmented: SegmentedObject,
                      candidates.length)
 
 
-def _jaw_frames(hand: Hand, width: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The jaw's posture closed to `width`, its pad points (wrist frame), its hand frame."""
-    values, distances = pad_distance_table(hand)
-    spec = hand.spec
-    posture = spec.posture("open")
-    posture[0] = float(np.interp(width, distances, values))
-    pads, _ = hand.model.pad_frames(posture)
-    pad_closing = (pads[1] - pads[0]) / np.linalg.norm(pads[1] - pads[0])
-    approach = spec.approach_axis
-    frame = frame_from_axes(pad_closing, approach - (approach @ pad_closing) * pad_closing)
-    return posture, pads, frame
-
-
-def _jaw_wrist(points: np.ndarray, approach: np.ndarray, pads: np.ndarray, frame: np.ndarray) -> np.ndarray:
-    closing = (points[1] - points[0]) / np.linalg.norm(points[1] - points[0])
-    rotation = frame_from_axes(closing, approach) @ frame.T
-    wrist = np.eye(4)
-    wrist[:3, :3] = rotation
-    wrist[:3, 3] = points.mean(axis=0) - rotation @ pads.mean(axis=0)
-    return wrist
-
-
 def _ranked_pairs(hand: Hand, target: ObjectCollider, candidates: ContactCandidates,
                   params: GraspParams, rng: np.random.Generator):
     """Up to PAIRS random antipodal pairs (points, normals, faces, soft wrenches, epsilon),
     force-closure ones only, best epsilon first."""
-    _, distances = pad_distance_table(hand)
-    low, high = hand.spec.aperture
-    width = (max(low, distances[0]), min(high, distances[-1]) - WIDTH_MARGIN)
-    pairs = antipodal_pairs(target, candidates, params.friction_coefficient, width, rng)
-    torsion = np.mean([torsion_coefficient(params.friction_coefficient, f.pad_radius)
-                       for f in hand.spec.fingers])
+    pairs = antipodal_pairs(target, candidates, params.friction_coefficient, pair_widths(hand), rng)
+    torsion = pad_torsion(hand, params.friction_coefficient)
     scored = []
     for index, opposite, opposite_normal, opposite_face in pairs[:PAIRS]:
         points = np.array([candidates.points[index], opposite])
@@ -129,19 +103,20 @@ def dexnet_jaw_grasp(hand: Hand, mesh: ObjectMesh, params: GraspParams, budget: 
         if deadline.expired():
             break
         width = float(np.linalg.norm(points[1] - points[0]))
-        posture, pads, frame = _jaw_frames(hand, width)
+        jaw = close_jaw(hand, width)
         closing = (points[1] - points[0]) / width
         base = any_perpendicular(closing)
         other = np.cross(closing, base)
         rolls = rng.uniform(0.0, 2.0 * np.pi / ROLLS) + 2.0 * np.pi * np.arange(ROLLS) / ROLLS
         for roll in rolls:
             approach = np.cos(roll) * base + np.sin(roll) * other
-            wrist = _jaw_wrist(points, approach, pads, frame)
-            check = check_placement(hand, target, wrist, posture, approach, params.clearance,
+            wrist = jaw.wrist(points, approach)
+            check = check_placement(hand, target, wrist, jaw.posture, approach, params.clearance,
                                     params.max_penetration)
             if check.ok:
                 found = _jaw_candidate(hand, points, normals, faces, wrenches, epsilon, wrist,
-                                       posture, approach, pads, check.clearance, check.penetration)
+                                       jaw.posture, approach, jaw.pads, check.clearance,
+                                       check.penetration)
                 return _assemble(found, hand, whole, 0, params, candidates)
     code = ErrorCode.TIMEOUT if deadline.expired() else ErrorCode.HAND_COLLISION
     raise GbcError(code, f"no collision-free jaw placement on {len(pairs)} antipodal pairs")
@@ -161,15 +136,16 @@ def _ik_only_jaw(hand: Hand, segmented: SegmentedObject, params: GraspParams) ->
         raise GbcError(ErrorCode.HAND_APERTURE, "no force-closure antipodal pair on the handle fits the jaw")
     points, normals, faces, wrenches, epsilon = pairs[0]
     width = float(np.linalg.norm(points[1] - points[0]))
-    posture, pads, frame = _jaw_frames(hand, width)
+    jaw = close_jaw(hand, width)
     closing = (points[1] - points[0]) / width
     centroid = part_center_and_length(segmented.mesh, np.arange(segmented.mesh.face_count))[0]
     towards = centroid - points.mean(axis=0)
     towards -= (towards @ closing) * closing
     length = float(np.linalg.norm(towards))
     approach = towards / length if length > 1e-6 else any_perpendicular(closing)
-    wrist = _jaw_wrist(points, approach, pads, frame)
-    found = _jaw_candidate(hand, points, normals, faces, wrenches, epsilon, wrist, posture, approach, pads)
+    wrist = jaw.wrist(points, approach)
+    found = _jaw_candidate(hand, points, normals, faces, wrenches, epsilon, wrist, jaw.posture, approach,
+                           jaw.pads)
     return _assemble(found, hand, segmented, segmented.handle_part, params, candidates)
 
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import functools
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -47,6 +48,50 @@ def pad_distance_table(hand: Hand) -> tuple[np.ndarray, np.ndarray]:
     distances = np.array(distances)
     order = np.argsort(distances)
     return values[order], distances[order]
+
+
+def pair_widths(hand: Hand) -> tuple[float, float]:
+    """Pair widths the jaw can close on: within its aperture and its pad-distance table,
+    WIDTH_MARGIN narrower than fully open."""
+    _, distances = pad_distance_table(hand)
+    low, high = hand.spec.aperture
+    return max(low, distances[0]), min(high, distances[-1]) - WIDTH_MARGIN
+
+
+def pad_torsion(hand: Hand, mu: float) -> float:
+    """The pads' torsional friction coefficient mu_t (m), their mean."""
+    return float(np.mean([torsion_coefficient(mu, f.pad_radius) for f in hand.spec.fingers]))
+
+
+@dataclass(frozen=True)
+class JawClosure:
+    """The jaw closed to a pair's width: its posture, pad points and hand frame (wrist frame)."""
+
+    posture: np.ndarray
+    pads: np.ndarray  # (2, 3)
+    frame: np.ndarray  # (3, 3): pad closing direction, then the approach across it
+
+    def wrist(self, points: np.ndarray, approach: np.ndarray) -> np.ndarray:
+        """The wrist pose that puts the pads' midpoint and closing direction on the pair's
+        (`points`, (2, 3)), approaching along `approach`."""
+        closing = (points[1] - points[0]) / np.linalg.norm(points[1] - points[0])
+        rotation = frame_from_axes(closing, approach) @ self.frame.T
+        wrist = np.eye(4)
+        wrist[:3, :3] = rotation
+        wrist[:3, 3] = points.mean(axis=0) - rotation @ self.pads.mean(axis=0)
+        return wrist
+
+
+def close_jaw(hand: Hand, width: float) -> JawClosure:
+    """The jaw closed until its pads are `width` apart (the pad-distance table interpolated)."""
+    values, distances = pad_distance_table(hand)
+    posture = hand.spec.posture("open")
+    posture[0] = float(np.interp(width, distances, values))
+    pads, _ = hand.model.pad_frames(posture)
+    pad_closing = (pads[1] - pads[0]) / np.linalg.norm(pads[1] - pads[0])
+    approach = hand.spec.approach_axis
+    frame = frame_from_axes(pad_closing, approach - (approach @ pad_closing) * pad_closing)
+    return JawClosure(posture, pads, frame)
 
 
 def antipodal_pairs(
@@ -97,17 +142,13 @@ def search_jaw_grasps(
     result = HandSearchResult()
     rng = np.random.default_rng(params.seed)
     spec = hand.spec
-    values, distances = pad_distance_table(hand)
-    low, high = spec.aperture
-    pairs = antipodal_pairs(target, candidates, params.friction_coefficient,
-                            (max(low, distances[0]), min(high, distances[-1]) - WIDTH_MARGIN), rng,
+    pairs = antipodal_pairs(target, candidates, params.friction_coefficient, pair_widths(hand), rng,
                             on_part)
     if not pairs:
         result.rejections["aperture"] += 1
         return result
-    torsion = np.mean([torsion_coefficient(params.friction_coefficient, f.pad_radius) for f in spec.fingers])
-    hand_approach = spec.approach_axis
-    depth = abs(float(spec.tcp @ hand_approach))  # TCP to wrist origin along the approach
+    torsion = pad_torsion(hand, params.friction_coefficient)
+    depth = abs(float(spec.tcp @ spec.approach_axis))  # TCP to wrist origin along the approach
     for pair_index in rng.permutation(len(pairs)):
         if (len(result.grasps) >= params.hand_grasps or result.poses_tried >= params.hand_poses
                 or deadline.expired()):
@@ -123,12 +164,9 @@ def search_jaw_grasps(
             result.rejections["no_force_closure"] += 1
             continue
         width = float(np.linalg.norm(points[1] - points[0]))
-        posture = spec.posture("open")
-        posture[0] = float(np.interp(width, distances, values))
-        pads, _ = hand.model.pad_frames(posture)
+        jaw = close_jaw(hand, width)
+        posture, pads = jaw.posture, jaw.pads
         closing = (points[1] - points[0]) / width
-        pad_closing = (pads[1] - pads[0]) / np.linalg.norm(pads[1] - pads[0])
-        hand_frame = frame_from_axes(pad_closing, hand_approach - (hand_approach @ pad_closing) * pad_closing)
         base = any_perpendicular(closing)
         other = cross(closing, base)
         rolls = rng.uniform(0.0, 2.0 * np.pi / ROLLS) + 2.0 * np.pi * np.arange(ROLLS) / ROLLS
@@ -140,16 +178,13 @@ def search_jaw_grasps(
             if deadline.expired():
                 break
             result.poses_tried += 1
-            rotation = frame_from_axes(closing, approach) @ hand_frame.T
-            wrist = np.eye(4)
-            wrist[:3, :3] = rotation
-            wrist[:3, 3] = points.mean(axis=0) - rotation @ pads.mean(axis=0)
+            wrist = jaw.wrist(points, approach)
             check = check_placement(hand, target, wrist, posture, approach,
                                     params.clearance, params.max_penetration)
             if not check.ok:
                 result.rejections[check.reason] += 1
                 continue
-            reached = pads @ rotation.T + wrist[:3, 3]
+            reached = pads @ wrist[:3, :3].T + wrist[:3, 3]
             now = time.perf_counter() - start
             result.grasps.append(HandGraspCandidate(
                 wrist=wrist, posture=posture.copy(), points=points, normals=normals,
