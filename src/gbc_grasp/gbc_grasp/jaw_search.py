@@ -24,7 +24,7 @@ from gbc_grasp.hand_placement import any_perpendicular, check_placement, cross, 
 from gbc_grasp.hand_result import HandGraspCandidate, HandSearchResult
 from gbc_grasp.params import GraspParams
 from gbc_grasp.sampler import ContactCandidates
-from gbc_grasp.soft_contact import soft_wrenches, torsion_coefficient
+from gbc_grasp.soft_contact import soft_wrenches
 from gbc_hands import Hand, ObjectCollider
 
 RAYS = 300  # contact candidates cast through the object
@@ -60,7 +60,7 @@ def pair_widths(hand: Hand) -> tuple[float, float]:
 
 def pad_torsion(hand: Hand, mu: float) -> float:
     """The pads' torsional friction coefficient mu_t (m), their mean."""
-    return float(np.mean([torsion_coefficient(mu, f.pad_radius) for f in hand.spec.fingers]))
+    return float(np.mean([f.torsional_friction(mu) for f in hand.spec.fingers]))
 
 
 @dataclass(frozen=True)

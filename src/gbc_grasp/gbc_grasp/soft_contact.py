@@ -3,10 +3,11 @@
 Two hard point contacts can never be force-closure (nothing resists torque about the
 line through them); a parallel jaw's pads can, because a pad pressed with normal force
 f resists a torque up to mu_t f about the contact normal. With a uniformly pressed disc
-of radius r, mu_t = (2/3) mu r (Howe and Cutkosky). The linearisation keeps an INNER
-approximation of the elliptic limit surface (f_t / mu)^2 + (tau / mu_t)^2 <= f_n^2: the
-m cone edges (no torsion) and the pure normal force with +-mu_t torsion, all on its
-boundary, so a force-closure verdict on these wrenches holds for the real contact.
+of radius r, mu_t = (2/3) mu r (Howe and Cutkosky; `FingerSpec.torsional_friction`).
+The linearisation keeps an INNER approximation of the elliptic limit surface
+(f_t / mu)^2 + (tau / mu_t)^2 <= f_n^2: the m cone edges (no torsion) and the pure
+normal force with +-mu_t torsion, all on its boundary, so a force-closure verdict on
+these wrenches holds for the real contact.
 """
 
 from __future__ import annotations
@@ -14,13 +15,6 @@ from __future__ import annotations
 import numpy as np
 
 from gbc_grasp.wrench import primitive_wrenches
-
-TORSION_FACTOR = 2.0 / 3.0
-
-
-def torsion_coefficient(mu: float, pad_radius: float) -> float:
-    """mu_t (m) of a uniformly pressed disc pad."""
-    return TORSION_FACTOR * mu * pad_radius
 
 
 def soft_wrenches(

@@ -26,6 +26,7 @@ OPTIONAL_KEYS = (
     "pre_grasp_approach", "post_grasp_retreat",
 )
 DEFAULT_TRANSLATION = {"desired": 0.10, "min": 0.05}
+TORSION_FACTOR = 2.0 / 3.0  # a uniformly pressed disc's torsional friction, per mu r
 
 
 @dataclass(frozen=True)
@@ -36,6 +37,11 @@ class FingerSpec:
     pad_normal: np.ndarray  # (3,) unit, outward from the pad, tip_link frame
     pad_radius: float
     tip_radius: float = 0.0  # > 0: a spherical fingertip, its centre this far behind the pad point
+
+    def torsional_friction(self, mu: float) -> float:
+        """mu_t (m) of the pad as a uniformly pressed disc: (2/3) mu r (Howe and Cutkosky),
+        the largest torque about the normal per unit of normal force."""
+        return TORSION_FACTOR * mu * self.pad_radius
 
     @property
     def tip_centre(self) -> np.ndarray:

@@ -65,10 +65,9 @@ def _pad_levers(hand: Hand, posture: np.ndarray) -> np.ndarray:
 
 
 def _add_hand_geometry(spec: mujoco.MjSpec, hand: Hand, params: SimulationParams) -> list[str]:
-    friction = [params.friction, 0.0, ROLLING_FRICTION]
-    pad_radius = max(f.pad_radius for f in hand.spec.fingers)
-    # Torsional friction of a soft pad, as the planner's soft-contact model: (2/3) mu r.
-    friction[1] = 2.0 / 3.0 * params.friction * pad_radius
+    # Torsional friction of the soft pads, the planner's soft-contact model.
+    torsion = max(f.torsional_friction(params.friction) for f in hand.spec.fingers)
+    friction = [params.friction, torsion, ROLLING_FRICTION]
     with_geometry = []
     for link, entries in hand.model.urdf.collision_meshes.items():
         body = spec.body(link)
