@@ -20,7 +20,6 @@ from gbc_common.model import NO_HANDLE, ObjectMesh
 # The phases of gbc_physics.trial in order; the last frame of each is drawn, the middle one
 # of the shake, and then the end of the gravity test that moved the object most.
 PHASES = ("pre_grasp", "approach", "close", "squeeze", "lift", "shake", "settle")
-MAX_FACES_PER_LINK = 1500
 FRAME_SECONDS = 0.8  # per frame of the GIF
 
 
@@ -41,20 +40,12 @@ def key_frames(trial: Any) -> list[Any]:
     return chosen
 
 
-def _posed(vertices: np.ndarray, pose: np.ndarray) -> np.ndarray:
-    return vertices @ pose[:3, :3].T + pose[:3, 3]
-
-
 def _scene(frame: Any, mesh: ObjectMesh, hand: Any) -> tuple[ObjectMesh, list[tuple[np.ndarray, np.ndarray]]]:
-    posed = ObjectMesh(_posed(mesh.vertices, frame.object_pose), mesh.faces, mesh.object_id)
-    links = []
-    for link, pose in frame.link_poses.items():
-        link_mesh = hand.collider.meshes.get(link)
-        if link_mesh is None:
-            continue
-        faces = np.asarray(link_mesh.faces)[:: max(1, len(link_mesh.faces) // MAX_FACES_PER_LINK)]
-        links.append((_posed(np.asarray(link_mesh.vertices), pose), faces))
-    return posed, links
+    from gbc_hands.posed import posed_links
+
+    pose = frame.object_pose
+    posed = ObjectMesh(mesh.vertices @ pose[:3, :3].T + pose[:3, 3], mesh.faces, mesh.object_id)
+    return posed, posed_links(hand, frame.link_poses)
 
 
 def _limits(scenes: Sequence[tuple[ObjectMesh, list]]) -> tuple[np.ndarray, float]:

@@ -18,21 +18,27 @@ def wrist_matrix(position: np.ndarray, orientation_xyzw: np.ndarray) -> np.ndarr
     return pose
 
 
+def posed_links(hand: Hand, link_poses: dict[str, np.ndarray]) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(vertices, faces) of each link's collision mesh at its 4x4 pose, faces thinned to
+    MAX_FACES_PER_LINK; links without geometry are left out."""
+    meshes = []
+    for link, pose in link_poses.items():
+        mesh = hand.collider.meshes.get(link)
+        if mesh is None:
+            continue
+        faces = mesh.faces[:: max(1, len(mesh.faces) // MAX_FACES_PER_LINK)]
+        meshes.append((mesh.vertices @ pose[:3, :3].T + pose[:3, 3], faces))
+    return meshes
+
+
 def posed_hand(hand: Hand, wrist: np.ndarray, posture: np.ndarray,
                back_off: np.ndarray | None = None) -> list[tuple[np.ndarray, np.ndarray]]:
     """(vertices, faces) per link at `posture`, the wrist at `wrist` moved by `back_off`."""
     moved = wrist.copy()
     if back_off is not None:
         moved[:3, 3] += back_off
-    meshes = []
-    for link, pose in hand.model.link_poses(np.asarray(posture, dtype=np.float64)).items():
-        mesh = hand.collider.meshes.get(link)
-        if mesh is None:
-            continue
-        faces = mesh.faces[:: max(1, len(mesh.faces) // MAX_FACES_PER_LINK)]
-        transform = moved @ pose
-        meshes.append((mesh.vertices @ transform[:3, :3].T + transform[:3, 3], faces))
-    return meshes
+    poses = hand.model.link_poses(np.asarray(posture, dtype=np.float64))
+    return posed_links(hand, {link: moved @ pose for link, pose in poses.items()})
 
 
 def grasp_and_pre_grasp(grasp: Grasp) -> list[list[tuple[np.ndarray, np.ndarray]]]:
