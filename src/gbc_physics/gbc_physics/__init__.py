@@ -11,7 +11,7 @@ Imports gbc_common and gbc_hands; never rclpy, never a pipeline stage.
 
 from gbc_physics.params import SimulationParams, ValidationParams
 from gbc_physics.trial import TEST_NAMES, TrialResult
-from gbc_physics.validate import Simulator, Validation, simulate_one, validate_grasps
+from gbc_physics.validate import Simulator, Validation, validate_grasps
 
 __all__ = ["TEST_NAMES", "SimulationParams", "Simulator", "TrialResult", "Validation",
-           "ValidationParams", "simulate_one", "validate_grasps"]
+           "ValidationParams", "validate_grasps"]

@@ -14,7 +14,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -37,7 +37,6 @@ class Validation:
     offered: int  # grasps in the list given
     decomposition_time: float  # s spent on the object's convex pieces (0 when cached)
     trial_time: float  # s spent simulating
-    timings: dict[str, float] = field(default_factory=dict)
 
 
 def hand_of(grasp: Grasp) -> Hand:
@@ -116,11 +115,8 @@ class Simulator:
         for index, grasp in enumerate(grasps):
             if index and spent >= budget:
                 break
-            hand = hand_of(grasp)
-            to_run = grasp_to_simulate(grasp, hand)
-            scene = self.scene(mesh, hand, params)
+            trial = self.simulate(mesh, grasp, params)
             decomposition += self.last_decomposition_time
-            trial = simulate_grasp(scene, to_run)
             spent += trial.wall_time
             trials.append((grasp, trial))
             if progress is not None:
@@ -137,7 +133,6 @@ class Simulator:
         return Validation(
             grasps=ranked, trials=results, planner_ranks=order, simulated=len(trials), offered=len(grasps),
             decomposition_time=decomposition, trial_time=spent,
-            timings={"decomposition": decomposition, "simulation": spent},
         )
 
 
@@ -149,6 +144,3 @@ def validate_grasps(mesh: ObjectMesh, grasps: list[Grasp], params: SimulationPar
     """`Simulator.validate` on a process-wide simulator (its scenes cached)."""
     return _default.validate(mesh, grasps, params or SimulationParams(), budget, progress)
 
-
-def simulate_one(mesh: ObjectMesh, grasp: Grasp, params: SimulationParams | None = None) -> TrialResult:
-    return _default.simulate(mesh, grasp, params or SimulationParams())
