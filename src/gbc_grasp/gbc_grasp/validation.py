@@ -20,10 +20,17 @@ from gbc_grasp.params import NO_HAND
 class Checked:
     """A validated ranked list: `grasps` best first (grasp_quality = held share)."""
 
-    grasps: list[Grasp]
-    validation: Any  # gbc_physics.Validation: trials in the order of `grasps`
-    planner_ranks: list[int]  # rank in the planner's list of each of `grasps`
+    validation: Any  # gbc_physics.Validation: grasps, trials and planner ranks, best first
     planned: list[Grasp]  # the planner's ranked list, as it was given
+
+    @property
+    def grasps(self) -> list[Grasp]:
+        return self.validation.grasps
+
+    @property
+    def planner_ranks(self) -> list[int]:
+        """Each of `grasps`' rank in the planner's list."""
+        return self.validation.planner_ranks
 
     @property
     def held(self) -> int:
@@ -50,4 +57,4 @@ def validate_ranked(mesh: ObjectMesh, grasps: list[Grasp], budget: float, simula
     from gbc_physics import validate_grasps
 
     validation = validate_grasps(mesh, grasps, simulation, budget)
-    return Checked(validation.grasps, validation, validation.planner_ranks, list(grasps))
+    return Checked(validation, list(grasps))
