@@ -183,18 +183,13 @@ class _Runner:
                            **self.simulate(item.true_mesh, grasps[0])}
             row["ours_validate"] = None
             return
-        first = {}
-
-        def progress(index, _total, trial):
-            self.trial_times.append(trial.wall_time)
-            if index == 1:
-                first["trial"] = trial
-
         started = time.perf_counter()
-        validation = self.simulator.validate(item.true_mesh, grasps, self.params, VALIDATE_BUDGET, progress)
+        validation = self.simulator.validate(item.true_mesh, grasps, self.params, VALIDATE_BUDGET)
         self.validate_times.append(time.perf_counter() - started)
         self.validated_counts.append(validation.simulated)
-        trial = first["trial"]  # grasps[0] is always simulated first, with the same params
+        self.trial_times.extend(t.wall_time for t in validation.trials)
+        # grasps[0] is always simulated (first, with the same params): the planner's best.
+        trial = validation.trials[validation.planner_ranks.index(0)]
         row["ours"] = {**base, "on_handle": _on_handle(grasps[0], item, nearest), "held": trial.held,
                        "held_share": trial.held_share, "trial_s": trial.wall_time}
         best, best_trial = validation.grasps[0], validation.trials[0]

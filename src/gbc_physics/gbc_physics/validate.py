@@ -103,7 +103,7 @@ class Simulator:
         return simulate_grasp(self.scene(mesh, hand, params), to_run)
 
     def validate(self, mesh: ObjectMesh, grasps: list[Grasp], params: SimulationParams,
-                 budget: float = math.inf, progress=None) -> Validation:
+                 budget: float = math.inf) -> Validation:
         """Simulate `grasps` in order within `budget` seconds of trials; re-rank them."""
         if not grasps:
             return Validation([], [], [], 0, 0, 0.0, 0.0)
@@ -119,8 +119,6 @@ class Simulator:
             decomposition += self.last_decomposition_time
             spent += trial.wall_time
             trials.append((grasp, trial))
-            if progress is not None:
-                progress(index + 1, len(grasps), trial)
         order = sorted(range(len(trials)), key=lambda i: -trials[i][1].held_share)
         ranked, results = [], []
         for rank, i in enumerate(order):
@@ -140,7 +138,7 @@ _default = Simulator()
 
 
 def validate_grasps(mesh: ObjectMesh, grasps: list[Grasp], params: SimulationParams | None = None,
-                    budget: float = math.inf, progress=None) -> Validation:
+                    budget: float = math.inf) -> Validation:
     """`Simulator.validate` on a process-wide simulator (its scenes cached)."""
-    return _default.validate(mesh, grasps, params or SimulationParams(), budget, progress)
+    return _default.validate(mesh, grasps, params or SimulationParams(), budget)
 
