@@ -39,16 +39,13 @@ class Scene:
     model: mujoco.MjModel
     data: mujoco.MjData
     object_body: int
-    root_body: int
     root_qpos: int  # qpos address of the root's free joint (position, then quaternion)
     root_in_wrist: np.ndarray  # (4, 4) the mocap root link's pose in the wrist frame
     actuator_joints: np.ndarray  # (A,) qpos address of each actuated joint
     moving_joints: np.ndarray  # (J,) qpos address of each moving joint (HandModel order)
     finger_of_body: dict[int, int]  # hand body -> finger that owns it
-    hand_bodies: np.ndarray  # body ids of the hand
     link_bodies: dict[str, int]  # link name -> body id (links with geometry)
     object_com: np.ndarray  # (3,) centre of mass in the object's frame
-    object_mass: float
     params: SimulationParams
 
 
@@ -124,7 +121,8 @@ def _add_actuators(spec: mujoco.MjSpec, hand: Hand, params: SimulationParams) ->
 
 
 def _add_object(spec: mujoco.MjSpec, pieces: list[np.ndarray], mesh: trimesh.Trimesh,
-                params: SimulationParams) -> tuple[np.ndarray, float]:
+                params: SimulationParams) -> np.ndarray:
+    """The object as a free body; its centre of mass (object frame)."""
     body = spec.worldbody.add_body(name="object")
     body.add_freejoint(name="object/free")
     friction = [params.friction, 0.0, ROLLING_FRICTION]
@@ -141,7 +139,7 @@ def _add_object(spec: mujoco.MjSpec, pieces: list[np.ndarray], mesh: trimesh.Tri
     body.ipos = mesh.center_mass.tolist()
     body.fullinertia = [inertia[0, 0], inertia[1, 1], inertia[2, 2], inertia[0, 1], inertia[0, 2],
                         inertia[1, 2]]
-    return np.asarray(mesh.center_mass, dtype=np.float64), float(mesh.mass)
+    return np.asarray(mesh.center_mass, dtype=np.float64)
 
 
 def _finger_bodies(model: mujoco.MjModel, hand: Hand, root: int) -> dict[int, int]:
@@ -199,7 +197,7 @@ def build_scene(hand: Hand, vertices: np.ndarray, faces: np.ndarray, pieces: lis
             equality.solimp = list(COUPLING_IMPEDANCE)
     _add_actuators(spec, hand, params)
     mesh = trimesh.Trimesh(vertices, faces, process=False)
-    com, mass = _add_object(spec, pieces, mesh, params)
+    com = _add_object(spec, pieces, mesh, params)
     try:
         model = spec.compile()
     except ValueError as error:
@@ -208,19 +206,18 @@ def build_scene(hand: Hand, vertices: np.ndarray, faces: np.ndarray, pieces: lis
     data = mujoco.MjData(model)
     root = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, root_name)
     object_body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "object")
+
     def addresses(joints) -> np.ndarray:
         return np.array([model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)]
                          for j in joints])
 
-    target = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, WRIST_TARGET)
-    hand_bodies = np.array([b for b in range(1, model.nbody) if b not in (object_body, target)])
     root_in_wrist = hand.model.link_poses_of(hand.spec.posture("open"), [root_name])[root_name]
     return Scene(
-        hand=hand, model=model, data=data, object_body=object_body, root_body=root,
-        root_qpos=int(model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "hand/free")]),
+        hand=hand, model=model, data=data, object_body=object_body,
+        root_qpos=int(addresses(["hand/free"])[0]),
         root_in_wrist=root_in_wrist, actuator_joints=addresses(hand.spec.actuated_joints),
         moving_joints=addresses(hand.model.moving_joints),
-        finger_of_body=_finger_bodies(model, hand, root), hand_bodies=hand_bodies,
+        finger_of_body=_finger_bodies(model, hand, root),
         link_bodies={link: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, link) for link in links},
-        object_com=com, object_mass=mass, params=params,
+        object_com=com, params=params,
     )
