@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from gbc_bringup.commands.common import add_mesh_options
 
@@ -17,6 +18,19 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     add_mesh_options(parser)
     parser.add_argument("--points", type=int, default=None, help="surface samples per part")
     parser.add_argument("--seed", type=int, default=0, help="seed of every random choice")
+    parser.add_argument(
+        "--surfaces",
+        metavar="DIR",
+        type=Path,
+        help="write each part's fitted surface (taper and bend applied) as DIR/part_<label>.ply, "
+        "in the input's frame and units",
+    )
+    parser.add_argument(
+        "--surface-resolution",
+        type=int,
+        default=24,
+        help="latitude rows of each written surface (about 8 x rows^2 triangles; default 24)",
+    )
     parser.set_defaults(func=run)
     return parser
 
@@ -43,14 +57,33 @@ def part_payload(part, seconds: float, factor: float) -> dict:
     }
 
 
+def write_surfaces(segmented, directory: Path, factor: float, resolution: int) -> list[str]:
+    """One closed PLY per fitted part, vertices scaled by `factor` (metres to input units)."""
+    from gbc_common.meshio import save_mesh
+    from gbc_common.model import ObjectMesh
+    from gbc_superquadric.mesh import superquadric_mesh
+
+    paths = []
+    for part in segmented.parts:
+        vertices, faces = superquadric_mesh(part.superquadric, resolution)
+        mesh = ObjectMesh(vertices * factor, faces, segmented.mesh.object_id)
+        paths.append(str(save_mesh(mesh, directory / f"part_{part.label}.ply")))
+    return paths
+
+
 def run(args: argparse.Namespace) -> int:
     import dataclasses
 
     from gbc_bringup.commands.common import emit, load_input_mesh
     from gbc_bringup.pipeline import PipelineConfig, run_pipeline
-    from gbc_common.errors import GbcError
+    from gbc_common.errors import ErrorCode, GbcError
     from gbc_superquadric.fit import fit_parts_timed
 
+    if args.surfaces is not None and args.surface_resolution < 3:
+        raise GbcError(
+            ErrorCode.INVALID_PARAMETER,
+            f"--surface-resolution must be >= 3, got {args.surface_resolution}",
+        )
     mesh, factor = load_input_mesh(args)
     config = PipelineConfig(seed=args.seed)
     if args.points is not None:
@@ -68,6 +101,10 @@ def run(args: argparse.Namespace) -> int:
         "time_s": sum(times),
         "timings": {**result.timings, "superquadric": sum(times)},
     }
+    if args.surfaces is not None:
+        payload["surfaces"] = write_surfaces(
+            segmented, args.surfaces, factor, args.surface_resolution
+        )
     if args.png:
         from gbc_bringup.render import render_object
 
@@ -87,5 +124,7 @@ def run(args: argparse.Namespace) -> int:
         + ("  (degenerate)" if p["degenerate"] else "")
         for p in parts
     ]
+    if args.surfaces is not None:
+        lines.append(f"  surfaces: {len(parts)} PLY files in {args.surfaces}")
     emit(args, payload, "\n".join(lines))
     return 0
