@@ -170,7 +170,11 @@ def region_pairs(
     areas: np.ndarray,
     centres: np.ndarray,
     deadline: Deadline | None = None,
+    protrusions: dict[tuple[int, int], float] | None = None,
 ) -> RegionPairs:
+    """Statistics of every adjacent pair. `protrusions`, when given, caches each pair's
+    protrusion across merge rounds: it only changes when one of the two regions does, so
+    the caller drops the entries of the regions it merges (`merge_into`)."""
     deadline = as_deadline(deadline)
     a, b = graph.pairs[:, 0], graph.pairs[:, 1]
     keys, across, inverse = _cuts(graph, labels)
@@ -179,17 +183,39 @@ def region_pairs(
     length = np.bincount(inverse, edge_length, pair_count)
     concave_length = np.bincount(inverse, edge_length * concave_edge[across], pair_count)
     edge_vertices = graph.edge_vertices[across]
+    midpoints = 0.5 * (centres[a[across]] + centres[b[across]])
+    label_count = int(labels.max()) + 1
+    region_area = np.bincount(labels, areas, label_count)
+    centroids = np.stack(
+        [np.bincount(labels, areas * centres[:, axis], label_count) for axis in range(3)], axis=1
+    ) / np.maximum(region_area, 1e-300)[:, None]
+    order = np.argsort(inverse, kind="stable")
+    bounds = np.searchsorted(inverse[order], np.arange(pair_count + 1))
     protrusion = np.empty(pair_count)
     for k, key in enumerate(keys):
         if k % CHECK_EVERY == CHECK_EVERY - 1:
             deadline.check(STAGE)
-        on_cut = inverse == k
+        cached = (int(key[0]), int(key[1]))
+        if protrusions is not None and cached in protrusions:
+            protrusion[k] = protrusions[cached]
+            continue
+        on_cut = order[bounds[k]:bounds[k + 1]]
         protrusion[k] = (
             math.inf
             if _loop_count(edge_vertices[on_cut], edge_length[on_cut]) > 1
-            else _protrusion(labels, areas, centres, key, on_cut, a[across], b[across], edge_length)
+            else _protrusion(centroids[key], midpoints[on_cut], edge_length[on_cut])
         )
+        if protrusions is not None:
+            protrusions[cached] = protrusion[k]
     return RegionPairs(keys, length, concave_length / np.maximum(length, 1e-300), protrusion)
+
+
+def merge_into(
+    labels: np.ndarray, keep: int, drop: int, protrusions: dict[tuple[int, int], float]
+) -> dict[tuple[int, int], float]:
+    """Relabel region `drop` as `keep` (in place); the cache without their pairs."""
+    labels[labels == drop] = keep
+    return {key: value for key, value in protrusions.items() if keep not in key and drop not in key}
 
 
 def _loop_count(edge_vertices: np.ndarray, edge_length: np.ndarray, min_share: float = 0.2) -> int:
@@ -208,25 +234,16 @@ def _loop_count(edge_vertices: np.ndarray, edge_length: np.ndarray, min_share: f
     return int(np.sum(loop_length >= min_share * edge_length.sum()))
 
 
-def _protrusion(
-    labels: np.ndarray,
-    areas: np.ndarray,
-    centres: np.ndarray,
-    key: np.ndarray,
-    on_cut: np.ndarray,
-    a: np.ndarray,
-    b: np.ndarray,
-    edge_length: np.ndarray,
-) -> float:
+def _protrusion(centroids: np.ndarray, midpoint: np.ndarray, weight: np.ndarray) -> float:
     """Separation of two regions across the plane of their cut, over the cut's size.
 
-    The plane is fitted (length-weighted PCA) to the cut's edges. Two parts that meet at a
+    The plane is fitted (length-weighted PCA) to the cut's edges (`midpoint`: the middle
+    of each crossing dual edge, `weight` its mesh edge's length). Two parts that meet at a
     junction lie on opposite sides of it; a cavity floor lies in it (the floor inside a
-    cup), so its mean offset is about zero. Returns min(|offset|) / cut radius, or 0 when
-    both regions lie on the same side.
+    cup), so its mean offset is about zero. A region's area-weighted mean offset from the
+    plane is that of its area centroid (`centroids`, one row per region). Returns
+    min(|offset|) / cut radius, or 0 when both regions lie on the same side.
     """
-    weight = edge_length[on_cut]
-    midpoint = 0.5 * (centres[a[on_cut]] + centres[b[on_cut]])
     centre = (weight[:, None] * midpoint).sum(axis=0) / weight.sum()
     spread = midpoint - centre
     covariance = (weight[:, None, None] * spread[:, :, None] * spread[:, None, :]).sum(axis=0)
@@ -236,10 +253,7 @@ def _protrusion(
     # the two smallest axes: take the one that separates the regions better.
     best = 0.0
     for normal in eigenvectors[:, :2].T:
-        offsets = []
-        for label in key:
-            inside = labels == label
-            offsets.append(float(areas[inside] @ ((centres[inside] - centre) @ normal)) / areas[inside].sum())
+        offsets = (centroids - centre) @ normal
         if offsets[0] * offsets[1] < 0.0:
             best = max(best, min(abs(offsets[0]), abs(offsets[1])) / cut_radius)
     return best
@@ -402,9 +416,10 @@ def merge_regions(
     a, b = graph.pairs[:, 0], graph.pairs[:, 1]
     crease = graph.concave_angle >= math.radians(params.crease_angle)
     concave_edge = crease | concave_face[a] | concave_face[b]
+    protrusions: dict[tuple[int, int], float] = {}
     while True:
         deadline.check(STAGE)
-        stats = region_pairs(graph, labels, concave_edge, areas, centres, deadline)
+        stats = region_pairs(graph, labels, concave_edge, areas, centres, deadline, protrusions)
         if stats.keys.shape[0] == 0:
             break
         weakness = np.maximum(
@@ -413,13 +428,11 @@ def merge_regions(
         )
         worst = int(np.argmax(weakness))
         if weakness[worst] > 0:
-            keep, drop = stats.keys[worst]
-            labels[labels == drop] = keep
+            protrusions = merge_into(labels, *(int(k) for k in stats.keys[worst]), protrusions)
             continue
         lining = _lining_pair(labels, areas, centres, stats.keys, deadline)
         if lining is not None:
-            keep, drop = lining
-            labels[labels == drop] = keep
+            protrusions = merge_into(labels, *lining, protrusions)
             continue
         label_count = int(labels.max()) + 1
         region_area = np.bincount(labels, areas, label_count)
@@ -434,7 +447,7 @@ def merge_regions(
         involved = np.flatnonzero((stats.keys[:, 0] == drop) | (stats.keys[:, 1] == drop))
         best = involved[np.argmax(stats.length[involved])]
         keep = stats.keys[best, 0] if stats.keys[best, 1] == drop else stats.keys[best, 1]
-        labels[labels == drop] = keep
+        protrusions = merge_into(labels, int(keep), drop, protrusions)
     return merge_convex_unions(graph, labels, centres, crease, params, deadline)
 
 
