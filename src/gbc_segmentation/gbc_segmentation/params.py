@@ -89,6 +89,14 @@ class SegmentationParams(StageParams):
         0.0,
         1.0,
     )
+    flat_union_ratio: float = param(
+        0.3,
+        "a union whose thinnest principal spread is below this times the middle one is a "
+        "plate (pliers, a spatula): its convexity is judged in its own plane, since in 3-D "
+        "no point of a plate lies deeper inside its hull than half its thickness; 0: always 3-D",
+        0.0,
+        1.0,
+    )
     sharp_cut_share: float = param(
         0.7,
         "a cut with at least this share of its length on concave creases (crease_angle) "

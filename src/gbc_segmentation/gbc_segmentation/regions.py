@@ -280,12 +280,21 @@ def _hull_planes(points: np.ndarray) -> np.ndarray | None:
 
 def hull_depth(points: np.ndarray) -> float:
     """How deep the deepest of `points` lies inside their convex hull (0 when flat or
-    fewer than four)."""
+    fewer than four; points may be 2-D, then the hull is a polygon)."""
     planes = _hull_planes(points)
     if planes is None:
         return 0.0
-    depth = -(points @ planes[:, :3].T + planes[:, 3]).max(axis=1)
+    depth = -(points @ planes[:, :-1].T + planes[:, -1]).max(axis=1)
     return float(max(depth.max(), 0.0))
+
+
+def flat_plane(points: np.ndarray, flat_ratio: float) -> np.ndarray | None:
+    """(2, 3) in-plane axes when the points' thinnest principal spread is below
+    `flat_ratio` times the middle one (a plate: pliers, a spatula), else None."""
+    if flat_ratio <= 0.0 or points.shape[0] < 4:
+        return None
+    _, spreads, axes = np.linalg.svd(points - points.mean(axis=0), full_matrices=False)
+    return axes[:2] if spreads[2] < flat_ratio * spreads[1] else None
 
 
 def _lining_pair(
@@ -356,13 +365,30 @@ def merge_convex_unions(
     limit = params.convex_merge_depth * bounding_diagonal(centres)
     depths: dict[tuple[int, ...], float] = {}
 
-    def depth(regions: tuple[int, ...]) -> float:
-        if regions not in depths:
+    def depth(regions: tuple[int, ...], plane: np.ndarray | None = None) -> float:
+        key = regions if plane is None else (*regions, -1, *(int(r) for r in union))
+        if key not in depths:
             if len(depths) % CHECK_EVERY == CHECK_EVERY - 1:
                 deadline.check(STAGE)
             faces = _spread_subset(np.flatnonzero(np.isin(labels, regions)), CONVEXITY_POINTS)
-            depths[regions] = hull_depth(centres[faces])
-        return depths[regions]
+            points = centres[faces] if plane is None else centres[faces] @ plane.T
+            depths[key] = hull_depth(points)
+        return depths[key]
+
+    def union_gain(low: int, high: int) -> float:
+        """How much deeper the union reaches inside its hull than its deeper part. A flat
+        union (a plate: pliers) is judged in its own plane, where its notches are: in 3-D
+        nothing of a plate lies deeper inside its hull than half its thickness."""
+        nonlocal union
+        union = (low, high)
+        faces = _spread_subset(np.flatnonzero(np.isin(labels, union)), CONVEXITY_POINTS)
+        plane = planes.get(union)
+        if union not in planes:
+            plane = planes[union] = flat_plane(centres[faces], params.flat_union_ratio)
+        return depth(union, plane) - max(depth((low,), plane), depth((high,), plane))
+
+    union: tuple[int, int] = (-1, -1)
+    planes: dict[tuple[int, int], np.ndarray | None] = {}
 
     while True:
         deadline.check(STAGE)
@@ -377,7 +403,7 @@ def merge_convex_unions(
             [
                 math.inf
                 if share >= params.sharp_cut_share
-                else depth((int(low), int(high))) - max(depth((int(low),)), depth((int(high),)))
+                else union_gain(int(low), int(high))
                 for (low, high), share in zip(keys, sharp_share, strict=True)
             ]
         )
@@ -387,6 +413,7 @@ def merge_convex_unions(
         keep, drop = (int(k) for k in keys[best])
         labels[labels == drop] = keep
         depths = {key: value for key, value in depths.items() if keep not in key and drop not in key}
+        planes = {key: value for key, value in planes.items() if keep not in key and drop not in key}
     return labels
 
 

@@ -274,3 +274,43 @@ def test_inside_of_a_kinked_bowl_stays_with_the_bowl():
     bowl = parts.vessel(curve, 0.0025, parts.Resolution(edge=0.003, min_segments=12)).to_mesh()
     mesh = ObjectMesh(np.asarray(bowl.vert_properties)[:, :3], np.asarray(bowl.tri_verts))
     assert len(segment(mesh).parts) == 1
+
+
+def _chevron_plate(thickness_wave: float = 0.002) -> ObjectMesh:
+    """A V-shaped ribbon 2 x 10 cm long, 1.5 cm wide, lying nearly flat (a z ripple of
+    `thickness_wave`), like the two handles of pliers."""
+    s, t = np.meshgrid(np.linspace(-1.0, 1.0, 61), np.linspace(0.0, 1.0, 9), indexing="ij")
+    angle = np.radians(25.0)
+    x = 0.10 * s * np.cos(angle)
+    y = 0.10 * np.abs(s) * np.sin(angle) + 0.015 * t
+    z = thickness_wave * np.sin(7.0 * s) * np.cos(3.0 * t)
+    vertices = np.stack([x, y, z], axis=-1).reshape(-1, 3)
+    index = np.arange(s.size).reshape(s.shape)
+    a, b, c, d = index[:-1, :-1], index[1:, :-1], index[1:, 1:], index[:-1, 1:]
+    faces = np.concatenate([np.stack([a, b, c], -1).reshape(-1, 3),
+                            np.stack([a, c, d], -1).reshape(-1, 3)])
+    return ObjectMesh(vertices, faces)
+
+
+@pytest.mark.parametrize("ratio, parts", [(0.3, 2), (0.0, 1)])
+def test_a_flat_union_is_judged_in_its_plane(ratio, parts):
+    # In 3-D no point of a plate lies deeper inside its hull than its thickness, so the
+    # two arms of a V-shaped plate look like one convex part; in the plate's plane the
+    # notch between them is deep.
+    from gbc_common.geometry import face_normals
+    from gbc_segmentation.cleanup import clean_mesh
+    from gbc_segmentation.regions import build_dual_graph, merge_convex_unions
+
+    clean = clean_mesh(_chevron_plate())
+    graph = build_dual_graph(clean.vertices, clean.faces, clean.face_pairs, clean.pair_edges,
+                             face_normals(ObjectMesh(clean.vertices, clean.faces)))
+    centres = clean.vertices[clean.faces].mean(axis=1)
+    labels = (centres[:, 0] >= 0.0).astype(np.int64)  # one region per arm
+    merged = merge_convex_unions(graph, labels, centres, np.zeros(graph.pairs.shape[0], bool),
+                                 SegmentationParams(flat_union_ratio=ratio))
+    assert len(np.unique(merged)) == parts
+
+
+def test_hull_depth_of_a_polygon():
+    square = np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 2.0], [0.0, 2.0], [1.0, 1.0], [1.0, 0.5]])
+    assert hull_depth(square) == pytest.approx(1.0)
