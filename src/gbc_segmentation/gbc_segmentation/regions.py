@@ -189,24 +189,28 @@ def region_pairs(
     centroids = np.stack(
         [np.bincount(labels, areas * centres[:, axis], label_count) for axis in range(3)], axis=1
     ) / np.maximum(region_area, 1e-300)[:, None]
-    order = np.argsort(inverse, kind="stable")
-    bounds = np.searchsorted(inverse[order], np.arange(pair_count + 1))
+    cached = [(int(low), int(high)) for low, high in keys]
+    todo = np.array([protrusions is None or key not in protrusions for key in cached], bool)
     protrusion = np.empty(pair_count)
-    for k, key in enumerate(keys):
-        if k % CHECK_EVERY == CHECK_EVERY - 1:
-            deadline.check(STAGE)
-        cached = (int(key[0]), int(key[1]))
-        if protrusions is not None and cached in protrusions:
-            protrusion[k] = protrusions[cached]
-            continue
-        on_cut = order[bounds[k]:bounds[k + 1]]
-        protrusion[k] = (
-            math.inf
-            if _loop_count(edge_vertices[on_cut], edge_length[on_cut]) > 1
-            else _protrusion(centroids[key], midpoints[on_cut], edge_length[on_cut])
-        )
-        if protrusions is not None:
-            protrusions[cached] = protrusion[k]
+    if protrusions is not None:
+        protrusion[~todo] = [protrusions[key] for key, new in zip(cached, todo, strict=True) if not new]
+    if todo.any():
+        on_todo = todo[inverse]
+        loops = _loop_counts(edge_vertices[on_todo], edge_length[on_todo], inverse[on_todo],
+                             pair_count)
+        order = np.argsort(inverse, kind="stable")
+        bounds = np.searchsorted(inverse[order], np.arange(pair_count + 1))
+        for count, k in enumerate(np.flatnonzero(todo)):
+            if count % CHECK_EVERY == CHECK_EVERY - 1:
+                deadline.check(STAGE)
+            on_cut = order[bounds[k]:bounds[k + 1]]
+            protrusion[k] = (
+                math.inf
+                if loops[k] > 1
+                else _protrusion(centroids[keys[k]], midpoints[on_cut], edge_length[on_cut])
+            )
+            if protrusions is not None:
+                protrusions[cached[k]] = protrusion[k]
     return RegionPairs(keys, length, concave_length / np.maximum(length, 1e-300), protrusion)
 
 
@@ -218,20 +222,35 @@ def merge_into(
     return {key: value for key, value in protrusions.items() if keep not in key and drop not in key}
 
 
-def _loop_count(edge_vertices: np.ndarray, edge_length: np.ndarray, min_share: float = 0.2) -> int:
-    """Separate loops a cut is made of, counting those with >= `min_share` of its length.
+def _loop_counts(
+    edge_vertices: np.ndarray, edge_length: np.ndarray, cut: np.ndarray, cut_count: int,
+    min_share: float = 0.2,
+) -> np.ndarray:
+    """Per cut (0..cut_count-1): the separate loops it is made of, counting those with
+    >= `min_share` of its length; `cut` names each edge's cut. One connected-components
+    pass over every cut's edges (a vertex of two cuts is two graph nodes).
 
     A part attached at two or more places (a mug's or a bucket's handle) meets its
     neighbour along several loops; a cavity floor, which the protrusion test guards
     against, meets its walls along one.
     """
-    vertex_ids, flat = np.unique(edge_vertices.reshape(-1), return_inverse=True)
+    counts = np.zeros(cut_count, dtype=np.int64)
+    if edge_length.size == 0:
+        return counts
+    span = int(edge_vertices.max()) + 1
+    node = cut[:, None].astype(np.int64) * span + edge_vertices
+    _, flat = np.unique(node.reshape(-1), return_inverse=True)
     ends = flat.reshape(-1, 2)
-    n = vertex_ids.shape[0]
+    n = int(flat.max()) + 1
     adjacency = coo_matrix((np.ones(ends.shape[0]), (ends[:, 0], ends[:, 1])), shape=(n, n))
-    _, vertex_loop = connected_components(adjacency, directed=False)
-    loop_length = np.bincount(vertex_loop[ends[:, 0]], edge_length)
-    return int(np.sum(loop_length >= min_share * edge_length.sum()))
+    loop_count, vertex_loop = connected_components(adjacency, directed=False)
+    loop = vertex_loop[ends[:, 0]]
+    loop_length = np.bincount(loop, edge_length, loop_count)
+    loop_cut = np.zeros(loop_count, dtype=np.int64)
+    loop_cut[loop] = cut
+    cut_length = np.bincount(cut, edge_length, cut_count)
+    big = loop_length >= min_share * cut_length[loop_cut]
+    return np.bincount(loop_cut[big], minlength=cut_count)
 
 
 def _protrusion(centroids: np.ndarray, midpoint: np.ndarray, weight: np.ndarray) -> float:
