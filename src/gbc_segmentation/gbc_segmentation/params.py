@@ -92,8 +92,9 @@ class SegmentationParams(StageParams):
     flat_union_ratio: float = param(
         0.3,
         "a union whose thinnest principal spread is below this times the middle one is a "
-        "plate (pliers, a spatula): its convexity is judged in its own plane, since in 3-D "
-        "no point of a plate lies deeper inside its hull than half its thickness; 0: always 3-D",
+        "plate (pliers, a spatula): its convexity is judged by the outline of its rim in its "
+        "own plane, since in 3-D nothing of a plate lies deeper inside its hull than its "
+        "thickness; 0: always 3-D",
         0.0,
         1.0,
     )

@@ -282,6 +282,9 @@ LINING_SHARE = 0.95  # of a region's area inside its neighbour's hull: it lines 
 LINING_MARGIN = 0.01  # of the bounding-box diagonal: how far inside the hull counts as inside
 LINING_POINTS = 1500  # faces per region the lining test looks at
 CONVEXITY_POINTS = 400  # faces per union the convexity test looks at
+# A face of a plate is on its rim (its outline seen along the normal) when its normal
+# turns at least 45 degrees away from the plate's.
+RIM_COSINE = math.cos(math.radians(45.0))
 
 
 def _spread_subset(faces: np.ndarray, count: int) -> np.ndarray:
@@ -308,12 +311,13 @@ def hull_depth(points: np.ndarray) -> float:
 
 
 def flat_plane(points: np.ndarray, flat_ratio: float) -> np.ndarray | None:
-    """(2, 3) in-plane axes when the points' thinnest principal spread is below
-    `flat_ratio` times the middle one (a plate: pliers, a spatula), else None."""
+    """Principal axes (3, 3), rows: the two in-plane ones, then the normal, when the
+    points' thinnest principal spread is below `flat_ratio` times the middle one (a plate:
+    pliers, a spatula); else None."""
     if flat_ratio <= 0.0 or points.shape[0] < 4:
         return None
     _, spreads, axes = np.linalg.svd(points - points.mean(axis=0), full_matrices=False)
-    return axes[:2] if spreads[2] < flat_ratio * spreads[1] else None
+    return axes if spreads[2] < flat_ratio * spreads[1] else None
 
 
 def _lining_pair(
@@ -362,6 +366,7 @@ def merge_convex_unions(
     graph: DualGraph,
     labels: np.ndarray,
     centres: np.ndarray,
+    normals: np.ndarray,
     crease: np.ndarray,
     params: SegmentationParams,
     deadline: Deadline | None = None,
@@ -376,6 +381,11 @@ def merge_convex_unions(
     cut runs along sharp creases: a sharp junction (a shallow ladle's bowl on its
     handle) is a part boundary even where the union is nearly convex. Shallowest union
     first. Checks `deadline` every round and every CHECK_EVERY hulls.
+
+    A flat union (thinnest spread below `flat_union_ratio` of the middle one: pliers, a
+    spatula) is judged by its outline in its own plane, where its notches are: the faces
+    of its rim (normals RIM_COSINE away from the plate's) projected on the plane. In 3-D
+    nothing of a plate lies deeper inside its hull than its thickness.
     """
     if params.convex_merge_depth <= 0.0:
         return labels
@@ -384,29 +394,30 @@ def merge_convex_unions(
     limit = params.convex_merge_depth * bounding_diagonal(centres)
     depths: dict[tuple[int, ...], float] = {}
 
-    def depth(regions: tuple[int, ...], plane: np.ndarray | None = None) -> float:
-        key = regions if plane is None else (*regions, -1, *(int(r) for r in union))
+    def depth(regions: tuple[int, ...], union: tuple[int, int] | None = None) -> float:
+        """Hull depth of `regions`; in the plane of `union` when that union is flat."""
+        plane = planes.get(union) if union is not None else None
+        key = regions if plane is None else (*regions, -1, *union)
         if key not in depths:
             if len(depths) % CHECK_EVERY == CHECK_EVERY - 1:
                 deadline.check(STAGE)
-            faces = _spread_subset(np.flatnonzero(np.isin(labels, regions)), CONVEXITY_POINTS)
-            points = centres[faces] if plane is None else centres[faces] @ plane.T
-            depths[key] = hull_depth(points)
+            faces = np.flatnonzero(np.isin(labels, regions))
+            if plane is None:
+                points = centres[_spread_subset(faces, CONVEXITY_POINTS)]
+            else:
+                rim = faces[np.abs(normals[faces] @ plane[2]) < RIM_COSINE]
+                points = centres[_spread_subset(rim, CONVEXITY_POINTS)] @ plane[:2].T
+            depths[key] = hull_depth(points) if points.shape[0] >= 3 else 0.0
         return depths[key]
 
     def union_gain(low: int, high: int) -> float:
-        """How much deeper the union reaches inside its hull than its deeper part. A flat
-        union (a plate: pliers) is judged in its own plane, where its notches are: in 3-D
-        nothing of a plate lies deeper inside its hull than half its thickness."""
-        nonlocal union
+        """How much deeper the union reaches inside its hull than its deeper part."""
         union = (low, high)
-        faces = _spread_subset(np.flatnonzero(np.isin(labels, union)), CONVEXITY_POINTS)
-        plane = planes.get(union)
         if union not in planes:
-            plane = planes[union] = flat_plane(centres[faces], params.flat_union_ratio)
-        return depth(union, plane) - max(depth((low,), plane), depth((high,), plane))
+            faces = _spread_subset(np.flatnonzero(np.isin(labels, union)), CONVEXITY_POINTS)
+            planes[union] = flat_plane(centres[faces], params.flat_union_ratio)
+        return depth(union, union) - max(depth((low,), union), depth((high,), union))
 
-    union: tuple[int, int] = (-1, -1)
     planes: dict[tuple[int, int], np.ndarray | None] = {}
 
     while True:
@@ -441,6 +452,7 @@ def merge_regions(
     labels: np.ndarray,
     areas: np.ndarray,
     centres: np.ndarray,
+    normals: np.ndarray,
     concave_face: np.ndarray,
     face_component: np.ndarray,
     params: SegmentationParams,
@@ -494,7 +506,7 @@ def merge_regions(
         best = involved[np.argmax(stats.length[involved])]
         keep = stats.keys[best, 0] if stats.keys[best, 1] == drop else stats.keys[best, 1]
         protrusions = merge_into(labels, int(keep), drop, protrusions)
-    return merge_convex_unions(graph, labels, centres, crease, params, deadline)
+    return merge_convex_unions(graph, labels, centres, normals, crease, params, deadline)
 
 
 def order_labels(labels: np.ndarray, areas: np.ndarray) -> np.ndarray:

@@ -70,6 +70,7 @@ def segment(
         labels,
         areas,
         clean.vertices[clean.faces].mean(axis=1),
+        normals,
         concave_face,
         clean.face_component, params, deadline
     )

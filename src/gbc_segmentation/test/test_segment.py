@@ -276,39 +276,59 @@ def test_inside_of_a_kinked_bowl_stays_with_the_bowl():
     assert len(segment(mesh).parts) == 1
 
 
-def _chevron_plate(thickness_wave: float = 0.002) -> ObjectMesh:
-    """A V-shaped ribbon 2 x 10 cm long, 1.5 cm wide, lying nearly flat (a z ripple of
-    `thickness_wave`), like the two handles of pliers."""
-    s, t = np.meshgrid(np.linspace(-1.0, 1.0, 61), np.linspace(0.0, 1.0, 9), indexing="ij")
-    angle = np.radians(25.0)
-    x = 0.10 * s * np.cos(angle)
-    y = 0.10 * np.abs(s) * np.sin(angle) + 0.015 * t
-    z = thickness_wave * np.sin(7.0 * s) * np.cos(3.0 * t)
-    vertices = np.stack([x, y, z], axis=-1).reshape(-1, 3)
-    index = np.arange(s.size).reshape(s.shape)
-    a, b, c, d = index[:-1, :-1], index[1:, :-1], index[1:, 1:], index[:-1, 1:]
-    faces = np.concatenate([np.stack([a, b, c], -1).reshape(-1, 3),
-                            np.stack([a, c, d], -1).reshape(-1, 3)])
-    return ObjectMesh(vertices, faces)
+def _chevron_plate(thickness: float) -> ObjectMesh:
+    """Two bars 10 cm x 1.5 cm, `thickness` thick, meeting at 50 degrees in a V: the
+    handles of pliers, or, thick, a V-shaped block."""
+    bars = []
+    for sign in (-1.0, 1.0):
+        bar = trimesh.creation.box(extents=[0.10, 0.015, thickness])
+        bar.apply_translation([0.05, 0.0, 0.0])
+        bar.apply_transform(trimesh.transformations.rotation_matrix(sign * np.radians(25.0),
+                                                                    [0, 0, 1]))
+        bars.append(bar)
+    union = trimesh.boolean.union(bars, engine="manifold")
+    return ObjectMesh(union.vertices, union.faces)
 
 
-@pytest.mark.parametrize("ratio, parts", [(0.3, 2), (0.0, 1)])
-def test_a_flat_union_is_judged_in_its_plane(ratio, parts):
-    # In 3-D no point of a plate lies deeper inside its hull than its thickness, so the
-    # two arms of a V-shaped plate look like one convex part; in the plate's plane the
-    # notch between them is deep.
+@pytest.mark.parametrize("ratio, thickness, parts", [(0.3, 0.008, 2), (0.3, 0.0015, 2),
+                                                     (0.0, 0.0015, 1)])
+def test_a_flat_union_is_judged_by_its_outline(ratio, thickness, parts):
+    # In 3-D no point of a plate lies deeper inside its hull than half its thickness, so
+    # the two arms of a thin V-shaped plate look like one convex part (merge depth 1 mm
+    # here); in the plate's plane the notch between them is deep.
     from gbc_common.geometry import face_normals
     from gbc_segmentation.cleanup import clean_mesh
     from gbc_segmentation.regions import build_dual_graph, merge_convex_unions
 
-    clean = clean_mesh(_chevron_plate())
+    clean = clean_mesh(_chevron_plate(thickness))
+    normals = face_normals(ObjectMesh(clean.vertices, clean.faces))
     graph = build_dual_graph(clean.vertices, clean.faces, clean.face_pairs, clean.pair_edges,
-                             face_normals(ObjectMesh(clean.vertices, clean.faces)))
+                             normals)
     centres = clean.vertices[clean.faces].mean(axis=1)
-    labels = (centres[:, 0] >= 0.0).astype(np.int64)  # one region per arm
-    merged = merge_convex_unions(graph, labels, centres, np.zeros(graph.pairs.shape[0], bool),
+    angle = np.arctan2(centres[:, 1], centres[:, 0])
+    labels = (angle >= 0.0).astype(np.int64)  # one region per arm
+    merged = merge_convex_unions(graph, labels, centres, normals,
+                                 np.zeros(graph.pairs.shape[0], bool),
                                  SegmentationParams(flat_union_ratio=ratio))
     assert len(np.unique(merged)) == parts
+
+
+def test_pieces_of_a_plate_merge_in_its_plane():
+    # Both halves of a flat box are convex, and so is the box seen along its normal.
+    from gbc_common.geometry import face_normals
+    from gbc_segmentation.cleanup import clean_mesh
+    from gbc_segmentation.regions import build_dual_graph, merge_convex_unions
+
+    box = trimesh.creation.box(extents=[0.3, 0.15, 0.02]).subdivide().subdivide()
+    clean = clean_mesh(ObjectMesh(box.vertices, box.faces))
+    normals = face_normals(ObjectMesh(clean.vertices, clean.faces))
+    graph = build_dual_graph(clean.vertices, clean.faces, clean.face_pairs, clean.pair_edges,
+                             normals)
+    centres = clean.vertices[clean.faces].mean(axis=1)
+    labels = (centres[:, 0] >= 0.0).astype(np.int64)
+    merged = merge_convex_unions(graph, labels, centres, normals,
+                                 np.zeros(graph.pairs.shape[0], bool), SegmentationParams())
+    assert len(np.unique(merged)) == 1
 
 
 def test_hull_depth_of_a_polygon():
