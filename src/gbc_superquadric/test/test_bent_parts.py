@@ -8,7 +8,7 @@ import pytest
 
 from gbc_common.meshio import load_labelled
 from gbc_common.model import ModelClass, Part, SegmentedObject, Superquadric
-from gbc_common.objects.catalog import make_object
+from gbc_common.objects.catalog import default_shared_directory, make_object
 from gbc_superquadric import FitParams, fit_superquadric, solver, surface_points
 from gbc_superquadric.fit import part_points
 
@@ -104,3 +104,29 @@ def test_real_mug_handles_are_bent_cylinders(name, degrees):
     _, fitted = handle_fit(load_labelled(OBJECTS / f"{name}.npz"))
     assert fitted.model_class == ModelClass.BENT_CYLINDER
     assert abs(fitted.bend) > math.radians(degrees)
+
+
+PSB = default_shared_directory().parent / "psb-dev"
+
+
+@pytest.mark.skipif(not (PSB / "index.json").is_file(), reason="psb-dev meshes not available")
+def test_real_ring_handles_fit_as_strong_bends():
+    """The human-labelled handles of the Princeton cups and vases (rings attached at one
+    or two places, thick and thin) come out as bent superquadrics turning >= 1.5 rad. The
+    radial residual alone took most of them for blobs (spheres, tapered cylinders)."""
+    import json
+
+    from gbc_common.meshio import load_mesh
+
+    entries = [e for e in json.loads((PSB / "index.json").read_text())
+               if not e["name"].startswith("Plier")]
+    strong = []
+    for entry in entries:
+        labels = np.load(PSB / f"{entry['name']}.labels.npy")
+        mesh = load_mesh(PSB / f"{entry['name']}.ply")
+        segmented = SegmentedObject(mesh, labels, [Part(int(k)) for k in np.unique(labels)])
+        params = FitParams()
+        fitted = fit_superquadric(part_points(segmented, entry["handle_label"], params), params)
+        bent = fitted.model_class in (ModelClass.BENT_CYLINDER, ModelClass.BENT_BOX)
+        strong.append(bent and abs(fitted.bend) >= 1.5)
+    assert sum(strong) >= 14, f"{sum(strong)} of {len(entries)} handles strongly bent"
