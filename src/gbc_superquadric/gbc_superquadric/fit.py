@@ -18,8 +18,8 @@ Steps for one part (`fit_superquadric`):
 4. Screening: every start runs `screen_iterations` on the screen subset in one batch;
    each family keeps its lowest residual (plain, taper (and the runner-up), mild bend);
    tapers and mild bends with HOPELESS times the best residual are dropped. Strong
-   bends: the screen's best circle, and both circles unscreened (the radial residual
-   cannot tell which plane a ring lies in, and can drag the right circle to a blob).
+   bends: the screen's best circle, and the circle of the two largest inertia axes'
+   plane unscreened (the radial residual can drag it to a blob through a ring).
    The survivors run `coarse_iterations` together on the coarse subset.
 5. Model choice by surface distances (selection.py), not by the radial residual (biased
    by |p| / size on thin parts, blind to surface without data): a deformed model wins if
@@ -511,13 +511,25 @@ def _candidates(
             mild.append(len(rows))
             rows.append((bent, bent_frame, BEND_FREE))
             families.append(Deformation.BEND)
+    # Strong bends (handles: half a turn or more) start from circles in the two planes of
+    # the largest inertia axes; the parabola starts above only see mild bends.
+    arcs = [_arc_start(coarse, axes, normal_index, params) for normal_index in (0, 1)]
+    strong = []
+    for arc in arcs:
+        if arc is not None:
+            strong.append(len(rows))
+            rows.append((arc[0], arc[1], BEND_FREE))
+            families.append(Deformation.BEND)
     vectors, frames, free = _stack(rows)
     vectors, frames, cost = solver.levenberg_marquardt(
         vectors, frames, screen, free, lower, upper, params.screen_iterations
     )
-    groups = [np.arange(count), np.arange(count, count + 3), np.asarray(mild)]
+    groups = [np.arange(count), np.arange(count, count + 3), np.asarray(mild),
+              np.asarray(strong, dtype=int)]
     chosen = []
     for index, group in enumerate(groups):
+        if group.size == 0:
+            continue
         best = int(group[np.argmin(cost[group])])
         if index == 0:
             ties = group[cost[group] <= cost[best] * TIE + 1e-12]
@@ -527,26 +539,17 @@ def _candidates(
             # Tapers converge slowly from the short screen: the runner-up goes on too.
             picks.append(int(group[np.argsort(cost[group])[1]]))
         for pick in picks:
-            # A taper or mild bend far worse than the best of all cannot win the model choice.
-            if index == 0 or cost[pick] <= HOPELESS * cost.min():
+            # A taper or mild bend far worse than the best of all cannot win the model
+            # choice. Not so a strong bend: on a thin ring (a handle) the radial residual
+            # favours a blob through the points (selection.py), the surface distances do not.
+            if index in (0, 3) or cost[pick] <= HOPELESS * cost.min():
                 chosen.append((families[pick], vectors[pick], frames[pick]))
-    # Strong bends (handles: half a turn or more) start from circles in the two planes of
-    # the largest inertia axes; the parabola starts above only see mild bends. The circle
-    # the screen likes best goes on, and both circles go on unscreened as well: on a thin
-    # ring the radial residual favours a blob through the points (selection.py) and can
-    # pull even the circle of the ring's own plane away from it, while the surface
-    # distances of the model choice tell the ring.
-    arcs = [_arc_start(coarse, axes, normal_index, params) for normal_index in (0, 1)]
-    arcs = [arc for arc in arcs if arc is not None]
-    if arcs:
-        vectors, frames, cost = solver.levenberg_marquardt(
-            *_stack([(vector, frame, BEND_FREE) for vector, frame in arcs])[:2], screen,
-            np.repeat(BEND_FREE[None], len(arcs), axis=0), lower, upper,
-            params.screen_iterations,
-        )
-        best = int(np.argmin(cost))
-        chosen.append((Deformation.BEND, vectors[best], frames[best]))
-        chosen += [(Deformation.BEND, vector, frame) for vector, frame in arcs]
+    # The circle in the plane of the two largest inertia axes (a ring's own plane) also goes
+    # on unscreened: the screen's radial residual can drag it towards a blob through the
+    # ring, or prefer the other plane's circle, while the surface distances of the model
+    # choice tell the ring.
+    if arcs[0] is not None:
+        chosen.append((Deformation.BEND, *arcs[0]))
     return chosen
 
 
