@@ -26,10 +26,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from dev_set import DEV_SEEDS
 from timing import median_time
 
-from gbc_bringup.handle_data import face_iou, stale_entries, training_set
+from gbc_bringup.handle_data import stale_entries, training_set
 from gbc_bringup.pipeline import PipelineConfig, run_pipeline
 from gbc_common.coding import object_coding
 from gbc_common.meshio import LabelledMesh
+from gbc_common.metrics import face_iou
 from gbc_common.objects.catalog import make_object, shared_objects
 from gbc_handle import HandleParams, choose_handle, load_model
 from gbc_handle.archetypes import ARCHETYPE_NAMES

@@ -33,12 +33,12 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_pipeline import PAPER_SECONDS
-from bench_segmentation import rand_error
 
 from gbc_bringup.pipeline import PipelineConfig, run_pipeline
 from gbc_common.coding import object_coding
 from gbc_common.geometry import sample_surface
 from gbc_common.meshio import load_mesh
+from gbc_common.metrics import part_precision, rand_error
 from gbc_common.objects.catalog import default_shared_directory, shared_objects
 from gbc_handle import HandleParams, choose_handle
 from gbc_handle.classify import usable_parts
@@ -94,8 +94,7 @@ def real_objects() -> list[tuple[str, str, object, np.ndarray, np.ndarray]]:
 
 
 def handle_right(segmented, part: int, handle: np.ndarray) -> tuple[bool, float]:
-    chosen = segmented.face_labels == part
-    precision = float(handle[chosen].mean()) if chosen.any() else 0.0
+    precision = part_precision(segmented.face_labels, part, handle)
     return len(segmented.parts) >= 2 and precision >= 0.5, precision
 
 
@@ -109,7 +108,8 @@ def real_pairs(results: dict, names: list[str]) -> tuple[np.ndarray, np.ndarray]
             continue
         codes = object_coding(segmented)
         usable = usable_parts(segmented, codes)
-        share = np.array([handle[segmented.face_labels == p.label].mean() for p in segmented.parts])
+        share = np.array([part_precision(segmented.face_labels, p.label, handle)
+                          for p in segmented.parts])
         for first in np.flatnonzero(usable & (share >= 0.5)):
             pairs += [codes[[first, second]] for second in np.flatnonzero(usable & (share < 0.5))]
     pairs = np.array(pairs).reshape(-1, 2, 8)

@@ -15,6 +15,7 @@ from dev_set import DEV_SEEDS, SECOND_DEV_SEEDS
 from timing import median_time, peak_python_memory
 
 from gbc_common.geometry import sample_surface
+from gbc_common.metrics import best_part_iou, rand_error
 from gbc_common.objects.catalog import catalog, make_object, shared_objects
 from gbc_segmentation import CloudToMeshParams, SegmentationParams, cloud_to_mesh, segment
 from gbc_segmentation.cloud import estimate_outward_normals
@@ -49,37 +50,13 @@ SECOND_DEV_CLOUD_SEED = 1500
 SECOND_DEV_VARIANTS = ("old_boundary_thresholds",)
 
 
-def rand_error(predicted: np.ndarray, truth: np.ndarray) -> float:
-    """1 - Rand index over all face pairs (Chen et al. 2009), via the contingency table."""
-    _, p = np.unique(predicted, return_inverse=True)
-    _, t = np.unique(truth, return_inverse=True)
-    table = np.zeros((p.max() + 1, t.max() + 1))
-    np.add.at(table, (p.reshape(-1), t.reshape(-1)), 1)
-    n = predicted.size
-    total = n * (n - 1) / 2
-
-    def pairs(counts: np.ndarray) -> float:
-        return float((counts * (counts - 1) / 2).sum())
-
-    agree = total - pairs(table.sum(1)) - pairs(table.sum(0)) + 2 * pairs(table)
-    return 1.0 - agree / total
-
-
-def handle_iou(labels: np.ndarray, handle: np.ndarray) -> float:
-    """IoU of the ground-truth handle faces with the best-matching predicted segment."""
-    return max(
-        float(np.sum((labels == k) & handle) / np.sum((labels == k) | handle))
-        for k in np.unique(labels)
-    )
-
-
 def reconstructed_handle_iou(labelled, result) -> float:
     """Handle IoU of a segmented reconstruction, its labels carried to the ground-truth faces
     by nearest face centroid."""
     mesh = result.mesh
     truth_centres = labelled.mesh.vertices[labelled.mesh.faces].mean(axis=1)
     _, nearest = cKDTree(mesh.vertices[mesh.faces].mean(axis=1)).query(truth_centres)
-    return handle_iou(result.face_labels[nearest], labelled.handle_face_mask())
+    return best_part_iou(result.face_labels[nearest], labelled.handle_face_mask())
 
 
 def objects(quick: bool, report) -> list:
@@ -229,7 +206,7 @@ def run(report) -> None:
         seconds = median_time(lambda m=labelled.mesh: segment(m), repeats=1, warmup=0)
         result = segment(labelled.mesh)
         error = rand_error(result.face_labels, labelled.face_part)
-        iou = handle_iou(result.face_labels, labelled.handle_face_mask())
+        iou = best_part_iou(result.face_labels, labelled.handle_face_mask())
         errors.append(error)
         ious.append(iou)
         rows.append([labelled.mesh.object_id, labelled.mesh.vertex_count, len(labelled.part_names),

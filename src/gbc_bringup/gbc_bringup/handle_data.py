@@ -22,6 +22,7 @@ from gbc_common.coding import CODING_VERSION, object_coding
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.geometry import face_areas
 from gbc_common.meshio import LabelledMesh
+from gbc_common.metrics import face_iou
 from gbc_common.model import Part, SegmentedObject
 from gbc_handle.archetypes import ARCHETYPE_NAMES, ARCHETYPES, EDGE_FRACTION, VARIATIONS, build_variation
 from gbc_handle.dataset import (
@@ -55,12 +56,6 @@ def ground_truth_segmentation(labelled: LabelledMesh) -> SegmentedObject:
         for label in range(len(labelled.part_names))
     ]
     return SegmentedObject(labelled.mesh, labelled.face_part, parts)
-
-
-def face_iou(first: np.ndarray, second: np.ndarray) -> float:
-    """IoU of two boolean face masks."""
-    union = np.logical_or(first, second).sum()
-    return float(np.logical_and(first, second).sum() / union) if union else 0.0
 
 
 def match_two_parts(segmented: SegmentedObject, labelled: LabelledMesh) -> int | None:

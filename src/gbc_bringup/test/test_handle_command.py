@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 
 from gbc_bringup.commands import handle as handle_command
-from gbc_bringup.handle_data import face_iou, ground_truth_segmentation, match_two_parts
+from gbc_bringup.handle_data import ground_truth_segmentation, match_two_parts
 from gbc_common.meshio import load_labelled
+from gbc_common.metrics import face_iou
 from gbc_common.objects.catalog import default_shared_directory
 from gbc_handle.archetypes import build_variation
 

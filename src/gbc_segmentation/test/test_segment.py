@@ -8,6 +8,7 @@ import trimesh
 
 from gbc_common.errors import GbcError
 from gbc_common.geometry import face_areas
+from gbc_common.metrics import best_part_iou, rand_error
 from gbc_common.model import ObjectMesh
 from gbc_common.objects.catalog import make_object
 from gbc_segmentation import SegmentationParams, segment, vertex_labels
@@ -15,37 +16,12 @@ from gbc_segmentation.features import surface_features
 from gbc_segmentation.regions import hull_depth
 
 
-def rand_error(predicted: np.ndarray, truth: np.ndarray) -> float:
-    """1 - Rand index over face pairs (Princeton definition), by a contingency table."""
-    _, p = np.unique(predicted, return_inverse=True)
-    _, t = np.unique(truth, return_inverse=True)
-    table = np.zeros((p.max() + 1, t.max() + 1))
-    np.add.at(table, (p, t), 1)
-    pairs = lambda x: (x * (x - 1) / 2).sum()  # noqa: E731
-    n = predicted.size
-    total = n * (n - 1) / 2
-    agree = total - pairs(table.sum(1)) - pairs(table.sum(0)) + 2 * pairs(table)
-    return 1.0 - agree / total
-
-
-def handle_iou(labels: np.ndarray, handle: np.ndarray) -> float:
-    return max(
-        (np.sum((labels == k) & handle) / np.sum((labels == k) | handle)) for k in np.unique(labels)
-    )
-
-
-def test_rand_error_reference():
-    assert rand_error(np.array([0, 0, 1, 1]), np.array([5, 5, 7, 7])) == 0.0
-    # 4 faces, 6 pairs; one vs four parts disagree on all 6.
-    assert rand_error(np.array([0, 0, 0, 0]), np.array([0, 1, 2, 3])) == 1.0
-
-
 @pytest.mark.parametrize("vertices", [629, 6000])
 def test_mug_handle_found_at_low_and_high_resolution(vertices):
     labelled = make_object("mug", 0, vertices)
     result = segment(labelled.mesh)
     assert rand_error(result.face_labels, labelled.face_part) < 0.05
-    assert handle_iou(result.face_labels, labelled.handle_face_mask()) > 0.9
+    assert best_part_iou(result.face_labels, labelled.handle_face_mask()) > 0.9
 
 
 def test_output_contract_and_order():
@@ -95,7 +71,7 @@ def test_tee_of_two_cylinders_cut_at_the_crease():
     mesh, on_branch = _cylinders_tee()
     result = segment(mesh)
     assert len(result.parts) == 2
-    assert handle_iou(result.face_labels, on_branch) > 0.95
+    assert best_part_iou(result.face_labels, on_branch) > 0.95
 
 
 def test_features_of_a_sphere_match_analytic_curvature():
@@ -226,9 +202,9 @@ def test_sharp_junction_is_kept_although_the_union_is_nearly_convex(seed):
     # the crease where they meet is what keeps them apart.
     labelled = make_object("ladle", seed)
     handle = labelled.handle_face_mask()
-    assert handle_iou(segment(labelled.mesh).face_labels, handle) > 0.8
+    assert best_part_iou(segment(labelled.mesh).face_labels, handle) > 0.8
     unprotected = segment(labelled.mesh, SegmentationParams(sharp_cut_share=1.0))
-    assert handle_iou(unprotected.face_labels, handle) < 0.8
+    assert best_part_iou(unprotected.face_labels, handle) < 0.8
 
 
 def _arc_over_plate() -> tuple[ObjectMesh, np.ndarray]:
@@ -252,7 +228,7 @@ def test_handle_attached_at_two_places_is_its_own_part():
     mesh, on_arc = _arc_over_plate()
     result = segment(mesh)
     assert len(result.parts) == 2
-    assert handle_iou(result.face_labels, on_arc) > 0.9
+    assert best_part_iou(result.face_labels, on_arc) > 0.9
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
@@ -260,7 +236,7 @@ def test_knife_blade_and_handle_are_cut_apart(seed):
     # A blade's cut is nearly a line: its plane normal must be found along the knife.
     labelled = make_object("knife", seed)
     result = segment(labelled.mesh)
-    assert handle_iou(result.face_labels, labelled.handle_face_mask()) > 0.9
+    assert best_part_iou(result.face_labels, labelled.handle_face_mask()) > 0.9
 
 
 def test_inside_of_a_kinked_bowl_stays_with_the_bowl():
