@@ -104,9 +104,9 @@ FREE = {Deformation.NONE: PLAIN_FREE, Deformation.TAPER: TAPER_FREE, Deformation
 
 def _deformation_size(vector: np.ndarray, deformation: Deformation) -> float:
     if deformation == Deformation.TAPER:
-        return float(max(abs(vector[11]), abs(vector[12])))
+        return float(max(abs(vector[solver.KX]), abs(vector[solver.KY])))
     if deformation == Deformation.BEND:
-        return float(abs(vector[13]))
+        return float(abs(vector[solver.BEND]))
     return 0.0
 
 
@@ -119,13 +119,13 @@ def _switched_section(
     turned 45 degrees about z, half-sides a' = sqrt(a1 a2) / sqrt(2). Exact at e2 = 2 and
     a1 = a2; elsewhere a start that the refinement polishes. None when it does not apply.
     """
-    a1, a2 = vector[6], vector[7]
-    if deformation == Deformation.BEND or vector[10] <= SWITCH_EXPONENT or not 0.7 < a1 / a2 < 1.43:
+    a1, a2 = vector[solver.A1], vector[solver.A2]
+    if deformation == Deformation.BEND or vector[solver.E2] <= SWITCH_EXPONENT or not 0.7 < a1 / a2 < 1.43:
         return None
     switched = vector.copy()
-    switched[6] = switched[7] = np.sqrt(a1 * a2 / 2.0)
-    switched[10] = max(2.0 - vector[10], EXPONENT_BOUNDS[0])
-    switched[11] = switched[12] = 0.5 * (vector[11] + vector[12])
+    switched[solver.A1] = switched[solver.A2] = np.sqrt(a1 * a2 / 2.0)
+    switched[solver.E2] = max(2.0 - vector[solver.E2], EXPONENT_BOUNDS[0])
+    switched[solver.KX] = switched[solver.KY] = 0.5 * (vector[solver.KX] + vector[solver.KY])
     c = np.sqrt(0.5)
     turn = np.array([[c, -c, 0.0], [c, c, 0.0], [0.0, 0.0, 1.0]])
     return switched, frame @ turn
@@ -255,7 +255,7 @@ def _exponent_grid_starts(
 def _taper_start(points: np.ndarray, fitted: np.ndarray, frame: np.ndarray) -> np.ndarray:
     """A tapered start from a plain fit: |x| ~ w (1 + kx z / a3), so kx = slope / intercept."""
     local = (points - fitted[solver.T]) @ frame
-    z = local[:, 2] / fitted[8]
+    z = local[:, 2] / fitted[solver.A3]
     design = np.column_stack([np.ones_like(z), z])
     taper = fitted.copy()
     for axis, index in ((0, solver.KX), (1, solver.KY)):
@@ -310,12 +310,12 @@ def _bend_starts(
         turned_local = local[:, :2] @ turn[:2, :2]
         start = np.zeros(solver.PARAMETER_COUNT)
         start[solver.T] = frame @ np.array([coef[0, 0], coef[0, 1], middle[2]])
-        start[6] = max(_rank(np.abs(turned_local[:, 0] - full @ turned[:, 0]), 0.99), 0.02)
-        start[7] = max(_rank(np.abs(turned_local[:, 1] - full @ turned[:, 1]), 0.99), 0.02)
-        start[8] = half[2]
+        start[solver.A1] = max(_rank(np.abs(turned_local[:, 0] - full @ turned[:, 0]), 0.99), 0.02)
+        start[solver.A2] = max(_rank(np.abs(turned_local[:, 1] - full @ turned[:, 1]), 0.99), 0.02)
+        start[solver.A3] = half[2]
         start[solver.E1] = start[solver.E2] = START_EXPONENT
         bend = 4.0 * turned[2, 0] / half[2]
-        limit = 0.9 * min(params.max_bend, 2.0 * start[8] / start[6])
+        limit = 0.9 * min(params.max_bend, 2.0 * start[solver.A3] / start[solver.A1])
         start[solver.BEND] = float(np.clip(bend, MIN_START_BEND, max(limit, MIN_START_BEND)))
         starts.append((start, frame @ turn))
     return starts
@@ -366,21 +366,21 @@ def _arc_start(
     frame = np.column_stack([x_axis, np.cross(z_axis, x_axis), z_axis])
     start = np.zeros(solver.PARAMETER_COUNT)
     start[solver.T] = in_plane @ (centre + radius * outward) + across_mid * normal
-    start[6] = _rank(np.abs(np.linalg.norm(offset, axis=1) - radius), 0.99)
-    start[7] = _rank(np.abs(across - across_mid), 0.99)
-    start[6:8] = np.clip(start[6:8], 0.02, 0.9 * radius)
-    start[8] = np.clip(0.5 * radius * bend, 0.05, SIZE_BOUNDS[1])
+    start[solver.A1] = _rank(np.abs(np.linalg.norm(offset, axis=1) - radius), 0.99)
+    start[solver.A2] = _rank(np.abs(across - across_mid), 0.99)
+    start[solver.A1:solver.A3] = np.clip(start[solver.A1:solver.A3], 0.02, 0.9 * radius)
+    start[solver.A3] = np.clip(0.5 * radius * bend, 0.05, SIZE_BOUNDS[1])
     # A tube is long and straight-ended along its arc: a square profile (small e1) fits it
     # far better than the round one of START_EXPONENT.
     start[solver.E1], start[solver.E2] = ARC_PROFILE_EXPONENT, START_EXPONENT
-    start[solver.BEND] = min(bend, params.max_bend, 0.95 * 2.0 * start[8] / start[6])
+    start[solver.BEND] = min(bend, params.max_bend, 0.95 * 2.0 * start[solver.A3] / start[solver.A1])
     return start, frame
 
 
 def _unit_superquadric(vector: np.ndarray, rotation: np.ndarray) -> Superquadric:
     """The superquadric of a solver vector in the normalised, centred frame of the fit."""
     return Superquadric(
-        *(float(value) for value in vector[6:]),
+        *(float(value) for value in vector[solver.SHAPE]),
         position=vector[solver.T],
         orientation=matrix_to_quaternion(rotation),
     )
@@ -396,7 +396,7 @@ def _trim_arc(
     (after un-bending) give the covered stretch [z0, z1]; the centre moves along the arc to
     its middle (a turn by k (z0 + z1) / 2 about y), a3 and the bend shrink together.
     """
-    a3, bend = vector[8], vector[solver.BEND]
+    a3, bend = vector[solver.A3], vector[solver.BEND]
     if bend == 0.0:
         return vector, frame
     local = (points - vector[solver.T]) @ frame
@@ -414,8 +414,8 @@ def _trim_arc(
         np.array([0.5 * curvature * middle**2 * np.sinc(turn / (2 * np.pi)) ** 2, 0.0,
                   middle * np.sinc(turn / np.pi)])
     )
-    trimmed[8] = 0.5 * (high - low)
-    trimmed[solver.BEND] = curvature * 2.0 * trimmed[8]
+    trimmed[solver.A3] = 0.5 * (high - low)
+    trimmed[solver.BEND] = curvature * 2.0 * trimmed[solver.A3]
     return trimmed, frame @ np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
@@ -533,7 +533,7 @@ def _candidates(
         best = int(group[np.argmin(cost[group])])
         if index == 0:
             ties = group[cost[group] <= cost[best] * TIE + 1e-12]
-            best = int(ties[np.argmax(vectors[ties, 8] / vectors[ties, 6:9].max(axis=1))])
+            best = int(ties[np.argmax(vectors[ties, solver.A3] / vectors[ties, solver.A].max(axis=1))])
         picks = [best]
         if index == 1:
             # Tapers converge slowly from the short screen: the runner-up goes on too.
@@ -562,7 +562,7 @@ def _surface_scores(
     vectors = np.stack([vector for _, vector, _ in candidates])
     frames = np.stack([frame for _, _, frame in candidates])
     residual, gradient, _ = solver.residuals_and_gradients(
-        solver.local_points(vectors, frames, points), vectors[:, 6:]
+        solver.local_points(vectors, frames, points), vectors[:, solver.SHAPE]
     )
     fitted = first_order_distance(residual, gradient).mean(axis=1)
     return [
@@ -630,7 +630,7 @@ def fit_report(
     chosen, chosen_frame = candidates[pick][1].copy(), candidates[pick][2]
     if choice != Deformation.NONE and _deformation_size(chosen, choice) < MIN_DEFORMATION[choice]:
         # The deformed fit found a better plain shape (a local minimum escaped).
-        chosen[11:] = 0.0
+        chosen[solver.DEFORMATION] = 0.0
         choice = Deformation.NONE
     if choice == Deformation.BEND:
         chosen, chosen_frame = _trim_arc(chosen, chosen_frame, coarse)
@@ -647,12 +647,13 @@ def fit_report(
     pick = 1 if len(rows) == 2 and final_cost[1] <= 1.05 * final_cost[0] else 0
     vector, rotation, final_cost = final[pick], final_frame[pick], final_cost[pick:pick + 1]
     sq = Superquadric(
-        a1=float(vector[6] * scale), a2=float(vector[7] * scale), a3=float(vector[8] * scale),
-        e1=float(vector[9]), e2=float(vector[10]),
-        kx=float(vector[11]), ky=float(vector[12]), bend=float(vector[13]),
+        a1=float(vector[solver.A1] * scale), a2=float(vector[solver.A2] * scale),
+        a3=float(vector[solver.A3] * scale),
+        e1=float(vector[solver.E1]), e2=float(vector[solver.E2]),
+        kx=float(vector[solver.KX]), ky=float(vector[solver.KY]), bend=float(vector[solver.BEND]),
         position=centroid + scale * vector[solver.T],
         orientation=matrix_to_quaternion(rotation),
-        model_class=class_of(vector[9], vector[10], choice, params.round_exponent),
+        model_class=class_of(vector[solver.E1], vector[solver.E2], choice, params.round_exponent),
         residual=float(np.sqrt(final_cost[0] / unit.shape[0]) * scale),
     )
     rms = {key: value * scale for key, value in rms.items()}

@@ -26,6 +26,9 @@ from gbc_superquadric.model import (
 
 PARAMETER_COUNT = 14
 T, R, A, E1, E2, KX, KY, BEND = slice(0, 3), slice(3, 6), slice(6, 9), 9, 10, 11, 12, 13
+A1, A2, A3 = 6, 7, 8
+SHAPE = slice(6, 14)  # a1 a2 a3 e1 e2 kx ky bend, the order of Superquadric.shape_parameters
+DEFORMATION = slice(11, 14)  # kx ky bend
 # |bend| <= BEND_RADIUS_LIMIT * 2 a3 / a1 keeps the centre of curvature (radius 2 a3 / |bend|)
 # outside the section, where un-bending is one-to-one; without it a tiny a3 with a half-turn
 # bend "explains" any blob.
@@ -38,7 +41,7 @@ MIN_GRADIENT = 0.1
 def project(params: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
     """Clip to the box bounds, then limit the bend by the arc radius (see above)."""
     params = np.clip(params, lower, upper)
-    limit = BEND_RADIUS_LIMIT * 2.0 * params[:, 8] / params[:, 6]
+    limit = BEND_RADIUS_LIMIT * 2.0 * params[:, A3] / params[:, A1]
     params[:, BEND] = np.clip(params[:, BEND], -limit, limit)
     return params
 
@@ -92,7 +95,7 @@ def shape_residuals(local: np.ndarray, shape: np.ndarray) -> np.ndarray:
 
 def residuals(params: np.ndarray, base: np.ndarray, points: np.ndarray) -> np.ndarray:
     """Radial residuals (B, N) of the points (N, 3) or (B, N, 3) for B parameter vectors."""
-    return shape_residuals(local_points(params, base, points), params[:, 6:])
+    return shape_residuals(local_points(params, base, points), params[:, SHAPE])
 
 
 def _divide(value: np.ndarray, coordinate: np.ndarray) -> np.ndarray:
@@ -257,7 +260,7 @@ def jacobians(
     d/dt = -R g and, for R(d) = R Rodrigues(d), d/dd = g x local.
     """
     local = local_points(params, base, points)
-    current, g, d_shape = residuals_and_gradients(local, params[:, 6:])
+    current, g, d_shape = residuals_and_gradients(local, params[:, SHAPE])
     weights = distance_weights(g) if weighted else None
     rot = rotations(params, base)
     jac = np.empty((params.shape[0], local.shape[1], PARAMETER_COUNT))
@@ -267,7 +270,7 @@ def jacobians(
     jac[:, :, 3] = gy * lz - gz * ly
     jac[:, :, 4] = gz * lx - gx * lz
     jac[:, :, 5] = gx * ly - gy * lx
-    jac[:, :, 6:] = d_shape
+    jac[:, :, SHAPE] = d_shape
     jac *= free[:, None, :]
     if weighted:
         jac *= weights[..., None]

@@ -19,12 +19,12 @@ def test_analytic_jacobian_matches_central_differences():
     rng = np.random.default_rng(0)
     count = 4
     params = np.zeros((count, solver.PARAMETER_COUNT))
-    params[:, 0:3] = rng.normal(size=(count, 3)) * 0.1
-    params[:, 6:9] = rng.uniform(0.3, 1.5, size=(count, 3))
-    params[:, 8] = np.maximum(params[:, 8], params[:, 6])
-    params[:, 9:11] = rng.uniform(0.2, 1.8, size=(count, 2))
-    params[:, 11:13] = rng.uniform(-0.6, 0.6, size=(count, 2))
-    params[:, 13] = rng.uniform(0.3, 1.5, size=count) * rng.choice([-1, 1], size=count)
+    params[:, solver.T] = rng.normal(size=(count, 3)) * 0.1
+    params[:, solver.A] = rng.uniform(0.3, 1.5, size=(count, 3))
+    params[:, solver.A3] = np.maximum(params[:, solver.A3], params[:, solver.A1])
+    params[:, solver.E1:solver.E2 + 1] = rng.uniform(0.2, 1.8, size=(count, 2))
+    params[:, solver.KX:solver.KY + 1] = rng.uniform(-0.6, 0.6, size=(count, 2))
+    params[:, solver.BEND] = rng.uniform(0.3, 1.5, size=count) * rng.choice([-1, 1], size=count)
     params[1, 11:] = 0.0  # plain
     params[2, 11:13] = 0.0  # bent only
     params[3, 13] = 0.0  # tapered only

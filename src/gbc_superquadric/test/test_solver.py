@@ -35,10 +35,10 @@ def test_jacobian_matches_central_differences_for_small_bends(bend):
     """The un-bending derivatives switch to their series near k = 0."""
     rng = np.random.default_rng(1)
     params = np.zeros((2, solver.PARAMETER_COUNT))
-    params[:, 6:9] = [[0.4, 0.5, 1.2], [0.6, 0.3, 1.0]]
-    params[:, 9:11] = [[0.4, 0.9], [1.2, 0.5]]
-    params[:, 11:13] = [[0.3, -0.2], [0.0, 0.0]]
-    params[:, 13] = [bend, -bend]
+    params[:, solver.A] = [[0.4, 0.5, 1.2], [0.6, 0.3, 1.0]]
+    params[:, solver.E1:solver.E2 + 1] = [[0.4, 0.9], [1.2, 0.5]]
+    params[:, solver.KX:solver.KY + 1] = [[0.3, -0.2], [0.0, 0.0]]
+    params[:, solver.BEND] = [bend, -bend]
     base = random_frames(rng, 2)
     points = rng.normal(size=(200, 3)) * 0.8
     free = np.ones((2, solver.PARAMETER_COUNT))
@@ -60,8 +60,8 @@ def test_batches_with_own_point_sets_equal_separate_runs_and_inputs_stay():
     shapes = [Superquadric(0.5, 0.4, 1.0, 0.3, 1.0), Superquadric(0.6, 0.6, 0.8, 1.0, 0.3)]
     points = np.stack([surface_points(sq, 150, seed=i)[0] for i, sq in enumerate(shapes)])
     starts = np.zeros((2, solver.PARAMETER_COUNT))
-    starts[:, 6:9] = 0.7
-    starts[:, 9:11] = 1.0
+    starts[:, solver.A] = 0.7
+    starts[:, solver.E1:solver.E2 + 1] = 1.0
     frames = random_frames(rng, 2)
     free = np.repeat(PLAIN_FREE[None], 2, axis=0)
     kept = starts.copy(), frames.copy()
@@ -88,7 +88,7 @@ def test_weighted_cost_is_the_sum_of_squared_first_order_distances():
         start, np.eye(3)[None], points, free, lower, upper, 8, weighted=True
     )
     residual, gradient, _ = solver.residuals_and_gradients(
-        solver.local_points(fitted, frame, points), fitted[:, 6:]
+        solver.local_points(fitted, frame, points), fitted[:, solver.SHAPE]
     )
     distance = first_order_distance(residual, gradient)
     # The weights are those of the last Jacobian, at most one accepted step behind.
@@ -122,7 +122,7 @@ def test_bend_start_planes_contain_the_true_bending_plane():
     curvature = rotation[:, 0]  # bend > 0 curves towards +x
     best = max(starts, key=lambda start: start[1][:, 0] @ curvature)
     assert best[1][:, 0] @ curvature > 0.999
-    assert abs(best[0][13] - 0.6) < 0.3
+    assert abs(best[0][solver.BEND] - 0.6) < 0.3
 
 
 def test_cylinder_with_isotropic_inertia_keeps_its_axis():
