@@ -54,6 +54,7 @@ Bounds (normalised units, s = RMS radius of the centred points):
 from __future__ import annotations
 
 import copy
+import enum
 import time
 from dataclasses import dataclass, field
 
@@ -100,6 +101,15 @@ PLAIN_FREE = np.array([1] * 11 + [0, 0, 0], dtype=bool)
 TAPER_FREE = np.array([1] * 13 + [0], dtype=bool)
 BEND_FREE = np.array([1] * 11 + [0, 0, 1], dtype=bool)
 FREE = {Deformation.NONE: PLAIN_FREE, Deformation.TAPER: TAPER_FREE, Deformation.BEND: BEND_FREE}
+
+
+class RestartFamily(enum.Enum):
+    """The families of restarts, each keeping its best after the screen (_candidates)."""
+
+    PLAIN = "plain"  # superellipsoids, one per inertia-axis ordering (and diagonals)
+    TAPER = "taper"  # from the plain fits, kx and ky by regression
+    MILD_BEND = "mild_bend"  # parabola through the slice mid-ranges
+    STRONG_BEND = "strong_bend"  # circles in the planes of the two largest inertia axes
 
 
 def _deformation_size(vector: np.ndarray, deformation: Deformation) -> float:
@@ -524,25 +534,30 @@ def _candidates(
     vectors, frames, cost = solver.levenberg_marquardt(
         vectors, frames, screen, free, lower, upper, params.screen_iterations
     )
-    groups = [np.arange(count), np.arange(count, count + 3), np.asarray(mild),
-              np.asarray(strong, dtype=int)]
+    families_rows = {
+        RestartFamily.PLAIN: np.arange(count),
+        RestartFamily.TAPER: np.arange(count, count + 3),
+        RestartFamily.MILD_BEND: np.asarray(mild, dtype=int),
+        RestartFamily.STRONG_BEND: np.asarray(strong, dtype=int),
+    }
     chosen = []
-    for index, group in enumerate(groups):
+    for family, group in families_rows.items():
         if group.size == 0:
             continue
         best = int(group[np.argmin(cost[group])])
-        if index == 0:
+        if family == RestartFamily.PLAIN:
             ties = group[cost[group] <= cost[best] * TIE + 1e-12]
             best = int(ties[np.argmax(vectors[ties, solver.A3] / vectors[ties, solver.A].max(axis=1))])
         picks = [best]
-        if index == 1:
+        if family == RestartFamily.TAPER:
             # Tapers converge slowly from the short screen: the runner-up goes on too.
             picks.append(int(group[np.argsort(cost[group])[1]]))
         for pick in picks:
             # A taper or mild bend far worse than the best of all cannot win the model
             # choice. Not so a strong bend: on a thin ring (a handle) the radial residual
             # favours a blob through the points (selection.py), the surface distances do not.
-            if index in (0, 3) or cost[pick] <= HOPELESS * cost.min():
+            kept = family in (RestartFamily.PLAIN, RestartFamily.STRONG_BEND)
+            if kept or cost[pick] <= HOPELESS * cost.min():
                 chosen.append((families[pick], vectors[pick], frames[pick]))
     # The circle in the plane of the two largest inertia axes (a ring's own plane) also goes
     # on unscreened: the screen's radial residual can drag it towards a blob through the
