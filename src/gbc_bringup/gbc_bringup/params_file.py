@@ -190,6 +190,26 @@ def _check_value(name: str, value: Any, declared: Declared) -> str | None:
     return None
 
 
+# rclpy's QoS overrides of a stage node's input subscription (QoSOverridingOptions with
+# the default policies): qos_overrides.<fully qualified topic>.subscription.<policy>.
+QOS_OVERRIDE = re.compile(r"qos_overrides\.(/[\w/]+)\.subscription\.(reliability|history|depth)")
+QOS_VALUES = {
+    "reliability": ("reliable", "best_effort", "system_default"),
+    "history": ("keep_last", "keep_all", "system_default"),
+}
+
+
+def _check_qos_override(name: str, value: Any) -> str | None:
+    policy = QOS_OVERRIDE.fullmatch(name).group(2)
+    if policy == "depth":
+        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+            return f"{name} must be a non-negative integer, got {value!r}"
+        return None
+    if value not in QOS_VALUES[policy]:
+        return f"{name} must be one of {', '.join(QOS_VALUES[policy])}, got {value!r}"
+    return None
+
+
 def _named(params_type: type, prefix: str, message: str) -> str:
     """A StageParams message ("fingers = 50 is outside ...") with the namespaced name."""
     first = message.split(" ", 1)[0]
@@ -220,6 +240,11 @@ def check_params_file(path: str | Path) -> None:
         before = len(problems)
         for name, value, line in _parameters(path, mapping):
             where = f"{pattern} (line {line})"
+            if QOS_OVERRIDE.fullmatch(name):
+                problem = _check_qos_override(name, value)
+                if problem:
+                    problems.append(f"{where}: {problem}")
+                continue
             if name not in allowed:
                 close = difflib.get_close_matches(name, allowed, n=1)
                 owners = [n for n in NODES if name in per_node[n]]

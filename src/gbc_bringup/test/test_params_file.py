@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 
 from gbc_bringup.params_file import (
+    QOS_OVERRIDE,
     ParamsFileError,
     check_params_file,
     declared_parameters,
@@ -171,9 +172,40 @@ def test_declarations_match_what_the_nodes_declare(monkeypatch):
             node = factory()
             try:
                 actual = {p: node.get_parameter(p).type_ for p in node._parameters}
+                input_topic = node.subscription.topic_name if hasattr(node, "subscription") else None
             finally:
                 node.destroy_node()
+            # A stage node's input takes rclpy's QoS overrides (the check accepts them by pattern).
+            overrides = {p for p in actual if QOS_OVERRIDE.fullmatch(p)}
+            if input_topic is not None and name != "plan_grasp_service":
+                prefix = f"qos_overrides.{input_topic}.subscription."
+                assert overrides == {prefix + policy for policy in ("depth", "history", "reliability")}
+            actual = {p: kind for p, kind in actual.items() if p not in overrides}
             expected = {p: kinds[type(d.default)] for p, d in declared_parameters(tables[name]).items()}
             assert actual == expected, name
     finally:
         rclpy.try_shutdown(context=context)
+
+
+def test_input_qos_overrides_are_accepted_and_their_values_checked(tmp_path):
+    good = tmp_path / "sensor.yaml"
+    good.write_text(textwrap.dedent("""
+        /**:
+          ros__parameters:
+            qos_overrides:
+              /gbc/cloud:
+                subscription:
+                  reliability: best_effort
+                  history: keep_last
+                  depth: 10
+    """))
+    check_params_file(good)
+    message = problems(tmp_path, """
+        /**:
+          ros__parameters:
+            qos_overrides:
+              /gbc/cloud:
+                subscription:
+                  reliability: sometimes
+    """)
+    assert "qos_overrides./gbc/cloud.subscription.reliability must be one of reliable" in message

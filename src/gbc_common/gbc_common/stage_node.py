@@ -26,6 +26,7 @@ from rcl_interfaces.msg import (
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos_overriding_options import QoSOverridingOptions
 from rclpy.signals import SignalHandlerOptions
 
 from gbc_common import convert
@@ -139,7 +140,13 @@ class StageNode(Node):
         self._inputs: queue.Queue = queue.Queue()
         self._stopping = threading.Event()
         self.publisher = self.create_publisher(output_type, output_topic, PIPELINE_QOS)
-        self.subscription = self.create_subscription(input_type, input_topic, self._on_input, INPUT_QOS)
+        # `qos_overrides.<topic>.subscription.reliability: best_effort` (and history, depth)
+        # in the parameter file lets a sensor's best-effort publisher through;
+        # the default stays reliable, which a best-effort publisher does not match.
+        self.subscription = self.create_subscription(
+            input_type, input_topic, self._on_input, INPUT_QOS,
+            qos_overriding_options=QoSOverridingOptions.with_default_policies(),
+        )
         self._worker = threading.Thread(target=self._work, name=f"{self.stage}_worker", daemon=True)
         self._worker.start()
         self.get_logger().info(f"{self.stage}: {input_topic} -> {output_topic}")

@@ -1,0 +1,70 @@
+"""A sensor's best-effort publisher reaches a stage node through rclpy's QoS overrides.
+
+The stage inputs are reliable by default, which a best-effort publisher (SensorDataQoS:
+cameras, lidars) does not match; `qos_overrides.<topic>.subscription.reliability:
+best_effort` in the parameter file makes the input take both kinds. The node runs as its
+own process, in its own namespace, on this run's ROS domain.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+
+from rclpy.qos import qos_profile_sensor_data  # noqa: E402
+
+from gbc_bringup.processes import start_process, stop_process  # noqa: E402
+from gbc_bringup.ros_harness import Collector, spin_until  # noqa: E402
+from gbc_common import convert  # noqa: E402
+from gbc_common.objects import make_object  # noqa: E402
+from gbc_interfaces.msg import ObjectMesh as ObjectMeshMsg  # noqa: E402
+from gbc_interfaces.msg import SegmentedObject as SegmentedObjectMsg  # noqa: E402
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+NAMESPACE = "/qos_test"
+
+
+def _segmentation_node(tmp_path, reliability: str | None):
+    params = tmp_path / f"params_{reliability}.yaml"
+    text = "/**:\n  ros__parameters:\n    segmentation:\n      radius_fraction: 0.04\n"
+    if reliability:
+        text += (f"    qos_overrides:\n      {NAMESPACE}/gbc/mesh:\n        subscription:\n"
+                 f"          reliability: {reliability}\n")
+    params.write_text(text)
+    return start_process("gbc_bringup.nodes", ["segmentation", "--ros-args", "-r",
+                                               f"__ns:={NAMESPACE}", "--params-file", str(params)])
+
+
+@pytest.mark.parametrize("reliability, matched", [("best_effort", True), (None, False)])
+def test_best_effort_mesh_is_segmented_once_overridden(test_node, tmp_path, reliability, matched):
+    publisher = test_node.create_publisher(ObjectMeshMsg, f"{NAMESPACE}/gbc/mesh",
+                                           qos_profile_sensor_data)
+    segmented = Collector(test_node, SegmentedObjectMsg, f"{NAMESPACE}/gbc/segmented")
+    process = _segmentation_node(tmp_path, reliability)
+    try:
+        assert spin_until(test_node, lambda: segmented.subscription.get_publisher_count() > 0,
+                          timeout=60), "segmentation node did not come up"
+        linked = spin_until(test_node, lambda: publisher.get_subscription_count() > 0, timeout=5)
+        assert linked == matched
+        if not matched:
+            return
+        message = convert.mesh_to_msg(make_object("mug", 0, 900).mesh)
+        message.header.frame_id = "world"
+        # Best effort has no retransmission, and the node may see the publisher a moment
+        # after the publisher sees it: publish as a sensor does, repeatedly (the node drops
+        # the repeats of an input it has taken, so one answer comes back).
+        for _ in range(120):
+            publisher.publish(message)
+            if spin_until(test_node, lambda: len(segmented.messages) > 0, timeout=0.5):
+                break
+        assert spin_until(test_node, lambda: len(segmented.messages) > 0, timeout=60)
+        spin_until(test_node, lambda: len(segmented.messages) > 1, timeout=2.0)
+        assert len(segmented.messages) == 1, "repeats of one input must get one answer"
+        result = segmented.messages[0]
+        assert result.status.success and len(result.parts) >= 2
+        assert result.header.frame_id == "world"
+    finally:
+        stop_process(process)
+        test_node.destroy_publisher(publisher)
+        test_node.destroy_subscription(segmented.subscription)
