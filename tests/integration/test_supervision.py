@@ -228,6 +228,26 @@ def test_second_suite_on_the_same_domain_is_refused(suites):
     assert first.process.poll() is None, "the first suite must be left running"
 
 
+def test_ros_args_put_every_node_in_a_namespace(suites):
+    from gbc_bringup.suite import GraphProbe
+
+    domain = BASE_DOMAIN + 1
+    running = suites("--nodes", "handle", "--ros-args", "-r", "__ns:=/robot1", domain=domain)
+    running.wait_until_spinning(["robot1.handle"])  # its logger carries the namespace
+    probe = GraphProbe(domain_id=domain)
+    try:
+        assert probe.find(["handle"], "/robot1", discovery=30.0) == ["handle"]
+        assert probe.find(["handle"], "/", discovery=0.0) == []
+    finally:
+        probe.close()
+    # A second suite in that namespace is refused, naming it.
+    second = suites("--nodes", "handle", "--ros-args", "-r", "__ns:=/robot1", domain=domain)
+    assert second.process.wait(timeout=60) == 2
+    assert f"handle already running in namespace /robot1 on ROS_DOMAIN_ID={domain}" in second.text()
+    running.process.send_signal(signal.SIGTERM)
+    assert running.process.wait(timeout=30) == 0
+
+
 @pytest.fixture(scope="module")
 def first_gbc_code() -> float:
     """Seconds from spawn until the first GBC code runs (the gbc_bringup package's import),

@@ -20,7 +20,7 @@ import subprocess
 import sys
 import time
 from collections import deque
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -48,11 +48,23 @@ def default_params_file() -> Path:
         return Path(__file__).resolve().parent.parent / "config" / "gbc.yaml"
 
 
-def node_command(name: str, params_file: Path | None) -> list[str]:
+def node_command(name: str, params_file: Path | None, ros_args: Sequence[str] = ()) -> list[str]:
+    """The arguments of `python -m gbc_bringup.nodes` for one node: its name, the parameter
+    file, then the suite's own `--ros-args` (namespace, remappings), which come last so
+    they win."""
     args = [name, "--ros-args"]
     if params_file is not None:
         args += ["--params-file", str(params_file)]
-    return args
+    return args + list(ros_args)
+
+
+def ros_namespace(ros_args: Sequence[str]) -> str:
+    """The namespace `-r __ns:=/x` (or `--remap`) in ROS arguments sets, "/" if none."""
+    namespace = "/"
+    for flag, value in zip(ros_args, list(ros_args)[1:], strict=False):
+        if flag in ("-r", "--remap") and value.startswith("__ns:="):
+            namespace = "/" + value.split(":=", 1)[1].strip("/")
+    return namespace
 
 
 @dataclass(frozen=True)
@@ -88,8 +100,10 @@ class Suite:
         respawn: bool = True,
         policy: RestartPolicy | None = None,
         clock: Callable[[], float] = time.monotonic,
+        ros_args: Sequence[str] = (),
     ) -> None:
         self.names, self.params_file, self.respawn = names, params_file, respawn
+        self.ros_args = list(ros_args)
         self.policy = policy or RestartPolicy()
         self.clock = clock
         self.processes: dict[str, subprocess.Popen] = {}
@@ -99,7 +113,9 @@ class Suite:
         self._reported: set[str] = set()  # exited nodes already logged (no respawn)
 
     def _launch(self, name: str) -> None:
-        self.processes[name] = start_process("gbc_bringup.nodes", node_command(name, self.params_file))
+        self.processes[name] = start_process(
+            "gbc_bringup.nodes", node_command(name, self.params_file, self.ros_args)
+        )
 
     def start(self) -> None:
         atexit.register(self.stop)  # even on an exit path that skips the caller's clean-up
@@ -224,6 +240,16 @@ def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
         help="start even if nodes of these names already run on this ROS domain (every input "
         "is then answered once per suite)",
     )
+    parser.add_argument(
+        "--ros-args",
+        dest="ros_args",
+        nargs=argparse.REMAINDER,
+        default=[],
+        metavar="ARG",
+        help="everything after it goes to every node as ROS arguments, after the parameter "
+        "file: -r __ns:=/robot1 (namespace), -r gbc/cloud:=/camera/points (remapping), "
+        "-p name:=value",
+    )
     return parser
 
 
@@ -254,7 +280,10 @@ def run_suite(args: argparse.Namespace) -> int:
         except ParamsFileError as error:
             log(f"{error}\nno node started")
             return 2
-        duplicates = probe.find(names, cancelled=lambda: bool(stopping)) if probe else []
+        namespace = ros_namespace(args.ros_args)
+        duplicates = (
+            probe.find(names, namespace, cancelled=lambda: bool(stopping)) if probe else []
+        )
     finally:
         if probe is not None:
             probe.close()
@@ -262,14 +291,16 @@ def run_suite(args: argparse.Namespace) -> int:
         return 0
     if duplicates:
         log(
-            f"{', '.join(duplicates)} already running in namespace / on ROS_DOMAIN_ID={domain}: "
+            f"{', '.join(duplicates)} already running in namespace {namespace} on "
+            f"ROS_DOMAIN_ID={domain}: "
             "a second suite would answer every input twice. Stop the other suite, or start "
             "this one on another ROS_DOMAIN_ID (nodes killed with SIGKILL linger in discovery "
             "for some seconds; --allow-duplicate starts anyway)"
         )
         return 2
     policy = RestartPolicy(max_restarts=args.max_restarts)
-    suite = Suite(names, params_file, respawn=not args.no_respawn, policy=policy)
+    suite = Suite(names, params_file, respawn=not args.no_respawn, policy=policy,
+                  ros_args=args.ros_args)
     code = 0
     try:
         suite.start()

@@ -2,7 +2,7 @@
 
 The same executables and parameter YAML as `gbc suite` (which the tests use, since launch
 is not available from PyPI). Arguments: params_file, use_cloud (start cloud_to_mesh),
-rviz (start RViz with the saved config).
+rviz (start RViz with the saved config), namespace (of every node and topic).
 """
 
 from pathlib import Path
@@ -30,9 +30,19 @@ def generate_launch_description() -> LaunchDescription:
     share = Path(get_package_share_directory("gbc_bringup"))
     params_file = LaunchConfiguration("params_file")
     actions = [
-        DeclareLaunchArgument("params_file", default_value=str(share / "config" / "gbc.yaml")),
-        DeclareLaunchArgument("use_cloud", default_value="true"),
-        DeclareLaunchArgument("rviz", default_value="false"),
+        DeclareLaunchArgument(
+            "params_file", default_value=str(share / "config" / "gbc.yaml"),
+            description="parameter YAML of every node (stage parameters, QoS overrides)",
+        ),
+        DeclareLaunchArgument(
+            "use_cloud", default_value="true",
+            description="start cloud_to_mesh, so PointCloud2 on gbc/cloud is an input",
+        ),
+        DeclareLaunchArgument("rviz", default_value="false", description="start RViz with gbc.rviz"),
+        DeclareLaunchArgument(
+            "namespace", default_value="",
+            description="namespace of every node and topic (gbc/mesh becomes <ns>/gbc/mesh)",
+        ),
     ]
     for package, executable, name in NODES:
         condition = IfCondition(LaunchConfiguration("use_cloud")) if name == "cloud_to_mesh" else None
@@ -41,6 +51,7 @@ def generate_launch_description() -> LaunchDescription:
                 package=package,
                 executable=executable,
                 name=name,
+                namespace=LaunchConfiguration("namespace"),
                 parameters=[params_file],
                 # As `gbc suite`, though launch has no back-off: a fixed delay, and a node
                 # that dies more often than this stays down (the others keep running).
