@@ -33,6 +33,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_pipeline import PAPER_SECONDS
+from timing import median_time
 
 from gbc_bringup.pipeline import PipelineConfig, run_pipeline
 from gbc_common.coding import object_coding
@@ -240,11 +241,9 @@ def run(report) -> None:
         noise = CLOUD_NOISE * labelled.mesh.bounding_box_diagonal()
         points = samples.points + np.random.default_rng(0).normal(0.0, noise, samples.points.shape)
         mesh = cloud_to_mesh(points, None, CloudToMeshParams())
-        seconds = []
-        for _ in range(REPEATS):
-            seconds.append(_timed_segment(mesh))
-        clouds.append([labelled.mesh.object_id, mesh.face_count, statistics.median(seconds),
-                       1e4 * statistics.median(seconds) / mesh.face_count])
+        seconds = median_time(lambda mesh=mesh: segment(mesh), repeats=REPEATS, warmup=0)
+        clouds.append([labelled.mesh.object_id, mesh.face_count, seconds,
+                       1e4 * seconds / mesh.face_count])
     report.table(
         ["reconstructed from a cloud", "faces", "segmentation (s)", "per 10k faces (s)"],
         clouds,
@@ -260,10 +259,3 @@ def run(report) -> None:
     report.result("smallest_real_speedup",
                   min(paper_seconds(r["vertices"]) / r["timings"]["total"] for r in rows))
 
-
-def _timed_segment(mesh) -> float:
-    import time
-
-    start = time.perf_counter()
-    segment(mesh)
-    return time.perf_counter() - start

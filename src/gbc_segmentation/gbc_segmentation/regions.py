@@ -214,12 +214,15 @@ def region_pairs(
     return RegionPairs(keys, length, concave_length / np.maximum(length, 1e-300), protrusion)
 
 
-def merge_into(
-    labels: np.ndarray, keep: int, drop: int, protrusions: dict[tuple[int, int], float]
-) -> dict[tuple[int, int], float]:
-    """Relabel region `drop` as `keep` (in place); the cache without their pairs."""
+def without_regions(cache: dict, *regions: int) -> dict:
+    """`cache` (keyed by tuples of region labels) less the entries naming any of `regions`."""
+    return {key: value for key, value in cache.items() if not any(r in key for r in regions)}
+
+
+def merge_into(labels: np.ndarray, keep: int, drop: int, cache: dict) -> dict:
+    """Relabel region `drop` as `keep` (in place); `cache` without the entries of either."""
     labels[labels == drop] = keep
-    return {key: value for key, value in protrusions.items() if keep not in key and drop not in key}
+    return without_regions(cache, keep, drop)
 
 
 def _loop_counts(
@@ -393,6 +396,7 @@ def merge_convex_unions(
     labels = labels.copy()
     limit = params.convex_merge_depth * bounding_diagonal(centres)
     depths: dict[tuple[int, ...], float] = {}
+    planes: dict[tuple[int, int], np.ndarray | None] = {}  # a flat union's axes, None if not flat
 
     def depth(regions: tuple[int, ...], union: tuple[int, int] | None = None) -> float:
         """Hull depth of `regions`; in the plane of `union` when that union is flat."""
@@ -418,8 +422,6 @@ def merge_convex_unions(
             planes[union] = flat_plane(centres[faces], params.flat_union_ratio)
         return depth(union, union) - max(depth((low,), union), depth((high,), union))
 
-    planes: dict[tuple[int, int], np.ndarray | None] = {}
-
     while True:
         deadline.check(STAGE)
         keys, across, inverse = _cuts(graph, labels)
@@ -441,9 +443,8 @@ def merge_convex_unions(
         if gain[best] > limit:
             break
         keep, drop = (int(k) for k in keys[best])
-        labels[labels == drop] = keep
-        depths = {key: value for key, value in depths.items() if keep not in key and drop not in key}
-        planes = {key: value for key, value in planes.items() if keep not in key and drop not in key}
+        depths = merge_into(labels, keep, drop, depths)
+        planes = without_regions(planes, keep, drop)
     return labels
 
 

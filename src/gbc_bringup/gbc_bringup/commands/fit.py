@@ -59,15 +59,14 @@ def part_payload(part, seconds: float, factor: float) -> dict:
 
 def write_surfaces(segmented, directory: Path, factor: float, resolution: int) -> list[str]:
     """One closed PLY per fitted part, vertices scaled by `factor` (metres to input units)."""
-    from gbc_common.meshio import save_mesh
+    from gbc_common.meshio import save_mesh, scaled
     from gbc_common.model import ObjectMesh
     from gbc_superquadric.mesh import superquadric_mesh
 
     paths = []
     for part in segmented.parts:
-        vertices, faces = superquadric_mesh(part.superquadric, resolution)
-        mesh = ObjectMesh(vertices * factor, faces, segmented.mesh.object_id)
-        paths.append(str(save_mesh(mesh, directory / f"part_{part.label}.ply")))
+        surface = ObjectMesh(*superquadric_mesh(part.superquadric, resolution), segmented.mesh.object_id)
+        paths.append(str(save_mesh(scaled(surface, factor), directory / f"part_{part.label}.ply")))
     return paths
 
 
