@@ -14,10 +14,8 @@ constants were set on the library at the development seeds (bench/dev_set.py).
 from __future__ import annotations
 
 import dataclasses
-import glob
 import statistics
 import time
-from pathlib import Path
 
 import numpy as np
 
@@ -29,7 +27,6 @@ SPEED_REPEATS = 3
 
 
 def _objects(quick: bool) -> list[tuple[str, object]]:
-    from gbc_common.meshio import load_mesh
     from gbc_common.objects import make_object
     from gbc_common.objects.catalog import catalog, default_shared_directory, shared_objects
 
@@ -39,8 +36,9 @@ def _objects(quick: bool) -> list[tuple[str, object]]:
     shared = default_shared_directory()
     if shared.is_dir():
         objects += [(f"objects/{o.mesh.object_id}", o.mesh) for o in shared_objects()]
-        psb = sorted(glob.glob(str(shared.parent / "psb-dev" / "*.ply")))
-        objects += [(f"psb/{Path(p).stem}", load_mesh(p)) for p in psb[: 4 if quick else None]]
+        from bench.psb_meshes import psb_meshes
+
+        objects += [(f"psb/{p.name}", p.mesh) for p in psb_meshes(4 if quick else None)]
     return objects
 
 

@@ -24,14 +24,11 @@ Nothing here was tuned on these objects.
 
 from __future__ import annotations
 
-import glob
-import json
 import os
 import statistics
 import tempfile
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
@@ -63,18 +60,9 @@ class Input:
     rows: dict = field(default_factory=dict)
 
 
-def _psb_mask(path: str, face_count: int) -> np.ndarray:
-    labels = np.load(Path(path).with_suffix(".labels.npy"), allow_pickle=False)
-    handle = json.loads(Path(path).with_suffix(".json").read_text())["handle_label"]
-    if labels.shape != (face_count,):
-        raise ValueError(f"{path}: {labels.shape} labels for {face_count} faces")
-    return labels == handle
-
-
 def _objects(quick: bool) -> list[tuple[str, str, object, np.ndarray, bool]]:
     """(name, group, mesh, handle mask, also as a cloud) per object."""
     from gbc_common.geometry import outward_oriented
-    from gbc_common.meshio import load_mesh
     from gbc_common.objects import make_object
     from gbc_common.objects.catalog import default_shared_directory, shared_objects
 
@@ -92,10 +80,10 @@ def _objects(quick: bool) -> list[tuple[str, str, object, np.ndarray, bool]]:
         for labelled in shared_objects()[: 1 if quick else None]:
             found.append((f"objects/{labelled.mesh.object_id}", "objects", labelled.mesh,
                           labelled.handle_face_mask(), True))
-        psb = sorted(glob.glob(str(shared.parent / "psb-dev" / "*.ply")))
-        for path in psb[: 1 if quick else None]:
-            mesh = load_mesh(path)
-            found.append((f"psb/{Path(path).stem}", "psb", mesh, _psb_mask(path, mesh.face_count), False))
+        from bench.psb_meshes import psb_meshes
+
+        found += [(f"psb/{p.name}", "psb", p.mesh, p.handle_mask, False)
+                  for p in psb_meshes(1 if quick else None)]
     return [(n, g, outward_oriented(m)[0], mask, cloud) for n, g, m, mask, cloud in found]
 
 

@@ -23,7 +23,6 @@ segmented real meshes added (x REAL_COPIES), scored on HELD_OUT only.
 
 from __future__ import annotations
 
-import json
 import statistics
 import sys
 import tempfile
@@ -33,14 +32,14 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_pipeline import PAPER_SECONDS
+from psb_meshes import psb_meshes
 from timing import median_time
 
 from gbc_bringup.pipeline import PipelineConfig, run_pipeline
 from gbc_common.coding import object_coding
 from gbc_common.geometry import sample_surface
-from gbc_common.meshio import load_mesh
 from gbc_common.metrics import part_precision, rand_error
-from gbc_common.objects.catalog import default_shared_directory, shared_objects
+from gbc_common.objects.catalog import shared_objects
 from gbc_handle import HandleParams, choose_handle
 from gbc_handle.classify import usable_parts
 from gbc_handle.dataset import SHIPPED_FEATURES, load_training_set
@@ -53,10 +52,6 @@ REAL_COPIES = 3
 CATEGORIES = ("Cup", "Plier", "Vase")
 CLOUD_POINTS = 20000
 CLOUD_NOISE = 0.005  # of the bounding-box diagonal
-
-
-def psb_directory() -> Path:
-    return default_shared_directory().parent / "psb-dev"
 
 
 def split(names: list[str]) -> tuple[list[str], list[str]]:
@@ -81,13 +76,7 @@ def paper_seconds(vertices: int) -> float:
 
 def real_objects() -> list[tuple[str, str, object, np.ndarray, np.ndarray]]:
     """(name, group, mesh, human labels per face, handle mask) of every real mesh."""
-    found = []
-    directory = psb_directory()
-    if (directory / "index.json").is_file():
-        for entry in json.loads((directory / "index.json").read_text()):
-            labels = np.load(directory / f"{entry['name']}.labels.npy")
-            mesh = load_mesh(directory / f"{entry['name']}.ply", entry["name"])
-            found.append((entry["name"], "psb", mesh, labels, labels == entry["handle_label"]))
+    found = [(p.name, "psb", p.mesh, p.labels, p.handle_mask) for p in psb_meshes()]
     for labelled in shared_objects():
         found.append((labelled.mesh.object_id, "objects", labelled.mesh, labelled.face_part,
                       labelled.handle_face_mask()))
