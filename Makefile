@@ -9,7 +9,7 @@ setup:
 	bash scripts/setup.sh
 
 demo: setup
-	$(ENV) && python -m gbc_bringup.demo
+	$(ENV) && python -m gbc_tools.demo
 
 test: setup
 	$(ENV) && ruff check . && python -m pytest -q $(PYTEST_ARGS)

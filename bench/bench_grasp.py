@@ -48,7 +48,7 @@ FIRST_REPEATS = 3
 def _objects(quick: bool) -> list[LabelledMesh]:
     objects: list[LabelledMesh] = []
     try:
-        from gbc_common.objects import library, shared_objects
+        from gbc_objects import library, shared_objects
 
         objects = list(library(0))
         try:

@@ -26,17 +26,17 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from dev_set import DEV_SEEDS
 from timing import median_time
 
-from gbc_bringup.handle_data import stale_entries, training_set
-from gbc_bringup.pipeline import PipelineConfig, run_pipeline
 from gbc_common.coding import object_coding
 from gbc_common.meshio import LabelledMesh
 from gbc_common.metrics import face_iou
-from gbc_common.objects.catalog import make_object, shared_objects
 from gbc_handle import HandleParams, choose_handle, load_model
 from gbc_handle.archetypes import ARCHETYPE_NAMES
 from gbc_handle.classify import usable_parts
 from gbc_handle.model import HandleModel
 from gbc_handle.train import SHIPPED_CONFIG, TrainConfig, cross_validate, train, train_members
+from gbc_objects.catalog import make_object, shared_objects
+from gbc_tools.handle_data import stale_entries, training_set
+from gbc_tools.pipeline import PipelineConfig, run_pipeline
 
 TITLE = "Handle classifier (natural grasping component, paper section 5)"
 
@@ -335,7 +335,7 @@ def _sheet(report, rows: list[dict], meshes: list[LabelledMesh]) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from gbc_bringup.render import render_object
+    from gbc_tools.render import render_object
 
     columns = 10
     lines = -(-len(rows) // columns)

@@ -27,8 +27,8 @@ SPEED_REPEATS = 3
 
 
 def _objects(quick: bool) -> list[tuple[str, object]]:
-    from gbc_common.objects import make_object
-    from gbc_common.objects.catalog import catalog, default_shared_directory, shared_objects
+    from gbc_objects import make_object
+    from gbc_objects.catalog import catalog, default_shared_directory, shared_objects
 
     names = catalog()[:6] if quick else catalog()
     objects = [(f"library/{n}@{s}", make_object(n, seed=s).mesh) for s in SEEDS[: 1 if quick else 2]
@@ -43,7 +43,7 @@ def _objects(quick: bool) -> list[tuple[str, object]]:
 
 
 def _segment_all(report, objects):
-    from gbc_bringup.pipeline import run_pipeline
+    from gbc_tools.pipeline import run_pipeline
 
     segmented = []
     for index, (name, mesh) in enumerate(objects):
@@ -91,11 +91,11 @@ def _grasp_rows(report, hand_name: str, segmented, pruning: bool = True) -> list
 
 def _pipeline_speed(hand_name: str) -> dict:
     """Segmentation to the ranked hand grasps on the 7,613-vertex mug, median of repeats."""
-    from gbc_bringup.pipeline import run_pipeline
     from gbc_common.errors import GbcError
-    from gbc_common.objects import make_object
     from gbc_grasp.hand_planner import plan_hand_grasps
     from gbc_grasp.params import GraspParams
+    from gbc_objects import make_object
+    from gbc_tools.pipeline import run_pipeline
 
     mesh = make_object("mug", seed=0, target_vertices=SPEED_VERTICES).mesh
     params = GraspParams(hand=hand_name, time_budget=BUDGET, seed=0)

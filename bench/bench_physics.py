@@ -63,13 +63,13 @@ class Input:
 def _objects(quick: bool) -> list[tuple[str, str, object, np.ndarray, bool]]:
     """(name, group, mesh, handle mask, also as a cloud) per object."""
     from gbc_common.geometry import outward_oriented
-    from gbc_common.objects import make_object
-    from gbc_common.objects.catalog import default_shared_directory, shared_objects
+    from gbc_objects import make_object
+    from gbc_objects.catalog import default_shared_directory, shared_objects
 
     names = ["mug", "hammer", "pan"] if quick else None
     found = []
     for seed in SEEDS[: 1 if quick else 2]:
-        from gbc_common.objects.catalog import catalog
+        from gbc_objects.catalog import catalog
 
         for name in names or catalog():
             labelled = make_object(name, seed=seed)
@@ -197,8 +197,8 @@ def _inputs(report, quick: bool) -> list[Input]:
 
 
 def _planning_mesh(runner: _Runner, item: Input):
-    from gbc_bringup.pipeline import PipelineConfig, mesh_from_cloud
     from gbc_common.geometry import sample_surface
+    from gbc_tools.pipeline import PipelineConfig, mesh_from_cloud
 
     if item.kind == "mesh":
         return item.true_mesh
@@ -212,9 +212,9 @@ def _planning_mesh(runner: _Runner, item: Input):
 def _run_input(runner: _Runner, item: Input, hands: list[str]) -> None:
     import trimesh
 
-    from gbc_bringup.pipeline import run_pipeline
     from gbc_hands import load_hand
     from gbc_physics.convex import convex_pieces
+    from gbc_tools.pipeline import run_pipeline
 
     if item.name not in runner.decomposition:
         started = time.perf_counter()

@@ -20,15 +20,15 @@ def run(report) -> None:
     import rclpy
     from std_msgs.msg import Header
 
-    from gbc_bringup.client import GraspClient, GraspRequest, build_request
-    from gbc_bringup.pipeline import load_config, run_pipeline
-    from gbc_bringup.ros_harness import Collector, probe_mesh, spin_until, wait_for_link
-    from gbc_bringup.suite import Suite, default_params_file
-    from gbc_common import convert
-    from gbc_common.objects import make_object
-    from gbc_common.stage_node import PIPELINE_QOS
     from gbc_interfaces.msg import Grasp as GraspMsg
     from gbc_interfaces.msg import ObjectMesh as ObjectMeshMsg
+    from gbc_objects import make_object
+    from gbc_ros import convert
+    from gbc_ros.stage_node import PIPELINE_QOS
+    from gbc_tools.client import GraspClient, GraspRequest, build_request
+    from gbc_tools.pipeline import load_config, run_pipeline
+    from gbc_tools.ros_harness import Collector, probe_mesh, spin_until, wait_for_link
+    from gbc_tools.suite import Suite, default_params_file
 
     config = load_config(default_params_file())  # the suite's parameters, for the offline runs
     sizes = [629, 1725, 7613] if report.quick else list(PAPER_SECONDS)

@@ -35,16 +35,16 @@ from bench_pipeline import PAPER_SECONDS
 from psb_meshes import psb_meshes
 from timing import median_time
 
-from gbc_bringup.pipeline import PipelineConfig, run_pipeline
 from gbc_common.coding import object_coding
 from gbc_common.geometry import sample_surface
 from gbc_common.metrics import part_precision, rand_error
-from gbc_common.objects.catalog import shared_objects
 from gbc_handle import HandleParams, choose_handle
 from gbc_handle.classify import usable_parts
 from gbc_handle.dataset import SHIPPED_FEATURES, load_training_set
 from gbc_handle.train import SHIPPED_CONFIG, TrainConfig, train
+from gbc_objects.catalog import shared_objects
 from gbc_segmentation import CloudToMeshParams, cloud_to_mesh, segment
+from gbc_tools.pipeline import PipelineConfig, run_pipeline
 
 TITLE = "Real meshes: the handle a person holds, segmentation and speed"
 REPEATS = 3

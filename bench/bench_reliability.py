@@ -2,7 +2,7 @@
 each run the way a user meets it (command line, service, topics, the suite process), and
 counted as handled or not.
 
-Corpus: `gbc_common.objects.hostile` (broken NPZ files, corrupt or lying mesh files,
+Corpus: `gbc_objects.hostile` (broken NPZ files, corrupt or lying mesh files,
 absurd scales, inside-out meshes, a mug with 500 floating fragments, a triangle soup) and
 clouds with huge float32 / float64 coordinates or little-endian data flagged big-endian).
 """
@@ -24,7 +24,7 @@ import numpy as np
 
 TITLE = "Reliability: hostile inputs, load and faults"
 ROOT = Path(__file__).resolve().parent.parent
-CLI = [sys.executable, "-m", "gbc_bringup.cli"]
+CLI = [sys.executable, "-m", "gbc_tools.cli"]
 BUDGET = 2.0
 
 
@@ -53,7 +53,7 @@ def file_cases(work: Path) -> list[Outcome]:
     """Defects 9, 11, 13: broken NPZ, corrupt mesh files, absurd scales (`gbc grasp FILE`)."""
     from gbc_common.geometry import face_normals
     from gbc_common.meshio import save_mesh
-    from gbc_common.objects import hostile, make_object
+    from gbc_objects import hostile, make_object
 
     mug = make_object("mug", seed=0, target_vertices=900).mesh
     groups = [
@@ -113,7 +113,7 @@ def interrupt_cases(work: Path) -> list[Outcome]:
     start-up, before GBC code runs, it is ignored and the command runs on. The command is a
     grasp of a 30,000-vertex mug, still running when the last signal comes."""
     from gbc_common.meshio import save_mesh
-    from gbc_common.objects import make_object
+    from gbc_objects import make_object
 
     path = save_mesh(make_object("mug", seed=0, target_vertices=30_000).mesh, work / "interrupt.ply")
     outcomes = []
@@ -277,15 +277,15 @@ def ros_cases(domain: int, report) -> list[Outcome]:
     from std_msgs.msg import Header
     from visualization_msgs.msg import MarkerArray
 
-    from gbc_bringup.client import GraspClient, GraspRequest, build_request
-    from gbc_bringup.ros_harness import Collector, probe_mesh, spin_until, wait_for_link
-    from gbc_common import convert
-    from gbc_common.objects import hostile, make_object
-    from gbc_common.objects.hostile import absurd_clouds, small_sphere
-    from gbc_common.stage_node import PIPELINE_QOS
     from gbc_interfaces.msg import Grasp as GraspMsg
     from gbc_interfaces.msg import ObjectMesh as ObjectMeshMsg
     from gbc_interfaces.msg import Status as StatusMsg
+    from gbc_objects import hostile, make_object
+    from gbc_objects.hostile import absurd_clouds, small_sphere
+    from gbc_ros import convert
+    from gbc_ros.stage_node import PIPELINE_QOS
+    from gbc_tools.client import GraspClient, GraspRequest, build_request
+    from gbc_tools.ros_harness import Collector, probe_mesh, spin_until, wait_for_link
 
     def stamped(seconds: int) -> Header:
         header = Header(frame_id="world")

@@ -16,7 +16,7 @@ from timing import median_time, peak_python_memory
 
 from gbc_common.geometry import sample_surface
 from gbc_common.metrics import best_part_iou, rand_error
-from gbc_common.objects.catalog import catalog, make_object, shared_objects
+from gbc_objects.catalog import catalog, make_object, shared_objects
 from gbc_segmentation import CloudToMeshParams, SegmentationParams, cloud_to_mesh, segment
 from gbc_segmentation.cloud import estimate_outward_normals
 
@@ -215,7 +215,7 @@ def run(report) -> None:
     report.progress(f"meshes: mean 1-RI {errors.mean():.3f}")
     report.text(
         f"**Meshes** ({len(library)} objects: {len(library) - 5} procedural from "
-        f"`gbc_common.objects` with seeds {SEEDS[:1] if report.quick else SEEDS}, plus the 5 "
+        f"`gbc_objects` with seeds {SEEDS[:1] if report.quick else SEEDS}, plus the 5 "
         "real meshes of shared/data/objects). Targets: mean 1 - RI <= 0.10; handle IoU >= 0.8 "
         f"on >= 90 %. Measured: mean 1 - RI **{errors.mean():.3f}**, handle IoU >= 0.8 on "
         f"**{100 * np.mean(ious >= 0.8):.0f} %** (median IoU {np.median(ious):.3f})."

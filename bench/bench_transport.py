@@ -28,16 +28,16 @@ def run(report) -> None:
     import rclpy
 
     from bench.timing import median_time
-    from gbc_bringup.processes import start_process, stop_process
-    from gbc_bringup.ros_harness import Collector, probe_mesh, spin_until, wait_for_link
-    from gbc_common import convert
-    from gbc_common.stage_node import PIPELINE_QOS
     from gbc_interfaces.msg import ObjectMesh as ObjectMeshMsg
+    from gbc_ros import convert
+    from gbc_ros.stage_node import PIPELINE_QOS
+    from gbc_tools.processes import start_process, stop_process
+    from gbc_tools.ros_harness import Collector, probe_mesh, spin_until, wait_for_link
 
     repeats = 5 if report.quick else 20
     rclpy.init()
     node = rclpy.create_node("gbc_bench_transport")
-    echo = start_process("gbc_bringup.mesh_echo", ["gbc_bench/in", "gbc_bench/out"])
+    echo = start_process("gbc_tools.mesh_echo", ["gbc_bench/in", "gbc_bench/out"])
     rows = []
     try:
         publisher = node.create_publisher(ObjectMeshMsg, "gbc_bench/in", PIPELINE_QOS)

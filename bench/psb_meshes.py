@@ -11,7 +11,7 @@ import numpy as np
 
 from gbc_common.meshio import load_mesh
 from gbc_common.model import ObjectMesh
-from gbc_common.objects.catalog import default_shared_directory
+from gbc_objects.catalog import default_shared_directory
 
 
 @dataclass

@@ -1,7 +1,7 @@
 """Draw docs/objects.png: every library object (and the shared real meshes), handle in black.
 
 Run from the repository root:
-  PYTHONPATH=src/gbc_common:src/gbc_bringup .venv/bin/python docs/make_objects_sheet.py
+  PYTHONPATH=src/gbc_common:src/gbc_objects:src/gbc_tools .venv/bin/python docs/make_objects_sheet.py
 """
 
 from __future__ import annotations
@@ -16,9 +16,9 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
-from gbc_bringup.render import render_object
 from gbc_common.meshio import LabelledMesh
-from gbc_common.objects import catalog, make_object, shared_objects
+from gbc_objects import catalog, make_object, shared_objects
+from gbc_tools.render import render_object
 
 
 def one_handle_label(labelled: LabelledMesh) -> tuple:

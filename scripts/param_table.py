@@ -11,8 +11,8 @@ BEGIN, END = "<!-- parameters -->", "<!-- /parameters -->"
 
 
 def render() -> str:
-    from gbc_bringup.pipeline import stage_params_types
-    from gbc_common.node_params import NodeParams
+    from gbc_ros.node_params import NodeParams
+    from gbc_tools.pipeline import stage_params_types
 
     lines = []
     for namespace, params in {**stage_params_types(), "node": NodeParams}.items():

@@ -27,9 +27,9 @@ def test_node(ros_context):
 def suite(ros_context, test_node):
     """Every node of the suite as its own process, supervised (respawn) by this process,
     and ready: a probe has travelled the whole pipeline."""
-    from gbc_bringup.nodes import NODES
-    from gbc_bringup.ros_harness import wait_for_pipeline
-    from gbc_bringup.suite import Suite, default_params_file
+    from gbc_tools.node_table import NODES
+    from gbc_tools.ros_harness import wait_for_pipeline
+    from gbc_tools.suite import Suite, default_params_file
 
     running = Suite(list(NODES), default_params_file(), respawn=True)
     running.start()

@@ -42,7 +42,7 @@ def test_parameter_yaml_names_real_parameters_with_valid_values():
 
     import yaml
 
-    from gbc_bringup.pipeline import stage_params_types
+    from gbc_tools.pipeline import stage_params_types
 
     stages = stage_params_types()
     config = yaml.safe_load((ROOT / "src" / "gbc_bringup" / "config" / "gbc.yaml").read_text())

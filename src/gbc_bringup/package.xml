@@ -3,30 +3,17 @@
 <package format="3">
   <name>gbc_bringup</name>
   <version>0.1.0</version>
-  <description>Composition root of GBC: the gbc command line, the full-grasp service, the suite launcher, bags, launch files, parameters and RViz config.</description>
+  <description>Launch files, parameter YAML and RViz configuration of the GBC suite.</description>
   <maintainer email="gbc-maintainers@example.com">GBC maintainers</maintainer>
   <license>Apache-2.0</license>
 
-  <exec_depend>gbc_common</exec_depend>
-  <exec_depend>gbc_interfaces</exec_depend>
-  <exec_depend>gbc_segmentation</exec_depend>
-  <exec_depend>gbc_superquadric</exec_depend>
-  <exec_depend>gbc_handle</exec_depend>
-  <exec_depend>gbc_grasp</exec_depend>
-  <exec_depend>gbc_hands</exec_depend>
-  <exec_depend>gbc_physics</exec_depend>
-  <exec_depend>rclpy</exec_depend>
-  <exec_depend>rcl_interfaces</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
-  <exec_depend>sensor_msgs</exec_depend>
-  <exec_depend>visualization_msgs</exec_depend>
-  <exec_depend>python3-matplotlib</exec_depend>
-  <exec_depend>python3-yaml</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>gbc_tools</exec_depend>
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
+  <exec_depend>rviz2</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
-  <test_depend>geometry_msgs</test_depend>
-  <test_depend>trajectory_msgs</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -1,15 +1,13 @@
 from glob import glob
 
-from setuptools import find_packages, setup
+from setuptools import setup
 
 package_name = "gbc_bringup"
 
 setup(
     name=package_name,
     version="0.1.0",
-    packages=find_packages(exclude=["test"]),
-    package_data={package_name: ["**/*.json", "**/*.pt", "**/*.npz", "**/*.ply"]},
-    include_package_data=True,
+    packages=[],
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
@@ -21,15 +19,6 @@ setup(
     zip_safe=False,
     maintainer="GBC maintainers",
     maintainer_email="gbc-maintainers@example.com",
-    description="Composition root of GBC: the gbc command line, the full-grasp service, the suite launcher, bags, launch files, parameters and RViz config.",
+    description="Launch files, parameter YAML and RViz configuration of the GBC suite.",
     license="Apache-2.0",
-    entry_points={
-        "console_scripts": [
-            # Each through a main that sets up Ctrl-C handling before its heavy imports.
-            "gbc = gbc_bringup.cli:console_main",
-            "plan_grasp_service = gbc_bringup.nodes:plan_grasp_service",
-            "suite = gbc_bringup.cli:suite_console_main",
-            "markers_node = gbc_bringup.nodes:markers",
-        ],
-    },
 )

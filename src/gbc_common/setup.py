@@ -16,11 +16,6 @@ setup(
     zip_safe=False,
     maintainer="GBC maintainers",
     maintainer_email="gbc-maintainers@example.com",
-    description="Shared data model, parameters, mesh I/O, message conversions and the procedural object library of GBC.",
+    description="Shared data model of GBC: objects, parts, grasps, parameters, errors and mesh I/O (no ROS).",
     license="Apache-2.0",
-    entry_points={
-        "console_scripts": [
-
-        ],
-    },
 )

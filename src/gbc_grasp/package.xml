@@ -8,16 +8,18 @@
   <license>Apache-2.0</license>
 
   <exec_depend>gbc_common</exec_depend>
-  <exec_depend>gbc_interfaces</exec_depend>
   <exec_depend>gbc_hands</exec_depend>
+  <exec_depend>gbc_interfaces</exec_depend>
   <exec_depend>gbc_physics</exec_depend>
-  <exec_depend>rclpy</exec_depend>
-  <exec_depend>rcl_interfaces</exec_depend>
-  <exec_depend>visualization_msgs</exec_depend>
+  <exec_depend>gbc_ros</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>visualization_msgs</exec_depend>
 
+  <test_depend>gbc_objects</test_depend>
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-trimesh</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

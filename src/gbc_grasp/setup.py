@@ -18,9 +18,4 @@ setup(
     maintainer_email="gbc-maintainers@example.com",
     description="n-finger force-closure grasp synthesis on the handle with the paper's sufficient condition (section 6).",
     license="Apache-2.0",
-    entry_points={
-        "console_scripts": [
-            "grasp_node = gbc_grasp.node:main",
-        ],
-    },
 )

@@ -9,7 +9,8 @@
 
   <exec_depend>gbc_common</exec_depend>
   <exec_depend>gbc_interfaces</exec_depend>
-  <exec_depend>rclpy</exec_depend>
+  <exec_depend>gbc_objects</exec_depend>
+  <exec_depend>gbc_ros</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-torch</exec_depend>
 

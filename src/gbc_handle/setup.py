@@ -18,9 +18,4 @@ setup(
     maintainer_email="gbc-maintainers@example.com",
     description="Neural-network choice of the natural grasping component (handle) of an object (paper section 5).",
     license="Apache-2.0",
-    entry_points={
-        "console_scripts": [
-            "handle_node = gbc_handle.node:main",
-        ],
-    },
 )

@@ -12,10 +12,7 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-trimesh</exec_depend>
-  <exec_depend>python3-open3d</exec_depend>
-  <!-- No Ubuntu packages: pip keys; both pinned in requirements/python.txt -->
-  <exec_depend>python3-mujoco-pip</exec_depend>
-  <exec_depend>python3-coacd-pip</exec_depend>
+  <!-- pip-only, no rosdep key (requirements/python.txt): coacd, mujoco, open3d-cpu -->
 
   <test_depend>python3-pytest</test_depend>
 

@@ -9,12 +9,14 @@
 
   <exec_depend>gbc_common</exec_depend>
   <exec_depend>gbc_interfaces</exec_depend>
-  <exec_depend>rclpy</exec_depend>
+  <exec_depend>gbc_ros</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-trimesh</exec_depend>
-  <exec_depend>python3-open3d</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <!-- pip-only, no rosdep key (requirements/python.txt): open3d-cpu -->
 
+  <test_depend>gbc_objects</test_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

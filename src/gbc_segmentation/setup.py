@@ -18,10 +18,4 @@ setup(
     maintainer_email="gbc-maintainers@example.com",
     description="Part segmentation of object meshes at deep concavities (paper section 4.1) and point cloud to mesh reconstruction.",
     license="Apache-2.0",
-    entry_points={
-        "console_scripts": [
-            "segmentation_node = gbc_segmentation.node:main_segmentation",
-            "cloud_to_mesh_node = gbc_segmentation.node:main_cloud_to_mesh",
-        ],
-    },
 )

@@ -18,9 +18,4 @@ setup(
     maintainer_email="gbc-maintainers@example.com",
     description="Superquadric fitting with tapering and bending for every part, and the object coding (paper sections 4.2, 5.1).",
     license="Apache-2.0",
-    entry_points={
-        "console_scripts": [
-            "superquadric_node = gbc_superquadric.node:main",
-        ],
-    },
 )

@@ -10,9 +10,9 @@ import yaml
 from rclpy.serialization import serialize_message
 from std_msgs.msg import Header
 
-from gbc_bringup.bag import BagWriter, read_bag
-from gbc_common import convert
 from gbc_common.model import Contact, Grasp, GripperTranslation, ObjectMesh, Posture, Status
+from gbc_ros import convert
+from gbc_tools.bag import BagWriter, read_bag
 
 
 def test_bag_roundtrip_of_pipeline_messages(tmp_path):

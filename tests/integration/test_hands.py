@@ -13,17 +13,18 @@ from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue  # noqa:
 from rcl_interfaces.srv import SetParameters  # noqa: E402
 from std_msgs.msg import Header  # noqa: E402
 
-from gbc_bringup.client import GraspClient, GraspRequest, build_request  # noqa: E402
-from gbc_bringup.processes import start_process, stop_process  # noqa: E402
-from gbc_bringup.ros_harness import Collector, probe_mesh, spin_until, wait_for_link  # noqa: E402
-from gbc_common import convert, model  # noqa: E402
-from gbc_common.objects import make_object  # noqa: E402
-from gbc_common.stage_node import PIPELINE_QOS  # noqa: E402
+from gbc_common import model  # noqa: E402
 from gbc_interfaces.msg import Grasp as GraspMsg  # noqa: E402
 from gbc_interfaces.msg import GraspList as GraspListMsg  # noqa: E402
 from gbc_interfaces.msg import ObjectMesh as ObjectMeshMsg  # noqa: E402
 from gbc_interfaces.msg import SegmentedObject as SegmentedObjectMsg  # noqa: E402
 from gbc_interfaces.msg import Status as StatusMsg  # noqa: E402
+from gbc_objects import make_object  # noqa: E402
+from gbc_ros import convert  # noqa: E402
+from gbc_ros.stage_node import PIPELINE_QOS  # noqa: E402
+from gbc_tools.client import GraspClient, GraspRequest, build_request  # noqa: E402
+from gbc_tools.processes import start_process, stop_process  # noqa: E402
+from gbc_tools.ros_harness import Collector, probe_mesh, spin_until, wait_for_link  # noqa: E402
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
@@ -204,7 +205,7 @@ def lone_grasp_node(prefix: str, hand: str, *parameters: str):
         args += ["-p", parameter]
     for topic in ("handled", "grasp", "grasps", "grasp/markers"):
         args += ["-r", f"gbc/{topic}:={prefix}/{topic}"]
-    return start_process("gbc_bringup.nodes", args)
+    return start_process("gbc_tools.nodes", args)
 
 
 def test_a_grasp_node_started_with_an_unknown_hand_answers_each_input_and_keeps_running(test_node):

@@ -13,17 +13,17 @@ rclpy = pytest.importorskip("rclpy")
 from sensor_msgs.msg import PointCloud2  # noqa: E402
 from std_msgs.msg import Header  # noqa: E402
 
-from gbc_bringup.client import GraspClient, GraspRequest, build_request  # noqa: E402
-from gbc_bringup.processes import start_process, stop_process  # noqa: E402
-from gbc_bringup.ros_harness import Collector, spin_until  # noqa: E402
-from gbc_bringup.suite import default_params_file  # noqa: E402
-from gbc_common import convert  # noqa: E402
-from gbc_common.objects import make_object  # noqa: E402
-from gbc_common.objects.hostile import absurd_clouds, small_sphere  # noqa: E402
-from gbc_common.stage_node import PIPELINE_QOS  # noqa: E402
 from gbc_interfaces.msg import ObjectMesh as ObjectMeshMsg  # noqa: E402
 from gbc_interfaces.msg import SegmentedObject as SegmentedObjectMsg  # noqa: E402
 from gbc_interfaces.msg import Status as StatusMsg  # noqa: E402
+from gbc_objects import make_object  # noqa: E402
+from gbc_objects.hostile import absurd_clouds, small_sphere  # noqa: E402
+from gbc_ros import convert  # noqa: E402
+from gbc_ros.stage_node import PIPELINE_QOS  # noqa: E402
+from gbc_tools.client import GraspClient, GraspRequest, build_request  # noqa: E402
+from gbc_tools.processes import start_process, stop_process  # noqa: E402
+from gbc_tools.ros_harness import Collector, spin_until  # noqa: E402
+from gbc_tools.suite import default_params_file  # noqa: E402
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
@@ -92,7 +92,7 @@ def lone_segmentation(test_node, request):
     args += ["--params-file", str(default_params_file())]
     for key, value in overrides.items():
         args += ["-p", f"{key}:={value}"]
-    process = start_process("gbc_bringup.nodes", args)
+    process = start_process("gbc_tools.nodes", args)
     publisher = test_node.create_publisher(ObjectMeshMsg, f"{namespace}/gbc/mesh", PIPELINE_QOS)
     answers = Collector(test_node, SegmentedObjectMsg, f"{namespace}/gbc/segmented")
     try:

@@ -14,12 +14,12 @@ rclpy = pytest.importorskip("rclpy")
 
 from rclpy.qos import qos_profile_sensor_data  # noqa: E402
 
-from gbc_bringup.processes import start_process, stop_process  # noqa: E402
-from gbc_bringup.ros_harness import Collector, spin_until  # noqa: E402
-from gbc_common import convert  # noqa: E402
-from gbc_common.objects import make_object  # noqa: E402
 from gbc_interfaces.msg import ObjectMesh as ObjectMeshMsg  # noqa: E402
 from gbc_interfaces.msg import SegmentedObject as SegmentedObjectMsg  # noqa: E402
+from gbc_objects import make_object  # noqa: E402
+from gbc_ros import convert  # noqa: E402
+from gbc_tools.processes import start_process, stop_process  # noqa: E402
+from gbc_tools.ros_harness import Collector, spin_until  # noqa: E402
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 NAMESPACE = "/qos_test"
@@ -32,7 +32,7 @@ def _segmentation_node(tmp_path, reliability: str | None):
         text += (f"    qos_overrides:\n      {NAMESPACE}/gbc/mesh:\n        subscription:\n"
                  f"          reliability: {reliability}\n")
     params.write_text(text)
-    return start_process("gbc_bringup.nodes", ["segmentation", "--ros-args", "-r",
+    return start_process("gbc_tools.nodes", ["segmentation", "--ros-args", "-r",
                                                f"__ns:={NAMESPACE}", "--params-file", str(params)])
 
 

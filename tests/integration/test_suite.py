@@ -21,17 +21,17 @@ rclpy = pytest.importorskip("rclpy")
 from sensor_msgs.msg import PointCloud2  # noqa: E402
 from std_msgs.msg import Header  # noqa: E402
 
-from gbc_bringup.client import GraspClient, GraspRequest, build_request  # noqa: E402
-from gbc_bringup.processes import stop_process  # noqa: E402
-from gbc_bringup.ros_harness import Collector, is_probe, probe_mesh, spin_until, wait_for_link  # noqa: E402
-from gbc_common import convert  # noqa: E402
 from gbc_common.geometry import sample_surface  # noqa: E402
-from gbc_common.objects import make_object  # noqa: E402
-from gbc_common.pointcloud import arrays_to_cloud  # noqa: E402
-from gbc_common.stage_node import PIPELINE_QOS  # noqa: E402
 from gbc_interfaces.msg import Grasp as GraspMsg  # noqa: E402
 from gbc_interfaces.msg import ObjectMesh as ObjectMeshMsg  # noqa: E402
 from gbc_interfaces.msg import Status as StatusMsg  # noqa: E402
+from gbc_objects import make_object  # noqa: E402
+from gbc_ros import convert  # noqa: E402
+from gbc_ros.pointcloud import arrays_to_cloud  # noqa: E402
+from gbc_ros.stage_node import PIPELINE_QOS  # noqa: E402
+from gbc_tools.client import GraspClient, GraspRequest, build_request  # noqa: E402
+from gbc_tools.processes import stop_process  # noqa: E402
+from gbc_tools.ros_harness import Collector, is_probe, probe_mesh, spin_until, wait_for_link  # noqa: E402
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
@@ -208,7 +208,7 @@ def test_gbc_call_and_bag_record_play_through_the_running_suite(suite, test_node
 
     mesh = make_object("hammer", seed=13, target_vertices=TEST_VERTICES).mesh
     path = save_mesh(mesh, tmp_path / "hammer.stl")
-    gbc = [sys.executable, "-m", "gbc_bringup.cli"]
+    gbc = [sys.executable, "-m", "gbc_tools.cli"]
     call = subprocess.run([*gbc, "call", str(path), "--json"], capture_output=True, text=True, timeout=300)
     assert call.returncode == 0, call.stderr
     answer = json.loads(call.stdout)
@@ -217,7 +217,7 @@ def test_gbc_call_and_bag_record_play_through_the_running_suite(suite, test_node
     source = tmp_path / "source_bag"
     from rclpy.serialization import serialize_message
 
-    from gbc_bringup.bag import BagWriter, read_bag
+    from gbc_tools.bag import BagWriter, read_bag
 
     with BagWriter(source) as writer:
         for index in range(2):
@@ -312,7 +312,7 @@ def test_suite_command_stops_cleanly_on_sigterm():
     # Its own ROS domain, so this second suite never sees the session's objects.
     env = {**os.environ, "ROS_DOMAIN_ID": str((int(os.environ["ROS_DOMAIN_ID"]) + 50) % 230)}
     process = subprocess.Popen(
-        [sys.executable, "-m", "gbc_bringup.suite", "--nodes", "segmentation", "handle"],
+        [sys.executable, "-m", "gbc_tools.suite", "--nodes", "segmentation", "handle"],
         env=env,
         stderr=subprocess.PIPE,
         text=True,

@@ -24,11 +24,13 @@ import pytest
 
 pytest.importorskip("rclpy")
 
+from gbc_tools.node_table import NODES, executable
+
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 BASE_DOMAIN = 200 + (int(os.environ["ROS_DOMAIN_ID"]) % 8) * 4
-MUG = Path(__file__).resolve().parents[2] / "src/gbc_bringup/gbc_bringup/examples/mug.ply"
-SETUP_PY = Path(__file__).resolve().parents[2] / "src/gbc_bringup/setup.py"
+MUG = Path(__file__).resolve().parents[2] / "src/gbc_tools/gbc_tools/examples/mug.ply"
+SETUP_PY = Path(__file__).resolve().parents[2] / "src/gbc_tools/setup.py"
 
 
 def proc_stat(pid: int) -> tuple[str, int] | None:
@@ -47,7 +49,7 @@ def alive(pid: int) -> bool:
 
 
 def node_children(parent: int) -> list[int]:
-    """Live node processes (`python -m gbc_bringup.nodes ...`, after exec) of `parent`."""
+    """Live node processes (`python -m gbc_tools.nodes ...`, after exec) of `parent`."""
     found = []
     for entry in Path("/proc").iterdir():
         if not entry.name.isdigit():
@@ -59,7 +61,7 @@ def node_children(parent: int) -> list[int]:
             command = (entry / "cmdline").read_bytes().split(b"\0")
         except OSError:
             continue
-        if b"gbc_bringup.nodes" in command:
+        if b"gbc_tools.nodes" in command:
             found.append(int(entry.name))
     return found
 
@@ -77,8 +79,8 @@ class Running:
     """A suite process with its stderr (its own and its nodes') read into `lines`."""
 
     def __init__(self, args: list[str], domain: int, cli: bool = False) -> None:
-        command = [sys.executable, "-m", "gbc_bringup.cli", "suite"] if cli else [
-            sys.executable, "-m", "gbc_bringup.suite"
+        command = [sys.executable, "-m", "gbc_tools.cli", "suite"] if cli else [
+            sys.executable, "-m", "gbc_tools.suite"
         ]
         self.process = subprocess.Popen(
             [*command, *args],
@@ -164,7 +166,7 @@ def test_killed_suite_takes_its_nodes_down(suites):
 
 
 def test_bad_parameter_file_is_refused_before_any_node_starts(suites, tmp_path):
-    from gbc_bringup.suite import default_params_file
+    from gbc_tools.suite import default_params_file
 
     bad = tmp_path / "bad.yaml"
     bad.write_text(default_params_file().read_text().replace("fingers: 4", "fingers: 50"))
@@ -207,7 +209,7 @@ def test_node_that_keeps_dying_is_restarted_with_backoff_then_given_up(suites):
 
 
 def test_second_suite_on_the_same_domain_is_refused(suites):
-    from gbc_bringup.suite import GraphProbe
+    from gbc_tools.suite import GraphProbe
 
     first = suites("--nodes", "handle", "--allow-duplicate", domain=BASE_DOMAIN)  # not under test
     first.wait_until_spinning(["handle"])
@@ -229,7 +231,7 @@ def test_second_suite_on_the_same_domain_is_refused(suites):
 
 
 def test_ros_args_put_every_node_in_a_namespace(suites):
-    from gbc_bringup.suite import GraphProbe
+    from gbc_tools.suite import GraphProbe
 
     domain = BASE_DOMAIN + 1
     running = suites("--nodes", "handle", "--ros-args", "-r", "__ns:=/robot1", domain=domain)
@@ -250,9 +252,9 @@ def test_ros_args_put_every_node_in_a_namespace(suites):
 
 @pytest.fixture(scope="module")
 def first_gbc_code() -> float:
-    """Seconds from spawn until the first GBC code runs (the gbc_bringup package's import),
+    """Seconds from spawn until the first GBC code runs (the gbc_tools package's import),
     the longest of 5 starts, with half again as margin for a loaded machine."""
-    probe = "import time, gbc_bringup; print(time.time())"
+    probe = "import time, gbc_tools; print(time.time())"
     times = []
     for _ in range(5):
         start = time.time()
@@ -268,7 +270,7 @@ def test_ctrl_c_at_any_moment_exits_130_without_traceback(delay, first_gbc_code)
     # CPython's to report; the earliest signal goes just after that point, 0.1-0.45 s.
     delay = max(delay, first_gbc_code)
     process = subprocess.Popen(
-        [sys.executable, "-m", "gbc_bringup.cli", "segment", str(MUG)],
+        [sys.executable, "-m", "gbc_tools.cli", "segment", str(MUG)],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -284,7 +286,10 @@ def test_console_scripts_exit_quietly_on_ctrl_c(first_gbc_code):
     """Every console script of setup.py, called as its generated wrapper calls it, stopped
     mid-import."""
     scripts = re.findall(r'"(\w+) = ([\w.]+):(\w+)"', SETUP_PY.read_text())
-    assert {name for name, _, _ in scripts} == {"gbc", "suite", "plan_grasp_service", "markers_node"}
+    assert {name for name, _, _ in scripts} == {"gbc", "suite"}
+    # The node scripts come from the node table, all through one main.
+    assert 'f"{table[\'executable\'](name)} = gbc_tools.nodes:console_main"' in SETUP_PY.read_text()
+    scripts += [(executable(name), "gbc_tools.nodes", "console_main") for name in NODES]
     arguments = {"gbc": ["segment", str(MUG)], "suite": ["--nodes", "handle", "--allow-duplicate"]}
     codes = {}
     for name, module, function in scripts:

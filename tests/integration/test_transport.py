@@ -9,12 +9,12 @@ rclpy = pytest.importorskip("rclpy")
 
 from std_msgs.msg import Header  # noqa: E402
 
-from gbc_bringup.processes import start_process, stop_process  # noqa: E402
-from gbc_bringup.ros_harness import Collector, probe_mesh, spin_until, wait_for_link  # noqa: E402
-from gbc_common import convert  # noqa: E402
 from gbc_common.model import ObjectMesh  # noqa: E402
-from gbc_common.stage_node import PIPELINE_QOS  # noqa: E402
 from gbc_interfaces.msg import ObjectMesh as ObjectMeshMsg  # noqa: E402
+from gbc_ros import convert  # noqa: E402
+from gbc_ros.stage_node import PIPELINE_QOS  # noqa: E402
+from gbc_tools.processes import start_process, stop_process  # noqa: E402
+from gbc_tools.ros_harness import Collector, probe_mesh, spin_until, wait_for_link  # noqa: E402
 
 pytestmark = pytest.mark.ros
 
@@ -34,7 +34,7 @@ def random_mesh(vertex_count: int, seed: int) -> ObjectMesh:
 
 
 def test_mesh_crosses_processes_intact(ros_node):
-    echo = start_process("gbc_bringup.mesh_echo", ["gbc_test/in", "gbc_test/out"])
+    echo = start_process("gbc_tools.mesh_echo", ["gbc_test/in", "gbc_test/out"])
     try:
         publisher = ros_node.create_publisher(ObjectMeshMsg, "gbc_test/in", PIPELINE_QOS)
         received = Collector(ros_node, ObjectMeshMsg, "gbc_test/out")

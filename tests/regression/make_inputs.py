@@ -13,9 +13,9 @@ from pathlib import Path
 from rclpy.serialization import serialize_message
 from std_msgs.msg import Header
 
-from gbc_bringup.bag import BagWriter
-from gbc_common import convert
-from gbc_common.objects import make_object
+from gbc_objects import make_object
+from gbc_ros import convert
+from gbc_tools.bag import BagWriter
 
 OBJECTS = [
     "mug",

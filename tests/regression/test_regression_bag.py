@@ -11,7 +11,7 @@ import pytest
 
 pytest.importorskip("rclpy")
 
-from gbc_bringup.regression import compare, expected_outputs, inputs_of, replay
+from gbc_tools.regression import compare, expected_outputs, inputs_of, replay
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 BAG = Path(__file__).parent / "data" / "objects_bag"

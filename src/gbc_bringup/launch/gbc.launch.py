@@ -1,8 +1,9 @@
 """Start the GBC suite on a real Jazzy install: `ros2 launch gbc_bringup gbc.launch.py`.
 
-The same executables and parameter YAML as `gbc suite` (which the tests use, since launch
-is not available from PyPI). Arguments: params_file, use_cloud (start cloud_to_mesh),
-rviz (start RViz with the saved config), namespace (of every node and topic).
+The nodes come from gbc_tools' node table, as for `gbc suite` (which the tests use, since
+launch is not available from PyPI), with the same parameter YAML. Arguments: params_file,
+use_cloud (start cloud_to_mesh), rviz (start RViz with the saved config), namespace (of
+every node and topic).
 """
 
 from pathlib import Path
@@ -14,16 +15,7 @@ from launch.conditions import IfCondition
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
-# (package, executable, node name); node names are the suite's, so the YAML matches.
-NODES = [
-    ("gbc_segmentation", "cloud_to_mesh_node", "cloud_to_mesh"),
-    ("gbc_segmentation", "segmentation_node", "segmentation"),
-    ("gbc_superquadric", "superquadric_node", "superquadric"),
-    ("gbc_handle", "handle_node", "handle"),
-    ("gbc_grasp", "grasp_node", "grasp"),
-    ("gbc_bringup", "plan_grasp_service", "plan_grasp_service"),
-    ("gbc_bringup", "markers_node", "markers"),
-]
+from gbc_tools.node_table import NODES, PACKAGE, executable
 
 
 def generate_launch_description() -> LaunchDescription:
@@ -44,12 +36,12 @@ def generate_launch_description() -> LaunchDescription:
             description="namespace of every node and topic (gbc/mesh becomes <ns>/gbc/mesh)",
         ),
     ]
-    for package, executable, name in NODES:
+    for name in NODES:
         condition = IfCondition(LaunchConfiguration("use_cloud")) if name == "cloud_to_mesh" else None
         actions.append(
             Node(
-                package=package,
-                executable=executable,
+                package=PACKAGE,
+                executable=executable(name),
                 name=name,
                 namespace=LaunchConfiguration("namespace"),
                 parameters=[params_file],

@@ -1,7 +1,7 @@
 """The shared data model: what the stages hand each other.
 
 Plain dataclasses over numpy arrays, never importing rclpy, so every stage library can be
-used and tested without a ROS graph. `gbc_common.convert` maps them onto gbc_interfaces
+used and tested without a ROS graph. `gbc_ros.convert` maps them onto gbc_interfaces
 messages; nothing else does.
 
 Conventions (one name for one thing across code, messages, JSON and docs):

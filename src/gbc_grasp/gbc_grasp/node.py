@@ -11,12 +11,10 @@ from __future__ import annotations
 from rcl_interfaces.msg import SetParametersResult
 from visualization_msgs.msg import MarkerArray
 
-from gbc_common import convert, markers
 from gbc_common.colours import HAND_COLOUR
 from gbc_common.deadline import Deadline
 from gbc_common.errors import GbcError
 from gbc_common.model import Grasp, SegmentedObject, Status
-from gbc_common.stage_node import PIPELINE_QOS, DeclaredParams, StageNode, spin_node
 from gbc_grasp.hand_planner import plan_grasps
 from gbc_grasp.params import GraspParams, check_hand
 from gbc_grasp.planner import fallback_note
@@ -27,6 +25,8 @@ from gbc_interfaces.msg import Grasp as GraspMsg
 from gbc_interfaces.msg import GraspList as GraspListMsg
 from gbc_interfaces.msg import SegmentedObject as SegmentedObjectMsg
 from gbc_physics.params import SimulationParams, ValidationParams
+from gbc_ros import convert, markers
+from gbc_ros.stage_node import PIPELINE_QOS, DeclaredParams, StageNode, spin_node
 
 HAND_PARAMETER = "grasp.hand"
 

@@ -19,12 +19,12 @@ from scipy.spatial.transform import Rotation
 
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.model import ObjectMesh, SegmentedObject
-from gbc_common.objects import make_object
 from gbc_grasp.closure import lp_force_closure
 from gbc_grasp.hand_placement import check_placement, tip_links
 from gbc_grasp.hand_planner import plan_grasps, plan_hand_grasps
 from gbc_grasp.params import GraspParams
 from gbc_hands import ObjectCollider, hand_names, load_hand
+from gbc_objects import make_object
 
 # The search stops at hand_grasps; the budget is only a cap a slow machine should not reach.
 PARAMS = GraspParams(time_budget=30.0, seed=101, hand_grasps=3)

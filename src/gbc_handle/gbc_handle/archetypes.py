@@ -23,8 +23,8 @@ import numpy as np
 
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.meshio import LabelledMesh
-from gbc_common.objects import parts as p
-from gbc_common.objects.assemble import NamedParts, assemble
+from gbc_objects import parts as p
+from gbc_objects.assemble import NamedParts, assemble
 
 VARIATIONS = 72
 # Edge length as a fraction of the object's largest extent: about 1,000-3,000 vertices,

@@ -2,7 +2,7 @@
 
 The library only sees codes and labels: the driver that makes them (segmentation and
 fitting of the archetype meshes) lives in the composition root,
-`gbc_bringup.handle_data`, because no stage imports another. The cache is an NPZ with the
+`gbc_tools.handle_data`, because no stage imports another. The cache is an NPZ with the
 arrays below plus the generator's seed and data version, and the versions/parameters of
 the stages that produced the features, so a stale cache is recognised.
 """

@@ -3,13 +3,13 @@ per-part handle scores and `handle_part` on `gbc/handled`."""
 
 from __future__ import annotations
 
-from gbc_common import convert
 from gbc_common.deadline import Deadline
 from gbc_common.model import Status
-from gbc_common.stage_node import StageNode, spin_node
 from gbc_handle.classify import choose_handle
 from gbc_handle.params import HandleParams
 from gbc_interfaces.msg import SegmentedObject as SegmentedObjectMsg
+from gbc_ros import convert
+from gbc_ros.stage_node import StageNode, spin_node
 
 
 class HandleNode(StageNode):

@@ -1,7 +1,7 @@
 # One grasp on an object's handle. The executable fields are shaped field for field like
 # moveit_msgs/Grasp (id, pre_grasp_posture, grasp_posture, grasp_pose, grasp_quality,
 # pre_grasp_approach, post_grasp_retreat, max_contact_force), so an adapter copies them
-# (gbc_bringup.moveit.to_moveit_grasp). Every pose and direction is in header.frame_id.
+# (gbc_tools.moveit.to_moveit_grasp). Every pose and direction is in header.frame_id.
 std_msgs/Header header       # stamp and frame of the source (scanner or caller), copied downstream
 string object_id               # copied from the input mesh
 Status status                  # success, or why no grasp was produced

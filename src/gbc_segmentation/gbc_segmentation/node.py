@@ -10,14 +10,14 @@ from __future__ import annotations
 
 from sensor_msgs.msg import PointCloud2
 
-from gbc_common import convert
 from gbc_common.deadline import Deadline
 from gbc_common.geometry import outward_oriented
 from gbc_common.model import ObjectMesh, Status
-from gbc_common.pointcloud import cloud_to_arrays
-from gbc_common.stage_node import StageNode, spin_node
 from gbc_interfaces.msg import ObjectMesh as ObjectMeshMsg
 from gbc_interfaces.msg import SegmentedObject as SegmentedObjectMsg
+from gbc_ros import convert
+from gbc_ros.pointcloud import cloud_to_arrays
+from gbc_ros.stage_node import StageNode, spin_node
 from gbc_segmentation.params import CloudToMeshParams, SegmentationParams
 from gbc_segmentation.segment import segment
 

@@ -9,7 +9,7 @@ import pytest
 
 from gbc_common.errors import GbcError
 from gbc_common.geometry import bounding_diagonal, face_areas, sample_surface
-from gbc_common.objects.catalog import make_object
+from gbc_objects.catalog import make_object
 from gbc_segmentation import CloudToMeshParams, cloud_to_mesh
 from gbc_segmentation.cleanup import open_boundary_length
 from gbc_segmentation.cloud import scan_noise

@@ -9,7 +9,7 @@ import pytest
 
 from gbc_common.deadline import Deadline
 from gbc_common.errors import ErrorCode, GbcError
-from gbc_common.objects.catalog import make_object
+from gbc_objects.catalog import make_object
 from gbc_segmentation import segment
 
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from gbc_common.geometry import sample_surface
-from gbc_common.objects.catalog import make_object
+from gbc_objects.catalog import make_object
 from gbc_segmentation.orientation import orient_by_visibility, sphere_directions
 
 

@@ -10,7 +10,7 @@ from gbc_common.errors import GbcError
 from gbc_common.geometry import face_areas
 from gbc_common.metrics import best_part_iou, rand_error
 from gbc_common.model import ObjectMesh
-from gbc_common.objects.catalog import make_object
+from gbc_objects.catalog import make_object
 from gbc_segmentation import SegmentationParams, segment, vertex_labels
 from gbc_segmentation.features import surface_features
 from gbc_segmentation.regions import hull_depth
@@ -243,7 +243,7 @@ def test_inside_of_a_kinked_bowl_stays_with_the_bowl():
     # The inner wall of a bowl whose profile turns (convex outside, so concave inside) is
     # cut off at the kink; it lies inside the bowl's hull, so it lines a cavity and is no
     # part of its own.
-    from gbc_common.objects import parts
+    from gbc_objects import parts
 
     radius, height = 0.04, 0.08
     curve = [(0.0, 0.0), (radius * 0.55, height * 0.12), (radius, height * 0.55), (radius * 0.8, height)]

@@ -6,11 +6,11 @@ from __future__ import annotations
 
 from visualization_msgs.msg import MarkerArray
 
-from gbc_common import convert, markers
 from gbc_common.deadline import Deadline
 from gbc_common.model import SegmentedObject, Status
-from gbc_common.stage_node import PIPELINE_QOS, StageNode, spin_node
 from gbc_interfaces.msg import SegmentedObject as SegmentedObjectMsg
+from gbc_ros import convert, markers
+from gbc_ros.stage_node import PIPELINE_QOS, StageNode, spin_node
 from gbc_superquadric.fit import fit_parts
 from gbc_superquadric.mesh import superquadric_mesh
 from gbc_superquadric.params import FitParams

@@ -8,7 +8,7 @@ import pytest
 
 from gbc_common.meshio import load_labelled
 from gbc_common.model import ModelClass, Part, SegmentedObject, Superquadric
-from gbc_common.objects.catalog import default_shared_directory, make_object
+from gbc_objects.catalog import default_shared_directory, make_object
 from gbc_superquadric import FitParams, fit_superquadric, solver, surface_points
 from gbc_superquadric.fit import part_points
 

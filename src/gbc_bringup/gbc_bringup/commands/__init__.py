@@ -1,1 +1,0 @@
-"""One module per `gbc` subcommand; see gbc_bringup.cli."""

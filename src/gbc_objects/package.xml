@@ -1,0 +1,22 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>gbc_objects</name>
+  <version>0.1.0</version>
+  <description>The procedural object library of GBC (labelled meshes of handled objects) for tests, benchmarks, training and the command line.</description>
+  <maintainer email="gbc-maintainers@example.com">GBC maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>gbc_common</exec_depend>
+  <exec_depend>gbc_ros</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-trimesh</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <!-- pip-only, no rosdep key (requirements/python.txt): manifold3d -->
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

@@ -1,0 +1,21 @@
+from setuptools import find_packages, setup
+
+package_name = "gbc_ros"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    package_data={package_name: ["**/*.json", "**/*.npz"]},
+    include_package_data=True,
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=False,
+    maintainer="GBC maintainers",
+    maintainer_email="gbc-maintainers@example.com",
+    description="ROS glue of GBC: message conversions, the stage node base, node parameters and RViz markers.",
+    license="Apache-2.0",
+)

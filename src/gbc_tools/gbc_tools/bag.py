@@ -1,0 +1,131 @@
+"""ros2 bags of the pipeline's topics without ros2cli: record, play, and the regression check.
+
+Bags are rosbag2 directories in MCAP (the Jazzy default), written and read with the
+pure-Python `rosbags` library; the bytes are the CDR that rclpy (de)serialises, and the
+gbc_interfaces definitions are embedded, so `ros2 bag info/play` reads them on a real
+install.
+"""
+
+from __future__ import annotations
+
+import importlib
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from rosbags.rosbag2 import Reader, StoragePlugin, Writer
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+from gbc_common.errors import ErrorCode, GbcError
+
+INPUT_TOPICS = {"gbc/mesh": "gbc_interfaces/msg/ObjectMesh", "gbc/cloud": "sensor_msgs/msg/PointCloud2"}
+OUTPUT_TOPICS = {
+    "gbc/segmented": "gbc_interfaces/msg/SegmentedObject",
+    "gbc/fitted": "gbc_interfaces/msg/SegmentedObject",
+    "gbc/handled": "gbc_interfaces/msg/SegmentedObject",
+    "gbc/grasp": "gbc_interfaces/msg/Grasp",
+    "gbc/grasps": "gbc_interfaces/msg/GraspList",
+}
+PIPELINE_TOPICS = {**INPUT_TOPICS, **OUTPUT_TOPICS}
+
+
+def message_class(msgtype: str) -> type:
+    """'pkg/msg/Name' -> the rclpy message class."""
+    package, kind, name = msgtype.split("/")
+    return getattr(importlib.import_module(f"{package}.{kind}"), name)
+
+
+def input_publishers(node: Any) -> dict[str, Any]:
+    """A publisher per pipeline input topic, for playing bags into the pipeline."""
+    from gbc_ros.stage_node import PIPELINE_QOS
+
+    return {
+        topic: node.create_publisher(message_class(msgtype), topic, PIPELINE_QOS)
+        for topic, msgtype in INPUT_TOPICS.items()
+    }
+
+
+def typestore():
+    """Jazzy's standard types plus gbc_interfaces, parsed from the installed .msg files."""
+    from ament_index_python.packages import get_package_share_directory
+
+    store = get_typestore(Stores.ROS2_JAZZY)
+    msg_dir = Path(get_package_share_directory("gbc_interfaces")) / "msg"
+    types: dict[str, Any] = {}
+    for path in sorted(msg_dir.glob("*.msg")):
+        types.update(get_types_from_msg(path.read_text(), f"gbc_interfaces/msg/{path.stem}"))
+    store.register(types)
+    return store
+
+
+def _ros_topic(topic: str) -> str:
+    return topic if topic.startswith("/") else f"/{topic}"
+
+
+class BagWriter:
+    """Write (topic, CDR bytes, time) triples into a new MCAP rosbag2 directory."""
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        if self.path.exists():
+            raise GbcError(ErrorCode.INVALID_PARAMETER, f"bag {self.path} exists; choose a new path")
+        self._store = typestore()
+        self._writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
+        self._connections: dict[str, Any] = {}
+
+    def __enter__(self) -> BagWriter:
+        self._writer.open()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._writer.close()
+
+    def write(self, topic: str, msgtype: str, data: bytes, stamp_ns: int) -> None:
+        topic = _ros_topic(topic)
+        if topic not in self._connections:
+            self._connections[topic] = self._writer.add_connection(topic, msgtype, typestore=self._store)
+        self._writer.write(self._connections[topic], stamp_ns, data)
+
+
+@dataclass
+class BagMessage:
+    topic: str  # without the leading slash, as the nodes name them
+    msgtype: str
+    stamp_ns: int
+    data: bytes
+
+    def decode(self) -> Any:
+        from rclpy.serialization import deserialize_message
+
+        return deserialize_message(self.data, message_class(self.msgtype))
+
+
+def read_bag(path: str | Path, topics: set[str] | None = None) -> Iterator[BagMessage]:
+    """Messages of a bag in time order (optionally only `topics`)."""
+    path = Path(path)
+    if not path.exists():
+        raise GbcError(ErrorCode.INVALID_INPUT, f"bag not found: {path}")
+    with Reader(path) as reader:
+        wanted = [c for c in reader.connections if topics is None or c.topic.lstrip("/") in topics]
+        for connection, stamp, data in reader.messages(connections=wanted):
+            yield BagMessage(connection.topic.lstrip("/"), connection.msgtype, stamp, bytes(data))
+
+
+def play(
+    messages: list[BagMessage],
+    publish: Callable[[BagMessage], None],
+    rate: float | None = 1.0,
+    spin: Callable[[float], None] | None = None,
+) -> None:
+    """Publish `messages` with their original spacing divided by `rate` (None: at once)."""
+    if not messages:
+        return
+    start_wall, start_bag = time.monotonic(), messages[0].stamp_ns
+    for message in messages:
+        if rate:
+            due = start_wall + (message.stamp_ns - start_bag) * 1e-9 / rate
+            while (wait := due - time.monotonic()) > 0:
+                spin(min(wait, 0.05)) if spin else time.sleep(wait)
+        publish(message)

@@ -1,0 +1,110 @@
+"""Calling the full-grasp service from Python: a mesh or cloud in, a PipelineResult out.
+
+Used by `gbc call`, the demo, the integration tests and the service benchmark.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from std_msgs.msg import Header
+
+from gbc_common.errors import ErrorCode, GbcError
+from gbc_common.model import ObjectMesh, Status
+from gbc_interfaces.srv import PlanGrasp
+from gbc_ros import convert
+from gbc_tools.pipeline import PipelineResult
+
+SERVICE_NAME = "gbc/plan_grasp"
+
+
+@dataclass
+class GraspRequest:
+    fingers: int = 0  # 0: the server's default
+    friction_coefficient: float = 0.0
+    time_budget: float = 0.0
+    seed: int = 0
+    hand_name: str = ""
+    validate: bool = False  # simulate and re-rank (False: the server's validation.enabled)
+    validation_budget: float = 0.0  # 0: the server's validation.budget
+
+
+def build_request(
+    request: GraspRequest,
+    mesh: ObjectMesh | None = None,
+    cloud_points: np.ndarray | None = None,
+    cloud_normals: np.ndarray | None = None,
+    header: Header | None = None,
+    object_id: str = "",
+) -> PlanGrasp.Request:
+    msg = PlanGrasp.Request(
+        fingers=request.fingers,
+        friction_coefficient=request.friction_coefficient,
+        time_budget=request.time_budget,
+        seed=request.seed,
+        hand_name=request.hand_name,
+        validate=request.validate,
+        validation_budget=request.validation_budget,
+    )
+    # The service refuses an empty frame: every pose of its answer is in the input's frame.
+    header = header or Header(frame_id=mesh.frame_id if mesh is not None else "")
+    if mesh is not None:
+        msg.mesh = convert.mesh_to_msg(mesh, header)
+    else:
+        from gbc_ros.pointcloud import arrays_to_cloud
+
+        msg.cloud = arrays_to_cloud(cloud_points, cloud_normals, header)
+        msg.mesh.header = header
+        msg.mesh.object_id = object_id
+    return msg
+
+
+def result_from_response(response: PlanGrasp.Response) -> PipelineResult:
+    status = convert.status_from_msg(response.status)
+    segmented, grasps = None, []
+    if status.success:
+        segmented = convert.segmented_from_msg(response.segmented_object)
+        grasps = [convert.grasp_from_msg(g) for g in response.grasps]
+    return PipelineResult(
+        status=status, segmented=segmented, grasp=grasps[0] if grasps else None, grasps=grasps
+    )
+
+
+class GraspClient:
+    """A node with a PlanGrasp client; `call()` blocks until the answer or a timeout."""
+
+    def __init__(self, node: Node) -> None:
+        self.node = node
+        self.client = node.create_client(PlanGrasp, SERVICE_NAME)
+
+    def wait(self, timeout: float) -> bool:
+        return self.client.wait_for_service(timeout_sec=timeout)
+
+    def response(self, request: PlanGrasp.Request, timeout: float) -> PlanGrasp.Response | None:
+        """The service's response message as it came, or None after `timeout` seconds."""
+        future = self.client.call_async(request)
+        # An executor of its own: clients in several threads must not share the global one.
+        executor = SingleThreadedExecutor(context=self.node.context)
+        executor.add_node(self.node)
+        try:
+            executor.spin_until_future_complete(future, timeout_sec=timeout)
+        finally:
+            executor.remove_node(self.node)
+        if not future.done():
+            self.client.remove_pending_request(future)
+            return None
+        return future.result()
+
+    def call(self, request: PlanGrasp.Request, timeout: float) -> PipelineResult:
+        start = time.perf_counter()
+        response = self.response(request, timeout)
+        if response is None:
+            error = GbcError(ErrorCode.TIMEOUT, f"no answer from {SERVICE_NAME} within {timeout:g} s")
+            return PipelineResult(status=Status.failure(error))
+        result = result_from_response(response)
+        result.status.timings["round_trip"] = time.perf_counter() - start
+        return result

@@ -1,0 +1,1 @@
+"""One module per `gbc` subcommand; see gbc_tools.cli."""

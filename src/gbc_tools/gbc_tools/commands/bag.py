@@ -1,0 +1,178 @@
+"""`gbc bag record|play|rebase|check`: ros2 bags of the pipeline without ros2cli.
+
+- record OUT: write the pipeline's topics (or --topics) into a new MCAP rosbag2 directory
+- play BAG: publish the bag's input topics (gbc/mesh, gbc/cloud) into the running
+  pipeline, with their original timing (--rate 1, default) or as fast as possible (--fast)
+- check BAG: play the inputs through the running pipeline, compare with the recorded outputs
+- rebase BAG: re-record the expected outputs on purpose (after an intended change)
+`check` and `rebase` start the suite themselves unless --running is given.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import sys
+import time
+from pathlib import Path
+
+
+def register(subparsers) -> argparse.ArgumentParser:
+    parser = subparsers.add_parser("bag", help="record, play, check or rebase pipeline bags (MCAP)")
+    actions = parser.add_subparsers(dest="action", required=True, metavar="ACTION")
+    record = actions.add_parser("record", help="record pipeline topics into a new bag")
+    record.add_argument("out", type=Path)
+    record.add_argument("--topics", nargs="+", help="topics (default: every pipeline topic)")
+    record.add_argument("--duration", type=float, default=0.0, help="seconds (default: until Ctrl-C)")
+    play = actions.add_parser("play", help="replay a bag's inputs into the pipeline")
+    play.add_argument("bag", type=Path)
+    play.add_argument("--rate", type=float, default=1.0, help="time scale of the original timing")
+    play.add_argument("--fast", action="store_true", help="as fast as possible")
+    play.add_argument(
+        "--wait-for",
+        type=int,
+        default=1,
+        metavar="N",
+        help="start once each played topic has N matched subscribers (default 1)",
+    )
+    for name, text in (
+        ("check", "regression check against the recorded outputs"),
+        ("rebase", "re-record outputs"),
+    ):
+        action = actions.add_parser(name, help=text)
+        action.add_argument("bag", type=Path)
+        action.add_argument("--running", action="store_true", help="use an already running suite")
+        action.add_argument("--timeout", type=float, default=300.0, help="seconds to wait for all outputs")
+    # Ctrl-C must reach the command as KeyboardInterrupt: record closes its bag on it.
+    parser.set_defaults(func=run, keyboard_interrupt=True)
+    return parser
+
+
+def run(args: argparse.Namespace) -> int:
+    import rclpy
+
+    rclpy.init()
+    node = rclpy.create_node("gbc_bag")
+    try:
+        return {"record": record, "play": play, "check": check, "rebase": rebase}[args.action](node, args)
+    except KeyboardInterrupt:
+        return 130
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def record(node, args: argparse.Namespace) -> int:
+    import rclpy
+
+    from gbc_ros.stage_node import PIPELINE_QOS
+    from gbc_tools.bag import PIPELINE_TOPICS, BagWriter, message_class
+
+    topics = {t: PIPELINE_TOPICS[t] for t in args.topics} if args.topics else PIPELINE_TOPICS
+    count = 0
+    with BagWriter(args.out) as writer:
+
+        def store(data: bytes, topic: str, msgtype: str) -> None:
+            nonlocal count
+            writer.write(topic, msgtype, data, time.time_ns())
+            count += 1
+
+        for topic, msgtype in topics.items():
+            node.create_subscription(
+                message_class(msgtype),
+                topic,
+                lambda d, t=topic, m=msgtype: store(d, t, m),
+                PIPELINE_QOS,
+                raw=True,
+            )
+        print(f"[gbc bag] recording {', '.join(topics)} into {args.out}", file=sys.stderr)
+        deadline = time.monotonic() + args.duration if args.duration else float("inf")
+        try:
+            while time.monotonic() < deadline:
+                rclpy.spin_once(node, timeout_sec=0.1)
+        except KeyboardInterrupt:
+            pass
+    print(f"[gbc bag] wrote {count} messages", file=sys.stderr)
+    return 0
+
+
+def play(node, args: argparse.Namespace) -> int:
+    import rclpy
+
+    from gbc_tools.bag import input_publishers
+    from gbc_tools.bag import play as play_messages
+    from gbc_tools.regression import inputs_of
+    from gbc_tools.ros_harness import spin_until
+
+    messages = inputs_of(args.bag)
+    publishers = input_publishers(node)
+    topics = {m.topic for m in messages}
+
+    def matched() -> bool:
+        # Every subscriber the graph knows of (pipeline, recorders) is matched: earlier
+        # messages would not reach it.
+        return all(
+            publishers[t].get_subscription_count() >= max(args.wait_for, node.count_subscribers(t))
+            for t in topics
+        )
+
+    spin_until(node, lambda: False, timeout=1.0)  # discovery
+    if not spin_until(node, matched, timeout=30):
+        print(f"[gbc bag] fewer than {args.wait_for} subscribers matched; playing anyway", file=sys.stderr)
+    play_messages(
+        messages,
+        lambda m: publishers[m.topic].publish(m.data),
+        rate=None if args.fast else args.rate,
+        spin=lambda s: rclpy.spin_once(node, timeout_sec=s),
+    )
+    spin_until(node, lambda: False, timeout=1.0)  # let the last messages leave
+    print(f"[gbc bag] played {len(messages)} messages from {args.bag}", file=sys.stderr)
+    return 0
+
+
+def _replay(node, args: argparse.Namespace):
+    from gbc_tools.node_table import PIPELINE_NODES
+    from gbc_tools.processes import start_process, stop_process
+    from gbc_tools.regression import inputs_of, replay
+
+    inputs = inputs_of(args.bag)
+    suite = None if args.running else start_process("gbc_tools.suite", ["--nodes", *PIPELINE_NODES])
+    try:
+        return inputs, replay(node, inputs, timeout=args.timeout)
+    finally:
+        if suite is not None:
+            stop_process(suite)
+
+
+def check(node, args: argparse.Namespace) -> int:
+    from gbc_tools.regression import compare, expected_outputs
+
+    expected = expected_outputs(args.bag)
+    _, actual = _replay(node, args)
+    problems = compare(expected, actual)
+    for problem in problems:
+        print(f"REGRESSION {problem}")
+    print(f"{len(expected)} objects, {len(problems)} regressions")
+    return 1 if problems else 0
+
+
+def rebase(node, args: argparse.Namespace) -> int:
+    from gbc_tools.regression import write_regression_bag
+
+    inputs, actual = _replay(node, args)
+    if actual.grasp_count() < len(inputs):
+        print(
+            f"[gbc bag] only {actual.grasp_count()} of {len(inputs)} answered; bag unchanged", file=sys.stderr
+        )
+        return 1
+    # Written beside the old bag under the same name (rosbag2 names its file after the
+    # folder), then swapped in.
+    staging = args.bag.parent / ".gbc-rebase"
+    shutil.rmtree(staging, ignore_errors=True)
+    staging.mkdir()
+    write_regression_bag(staging / args.bag.name, inputs, actual)
+    shutil.rmtree(args.bag)
+    (staging / args.bag.name).rename(args.bag)
+    staging.rmdir()
+    print(f"[gbc bag] rebased {args.bag}: {len(inputs)} objects", file=sys.stderr)
+    return 0

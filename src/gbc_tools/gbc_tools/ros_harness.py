@@ -1,0 +1,89 @@
+"""Helpers to drive a ROS graph from a script or test: collect messages, spin until a
+condition holds. Used by the integration tests, the benchmarks and the command line."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Any
+
+import rclpy
+from rclpy.node import Node
+
+from gbc_interfaces.msg import Grasp, ObjectMesh
+from gbc_ros.stage_node import INPUT_QOS, PIPELINE_QOS
+
+
+class Collector:
+    """Subscribes to a topic and keeps every message received."""
+
+    def __init__(self, node: Node, msg_type: type, topic: str) -> None:
+        self.messages: list[Any] = []
+        self.subscription = node.create_subscription(msg_type, topic, self.messages.append, INPUT_QOS)
+
+    def objects(self) -> list[Any]:
+        """The messages received, less link probes (`wait_for_link`)."""
+        return [msg for msg in self.messages if not is_probe(msg)]
+
+
+def spin_until(node: Node, condition: Callable[[], bool], timeout: float, step: float = 0.05) -> bool:
+    """Spin `node` until `condition()` holds or `timeout` seconds pass."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if condition():
+            return True
+        rclpy.spin_once(node, timeout_sec=step)
+    return condition()
+
+
+PROBE_PREFIX = "__probe"
+
+
+def wait_for_link(
+    node: Node,
+    publisher: Any,
+    answers: Collector,
+    make_probe: Callable[[int], Any],
+    timeout: float,
+    poll: Callable[[], Any] | None = None,
+) -> None:
+    """Until a probe published on `publisher` comes back into `answers`.
+
+    Seeing the far side's endpoints in the graph is not enough: each side discovers the
+    other on its own, and an output published before the far publisher matched our
+    subscription is lost (volatile QoS). A probe answered end to end proves every hop is
+    matched. Probes carry an id `__probe_<n>` that callers skip (`is_probe`); `poll`
+    runs between probes (e.g. Suite.poll).
+    """
+    deadline = time.monotonic() + timeout
+    for attempt in range(1_000_000):
+        if poll is not None:
+            poll()
+        publisher.publish(make_probe(attempt))
+        if spin_until(node, lambda: any(map(is_probe, answers.messages)), timeout=2.0):
+            return
+        if time.monotonic() > deadline:
+            raise TimeoutError(f"no probe came back within {timeout:g} s")
+
+
+def wait_for_pipeline(node: Node, timeout: float = 180.0, poll: Callable[[], Any] | None = None) -> None:
+    """Until an object travels the whole topic pipeline (gbc/mesh -> ... -> gbc/grasp).
+
+    The probe is an empty mesh, answered with a failure at each stage (`wait_for_link`).
+    """
+    publisher = node.create_publisher(ObjectMesh, "gbc/mesh", PIPELINE_QOS)
+    answers = Collector(node, Grasp, "gbc/grasp")
+    try:
+        wait_for_link(node, publisher, answers, probe_mesh, timeout, poll)
+    finally:
+        node.destroy_subscription(answers.subscription)
+        node.destroy_publisher(publisher)
+
+
+def probe_mesh(attempt: int) -> ObjectMesh:
+    """An empty mesh that stages answer with a failure and callers skip (`is_probe`)."""
+    return ObjectMesh(object_id=f"{PROBE_PREFIX}_{attempt}")
+
+
+def is_probe(msg: Any) -> bool:
+    return msg.object_id.startswith(PROBE_PREFIX)

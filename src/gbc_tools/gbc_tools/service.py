@@ -1,0 +1,188 @@
+"""The full-grasp service: `gbc/plan_grasp` (gbc_interfaces/srv/PlanGrasp).
+
+A mesh or a scanner cloud in; status, segmented object (parts, superquadrics, handle) and
+the ranked grasps out (`grasp` = `grasps[0]`). Runs the same `pipeline.run_pipeline` as the
+command line, so for the same input, parameters and seed it returns the same grasps as the
+topic pipeline. The request's `hand_name` picks the hand ("" the node's `grasp.hand`).
+With `validate` (or the node's `validation.enabled`) the hand grasps are then simulated
+(gbc_physics) for `validation_budget` s of trials (0: `validation.budget`), on top of the
+request's time budget, and re-ranked by held share, which becomes grasp_quality.
+Every pose of the answer is in the input's `header.frame_id`, which must be set; a mesh or
+cloud given in its own frame is first moved by `object_pose` into that frame.
+Requests run concurrently (a reentrant callback group on a multi-threaded executor);
+each honours its own time budget. Results are also drawn on `gbc/markers`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+import traceback
+
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.node import Node
+from visualization_msgs.msg import MarkerArray
+
+from gbc_common.deadline import Deadline
+from gbc_common.errors import ErrorCode, GbcError
+from gbc_common.geometry import placed, placement
+from gbc_common.memory import release_freed_memory
+from gbc_common.model import Status
+from gbc_grasp.node import HAND_PARAMETER, refuse_unloadable_hand
+from gbc_grasp.params import check_hand
+from gbc_interfaces.srv import PlanGrasp
+from gbc_ros import convert, markers
+from gbc_ros.pointcloud import cloud_to_arrays
+from gbc_ros.stage_node import PIPELINE_QOS, DeclaredParams, spin_node
+from gbc_tools.markers_node import object_markers
+from gbc_tools.pipeline import (
+    NAMESPACES,
+    PipelineConfig,
+    PipelineResult,
+    mesh_from_cloud,
+    run_pipeline,
+    stage_params_types,
+)
+
+EMPTY_FRAME = "frame_id is empty: every pose of the answer is in the input's frame"
+
+
+class PlanGraspService(Node):
+    def __init__(self) -> None:
+        super().__init__("plan_grasp_service")
+        self._stage_params = {
+            name: DeclaredParams(self, params_type, prefix=f"{name}.")
+            for name, params_type in stage_params_types().items()
+        }
+        self.marker_publisher = self.create_publisher(MarkerArray, "gbc/markers", PIPELINE_QOS)
+        # rclpy calls the newest callback first: a bad hand is refused before DeclaredParams takes it.
+        self.add_on_set_parameters_callback(self._on_set_hand)
+        try:
+            check_hand(self._stage_params["grasp"].value.hand)  # built before the first request
+        except GbcError as error:
+            # Kept: requests without a hand_name are answered INVALID_PARAMETER with this reason.
+            self.get_logger().error(f"{HAND_PARAMETER}: {error}")
+        self.service = self.create_service(
+            PlanGrasp, "gbc/plan_grasp", self.handle_request, callback_group=ReentrantCallbackGroup()
+        )
+        self.get_logger().info("gbc/plan_grasp ready")
+
+    def _on_set_hand(self, parameters: list) -> SetParametersResult:
+        return refuse_unloadable_hand(parameters)
+
+    def config(self, request: PlanGrasp.Request) -> PipelineConfig:
+        """Pipeline parameters: the node's, overridden by the request's non-zero fields."""
+        config = PipelineConfig(
+            seed=int(request.seed),
+            **{NAMESPACES[name]: declared.value for name, declared in self._stage_params.items()},
+        )
+        overrides = {}
+        if request.fingers:
+            overrides["fingers"] = int(request.fingers)
+        if request.friction_coefficient:
+            overrides["friction_coefficient"] = float(request.friction_coefficient)
+        if request.time_budget:
+            overrides["time_budget"] = float(request.time_budget)
+        if request.hand_name:
+            overrides["hand"] = request.hand_name
+        validation = {}
+        if request.validate:
+            validation["enabled"] = True
+        if request.validation_budget:
+            validation["budget"] = float(request.validation_budget)
+        try:
+            config.grasp = dataclasses.replace(config.grasp, **overrides).validate()
+            config.validation = dataclasses.replace(config.validation, **validation).validate()
+            if request.hand_name:
+                check_hand(request.hand_name)
+        except GbcError as error:
+            raise GbcError(ErrorCode.INVALID_PARAMETER, f"request: {error}") from None
+        return config
+
+    def handle_request(self, request: PlanGrasp.Request, response: PlanGrasp.Response) -> PlanGrasp.Response:
+        """Every request gets a response: nothing a request holds may raise out of here (a
+        callback's exception would end the executor's next dispatch, and the node)."""
+        start = time.perf_counter()
+        try:
+            header = request.mesh.header if len(request.mesh.triangles) else request.cloud.header
+            object_id = request.mesh.object_id
+            result = plan_from_request(self, request)
+            result.status.timings["service"] = time.perf_counter() - start
+            self._fill(response, result, header, object_id)
+        except Exception as error:
+            self.get_logger().error(f"plan_grasp crashed:\n{traceback.format_exc()}")
+            failure = GbcError(ErrorCode.INTERNAL_ERROR, f"{type(error).__name__}: {error}")
+            status = Status.failure(failure, {"service": time.perf_counter() - start}, stage="service")
+            response = PlanGrasp.Response()
+            response.status = convert.status_to_msg(status)
+            response.grasp.status = response.status
+            response.segmented_object.status = response.status
+        return response
+
+    def _fill(self, response: PlanGrasp.Response, result: PipelineResult, header, object_id: str) -> None:
+        status = result.status
+        response.status = convert.status_to_msg(status)
+        response.segmented_object = convert.segmented_to_msg(result.segmented, header, status, object_id)
+        response.grasps = [convert.grasp_to_msg(g, header, status, object_id) for g in result.grasps]
+        response.grasp = (
+            response.grasps[0] if response.grasps else convert.grasp_to_msg(None, header, status, object_id)
+        )
+        if not status.success:
+            where = f"{status.code.name} in {status.stage or 'request'}"
+            self.get_logger().warning(f"{object_id or 'object'}: {where}: {status.message}")
+            return
+        self.get_logger().info(
+            f"{object_id or 'object'}: handle {result.segmented.handle_part}, "
+            f"{len(result.grasps)} {result.grasp.hand_name} grasp(s), best epsilon "
+            f"{result.grasp.epsilon:.4f}, {status.timings['total']:.3f} s"
+            + (f" ({status.message})" if status.message else "")
+        )
+        if self.marker_publisher.get_subscription_count():
+            drawn = object_markers(result.segmented, result.grasp, header)
+            self.marker_publisher.publish(markers.marker_array(drawn, header))
+            release_freed_memory()
+
+
+def plan_from_request(node: PlanGraspService, request: PlanGrasp.Request) -> PipelineResult:
+    """The request's mesh (or cloud) through the pipeline; never raises."""
+    timings: dict[str, float] = {}
+    stage = "request"
+    try:
+        config = node.config(request)
+        deadline = Deadline(config.grasp.time_budget)
+        is_mesh = len(request.mesh.triangles) > 0
+        if not is_mesh and not request.cloud.width * request.cloud.height:
+            raise GbcError(ErrorCode.INVALID_INPUT, "request has neither mesh triangles nor cloud points")
+        if not (request.mesh.header if is_mesh else request.cloud.header).frame_id:
+            raise GbcError(ErrorCode.INVALID_INPUT, EMPTY_FRAME)
+        pose = placement(*convert.pose_from_msg(request.object_pose))
+        if is_mesh:
+            mesh = convert.mesh_from_msg(request.mesh)
+            if pose is not None:
+                mesh = placed(mesh, *pose)
+        else:
+            stage = "cloud_to_mesh"
+            points, normals = cloud_to_arrays(request.cloud)
+            if pose is not None:  # the points, not the surface: the reconstruction sees the placed cloud
+                rotation, translation = pose
+                points = points @ rotation.T + translation
+                normals = None if normals is None else normals @ rotation.T
+            mesh = mesh_from_cloud(points, normals, config, timings)
+            mesh.object_id, mesh.frame_id = request.mesh.object_id, request.cloud.header.frame_id
+            deadline.check(stage)
+    except GbcError as error:
+        return PipelineResult(status=Status.failure(error, timings, stage=stage))
+    except Exception as error:  # a bug in a native library (open3d) or ours
+        node.get_logger().error(f"{stage} crashed:\n{traceback.format_exc()}")
+        failure = GbcError(ErrorCode.INTERNAL_ERROR, f"{type(error).__name__}: {error}")
+        return PipelineResult(status=Status.failure(failure, timings, stage=stage))
+    result = run_pipeline(mesh, config, "grasp", time_budget=max(deadline.remaining(), 1e-6))
+    result.status.timings = {**timings, **result.status.timings}
+    if "cloud_to_mesh" in timings:
+        result.status.timings["total"] += timings["cloud_to_mesh"]
+    return result
+
+
+def main(args: list[str] | None = None) -> None:
+    spin_node(PlanGraspService, args, threads=4)
