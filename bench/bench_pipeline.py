@@ -92,6 +92,7 @@ def run(report) -> None:
         elapsed = time.perf_counter() - start
         throughput = len(grasps.objects()) / elapsed
         report.result("topic_throughput_objects_per_s_7613", throughput)
+        action_rows = _action_cancel_rows(node, report)
     finally:
         suite.stop()
         node.destroy_node()
@@ -120,3 +121,51 @@ def run(report) -> None:
         "(the paper's machine is older; the ratio is what the issue asks for). Service overhead = "
         "service round trip minus the offline pipeline on the same mesh."
     )
+    report.table(
+        ["cancelled during", "hand", "goals", "cancel to result, median (ms)", "max (ms)", "status"],
+        action_rows,
+        caption="The action gbc/plan_grasp: a goal on the 900-vertex mug (time budget 60 s) cancelled as "
+        "soon as its feedback names the stage; from the cancel request to the result at the client "
+        "(target 100 ms)",
+    )
+
+
+CANCEL_CASES = (("segmentation", "allegro_right"), ("grasp", "allegro_right"), ("validation", "franka_hand"))
+
+
+def _action_cancel_rows(node, report) -> list[list]:
+    """Per stage: how long a cancelled PlanGrasp goal takes to end, at the client."""
+    from rclpy.action import ActionClient
+    from std_msgs.msg import Header
+
+    from gbc_interfaces.action import PlanGrasp
+    from gbc_objects import make_object
+    from gbc_ros import convert
+    from gbc_tools.ros_harness import spin_until
+
+    client = ActionClient(node, PlanGrasp, "gbc/plan_grasp")
+    assert client.wait_for_server(timeout_sec=60.0), "action server did not come up"
+    mug = make_object(OBJECT, seed=8, target_vertices=900).mesh
+    rows = []
+    for stage, hand in CANCEL_CASES:
+        latencies, codes = [], set()
+        for _ in range(3 if report.quick else 7):
+            stages: list[str] = []
+            goal = PlanGrasp.Goal(mesh=convert.mesh_to_msg(mug, Header(frame_id="world")), hand_name=hand,
+                                  time_budget=60.0, validate=stage == "validation", validation_budget=30.0)
+            sent = client.send_goal_async(
+                goal, feedback_callback=lambda message, seen=stages: seen.append(message.feedback.stage))
+            spin_until(node, sent.done, 60.0, step=0.001)
+            result = sent.result().get_result_async()
+            spin_until(node, lambda seen=stages, wanted=stage: wanted in seen, 120.0, step=0.001)
+            start = time.perf_counter()
+            sent.result().cancel_goal_async()
+            spin_until(node, result.done, 120.0, step=0.001)
+            latencies.append(time.perf_counter() - start)
+            codes.add(result.result().result.status.code)
+        median = statistics.median(latencies)
+        report.result(f"action_cancel_ms_{stage}", median * 1e3)
+        rows.append([stage, hand, len(latencies), median * 1e3, max(latencies) * 1e3,
+                     "CANCELED" if codes == {13} else f"codes {sorted(codes)}"])
+    client.destroy()
+    return rows

@@ -1,4 +1,5 @@
-"""Print the README's interface tables from src/gbc_interfaces (msg/*.msg, srv/*.srv).
+"""Print the README's interface tables from src/gbc_interfaces (msg/*.msg, srv/*.srv,
+action/*.action).
 
 The README embeds this output between the `<!-- interfaces -->` markers; a test checks
 that it is current. `python scripts/msg_table.py --write` updates README.md in place.
@@ -49,6 +50,11 @@ def render() -> str:
         request, response = path.read_text().split("---")
         lines += table(f"gbc_interfaces/srv/{path.stem} request", rows(request))
         lines += table(f"gbc_interfaces/srv/{path.stem} response", rows(response))
+    for path in sorted((INTERFACES / "action").glob("*.action")):
+        goal, result, feedback = path.read_text().split("---")
+        lines += table(f"gbc_interfaces/action/{path.stem} goal", rows(goal))
+        lines += table(f"gbc_interfaces/action/{path.stem} result", rows(result))
+        lines += table(f"gbc_interfaces/action/{path.stem} feedback", rows(feedback))
     return "\n".join(lines).strip() + "\n"
 
 

@@ -25,7 +25,8 @@ def test_every_message_and_field_is_documented_with_a_meaning():
     msg_table = load_msg_table()
     msg_files = sorted((ROOT / "src" / "gbc_interfaces" / "msg").glob("*.msg"))
     assert {p.stem for p in msg_files} == set(msg_table.ORDER), "add new messages to ORDER"
-    for path in msg_files + sorted((ROOT / "src" / "gbc_interfaces" / "srv").glob("*.srv")):
+    interfaces = ROOT / "src" / "gbc_interfaces"
+    for path in msg_files + sorted(interfaces.glob("srv/*.srv")) + sorted(interfaces.glob("action/*.action")):
         for kind, name, comment in msg_table.rows(path.read_text().replace("---", "")):
             assert comment, f"{path.name}: field {name} ({kind}) has no comment"
 

@@ -7,6 +7,8 @@ find_package(std_msgs REQUIRED)
 find_package(geometry_msgs REQUIRED)
 find_package(sensor_msgs REQUIRED)
 find_package(trajectory_msgs REQUIRED)
+find_package(shape_msgs REQUIRED)
+find_package(action_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/StageTiming.msg"
@@ -20,7 +22,8 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Grasp.msg"
   "msg/GraspList.msg"
   "srv/PlanGrasp.srv"
-  DEPENDENCIES std_msgs geometry_msgs sensor_msgs trajectory_msgs
+  "action/PlanGrasp.action"
+  DEPENDENCIES std_msgs geometry_msgs sensor_msgs trajectory_msgs shape_msgs action_msgs
 )
 
 ament_export_dependencies(rosidl_default_runtime)

@@ -3,7 +3,7 @@
 <package format="3">
   <name>gbc_interfaces</name>
   <version>0.1.0</version>
-  <description>Messages and services of GBC (Grasping By Components): object meshes, segmented objects with superquadrics and handle, grasps, statuses.</description>
+  <description>Messages, the service and the action of GBC (Grasping By Components): object meshes, segmented objects with superquadrics and handle, grasps, statuses.</description>
   <maintainer email="gbc-maintainers@example.com">GBC maintainers</maintainer>
   <license>Apache-2.0</license>
 
@@ -13,6 +13,8 @@
   <depend>geometry_msgs</depend>
   <depend>sensor_msgs</depend>
   <depend>trajectory_msgs</depend>
+  <depend>shape_msgs</depend>
+  <depend>action_msgs</depend>
   <exec_depend>rosidl_default_runtime</exec_depend>
   <member_of_group>rosidl_interface_packages</member_of_group>
 

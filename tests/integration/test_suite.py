@@ -213,6 +213,13 @@ def test_gbc_call_and_bag_record_play_through_the_running_suite(suite, test_node
     assert call.returncode == 0, call.stderr
     answer = json.loads(call.stdout)
     assert answer["success"] and answer["force_closure"] and len(answer["contacts"]) == 4
+    # The same through the planning action: the same grasp, and a progress line per stage.
+    acted = subprocess.run([*gbc, "call", str(path), "--json", "--action"], capture_output=True, text=True,
+                           timeout=300)
+    assert acted.returncode == 0, acted.stderr
+    assert json.loads(acted.stdout)["contacts"] == answer["contacts"]
+    stages = [line.split()[2] for line in acted.stderr.splitlines() if line.startswith("[gbc call] ")]
+    assert stages == ["segmentation", "superquadric", "handle", "grasp"], acted.stderr
 
     source = tmp_path / "source_bag"
     from rclpy.serialization import serialize_message

@@ -2,12 +2,15 @@
 
 A stage library takes an optional `deadline` and calls `deadline.check(stage)` between
 units of work (a part, a merge round, a restart batch), so a request answers TIMEOUT
-soon after its budget instead of running on. No dependencies beyond gbc_common.errors.
+soon after its budget instead of running on. A caller may also cancel it (an action
+goal's cancel): it then counts as expired everywhere, its sub-deadlines (`within`)
+included, and `check` raises CANCELED. No dependencies beyond gbc_common.errors.
 """
 
 from __future__ import annotations
 
 import math
+import threading
 import time
 
 from gbc_common.errors import ErrorCode, GbcError
@@ -21,6 +24,7 @@ class Deadline:
             raise GbcError(ErrorCode.INVALID_PARAMETER, f"time budget must be > 0 s, got {seconds}")
         self.budget = seconds
         self._end = math.inf if seconds is None else time.monotonic() + seconds
+        self._cancel = threading.Event()  # shared with the sub-deadlines
 
     @classmethod
     def never(cls) -> Deadline:
@@ -31,10 +35,29 @@ class Deadline:
         return self._end - time.monotonic()
 
     def expired(self) -> bool:
-        return self.remaining() <= 0.0
+        return self._cancel.is_set() or self.remaining() <= 0.0
+
+    def cancel(self) -> None:
+        """Stop the work: from now on this deadline and its sub-deadlines have expired
+        (thread-safe: a cancel arrives on another thread than the work)."""
+        self._cancel.set()
+
+    @property
+    def cancelled(self) -> bool:
+        return self._cancel.is_set()
+
+    def within(self, seconds: float) -> Deadline:
+        """A sub-deadline `seconds` from now, or this one's end if sooner, cancelled with it."""
+        child = Deadline.never()
+        child.budget = seconds
+        child._end = min(self._end, time.monotonic() + seconds)
+        child._cancel = self._cancel
+        return child
 
     def check(self, stage: str) -> None:
-        """Raise GbcError(TIMEOUT) naming `stage` once the deadline has passed."""
+        """Raise GbcError naming `stage` once cancelled (CANCELED) or past (TIMEOUT)."""
+        if self._cancel.is_set():
+            raise GbcError(ErrorCode.CANCELED, f"{stage}: cancelled", stage=stage)
         if self.expired():
             raise GbcError(
                 ErrorCode.TIMEOUT, f"{stage}: time budget of {self.budget:.3g} s used up", stage=stage

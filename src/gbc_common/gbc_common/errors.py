@@ -21,6 +21,7 @@ class ErrorCode(enum.IntEnum):
     HAND_UNREACHABLE = 10
     HAND_COLLISION = 11
     HAND_APERTURE = 12
+    CANCELED = 13
 
 
 class GbcError(Exception):

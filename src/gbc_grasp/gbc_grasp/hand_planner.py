@@ -66,7 +66,7 @@ def plan_hand_grasps(
     params.validate()
     hand = load_hand(params.hand)
     deadline = as_deadline(deadline)
-    search_deadline = Deadline(deadline.capped(params.time_budget))
+    search_deadline = deadline.within(params.time_budget)
     target = ObjectCollider(segmented.mesh.vertices, segmented.mesh.faces)
     failures = []
     for part in part_order(segmented, params):

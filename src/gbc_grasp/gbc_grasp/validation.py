@@ -8,6 +8,7 @@ simulate), refused as INVALID_PARAMETER before any work; a mesh that cannot be s
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -51,10 +52,11 @@ def require_hand(hand: str) -> None:
         )
 
 
-def validate_ranked(mesh: ObjectMesh, grasps: list[Grasp], budget: float, simulation: Any = None) -> Checked:
+def validate_ranked(mesh: ObjectMesh, grasps: list[Grasp], budget: float, simulation: Any = None,
+                    stop: Callable[[], bool] | None = None) -> Checked:
     """`gbc_physics.validate_grasps` on the planner's ranked `grasps` (mesh: the object they
-    were planned on), with each returned grasp's planner rank."""
+    were planned on), with each returned grasp's planner rank; `stop` ends the trials early."""
     from gbc_physics import validate_grasps
 
-    validation = validate_grasps(mesh, grasps, simulation, budget)
+    validation = validate_grasps(mesh, grasps, simulation, budget, stop)
     return Checked(validation, list(grasps))

@@ -12,6 +12,7 @@ uint8 OVERLOADED = 9           # the stage's input queue was full; the input was
 uint8 HAND_UNREACHABLE = 10    # force-closure contacts exist, but the hand's fingers reach none of them
 uint8 HAND_COLLISION = 11      # the hand reaches contacts only with a link in the object (or itself)
 uint8 HAND_APERTURE = 12       # a parallel jaw: the part is wider than the jaw opens (or no antipodal pair)
+uint8 CANCELED = 13            # the caller cancelled the goal (action); the work stopped
 
 bool success                   # false: the output carries only header, object id and this status
                                # (a message whose code is OK, the default, counts as success)

@@ -20,6 +20,7 @@ fingers still touch it. The grasp is held when every test holds.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import mujoco
@@ -136,12 +137,20 @@ def squeeze_targets(scene: Scene, grasp: GraspToSimulate) -> np.ndarray:
     return grasp.grasp_posture + step
 
 
+class TrialStoppedError(Exception):
+    """A trial abandoned because its caller asked to stop (a cancelled request)."""
+
+
+STOP_CHECK_STEPS = 50  # simulation steps between two looks at the caller's stop
+
+
 class _Runner:
-    def __init__(self, scene: Scene, record_every: int) -> None:
+    def __init__(self, scene: Scene, record_every: int, stop: Callable[[], bool] | None = None) -> None:
         self.scene = scene
         self.record_every = record_every
         self.frames: list[Frame] = []
         self.steps = 0
+        self.stop = stop
 
     def step(self, count: int, phase: str, wrist_at=None, ctrl_at=None) -> None:
         scene = self.scene
@@ -153,6 +162,8 @@ class _Runner:
                 scene.data.ctrl[:] = ctrl_at(fraction)
             mujoco.mj_step(scene.model, scene.data)
             self.steps += 1
+            if self.stop is not None and self.steps % STOP_CHECK_STEPS == 0 and self.stop():
+                raise TrialStoppedError
             if self.record_every and self.steps % self.record_every == 0:
                 self.record(phase)
 
@@ -184,14 +195,16 @@ def _judge(scene: Scene, name: str, wrist: np.ndarray,
                        turned if finite else 180.0, fingers)
 
 
-def simulate_grasp(scene: Scene, grasp: GraspToSimulate) -> TrialResult:
-    """Run the protocol of this module's doc on `scene`; deterministic for the params' seed."""
+def simulate_grasp(scene: Scene, grasp: GraspToSimulate, stop: Callable[[], bool] | None = None
+                   ) -> TrialResult:
+    """Run the protocol of this module's doc on `scene`; deterministic for the params' seed.
+    `stop` is looked at every STOP_CHECK_STEPS steps: TrialStoppedError once it says so."""
     started = time.perf_counter()
     params, model, data = scene.params, scene.model, scene.data
     mujoco.mj_resetData(model, data)
     model.opt.gravity[:] = 0.0
     dt = params.timestep
-    runner = _Runner(scene, params.record_every)
+    runner = _Runner(scene, params.record_every, stop)
     pre_wrist = grasp.wrist.copy()
     pre_wrist[:3, 3] -= grasp.approach * grasp.approach_distance
     _set_root(scene, pre_wrist)

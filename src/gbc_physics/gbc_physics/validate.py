@@ -14,6 +14,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,7 +26,7 @@ from gbc_hands.posed import wrist_matrix
 from gbc_physics.convex import DecompositionSettings, content_key, convex_pieces
 from gbc_physics.params import SimulationParams
 from gbc_physics.scene import Scene, build_scene
-from gbc_physics.trial import GraspToSimulate, TrialResult, simulate_grasp
+from gbc_physics.trial import GraspToSimulate, TrialResult, TrialStoppedError, simulate_grasp
 
 
 @dataclass
@@ -97,14 +98,17 @@ class Simulator:
         scene.params = params  # seed and recording may differ between calls
         return scene
 
-    def simulate(self, mesh: ObjectMesh, grasp: Grasp, params: SimulationParams) -> TrialResult:
+    def simulate(self, mesh: ObjectMesh, grasp: Grasp, params: SimulationParams,
+                 stop: Callable[[], bool] | None = None) -> TrialResult:
         hand = hand_of(grasp)
         to_run = grasp_to_simulate(grasp, hand)
-        return simulate_grasp(self.scene(mesh, hand, params), to_run)
+        return simulate_grasp(self.scene(mesh, hand, params), to_run, stop)
 
     def validate(self, mesh: ObjectMesh, grasps: list[Grasp], params: SimulationParams,
-                 budget: float = math.inf) -> Validation:
-        """Simulate `grasps` in order within `budget` seconds of trials; re-rank them."""
+                 budget: float = math.inf, stop: Callable[[], bool] | None = None) -> Validation:
+        """Simulate `grasps` in order within `budget` seconds of trials; re-rank them.
+        `stop` (a cancelled request) ends the trials within a few milliseconds of
+        simulation (gbc_physics.trial.STOP_CHECK_STEPS); the trial it interrupts is left out."""
         if not grasps:
             return Validation([], [], [], 0, 0, 0.0, 0.0)
         if not budget > 0:
@@ -113,9 +117,12 @@ class Simulator:
         trials: list[tuple[Grasp, TrialResult]] = []
         spent = 0.0
         for index, grasp in enumerate(grasps):
-            if index and spent >= budget:
+            if (index and spent >= budget) or (stop is not None and stop()):
                 break
-            trial = self.simulate(mesh, grasp, params)
+            try:
+                trial = self.simulate(mesh, grasp, params, stop)
+            except TrialStoppedError:
+                break
             decomposition += self.last_decomposition_time
             spent += trial.wall_time
             trials.append((grasp, trial))
@@ -138,7 +145,7 @@ _default = Simulator()
 
 
 def validate_grasps(mesh: ObjectMesh, grasps: list[Grasp], params: SimulationParams | None = None,
-                    budget: float = math.inf) -> Validation:
+                    budget: float = math.inf, stop: Callable[[], bool] | None = None) -> Validation:
     """`Simulator.validate` on a process-wide simulator (its scenes cached)."""
-    return _default.validate(mesh, grasps, params or SimulationParams(), budget)
+    return _default.validate(mesh, grasps, params or SimulationParams(), budget, stop)
 

@@ -1,4 +1,5 @@
-"""Calling the full-grasp service from Python: a mesh or cloud in, a PipelineResult out.
+"""Calling the full-grasp service (or the planning action) from Python: a mesh or cloud
+in, a PipelineResult out.
 
 Used by `gbc call`, the demo, the integration tests and the service benchmark.
 """
@@ -106,5 +107,63 @@ class GraspClient:
             error = GbcError(ErrorCode.TIMEOUT, f"no answer from {SERVICE_NAME} within {timeout:g} s")
             return PipelineResult(status=Status.failure(error))
         result = result_from_response(response)
+        result.status.timings["round_trip"] = time.perf_counter() - start
+        return result
+
+
+def goal_from_request(request: PlanGrasp.Request):
+    """The PlanGrasp action goal asking what the service request asks."""
+    from gbc_interfaces.action import PlanGrasp as PlanGraspAction
+    from gbc_tools.plan_action import REQUEST_FIELDS
+
+    goal = PlanGraspAction.Goal(mesh=request.mesh, cloud=request.cloud, object_id=request.mesh.object_id)
+    for name in REQUEST_FIELDS:
+        setattr(goal, name, getattr(request, name))
+    return goal
+
+
+class ActionGraspClient:
+    """A node with a PlanGrasp action client; `call()` blocks until the result, hands each
+    feedback to `on_feedback`, and cancels the goal when interrupted (Ctrl-C) or late."""
+
+    def __init__(self, node: Node) -> None:
+        from rclpy.action import ActionClient
+
+        from gbc_interfaces.action import PlanGrasp as PlanGraspAction
+
+        self.node = node
+        self.client = ActionClient(node, PlanGraspAction, SERVICE_NAME)
+
+    def wait(self, timeout: float) -> bool:
+        return self.client.wait_for_server(timeout_sec=timeout)
+
+    def call(self, request: PlanGrasp.Request, timeout: float, on_feedback=None) -> PipelineResult:
+        start = time.perf_counter()
+        executor = SingleThreadedExecutor(context=self.node.context)
+        executor.add_node(self.node)
+        handle = None
+        try:
+            sent = self.client.send_goal_async(
+                goal_from_request(request),
+                feedback_callback=None if on_feedback is None else lambda m: on_feedback(m.feedback))
+            executor.spin_until_future_complete(sent, timeout_sec=timeout)
+            handle = sent.result() if sent.done() else None
+            if handle is None or not handle.accepted:
+                error = GbcError(ErrorCode.TIMEOUT, f"{SERVICE_NAME}: goal not accepted within {timeout:g} s")
+                return PipelineResult(status=Status.failure(error))
+            answer = handle.get_result_async()
+            left = max(timeout - (time.perf_counter() - start), 0.0)
+            executor.spin_until_future_complete(answer, timeout_sec=left)
+            if not answer.done():
+                executor.spin_until_future_complete(handle.cancel_goal_async(), timeout_sec=5.0)
+                error = GbcError(ErrorCode.TIMEOUT, f"no result from {SERVICE_NAME} within {timeout:g} s")
+                return PipelineResult(status=Status.failure(error))
+        except KeyboardInterrupt:
+            if handle is not None:  # the server stops its work too
+                executor.spin_until_future_complete(handle.cancel_goal_async(), timeout_sec=2.0)
+            raise
+        finally:
+            executor.remove_node(self.node)
+        result = result_from_response(answer.result().result)
         result.status.timings["round_trip"] = time.perf_counter() - start
         return result

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -115,6 +116,8 @@ def run_pipeline(
     config: PipelineConfig | None = None,
     until: str = "grasp",
     time_budget: float | None = None,
+    deadline: Deadline | None = None,
+    on_stage: Callable[[str, PipelineResult], None] | None = None,
 ) -> PipelineResult:
     """Run the stages up to `until` (segment, fit, handle, grasp) on one mesh.
 
@@ -131,6 +134,11 @@ def run_pipeline(
     `config.simulation` seeded from the pipeline seed, and re-ranked by held share
     (grasp_quality); the grasps the budget did not reach are dropped. Validation with hand
     "none" fails INVALID_PARAMETER (stage "validation") before any work.
+
+    A caller's `deadline` replaces the one made from `time_budget`; cancelling it (an
+    action goal's cancel) stops the run at the stage's next check, also during validation
+    (between trials), with status CANCELED. `on_stage(stage, result)` is called as each
+    stage starts, with the results so far (progress feedback).
     """
     if until not in UNTIL:
         raise GbcError(ErrorCode.INVALID_PARAMETER, f"until must be one of {sorted(UNTIL)}, got {until!r}")
@@ -138,8 +146,14 @@ def run_pipeline(
     timings: dict[str, float] = {}
     result = PipelineResult(status=Status(timings=timings), mesh=mesh)
     stage = STAGES[0]  # input and parameter checks count as the stage they belong to
+
+    def enter(name: str) -> str:
+        if on_stage is not None:
+            on_stage(name, result)
+        return name
+
     try:
-        deadline = Deadline(time_budget)
+        deadline = deadline if deadline is not None else Deadline(time_budget)
         config = config or PipelineConfig()
         stage_params = (config.segmentation, config.fit, config.handle, config.grasp, config.cloud)
         for name, params in zip((*STAGES, "cloud_to_mesh"), stage_params, strict=True):
@@ -156,7 +170,7 @@ def run_pipeline(
                 from gbc_grasp.validation import require_hand
 
                 require_hand(config.grasp.hand)
-        stage = STAGES[0]
+        stage = enter(STAGES[0])
         mesh.validate()
         mesh, _ = outward_oriented(mesh)  # inside-out input: winding reversed, face order kept
         result.mesh = mesh
@@ -168,14 +182,14 @@ def run_pipeline(
         if UNTIL[until] >= 2:
             from gbc_superquadric import fit_parts
 
-            stage = "superquadric"
+            stage = enter("superquadric")
             result.segmented = _timed(
                 timings, stage, fit_parts, result.segmented, config.seeded(config.fit), deadline
             )
         if UNTIL[until] >= 3:
             from gbc_handle import choose_handle
 
-            stage = "handle"
+            stage = enter("handle")
             result.segmented = _timed(
                 timings, stage, choose_handle, result.segmented, config.seeded(config.handle),
                 deadline,
@@ -184,7 +198,7 @@ def run_pipeline(
             from gbc_grasp import fallback_note
             from gbc_grasp.hand_planner import plan_grasps
 
-            stage = "grasp"
+            stage = enter("grasp")
             result.grasps = _timed(
                 timings, stage, plan_grasps, result.segmented, config.seeded(config.grasp), deadline
             )
@@ -193,10 +207,11 @@ def run_pipeline(
             if config.validation.enabled:
                 from gbc_grasp.validation import validate_ranked
 
-                stage = VALIDATION
+                stage = enter(VALIDATION)
                 checked = _timed(
                     timings, stage, validate_ranked, result.segmented.mesh, result.grasps,
                     config.validation.budget, config.seeded(config.simulation),
+                    lambda: deadline.cancelled,
                 )
                 result.validation, result.grasps = checked, checked.grasps
                 result.grasp = result.grasps[0]
@@ -206,6 +221,9 @@ def run_pipeline(
     except Exception as error:  # a bug in a stage: an answer, never a raise
         bug = GbcError(ErrorCode.INTERNAL_ERROR, f"{type(error).__name__}: {error}")
         result.status = Status.failure(bug, timings, stage=stage)
+    if deadline is not None and deadline.cancelled:  # whatever the stage made of its stop
+        cancelled = GbcError(ErrorCode.CANCELED, f"cancelled during {stage}")
+        result.status = Status.failure(cancelled, timings, stage=stage)
     timings["total"] = time.perf_counter() - start
     result.status.timings = timings
     return result

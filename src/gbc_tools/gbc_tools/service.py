@@ -10,7 +10,9 @@ request's time budget, and re-ranked by held share, which becomes grasp_quality.
 Every pose of the answer is in the input's `header.frame_id`, which must be set; a mesh or
 cloud given in its own frame is first moved by `object_pose` into that frame.
 Requests run concurrently (a reentrant callback group on a multi-threaded executor);
-each honours its own time budget. Results are also drawn on `gbc/markers`.
+each honours its own time budget. Results are also drawn on `gbc/markers`. The same
+planning is offered as the action `gbc/plan_grasp` (gbc_interfaces/action/PlanGrasp,
+`gbc_tools.plan_action`), with progress feedback and cancel.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from __future__ import annotations
 import dataclasses
 import time
 import traceback
+from collections.abc import Callable
 
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.callback_groups import ReentrantCallbackGroup
@@ -44,6 +47,7 @@ from gbc_tools.pipeline import (
     run_pipeline,
     stage_params_types,
 )
+from gbc_tools.plan_action import PlanGraspActionServer
 
 EMPTY_FRAME = "frame_id is empty: every pose of the answer is in the input's frame"
 
@@ -66,7 +70,8 @@ class PlanGraspService(Node):
         self.service = self.create_service(
             PlanGrasp, "gbc/plan_grasp", self.handle_request, callback_group=ReentrantCallbackGroup()
         )
-        self.get_logger().info("gbc/plan_grasp ready")
+        self.action = PlanGraspActionServer(self, plan_from_request)
+        self.get_logger().info("gbc/plan_grasp ready (service and action)")
 
     def _on_set_hand(self, parameters: list) -> SetParametersResult:
         return refuse_unloadable_hand(parameters)
@@ -144,13 +149,18 @@ class PlanGraspService(Node):
             release_freed_memory()
 
 
-def plan_from_request(node: PlanGraspService, request: PlanGrasp.Request) -> PipelineResult:
-    """The request's mesh (or cloud) through the pipeline; never raises."""
+def plan_from_request(
+    node: PlanGraspService, request: PlanGrasp.Request, cancel: Deadline | None = None,
+    on_stage: Callable[[str, PipelineResult], None] | None = None,
+) -> PipelineResult:
+    """The request's mesh (or cloud) through the pipeline; never raises. Cancelling
+    `cancel` stops it (CANCELED); `on_stage` hears each stage start (run_pipeline)."""
     timings: dict[str, float] = {}
     stage = "request"
     try:
         config = node.config(request)
-        deadline = Deadline(config.grasp.time_budget)
+        budget = config.grasp.time_budget
+        deadline = Deadline(budget) if cancel is None else cancel.within(budget)
         is_mesh = len(request.mesh.triangles) > 0
         if not is_mesh and not request.cloud.width * request.cloud.height:
             raise GbcError(ErrorCode.INVALID_INPUT, "request has neither mesh triangles nor cloud points")
@@ -163,6 +173,8 @@ def plan_from_request(node: PlanGraspService, request: PlanGrasp.Request) -> Pip
                 mesh = placed(mesh, *pose)
         else:
             stage = "cloud_to_mesh"
+            if on_stage is not None:
+                on_stage(stage, PipelineResult(status=Status(timings=timings)))
             points, normals = cloud_to_arrays(request.cloud)
             if pose is not None:  # the points, not the surface: the reconstruction sees the placed cloud
                 rotation, translation = pose
@@ -177,7 +189,7 @@ def plan_from_request(node: PlanGraspService, request: PlanGrasp.Request) -> Pip
         node.get_logger().error(f"{stage} crashed:\n{traceback.format_exc()}")
         failure = GbcError(ErrorCode.INTERNAL_ERROR, f"{type(error).__name__}: {error}")
         return PipelineResult(status=Status.failure(failure, timings, stage=stage))
-    result = run_pipeline(mesh, config, "grasp", time_budget=max(deadline.remaining(), 1e-6))
+    result = run_pipeline(mesh, config, "grasp", deadline=deadline, on_stage=on_stage)
     result.status.timings = {**timings, **result.status.timings}
     if "cloud_to_mesh" in timings:
         result.status.timings["total"] += timings["cloud_to_mesh"]

@@ -2,12 +2,14 @@
 
 The mesh is sent in `--frame-id` (the service refuses an empty frame); `--hand` sets the
 request's hand_name; `--validate` asks the service to simulate the hand grasps and re-rank
-them by held share (grasp_quality), `--validation-budget` its seconds of trials. JSON as
-`gbc grasp`."""
+them by held share (grasp_quality), `--validation-budget` its seconds of trials.
+`--action` sends it as a goal of the planning action instead, printing each stage as it
+starts (feedback) to stderr; Ctrl-C cancels the goal. JSON as `gbc grasp`."""
 
 from __future__ import annotations
 
 import argparse
+import sys
 
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_tools.commands.common import add_mesh_options, emit, load_input_mesh
@@ -20,6 +22,10 @@ def register(subparsers) -> argparse.ArgumentParser:
     add_mesh_options(parser)
     add_request_options(parser)
     parser.add_argument("--wait", type=float, default=15.0, help="seconds to wait for the service")
+    parser.add_argument(
+        "--action", action="store_true",
+        help="use the planning action gbc/plan_grasp: progress per stage, Ctrl-C cancels the goal",
+    )
     parser.set_defaults(func=run)
     return parser
 
@@ -51,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
     import rclpy
     from std_msgs.msg import Header
 
-    from gbc_tools.client import GraspClient, GraspRequest, build_request
+    from gbc_tools.client import ActionGraspClient, GraspClient, GraspRequest, build_request
     from gbc_tools.report import grasp_payload, grasp_summary, render_result
 
     mesh, to_units = load_input_mesh(args)
@@ -60,12 +66,16 @@ def run(args: argparse.Namespace) -> int:
     rclpy.init()
     node = rclpy.create_node("gbc_call")
     try:
-        client = GraspClient(node)
+        client = ActionGraspClient(node) if args.action else GraspClient(node)
         if not client.wait(args.wait):
-            raise GbcError(ErrorCode.TIMEOUT, "service gbc/plan_grasp not found; start it with `gbc suite`")
+            what = "action" if args.action else "service"
+            raise GbcError(ErrorCode.TIMEOUT, f"{what} gbc/plan_grasp not found; start it with `gbc suite`")
         budget = (args.time_budget or 30.0) + (args.validation_budget or 30.0) * args.validate
-        header = Header(frame_id=args.frame_id)
-        result = client.call(build_request(request, mesh, header=header), timeout=budget + 60.0)
+        built = build_request(request, mesh, header=Header(frame_id=args.frame_id))
+        if args.action:
+            result = client.call(built, timeout=budget + 60.0, on_feedback=_progress)
+        else:
+            result = client.call(built, timeout=budget + 60.0)
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
@@ -74,3 +84,8 @@ def run(args: argparse.Namespace) -> int:
         render_result(args.png, result)
     emit(args, grasp_payload(result, to_units), grasp_summary(result, to_units, args.units))
     return 0 if result.status.success else 1
+
+
+def _progress(feedback) -> None:
+    found = f", {len(feedback.grasps)} grasp(s) so far" if feedback.grasps else ""
+    print(f"[gbc call] {feedback.stage} ({feedback.elapsed:.2f} s{found})", file=sys.stderr, flush=True)

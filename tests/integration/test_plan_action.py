@@ -1,0 +1,139 @@
+"""The planning action gbc/plan_grasp, served by the suite's plan_grasp_service process:
+feedback per stage, cancel, concurrent goals, every input form, bad goals answered."""
+
+from __future__ import annotations
+
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+
+from action_msgs.msg import GoalStatus  # noqa: E402
+from rclpy.action import ActionClient  # noqa: E402
+from std_msgs.msg import Header  # noqa: E402
+
+from gbc_common.geometry import sample_surface  # noqa: E402
+from gbc_interfaces.action import PlanGrasp  # noqa: E402
+from gbc_interfaces.msg import Status as StatusMsg  # noqa: E402
+from gbc_objects import make_object  # noqa: E402
+from gbc_ros import convert  # noqa: E402
+from gbc_ros.pointcloud import arrays_to_cloud  # noqa: E402
+from gbc_tools.ros_harness import spin_until  # noqa: E402
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+
+FRAME = "table"
+PIPELINE = ["segmentation", "superquadric", "handle", "grasp"]
+
+
+class Goal:
+    """One goal in flight: its feedback as it comes, then its result."""
+
+    def __init__(self, client: ActionClient, node, goal: PlanGrasp.Goal) -> None:
+        self.node, self.feedback, self.handle, self.answer = node, [], None, None
+        self._sent = client.send_goal_async(
+            goal, feedback_callback=lambda message: self.feedback.append(message.feedback))
+        self._result = None
+
+    def accepted(self, timeout: float = 30.0) -> bool:
+        assert spin_until(self.node, self._sent.done, timeout), "goal not answered"
+        self.handle = self._sent.result()
+        if self.handle.accepted and self._result is None:
+            self._result = self.handle.get_result_async()
+        return self.handle.accepted
+
+    def result(self, timeout: float = 180.0):
+        if self.handle is None:
+            assert self.accepted()
+        assert spin_until(self.node, self._result.done, timeout), "no result"
+        self.answer = self._result.result()
+        return self.answer.result
+
+
+@pytest.fixture(scope="module")
+def client(suite, test_node) -> ActionClient:
+    client = ActionClient(test_node, PlanGrasp, "gbc/plan_grasp")
+    assert client.wait_for_server(timeout_sec=60.0)
+    yield client
+    client.destroy()
+
+
+@pytest.fixture(scope="module")
+def mug():
+    return make_object("mug", seed=8, target_vertices=900).mesh
+
+
+def mesh_goal(mesh, **fields) -> PlanGrasp.Goal:
+    goal = PlanGrasp.Goal(mesh=convert.mesh_to_msg(mesh, Header(frame_id=FRAME)), **fields)
+    return goal
+
+
+def test_feedback_names_each_stage_and_the_result_holds_the_ranked_grasps(client, test_node, mug):
+    goal = Goal(client, test_node, mesh_goal(mug, hand_name="franka_hand"))
+    result = goal.result()
+    assert result.status.success, f"{result.status.code}: {result.status.message}"
+    assert goal.answer.status == GoalStatus.STATUS_SUCCEEDED
+    assert [f.stage for f in goal.feedback] == PIPELINE
+    assert all(b.elapsed >= a.elapsed for a, b in zip(goal.feedback, goal.feedback[1:], strict=False))
+    assert result.grasps and result.grasps[0].hand_name == "franka_hand"
+    assert [g.id for g in result.grasps] == [f"{mug.object_id}/{r}" for r in range(len(result.grasps))]
+    assert result.grasps[0].grasp_pose.header.frame_id == FRAME
+    assert result.segmented_object.handle_part == result.grasps[0].handle_part
+    # With validation, the grasps planned so far come as feedback before the trials.
+    validated = Goal(client, test_node, mesh_goal(mug, hand_name="franka_hand", validate=True,
+                                                  validation_budget=0.3))
+    assert validated.result().status.success
+    stages = [f.stage for f in validated.feedback]
+    assert stages == [*PIPELINE, "validation"]
+    assert validated.feedback[-1].grasps and validated.feedback[-1].grasps[0].hand_name == "franka_hand"
+
+
+def test_cancel_stops_the_hand_search_and_the_server_goes_on(client, test_node, mug):
+    # The Allegro finds no grasp on this mug's handle quickly: its search would run on to
+    # its 600 wrist poses (seconds) under this budget; the cancel lands inside it.
+    goal = Goal(client, test_node, mesh_goal(mug, hand_name="allegro_right", time_budget=60.0))
+    assert goal.accepted()
+    assert spin_until(test_node, lambda: any(f.stage == "grasp" for f in goal.feedback), 60.0)
+    cancelling = goal.handle.cancel_goal_async()
+    assert spin_until(test_node, cancelling.done, 30.0)
+    assert len(cancelling.result().goals_canceling) == 1
+    result = goal.result()
+    assert goal.answer.status == GoalStatus.STATUS_CANCELED
+    assert result.status.code == StatusMsg.CANCELED and result.status.stage == "grasp"
+    assert "cancelled during grasp" in result.status.message and not result.grasps
+    served = Goal(client, test_node, mesh_goal(mug, fingers=3))
+    assert served.result().status.success
+
+
+def test_concurrent_goals_each_get_their_own_result(client, test_node):
+    objects = [make_object(name, seed=9, target_vertices=700).mesh for name in ("mug", "hammer", "pan")]
+    goals = [Goal(client, test_node, mesh_goal(mesh, fingers=3, seed=index))
+             for index, mesh in enumerate(objects)]
+    results = [goal.result() for goal in goals]
+    for mesh, result in zip(objects, results, strict=True):
+        assert result.status.success, result.status.message
+        assert result.segmented_object.object_id == mesh.object_id
+        assert all(g.object_id == mesh.object_id for g in result.grasps)
+
+
+def test_cloud_and_shape_mesh_goals_and_bad_goals(client, test_node, mug):
+    shape = PlanGrasp.Goal(shape_mesh=convert.mesh_to_shape_msg(mug), shape_header=Header(frame_id=FRAME),
+                           object_id="shape_mug", fingers=3)
+    result = Goal(client, test_node, shape).result()
+    assert result.status.success, result.status.message
+    assert result.grasps[0].object_id == "shape_mug" and result.grasps[0].header.frame_id == FRAME
+    samples = sample_surface(mug, 6000, seed=1).points
+    cloud = PlanGrasp.Goal(cloud=arrays_to_cloud(samples, None, Header(frame_id=FRAME)),
+                           object_id="cloud_mug", fingers=3)
+    answered = Goal(client, test_node, cloud)
+    result = answered.result()
+    assert answered.feedback and answered.feedback[0].stage == "cloud_to_mesh"
+    assert result.status.code != StatusMsg.INTERNAL_ERROR, result.status.message
+    assert result.segmented_object.object_id == "cloud_mug"
+    both = mesh_goal(mug, shape_mesh=convert.mesh_to_shape_msg(mug))
+    refused = Goal(client, test_node, both)
+    result = refused.result()
+    assert refused.answer.status == GoalStatus.STATUS_ABORTED
+    assert result.status.code == StatusMsg.INVALID_INPUT
+    assert "goal holds mesh and shape_mesh: give exactly one input" in result.status.message
+    unframed = Goal(client, test_node, PlanGrasp.Goal(mesh=convert.mesh_to_msg(mug, Header())))
+    assert unframed.result().status.code == StatusMsg.INVALID_INPUT
