@@ -60,7 +60,7 @@ def _grasp_rows(report, hand_name: str, segmented, pruning: bool = True) -> list
     from gbc_grasp.params import GraspParams
 
     rows = []
-    params = GraspParams(hand=hand_name, time_budget=BUDGET, reachability_pruning=pruning)
+    params = GraspParams(hand=hand_name, time_budget=BUDGET)
     for index, (name, item) in enumerate(segmented):
         if index % 10 == 0:
             report.progress(f"{hand_name}{'' if pruning else ' (RLG off)'}: {index + 1}/{len(segmented)}")
@@ -71,7 +71,7 @@ def _grasp_rows(report, hand_name: str, segmented, pruning: bool = True) -> list
             continue
         start = time.perf_counter()
         try:
-            plan = plan_hand_grasps(item, dataclasses.replace(params, seed=0))
+            plan = plan_hand_grasps(item, dataclasses.replace(params, seed=0), reachability_pruning=pruning)
         except GbcError as error:
             row.update(status=error.code.name, seconds=time.perf_counter() - start)
             rows.append(row)

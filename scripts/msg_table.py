@@ -1,8 +1,8 @@
-"""Print the README's interface tables from src/gbc_interfaces (msg/*.msg, srv/*.srv,
-action/*.action).
+"""Print the interface tables of docs/interfaces.md from src/gbc_interfaces (msg/*.msg,
+srv/*.srv, action/*.action).
 
-The README embeds this output between the `<!-- interfaces -->` markers; a test checks
-that it is current. `python scripts/msg_table.py --write` updates README.md in place.
+docs/interfaces.md embeds this output between the `<!-- interfaces -->` markers; a test
+checks that it is current. `python scripts/msg_table.py --write` updates it in place.
 """
 
 from __future__ import annotations
@@ -58,10 +58,13 @@ def render() -> str:
     return "\n".join(lines).strip() + "\n"
 
 
-def print_or_write(text: str, begin: str, end: str) -> int:
-    """Print `text`, or with --write put it into README.md between the two markers."""
+DOCUMENT = ROOT / "docs" / "interfaces.md"
+
+
+def print_or_write(text: str, begin: str, end: str, document: Path = DOCUMENT) -> int:
+    """Print `text`, or with --write put it into `document` between the two markers."""
     if "--write" in sys.argv:
-        readme = ROOT / "README.md"
+        readme = document
         content = readme.read_text()
         start, stop = content.index(begin) + len(begin), content.index(end)
         readme.write_text(content[:start] + "\n" + text + content[stop:])

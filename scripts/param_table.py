@@ -1,4 +1,4 @@
-"""Print (or --write into README.md) the parameter tables of every stage, from the
+"""Print (or --write into docs/parameters.md) the parameter tables of every stage, from the
 StageParams dataclasses: the same declaration the nodes turn into ROS parameters."""
 
 from __future__ import annotations
@@ -40,7 +40,7 @@ def main() -> int:
     sys.path.insert(0, str(ROOT / "scripts"))
     from msg_table import print_or_write
 
-    return print_or_write(render(), BEGIN, END)
+    return print_or_write(render(), BEGIN, END, ROOT / "docs" / "parameters.md")
 
 
 if __name__ == "__main__":

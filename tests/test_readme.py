@@ -1,4 +1,5 @@
-"""The README documents every message field: its interface tables are generated and current."""
+"""The docs document every message field and parameter: their tables are generated and
+current; the README's links lead somewhere."""
 
 from __future__ import annotations
 
@@ -17,8 +18,8 @@ def load_msg_table():
 
 def test_readme_interface_tables_are_current():
     msg_table = load_msg_table()
-    readme = (ROOT / "README.md").read_text()
-    assert msg_table.render() in readme, "run: python scripts/msg_table.py --write"
+    document = (ROOT / "docs" / "interfaces.md").read_text()
+    assert msg_table.render() in document, "run: python scripts/msg_table.py --write"
 
 
 def test_every_message_and_field_is_documented_with_a_meaning():
@@ -35,7 +36,8 @@ def test_readme_parameter_tables_are_current():
     spec = importlib.util.spec_from_file_location("param_table", ROOT / "scripts" / "param_table.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    assert module.render() in (ROOT / "README.md").read_text(), "run: python scripts/param_table.py --write"
+    document = (ROOT / "docs" / "parameters.md").read_text()
+    assert module.render() in document, "run: python scripts/param_table.py --write"
 
 
 def test_parameter_yaml_names_real_parameters_with_valid_values():
@@ -53,3 +55,44 @@ def test_parameter_yaml_names_real_parameters_with_valid_values():
         params = stages[namespace]
         assert set(values) <= {f.name for f in dataclasses.fields(params)}, namespace
         params(**values).validate()
+
+
+def test_every_relative_link_of_the_readme_and_docs_exists():
+    import re
+
+    for page in [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]:
+        for target in re.findall(r"\]\(([^)#:]+)(?:#[^)]*)?\)", page.read_text()):
+            assert (page.parent / target).exists(), f"{page.name} links to missing {target}"
+
+
+def _fill(message, values: dict) -> None:
+    """What `ros2 service call` does with its YAML: nested fields set by name."""
+    for name, value in values.items():
+        if isinstance(value, dict):
+            _fill(getattr(message, name), value)
+        else:
+            setattr(message, name, value)
+
+
+def test_the_readme_service_call_example_is_a_request_the_pipeline_grasps():
+    import re
+
+    import pytest
+    import yaml
+
+    pytest.importorskip("rclpy")
+    from gbc_interfaces.srv import PlanGrasp
+    from gbc_ros import convert
+    from gbc_tools.pipeline import PipelineConfig, run_pipeline
+
+    readme = (ROOT / "README.md").read_text()
+    command = r'ros2 service call /gbc/plan_grasp gbc_interfaces/srv/PlanGrasp "(.*?)"\n```'
+    call = re.search(command, readme, re.S)
+    assert call, "the README's ros2 service call example is gone"
+    request = PlanGrasp.Request()
+    _fill(request, yaml.safe_load(call.group(1)))
+    config = PipelineConfig()
+    config.grasp = config.grasp.__class__(hand=request.hand_name)
+    result = run_pipeline(convert.mesh_from_msg(request.mesh), config)
+    assert result.status.success, result.status.message
+    assert result.grasps[0].hand_name == "franka_hand" and request.mesh.header.frame_id == "world"

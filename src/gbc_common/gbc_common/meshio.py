@@ -1,7 +1,7 @@
 """Loading and saving meshes, with or without part labels (trimesh underneath).
 
 The labelled on-disk format is the one of `shared/data/objects/*.npz` (documented in the
-README): `vertices` float64 (N, 3), `faces` int32 (M, 3), `face_part` int32 (M,) an index
+docs/design.md): `vertices` float64 (N, 3), `faces` int32 (M, 3), `face_part` int32 (M,) an index
 into `part_names` (str array), `handle_parts` (str array) the part(s) a person grasps.
 Plain meshes (PLY, OBJ, STL, OFF, GLB) load through trimesh without re-ordering faces, so
 `face_labels` of every command line up with the input file's faces.

@@ -1,7 +1,7 @@
 """Stage parameters: dataclasses whose fields carry a description and a valid range.
 
 The same declaration drives library validation, the nodes' ROS parameter descriptors and
-the README's parameter tables, so a default or range is written once:
+the parameter tables of docs/parameters.md, so a default or range is written once:
 
     @dataclass(frozen=True)
     class GraspParams(StageParams):

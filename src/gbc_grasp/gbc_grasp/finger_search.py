@@ -15,7 +15,7 @@ first, with the joints an earlier finger fixed (the Barrett's shared spread) hel
 The placed contacts then pass the qhull force-closure test (the planner verifies every
 returned grasp with the LP) and the exact collision checks of `gbc_grasp.hand_placement`.
 
-`reachability_pruning=False` is the same search with every contact offered to every
+`pruning=False` (the benchmark's RLG-off row) is the same search with every contact offered to every
 finger (IK from the open posture), for the benchmark's ratio.
 """
 from __future__ import annotations
@@ -147,8 +147,10 @@ class _Reachable:
     and normals), worked out when first asked: all of them with pruning off; else those
     inside its RLG sphere, near its sampled workspace and facing its pad."""
 
-    def __init__(self, hand: Hand, points: np.ndarray, normals: np.ndarray, params: GraspParams) -> None:
+    def __init__(self, hand: Hand, points: np.ndarray, normals: np.ndarray, params: GraspParams,
+                 pruning: bool) -> None:
         self.hand, self.points, self.normals, self.params = hand, points, normals, params
+        self.pruning = pruning
         self.rows: dict[int, np.ndarray] = {}
 
     def __getitem__(self, finger: int) -> np.ndarray:
@@ -157,7 +159,7 @@ class _Reachable:
         return self.rows[finger]
 
     def _compute(self, finger: int) -> np.ndarray:
-        if not self.params.reachability_pruning:
+        if not self.pruning:
             return np.arange(len(self.points))
         workspace = self.hand.workspaces[finger]
         rows = np.flatnonzero(workspace.in_sphere(self.points))
@@ -229,10 +231,11 @@ def _close_finger(
 
 def search_finger_grasps(
     hand: Hand, target: ObjectCollider, candidates: ContactCandidates, params: GraspParams,
-    deadline: Deadline, on_part: np.ndarray | None = None,
+    deadline: Deadline, on_part: np.ndarray | None = None, pruning: bool = True,
 ) -> HandSearchResult:
     """Multi-finger grasps whose contacts are all on the part (`on_part`: mask over the
-    object's faces; None: anywhere on the object)."""
+    object's faces; None: anywhere on the object); `pruning` False offers every contact to
+    every finger (the RLG-off comparison)."""
     start = time.perf_counter()
     result = HandSearchResult()
     rng = np.random.default_rng(params.seed)
@@ -252,7 +255,7 @@ def search_finger_grasps(
         placed: dict[int, tuple] = {}  # finger -> (point, normal, face, point on its link)
         residuals: dict[int, float] = {}
         skipped: set[int] = set()
-        reachable = _Reachable(hand, points, normals, params)
+        reachable = _Reachable(hand, points, normals, params, pruning)
         while len(placed) + len(skipped) < count:
             finger, offered = _next_finger(hand, fixed, placed, skipped, reachable, candidates, params)
             free = model.finger_joints[finger]
@@ -262,7 +265,7 @@ def search_finger_grasps(
                                           on_part)
             else:
                 reached = _ik_contact(hand, finger, posture, free, points, normals, candidates,
-                                      offered, list(placed.values()), rng, params)
+                                      offered, list(placed.values()), rng, params, pruning)
             if reached is None:
                 # A hand of more than three fingers may grasp with some of them (a precision
                 # grasp): the others stay open, and must clear the object like the palm.
@@ -351,7 +354,7 @@ def _closed_contact(hand: Hand, target: ObjectCollider, finger: int, posture: np
 
 def _ik_contact(hand: Hand, finger: int, posture: np.ndarray, free: np.ndarray, points: np.ndarray,
                 normals: np.ndarray, candidates: ContactCandidates, offered: np.ndarray,
-                placed: list, rng: np.random.Generator, params: GraspParams):
+                placed: list, rng: np.random.Generator, params: GraspParams, pruning: bool):
     """A finger that can choose: IK to the offered contacts, the most promising first."""
     model = hand.model
     if offered.size and len(placed) >= 2:
@@ -367,7 +370,7 @@ def _ik_contact(hand: Hand, finger: int, posture: np.ndarray, free: np.ndarray, 
         # The second contact: opposite the first one first (a pinch), then the rest.
         opposition = np.round(candidates.normals[offered] @ placed[0][1], 1)
         offered = offered[np.lexsort((rng.random(offered.size), opposition))]
-    elif params.reachability_pruning and offered.size:
+    elif pruning and offered.size:
         # The contacts nearest the sampled workspace first: their IK starts closest.
         distance = hand.workspaces[finger].tree.query(points[offered])[0]
         offered = offered[np.lexsort((rng.random(offered.size), np.round(distance, 3)))]
@@ -375,7 +378,7 @@ def _ik_contact(hand: Hand, finger: int, posture: np.ndarray, free: np.ndarray, 
         offered = rng.permutation(offered)
     for index in offered[:IK_TRIES]:
         start = posture.copy()
-        if params.reachability_pruning:
+        if pruning:
             nearest = hand.workspaces[finger].nearest(points[index])[1]
             start[free] = hand.workspaces[finger].postures[nearest][free]
         spec = hand.spec.fingers[finger]

@@ -61,8 +61,11 @@ def plan_grasps(
 
 
 def plan_hand_grasps(
-    segmented: SegmentedObject, params: GraspParams, deadline: Deadline | None = None
+    segmented: SegmentedObject, params: GraspParams, deadline: Deadline | None = None,
+    reachability_pruning: bool = True,
 ) -> HandPlan:
+    """The ranked hand grasps and how the search went; `reachability_pruning` False is the
+    multi-finger search without its workspace pruning (the benchmark's comparison)."""
     params.validate()
     hand = load_hand(params.hand)
     deadline = as_deadline(deadline)
@@ -79,10 +82,13 @@ def plan_hand_grasps(
         except GbcError as error:
             failures.append((part, error.code, str(error)))
             continue
-        find = search_jaw_grasps if hand.spec.parallel_jaw else search_finger_grasps
         on_part = np.zeros(segmented.mesh.face_count, dtype=bool)
         on_part[faces] = True  # every contact on the part: a grasp of the handle holds the handle
-        search = find(hand, target, candidates, params, search_deadline, on_part)
+        if hand.spec.parallel_jaw:
+            search = search_jaw_grasps(hand, target, candidates, params, search_deadline, on_part)
+        else:
+            search = search_finger_grasps(hand, target, candidates, params, search_deadline, on_part,
+                                          reachability_pruning)
         # The exact LP re-checks every grasp the search certified (qhull or the sufficient
         # condition); one it rejects is dropped and counted, never returned.
         verified = [g for g in search.grasps if lp_force_closure(g.wrenches.reshape(-1, 6))]

@@ -69,11 +69,6 @@ class GraspParams(StageParams):
     hand_poses: int = param(
         600, "wrist poses tried at most per part by the hand search", 1, 1000000
     )
-    reachability_pruning: bool = param(
-        True,
-        "offer each finger only the contacts inside its precomputed reachable workspace "
-        "(the RLG sphere) before any IK; False tries IK on every candidate",
-    )
     clearance: float = param(
         0.002, "smallest distance (m) every link but the fingertip pads keeps from the object",
         0.0, 0.1,

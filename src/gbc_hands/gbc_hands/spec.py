@@ -1,4 +1,4 @@
-"""A hand's grasp description: the small YAML beside its URDF (schema in the README).
+"""A hand's grasp description: the small YAML beside its URDF (schema in docs/hands.md).
 
 `load_hand_spec(path)` reads and checks the YAML alone (types, ranges, unit vectors);
 `gbc_hands.kinematics.HandModel` then checks every link and joint name against the URDF.

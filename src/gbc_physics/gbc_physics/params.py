@@ -1,4 +1,4 @@
-"""What the physics check simulates and what counts as held (the README states the test)."""
+"""What the physics check simulates and what counts as held (docs/physics.md states the test)."""
 
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """One grasp, simulated: approach, close, squeeze, then lift-and-shake and six gravity tests.
 
-The protocol (the README states it too), all in the object's frame, gravity off until
+The protocol (docs/physics.md states it too), all in the object's frame, gravity off until
 the tests:
 1. the hand, open (pre-grasp posture), at the pre-grasp pose; the wrist moves along the
    approach to the grasp pose (`approach_time`);

@@ -52,13 +52,19 @@ class DeclaredParams:
     """One ROS parameter per StageParams field (description + range), read and kept current.
 
     Later `ros2 param set` calls are validated by the same StageParams.validate() and
-    rejected with its message when out of range.
+    rejected with its message when out of range. Fields in `exclude` are not declared
+    (they keep their default): a node that sets them itself, per request, must not offer
+    a parameter it would ignore.
     """
 
-    def __init__(self, node: Node, params_type: type[StageParams], prefix: str = "") -> None:
+    def __init__(self, node: Node, params_type: type[StageParams], prefix: str = "",
+                 exclude: frozenset[str] = frozenset()) -> None:
         self.prefix = prefix
+        self.exclude = exclude
         values: dict[str, Any] = {}
         for row in params_type.describe():
+            if row["name"] in exclude:
+                continue
             values[row["name"]] = node.declare_parameter(
                 prefix + row["name"], row["default"], _descriptor(row)
             ).value
@@ -66,7 +72,7 @@ class DeclaredParams:
         node.add_on_set_parameters_callback(self._on_set)
 
     def _on_set(self, parameters: list) -> SetParametersResult:
-        known = {f.name for f in dataclasses.fields(self.value)}
+        known = {f.name for f in dataclasses.fields(self.value)} - self.exclude
         changes = {p.name[len(self.prefix) :]: p.value for p in parameters if p.name.startswith(self.prefix)}
         changes = {k: v for k, v in changes.items() if k in known}
         if not changes:

@@ -65,14 +65,6 @@ class SegmentationParams(StageParams):
         5.0,
         180.0,
     )
-    weak_boundary_fraction: float = param(
-        0.0,
-        "two regions merge when less than this share of their shared boundary lies on a "
-        "crease or on concave faces (0: off, since the convex-union test below tells "
-        "noise cuts from junctions better)",
-        0.0,
-        1.0,
-    )
     min_protrusion: float = param(
         0.15,
         "two regions merge unless they lie on opposite sides of the plane of their cut, "

@@ -147,7 +147,6 @@ class RegionPairs:
 
     keys: np.ndarray  # (K, 2)
     length: np.ndarray  # (K,) shared boundary length
-    concave_fraction: np.ndarray  # (K,) share of that length at a crease or concave band
     protrusion: np.ndarray  # (K,) how far the two sides stand apart across the cut
 
 
@@ -166,7 +165,6 @@ def _cuts(graph: DualGraph, labels: np.ndarray) -> tuple[np.ndarray, np.ndarray,
 def region_pairs(
     graph: DualGraph,
     labels: np.ndarray,
-    concave_edge: np.ndarray,
     areas: np.ndarray,
     centres: np.ndarray,
     deadline: Deadline | None = None,
@@ -181,7 +179,6 @@ def region_pairs(
     pair_count = keys.shape[0]
     edge_length = graph.edge_length[across]
     length = np.bincount(inverse, edge_length, pair_count)
-    concave_length = np.bincount(inverse, edge_length * concave_edge[across], pair_count)
     edge_vertices = graph.edge_vertices[across]
     midpoints = 0.5 * (centres[a[across]] + centres[b[across]])
     label_count = int(labels.max()) + 1
@@ -211,7 +208,7 @@ def region_pairs(
             )
             if protrusions is not None:
                 protrusions[cached[k]] = protrusion[k]
-    return RegionPairs(keys, length, concave_length / np.maximum(length, 1e-300), protrusion)
+    return RegionPairs(keys, length, protrusion)
 
 
 def without_regions(cache: dict, *regions: int) -> dict:
@@ -454,37 +451,30 @@ def merge_regions(
     areas: np.ndarray,
     centres: np.ndarray,
     normals: np.ndarray,
-    concave_face: np.ndarray,
     face_component: np.ndarray,
     params: SegmentationParams,
     deadline: Deadline | None = None,
 ) -> np.ndarray:
     """Fold regions into neighbours until every cut is a real part boundary.
 
-    Two regions merge when less than `weak_boundary_fraction` of their cut lies on a
-    concave crease or concave band (they are one smooth part), or when they do not lie on
-    opposite sides of their cut (a cavity floor, such as the bottom inside a cup, lies in
-    the plane of its cut); then regions below the size criterion join the neighbour with
-    the longest shared boundary; last, pairs whose union is about as convex as its parts
-    fold together (merge_convex_unions). Raises GbcError(TIMEOUT) once `deadline` has
-    passed (checked every merge round and every CHECK_EVERY pairs within one).
+    Two regions merge when they do not lie on opposite sides of their cut (a cavity floor,
+    such as the bottom inside a cup, lies in the plane of its cut); then regions below the
+    size criterion join the neighbour with the longest shared boundary; last, pairs whose
+    union is about as convex as its parts fold together (merge_convex_unions). Raises
+    GbcError(TIMEOUT) once `deadline` has passed (checked every merge round and every
+    CHECK_EVERY pairs within one).
     """
     deadline = as_deadline(deadline)
     labels = labels.copy()
     component_area = np.bincount(face_component, areas)
-    a, b = graph.pairs[:, 0], graph.pairs[:, 1]
     crease = graph.concave_angle >= math.radians(params.crease_angle)
-    concave_edge = crease | concave_face[a] | concave_face[b]
     protrusions: dict[tuple[int, int], float] = {}
     while True:
         deadline.check(STAGE)
-        stats = region_pairs(graph, labels, concave_edge, areas, centres, deadline, protrusions)
+        stats = region_pairs(graph, labels, areas, centres, deadline, protrusions)
         if stats.keys.shape[0] == 0:
             break
-        weakness = np.maximum(
-            params.weak_boundary_fraction - stats.concave_fraction,
-            params.min_protrusion - stats.protrusion,
-        )
+        weakness = params.min_protrusion - stats.protrusion
         worst = int(np.argmax(weakness))
         if weakness[worst] > 0:
             protrusions = merge_into(labels, *(int(k) for k in stats.keys[worst]), protrusions)

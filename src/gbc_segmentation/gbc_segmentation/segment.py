@@ -64,14 +64,12 @@ def segment(
         graph, seeds, clean.face_component, features.radius, params.crease_penalty
     )
     deadline.check(STAGE)
-    concave_face = features.concaveness > params.concave_threshold
     labels = merge_regions(
         graph,
         labels,
         areas,
         clean.vertices[clean.faces].mean(axis=1),
         normals,
-        concave_face,
         clean.face_component, params, deadline
     )
     deadline.check(STAGE)

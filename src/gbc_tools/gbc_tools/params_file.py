@@ -52,11 +52,19 @@ def node_declarations() -> dict[str, dict[str, type]]:
     return table
 
 
-def declared_parameters(prefixes: dict[str, type]) -> dict[str, Declared]:
-    """Full parameter name -> Declared, for one node's {prefix: StageParams class}."""
+# Fields a node does not declare (it sets them per request): the service's stage seeds.
+UNDECLARED = {"plan_grasp_service": frozenset({"seed"})}
+
+
+def declared_parameters(prefixes: dict[str, type], exclude: frozenset[str] = frozenset()
+                        ) -> dict[str, Declared]:
+    """Full parameter name -> Declared, for one node's {prefix: StageParams class}, less
+    the fields in `exclude`."""
     declared = {name: Declared(default) for name, default in ROS_PARAMETERS.items()}
     for prefix, params_type in prefixes.items():
         for spec in dataclasses.fields(params_type):
+            if spec.name in exclude:
+                continue
             declared[f"{prefix}.{spec.name}"] = Declared(spec.default, params_type, spec.name, prefix)
     return declared
 
@@ -225,7 +233,8 @@ def check_params_file(path: str | Path) -> None:
 
     path = Path(path)
     tables = node_declarations()
-    per_node = {name: declared_parameters(tables[name]) for name in NODES}
+    per_node = {name: declared_parameters(tables[name], UNDECLARED.get(name, frozenset()))
+                for name in NODES}
     problems = []
     for pattern, mapping, line in _sections(path, _load(path)):
         nodes = [name for name in NODES if node_pattern_matches(pattern, "/" + name)]
@@ -250,7 +259,7 @@ def check_params_file(path: str | Path) -> None:
                 owners = [n for n in NODES if name in per_node[n]]
                 hint = f"; did you mean {close[0]!r}?" if close else ""
                 if owners:
-                    hint = f"; only {', '.join(owners)} declare it"
+                    hint = f"; only {', '.join(owners)} declare{'s' if len(owners) == 1 else ''} it"
                 problems.append(f"{where}: unknown parameter {name!r} for {for_nodes}{hint}")
                 continue
             problem = _check_value(name, value, allowed[name])

@@ -24,7 +24,7 @@ from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.geometry import outward_oriented
 from gbc_common.model import Grasp, ObjectMesh, SegmentedObject, Status
 
-# Stage names as they appear in Status timings, JSON `timings` and the README.
+# Stage names as they appear in Status timings, JSON `timings` and the docs.
 STAGES = ("segmentation", "superquadric", "handle", "grasp")
 UNTIL = {"segment": 1, "fit": 2, "handle": 3, "grasp": 4}
 VALIDATION = "validation"  # the optional step after "grasp": its Status stage and timings key

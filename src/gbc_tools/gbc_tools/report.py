@@ -59,7 +59,7 @@ def grasp_entry(grasp: Grasp, to_units: float = 1.0) -> dict[str, Any]:
 
 
 def grasp_payload(result: PipelineResult, to_units: float = 1.0) -> dict[str, Any]:
-    """The JSON of a full-pipeline result (see the README's `gbc grasp` table)."""
+    """The JSON of a full-pipeline result (see the `gbc grasp` row of docs/command-line.md)."""
     segmented, grasp, status = result.segmented, result.grasp, result.status
     payload: dict[str, Any] = {
         "success": status.success,

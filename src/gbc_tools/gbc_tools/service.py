@@ -39,6 +39,7 @@ from gbc_ros import convert, markers
 from gbc_ros.pointcloud import cloud_to_arrays
 from gbc_ros.stage_node import PIPELINE_QOS, DeclaredParams, spin_node
 from gbc_tools.markers_node import object_markers
+from gbc_tools.params_file import UNDECLARED
 from gbc_tools.pipeline import (
     NAMESPACES,
     PipelineConfig,
@@ -55,8 +56,10 @@ EMPTY_FRAME = "frame_id is empty: every pose of the answer is in the input's fra
 class PlanGraspService(Node):
     def __init__(self) -> None:
         super().__init__("plan_grasp_service")
+        # Every stage's seed comes from the request's `seed`: not declared here.
+        undeclared = UNDECLARED["plan_grasp_service"]
         self._stage_params = {
-            name: DeclaredParams(self, params_type, prefix=f"{name}.")
+            name: DeclaredParams(self, params_type, prefix=f"{name}.", exclude=undeclared)
             for name, params_type in stage_params_types().items()
         }
         self.marker_publisher = self.create_publisher(MarkerArray, "gbc/markers", PIPELINE_QOS)

@@ -10,6 +10,7 @@ import pytest
 
 from gbc_tools.params_file import (
     QOS_OVERRIDE,
+    UNDECLARED,
     ParamsFileError,
     check_params_file,
     declared_parameters,
@@ -67,7 +68,8 @@ def test_node_specific_sections_are_checked_against_that_node(tmp_path):
             node.queue_limit: 5
     """)
     assert "/grasp (line 4): grasp.fingers = 2 is outside its range [3, 10]" in message
-    assert "unknown parameter 'segmentation.seed' for grasp; only segmentation, plan_grasp_service" in message
+    # The service takes every stage's seed from the request: it declares none.
+    assert "unknown parameter 'segmentation.seed' for grasp; only segmentation declares it" in message
     assert "node.queue_limit = 0 is outside its range" in message
     assert "unknown parameter 'node.queue_limit' for markers" in message
 
@@ -181,7 +183,8 @@ def test_declarations_match_what_the_nodes_declare(monkeypatch):
                 prefix = f"qos_overrides.{input_topic}.subscription."
                 assert overrides == {prefix + policy for policy in ("depth", "history", "reliability")}
             actual = {p: kind for p, kind in actual.items() if p not in overrides}
-            expected = {p: kinds[type(d.default)] for p, d in declared_parameters(tables[name]).items()}
+            declared = declared_parameters(tables[name], UNDECLARED.get(name, frozenset()))
+            expected = {p: kinds[type(d.default)] for p, d in declared.items()}
             assert actual == expected, name
     finally:
         rclpy.try_shutdown(context=context)
