@@ -257,6 +257,15 @@ def test_gbc_call_and_bag_record_play_through_the_running_suite(suite, test_node
         by_topic.setdefault(message.topic, []).append(message.decode().object_id)
     assert sorted(by_topic["gbc/mesh"]) == ["spoon_20", "spoon_21"]
     assert sorted(by_topic["gbc/grasp"]) == ["spoon_20", "spoon_21"]
+    # Each channel holds the QoS its publishers offered on the live graph.
+    from rosbags.rosbag2 import Reader
+
+    with Reader(recorded) as reader:
+        offered = {c.topic: c.ext.offered_qos_profiles for c in reader.connections}
+    # As the graph reports them (DDS discovery carries no history or depth, as for ros2 bag).
+    for topic in ("/gbc/mesh", "/gbc/grasp"):
+        assert any(q.reliability.name == "RELIABLE" and q.durability.name == "VOLATILE"
+                   for q in offered[topic]), offered[topic]
 
 
 def test_killed_stage_restarts_and_pipeline_resumes(pipeline, test_node, suite):

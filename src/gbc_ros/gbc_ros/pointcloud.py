@@ -24,6 +24,12 @@ _XYZ = ("x", "y", "z")
 _NORMALS = ("normal_x", "normal_y", "normal_z")
 
 
+def cloud_object_id(cloud: Any) -> str:
+    """The object id of a PointCloud2, which has no id field: `cloud_<sec>_<nanosec>` of
+    its header stamp (every output derived from it carries this id)."""
+    return f"cloud_{cloud.header.stamp.sec}_{cloud.header.stamp.nanosec:09d}"
+
+
 def _record_dtype(msg: Any) -> np.dtype:
     order = ">" if msg.is_bigendian else "<"
     names, formats, offsets = [], [], []

@@ -16,7 +16,7 @@ from gbc_common.model import ObjectMesh, Status
 from gbc_interfaces.msg import ObjectMesh as ObjectMeshMsg
 from gbc_interfaces.msg import SegmentedObject as SegmentedObjectMsg
 from gbc_ros import convert
-from gbc_ros.pointcloud import cloud_to_arrays
+from gbc_ros.pointcloud import cloud_object_id, cloud_to_arrays
 from gbc_ros.stage_node import StageNode, spin_node
 from gbc_segmentation.params import CloudToMeshParams, SegmentationParams
 from gbc_segmentation.segment import segment
@@ -39,10 +39,6 @@ class SegmentationNode(StageNode):
 
     def failure(self, msg: ObjectMeshMsg, status: Status) -> SegmentedObjectMsg:
         return convert.segmented_to_msg(None, msg.header, status, object_id=msg.object_id)
-
-
-def cloud_object_id(cloud: PointCloud2) -> str:
-    return f"cloud_{cloud.header.stamp.sec}_{cloud.header.stamp.nanosec:09d}"
 
 
 class CloudToMeshNode(StageNode):

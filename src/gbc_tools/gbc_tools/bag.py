@@ -3,7 +3,8 @@
 Bags are rosbag2 directories in MCAP (the Jazzy default), written and read with the
 pure-Python `rosbags` library; the bytes are the CDR that rclpy (de)serialises, and the
 gbc_interfaces definitions are embedded, so `ros2 bag info/play` reads them on a real
-install.
+install. Each channel records its type hash (RIHS01, as rosidl generates it) and the QoS
+profiles its publishers offered, so `ros2 bag play` offers the same.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
@@ -60,6 +62,40 @@ def typestore():
     return store
 
 
+def _duration(value: Any) -> QosTime:
+    nanoseconds = int(getattr(value, "nanoseconds", 0))
+    return QosTime(nanoseconds // 10**9, nanoseconds % 10**9)
+
+
+def bag_qos(profile: Any) -> Qos:
+    """An rclpy QoSProfile as rosbag2 metadata writes it."""
+    return Qos(
+        history=QosHistory(int(profile.history)),
+        depth=int(profile.depth),
+        reliability=QosReliability(int(profile.reliability)),
+        durability=QosDurability(int(profile.durability)),
+        deadline=_duration(profile.deadline),
+        lifespan=_duration(profile.lifespan),
+        liveliness=QosLiveliness(int(profile.liveliness)),
+        liveliness_lease_duration=_duration(profile.liveliness_lease_duration),
+        avoid_ros_namespace_conventions=bool(profile.avoid_ros_namespace_conventions),
+    )
+
+
+def offered_qos(node: Any, topic: str) -> list[Qos]:
+    """The distinct QoS profiles the publishers of `topic` offer now, as the graph reports
+    them (as `ros2 bag record` stores them: discovery carries no history or depth)."""
+    profiles = [bag_qos(info.qos_profile) for info in node.get_publishers_info_by_topic(_ros_topic(topic))]
+    return list(dict.fromkeys(profiles))
+
+
+def pipeline_qos() -> list[Qos]:
+    """What every GBC publisher offers (gbc_ros.stage_node.PIPELINE_QOS)."""
+    from gbc_ros.stage_node import PIPELINE_QOS
+
+    return [bag_qos(PIPELINE_QOS)]
+
+
 def _ros_topic(topic: str) -> str:
     return topic if topic.startswith("/") else f"/{topic}"
 
@@ -82,10 +118,15 @@ class BagWriter:
     def __exit__(self, *exc: object) -> None:
         self._writer.close()
 
-    def write(self, topic: str, msgtype: str, data: bytes, stamp_ns: int) -> None:
+    def write(self, topic: str, msgtype: str, data: bytes, stamp_ns: int, qos: list[Qos] | None = None
+              ) -> None:
+        """Append a message; a topic's first message opens its channel with `qos` (the
+        profiles its publishers offered; None: GBC's pipeline QoS)."""
         topic = _ros_topic(topic)
         if topic not in self._connections:
-            self._connections[topic] = self._writer.add_connection(topic, msgtype, typestore=self._store)
+            self._connections[topic] = self._writer.add_connection(
+                topic, msgtype, typestore=self._store,
+                offered_qos_profiles=pipeline_qos() if qos is None else qos)
         self._writer.write(self._connections[topic], stamp_ns, data)
 
 

@@ -62,8 +62,10 @@ def _run(argv: list[str] | None, parsed: Callable[[], object] = lambda: None) ->
     try:
         return int(args.func(args) or 0)
     except GbcError as error:
+        from gbc_tools.commands.common import exit_code_of
+
         print(f"gbc {args.command}: error [{error.code.name}]: {error}", file=sys.stderr)
-        return 2
+        return exit_code_of(error.code)
 
 
 def main(argv: list[str] | None = None) -> int:

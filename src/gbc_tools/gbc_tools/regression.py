@@ -34,7 +34,10 @@ class Replay:
 
 
 def object_ids(inputs: list[BagMessage]) -> list[str]:
-    ids = [message.decode().object_id for message in inputs if message.topic == "gbc/mesh"]
+    """The object id each input's answers carry (a cloud's from its stamp)."""
+    from gbc_ros.pointcloud import cloud_object_id
+
+    ids = [cloud_object_id(m.decode()) if m.topic == "gbc/cloud" else m.decode().object_id for m in inputs]
     if len(set(ids)) != len(ids):
         raise ValueError("every object in a regression bag needs a unique object_id")
     return ids

@@ -53,7 +53,7 @@ def test_grasp_positions_come_back_in_input_units(capsys, tmp_path):
 
 def test_bad_fingers_give_a_clear_failure(capsys):
     code, payload = _run(capsys, "--fingers", "2")
-    assert code == 1 and not payload["success"]
+    assert code == 2 and not payload["success"]  # a parameter error: the caller's to fix
     assert payload["code"] == "INVALID_PARAMETER" and "fingers" in payload["message"]
     assert payload["contacts"] == [] and payload["force_closure"] is False
 
@@ -76,6 +76,6 @@ def test_grasps_list_carries_every_field_of_the_best_grasp(capsys):
 
 def test_unknown_hand_fails_at_once_naming_the_known_hands(capsys):
     code, payload = _run(capsys, "--hand", "no_such_hand")
-    assert code == 1 and payload["code"] == "INVALID_PARAMETER"
+    assert code == 2 and payload["code"] == "INVALID_PARAMETER"
     assert "unknown hand 'no_such_hand'" in payload["message"] and "franka_hand" in payload["message"]
     assert payload["grasps"] == [] and "segmentation" not in payload["timings"]

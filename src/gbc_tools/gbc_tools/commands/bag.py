@@ -66,7 +66,7 @@ def record(node, args: argparse.Namespace) -> int:
     import rclpy
 
     from gbc_ros.stage_node import PIPELINE_QOS
-    from gbc_tools.bag import PIPELINE_TOPICS, BagWriter, message_class
+    from gbc_tools.bag import PIPELINE_TOPICS, BagWriter, message_class, offered_qos
 
     topics = {t: PIPELINE_TOPICS[t] for t in args.topics} if args.topics else PIPELINE_TOPICS
     count = 0
@@ -74,7 +74,8 @@ def record(node, args: argparse.Namespace) -> int:
 
         def store(data: bytes, topic: str, msgtype: str) -> None:
             nonlocal count
-            writer.write(topic, msgtype, data, time.time_ns())
+            # A channel opens with the profiles its publishers offer (a sensor's best effort).
+            writer.write(topic, msgtype, data, time.time_ns(), offered_qos(node, topic))
             count += 1
 
         for topic, msgtype in topics.items():

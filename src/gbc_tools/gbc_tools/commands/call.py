@@ -12,7 +12,7 @@ import argparse
 import sys
 
 from gbc_common.errors import ErrorCode, GbcError
-from gbc_tools.commands.common import add_mesh_options, emit, load_input_mesh
+from gbc_tools.commands.common import add_mesh_options, emit, exit_code, load_input_mesh
 
 
 def register(subparsers) -> argparse.ArgumentParser:
@@ -83,7 +83,7 @@ def run(args: argparse.Namespace) -> int:
     if args.png and result.segmented is not None:
         render_result(args.png, result)
     emit(args, grasp_payload(result, to_units), grasp_summary(result, to_units, args.units))
-    return 0 if result.status.success else 1
+    return exit_code(result.status)
 
 
 def _progress(feedback) -> None:

@@ -11,8 +11,24 @@ from typing import Any
 
 import numpy as np
 
+from gbc_common.errors import ErrorCode
 from gbc_common.meshio import load_mesh, scaled, unit_scale
-from gbc_common.model import ObjectMesh
+from gbc_common.model import ObjectMesh, Status
+
+# What the caller must fix (the file, an option): exit 2; any other failure exits 1.
+INPUT_ERRORS = frozenset({ErrorCode.INVALID_INPUT, ErrorCode.INVALID_PARAMETER})
+
+
+def exit_code_of(code: ErrorCode) -> int:
+    """The documented exit status of a failure code: 2 input or parameter error, 1 a
+    failure of the pipeline (no handle, no grasp, timeout, ...), 0 for OK."""
+    if code == ErrorCode.OK:
+        return 0
+    return 2 if code in INPUT_ERRORS else 1
+
+
+def exit_code(status: Status) -> int:
+    return 0 if status.success else exit_code_of(status.code)
 
 
 def add_mesh_options(parser: argparse.ArgumentParser, png: bool = True) -> None:

@@ -15,7 +15,7 @@ import argparse
 import dataclasses
 import sys
 
-from gbc_tools.commands.common import add_mesh_options, emit, load_input_mesh
+from gbc_tools.commands.common import add_mesh_options, emit, exit_code, load_input_mesh
 
 # (flag, GraspParams field, type, help): the grasp parameters the command exposes.
 GRASP_OPTIONS = (
@@ -74,6 +74,6 @@ def run(args: argparse.Namespace) -> int:
     summary = grasp_summary(result, factor, args.units)
     if not result.status.success and not getattr(args, "json", False):
         print(summary, file=sys.stderr)
-        return 1
+        return exit_code(result.status)
     emit(args, payload, summary)
-    return 0 if result.status.success else 1
+    return exit_code(result.status)

@@ -20,7 +20,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from gbc_tools.commands.common import add_mesh_options, emit, load_input_mesh
+from gbc_tools.commands.common import add_mesh_options, emit, exit_code, load_input_mesh
 
 EVERY_GRASP = 3600.0  # s: the largest validation budget, "simulate them all"
 RECORD_EVERY = 10  # steps between recorded frames when a picture is asked for
@@ -158,6 +158,6 @@ def run(args: argparse.Namespace) -> int:
     summary = simulation_summary(payload)
     if not result.status.success and not args.json:
         print(summary.splitlines()[-1], file=sys.stderr)
-        return 1
+        return exit_code(result.status)
     emit(args, payload, summary)
-    return 0 if result.status.success else 1
+    return exit_code(result.status)

@@ -3,17 +3,17 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data: null
   duration:
-    nanoseconds: 11012000000
+    nanoseconds: 13014000000
   files:
   - duration:
-      nanoseconds: 11012000000
-    message_count: 72
-    path: objects_bag.mcap
+      nanoseconds: 13014000000
+    message_count: 84
+    path: new_bag.mcap
     starting_time:
       nanoseconds_since_epoch: 1000000000
-  message_count: 72
+  message_count: 84
   relative_file_paths:
-  - objects_bag.mcap
+  - new_bag.mcap
   ros_distro: rosbags
   starting_time:
     nanoseconds_since_epoch: 1000000000
@@ -22,47 +22,160 @@ rosbag2_bagfile_information:
   - message_count: 12
     topic_metadata:
       name: /gbc/mesh
-      offered_qos_profiles: []
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 100
+        durability: volatile
+        history: keep_last
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: system_default
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: reliable
       serialization_format: cdr
       type: gbc_interfaces/msg/ObjectMesh
       type_description_hash: 
         RIHS01_94591ec54db8496c392b9865b1dd3eef78d74a98b5823fc0bc5f2211e03bf9ec
-  - message_count: 12
+  - message_count: 2
+    topic_metadata:
+      name: /gbc/cloud
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 100
+        durability: volatile
+        history: keep_last
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: system_default
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: reliable
+      serialization_format: cdr
+      type: sensor_msgs/msg/PointCloud2
+      type_description_hash: 
+        RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5
+  - message_count: 14
     topic_metadata:
       name: /gbc/fitted
-      offered_qos_profiles: []
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 100
+        durability: volatile
+        history: keep_last
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: system_default
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: reliable
       serialization_format: cdr
       type: gbc_interfaces/msg/SegmentedObject
       type_description_hash: 
         RIHS01_f72f54f151d4052268907c4592b337ee7b0af18ab0ff0ac53cb9463a7f79752a
-  - message_count: 12
+  - message_count: 14
     topic_metadata:
       name: /gbc/grasp
-      offered_qos_profiles: []
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 100
+        durability: volatile
+        history: keep_last
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: system_default
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: reliable
       serialization_format: cdr
       type: gbc_interfaces/msg/Grasp
       type_description_hash: 
         RIHS01_5ad54edc7b7449f6417f213c59eb63b59ca9f8e8ddea8f822d3c727f7ffc0860
-  - message_count: 12
+  - message_count: 14
     topic_metadata:
       name: /gbc/grasps
-      offered_qos_profiles: []
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 100
+        durability: volatile
+        history: keep_last
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: system_default
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: reliable
       serialization_format: cdr
       type: gbc_interfaces/msg/GraspList
       type_description_hash: 
         RIHS01_f173d59bde08b03f54c50aa1f55f2eeb436349ee204759db3759e690bb3ecf84
-  - message_count: 12
+  - message_count: 14
     topic_metadata:
       name: /gbc/handled
-      offered_qos_profiles: []
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 100
+        durability: volatile
+        history: keep_last
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: system_default
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: reliable
       serialization_format: cdr
       type: gbc_interfaces/msg/SegmentedObject
       type_description_hash: 
         RIHS01_f72f54f151d4052268907c4592b337ee7b0af18ab0ff0ac53cb9463a7f79752a
-  - message_count: 12
+  - message_count: 14
     topic_metadata:
       name: /gbc/segmented
-      offered_qos_profiles: []
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 100
+        durability: volatile
+        history: keep_last
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: system_default
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: reliable
       serialization_format: cdr
       type: gbc_interfaces/msg/SegmentedObject
       type_description_hash: 
