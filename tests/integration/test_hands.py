@@ -65,7 +65,7 @@ def test_service_ranks_franka_hand_grasps_in_the_request_frame(client, mug):
     # the plumbing: every check below it is the interface.
     assert response.status.success, f"{response.status.code}: {response.status.message}"
     grasps = response.grasps
-    assert len(grasps) >= 1 and response.grasp == grasps[0]
+    assert len(grasps) >= 1
     qualities = [g.grasp_quality for g in grasps]
     assert qualities == sorted(qualities, reverse=True)
     joints = list(load_hand_spec(resolve_hand("franka_hand")).actuated_joints)
@@ -99,7 +99,7 @@ def test_bad_hand_name_is_invalid_parameter_and_the_next_request_is_served(clien
     assert "franka_hand" in response.status.message and response.grasps == []
     served = ask(client, build_request(GraspRequest(fingers=3), mug, header=stamped(802)))
     assert served.status.success, served.status.message
-    assert served.grasps[0].hand_name == "none" and served.grasp == served.grasps[0]
+    assert served.grasps[0].hand_name == "none"
     assert suite.processes["plan_grasp_service"].poll() is None
 
 

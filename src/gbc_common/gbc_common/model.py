@@ -213,17 +213,6 @@ class SegmentedObject:
         """Indices of the faces that carry `label`."""
         return np.flatnonzero(self.face_labels == label)
 
-    def part_mesh(self, label: int) -> ObjectMesh:
-        """The sub-mesh of one part, with its vertices re-indexed."""
-        faces = self.mesh.faces[self.part_faces(label)]
-        used, inverse = np.unique(faces.reshape(-1), return_inverse=True)
-        return ObjectMesh(
-            vertices=self.mesh.vertices[used],
-            faces=inverse.reshape(-1, 3),
-            object_id=self.mesh.object_id,
-            frame_id=self.mesh.frame_id,
-        )
-
 
 @dataclass
 class Contact:

@@ -171,10 +171,6 @@ class StageNode(Node):
     def failure(self, msg: Any, status: Status) -> Any:  # pragma: no cover - abstract
         raise NotImplementedError
 
-    def pending(self) -> int:
-        """Inputs received and not yet processed."""
-        return self._inputs.qsize()
-
     def destroy_node(self) -> None:
         self._stopping.set()
         self._worker.join(timeout=1.0)  # a long computation is abandoned (daemon thread)

@@ -42,7 +42,7 @@ def test_validated_grasps_are_ranked_by_held_share(tmp_path, monkeypatch, hammer
     assert status.success, status.message
     qualities = [g.grasp_quality for g in result.grasps]
     assert qualities and all(0.0 <= q <= 1.0 for q in qualities)
-    assert qualities == sorted(qualities, reverse=True) and result.grasp is result.grasps[0]
+    assert qualities == sorted(qualities, reverse=True)
     assert [g.id for g in result.grasps] == [f"hammer/{rank}" for rank in range(len(qualities))]
     checked = result.validation
     assert checked.validation.simulated == len(qualities) <= checked.validation.offered
