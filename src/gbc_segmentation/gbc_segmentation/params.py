@@ -136,7 +136,7 @@ class CloudToMeshParams(StageParams):
         "most this share of the plain one's: it closed the holes. Elsewhere the offset "
         "thickens parts and moves junctions, so the plain surface is kept",
         0.0,
-        1e9,
+        1.0,
     )
     poisson_depth: int = param(
         6,

@@ -137,11 +137,21 @@ def test_surfaces_without_holes_keep_the_plain_reconstruction():
     plain = cloud_to_mesh(half, None, NO_OFFSET)
     assert open_boundary_length(plain.vertices, plain.faces) > 2.0 * diagonal
     np.testing.assert_array_equal(cloud_to_mesh(half).vertices, plain.vertices)
-    # Always taking it (any boundary, any share): a surface grown by about the noise.
-    always = CloudToMeshParams(offset_min_open_boundary=0.0, offset_max_boundary_share=1e9)
-    grown = cloud_to_mesh(half, None, always)
 
-    def mean_radius(mesh) -> float:
-        return float(np.linalg.norm(mesh.vertices, axis=1).mean())
 
-    assert 0.5 * noise < mean_radius(grown) - mean_radius(plain) < 1.5 * noise
+def test_the_offset_points_move_out_by_about_the_scan_noise():
+    # The offset reconstruction's points: a noisy sphere's, moved along their outward
+    # normals by outward_offset (1) x the estimated noise, which is about the true one.
+    import open3d as o3d
+
+    from gbc_segmentation.cloud import _offset_outwards, estimate_outward_normals, scan_noise
+
+    sphere = _sphere_cloud(6000, 0.05, 2)
+    noise = 0.005 * bounding_diagonal(sphere)
+    sphere = sphere + np.random.default_rng(4).normal(0.0, noise, sphere.shape)
+    params = CloudToMeshParams()
+    normals = estimate_outward_normals(o3d.geometry.PointCloud(o3d.utility.Vector3dVector(sphere)), params)
+    assert 0.5 * noise < scan_noise(sphere, normals, params.normal_neighbours) < 1.5 * noise
+    moved = _offset_outwards(sphere, normals, params)
+    growth = np.linalg.norm(moved, axis=1).mean() - np.linalg.norm(sphere, axis=1).mean()
+    assert 0.5 * noise < growth < 1.5 * noise
