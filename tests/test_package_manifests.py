@@ -152,3 +152,17 @@ def test_pip_only_modules_are_pinned_and_documented() -> None:
     for name in sorted(used):
         assert PIP_ONLY[name].lower() in pinned, f"{PIP_ONLY[name]} not pinned in requirements/python.txt"
         assert PIP_ONLY[name] in readme, f"pip-only {PIP_ONLY[name]} not named in the README"
+
+
+@pytest.mark.parametrize("package", PACKAGES, ids=lambda p: p.name)
+def test_every_package_names_its_licence_and_the_files_exist(package: Path) -> None:
+    licences = ET.parse(package / "package.xml").getroot().findall("license")
+    assert licences and all(e.text and e.text.strip() for e in licences)
+    for licence in licences:
+        if licence.get("file"):
+            assert (package / licence.get("file")).is_file(), licence.get("file")
+    if package.name == "gbc_hands":  # every vendored hand's own licence is named
+        named = {licence.get("file") for licence in licences}
+        for description in sorted((package / "gbc_hands" / "descriptions").iterdir()):
+            files = {str(p.relative_to(package)) for p in description.glob("LICENSE*")}
+            assert files & named, f"{description.name}: its licence is not in package.xml"

@@ -1,9 +1,10 @@
-"""A sensor's best-effort publisher reaches a stage node through rclpy's QoS overrides.
+"""A sensor's best-effort publisher reaches the pipeline through rclpy's QoS overrides.
 
 The stage inputs are reliable by default, which a best-effort publisher (SensorDataQoS:
 cameras, lidars) does not match; `qos_overrides.<topic>.subscription.reliability:
-best_effort` in the parameter file makes the input take both kinds. The node runs as its
-own process, in its own namespace, on this run's ROS domain.
+best_effort` in the parameter file makes the input take both kinds. Overridden, the topic
+pipeline (`gbc suite` in its own namespace, every stage its own process) answers a
+best-effort mesh with one grasp; by default the segmentation node does not match it.
 """
 
 from __future__ import annotations
@@ -14,8 +15,8 @@ rclpy = pytest.importorskip("rclpy")
 
 from rclpy.qos import qos_profile_sensor_data  # noqa: E402
 
+from gbc_interfaces.msg import Grasp as GraspMsg  # noqa: E402
 from gbc_interfaces.msg import ObjectMesh as ObjectMeshMsg  # noqa: E402
-from gbc_interfaces.msg import SegmentedObject as SegmentedObjectMsg  # noqa: E402
 from gbc_objects import make_object  # noqa: E402
 from gbc_ros import convert  # noqa: E402
 from gbc_tools.processes import start_process, stop_process  # noqa: E402
@@ -25,25 +26,32 @@ pytestmark = [pytest.mark.ros, pytest.mark.slow]
 NAMESPACE = "/qos_test"
 
 
-def _segmentation_node(tmp_path, reliability: str | None):
+PIPELINE = ["segmentation", "superquadric", "handle", "grasp"]
+
+
+def _pipeline(tmp_path, reliability: str | None):
+    """The topic pipeline in NAMESPACE (overridden), or its segmentation node alone."""
     params = tmp_path / f"params_{reliability}.yaml"
     text = "/**:\n  ros__parameters:\n    segmentation:\n      radius_fraction: 0.04\n"
     if reliability:
         text += (f"    qos_overrides:\n      {NAMESPACE}/gbc/mesh:\n        subscription:\n"
                  f"          reliability: {reliability}\n")
     params.write_text(text)
+    if reliability:
+        return start_process("gbc_tools.suite", ["--nodes", *PIPELINE, "--params-file", str(params),
+                                                 "--ros-args", "-r", f"__ns:={NAMESPACE}"])
     return start_process("gbc_tools.nodes", ["segmentation", "--ros-args", "-r",
                                                f"__ns:={NAMESPACE}", "--params-file", str(params)])
 
 
 @pytest.mark.parametrize("reliability, matched", [("best_effort", True), (None, False)])
-def test_best_effort_mesh_is_segmented_once_overridden(test_node, tmp_path, reliability, matched):
+def test_best_effort_mesh_gets_one_grasp_once_overridden(test_node, tmp_path, reliability, matched):
     publisher = test_node.create_publisher(ObjectMeshMsg, f"{NAMESPACE}/gbc/mesh",
                                            qos_profile_sensor_data)
-    segmented = Collector(test_node, SegmentedObjectMsg, f"{NAMESPACE}/gbc/segmented")
-    process = _segmentation_node(tmp_path, reliability)
+    grasps = Collector(test_node, GraspMsg, f"{NAMESPACE}/gbc/grasp")
+    process = _pipeline(tmp_path, reliability)
     try:
-        assert spin_until(test_node, lambda: segmented.subscription.get_publisher_count() > 0,
+        assert spin_until(test_node, lambda: test_node.count_publishers(f"{NAMESPACE}/gbc/segmented") > 0,
                           timeout=60), "segmentation node did not come up"
         linked = spin_until(test_node, lambda: publisher.get_subscription_count() > 0, timeout=5)
         assert linked == matched
@@ -56,15 +64,15 @@ def test_best_effort_mesh_is_segmented_once_overridden(test_node, tmp_path, reli
         # the repeats of an input it has taken, so one answer comes back).
         for _ in range(120):
             publisher.publish(message)
-            if spin_until(test_node, lambda: len(segmented.messages) > 0, timeout=0.5):
+            if spin_until(test_node, lambda: len(grasps.messages) > 0, timeout=0.5):
                 break
-        assert spin_until(test_node, lambda: len(segmented.messages) > 0, timeout=60)
-        spin_until(test_node, lambda: len(segmented.messages) > 1, timeout=2.0)
-        assert len(segmented.messages) == 1, "repeats of one input must get one answer"
-        result = segmented.messages[0]
-        assert result.status.success and len(result.parts) >= 2
-        assert result.header.frame_id == "world"
+        assert spin_until(test_node, lambda: len(grasps.messages) > 0, timeout=60)
+        spin_until(test_node, lambda: len(grasps.messages) > 1, timeout=2.0)
+        assert len(grasps.messages) == 1, "repeats of one input must get one answer"
+        result = grasps.messages[0]
+        assert result.status.success and result.force_closure, result.status.message
+        assert result.header.frame_id == "world" and result.object_id == message.object_id
     finally:
         stop_process(process)
         test_node.destroy_publisher(publisher)
-        test_node.destroy_subscription(segmented.subscription)
+        test_node.destroy_subscription(grasps.subscription)
