@@ -3,7 +3,8 @@
 The nodes come from gbc_tools' node table, as for `gbc suite` (which the tests use, since
 launch is not available from PyPI), with the same parameter YAML. Arguments: params_file,
 use_cloud (start cloud_to_mesh), rviz (start RViz with the saved config), namespace (of
-every node and topic).
+every node and topic), cloud_topic and mesh_topic (remap the inputs, e.g. to a camera's
+points).
 """
 
 from pathlib import Path
@@ -35,7 +36,17 @@ def generate_launch_description() -> LaunchDescription:
             "namespace", default_value="",
             description="namespace of every node and topic (gbc/mesh becomes <ns>/gbc/mesh)",
         ),
+        DeclareLaunchArgument(
+            "cloud_topic", default_value="gbc/cloud",
+            description="topic the PointCloud2 input comes on (remaps gbc/cloud, e.g. /camera/points)",
+        ),
+        DeclareLaunchArgument(
+            "mesh_topic", default_value="gbc/mesh",
+            description="topic the ObjectMesh input comes on (remaps gbc/mesh for every node)",
+        ),
     ]
+    remappings = [("gbc/cloud", LaunchConfiguration("cloud_topic")),
+                  ("gbc/mesh", LaunchConfiguration("mesh_topic"))]
     for name in NODES:
         condition = IfCondition(LaunchConfiguration("use_cloud")) if name == "cloud_to_mesh" else None
         actions.append(
@@ -45,6 +56,7 @@ def generate_launch_description() -> LaunchDescription:
                 name=name,
                 namespace=LaunchConfiguration("namespace"),
                 parameters=[params_file],
+                remappings=remappings,
                 # As `gbc suite`, though launch has no back-off: a fixed delay, and a node
                 # that dies more often than this stays down (the others keep running).
                 respawn=True,

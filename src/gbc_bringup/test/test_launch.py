@@ -69,7 +69,10 @@ def test_launch_file_starts_the_node_table(monkeypatch):
         (PACKAGE, executable(name), name) for name in NODES
     ]
     arguments = {a["args"][0] for a in actions if a["kind"] == "DeclareLaunchArgument"}
-    assert arguments == {"params_file", "use_cloud", "rviz", "namespace"}
+    assert arguments == {"params_file", "use_cloud", "rviz", "namespace", "cloud_topic", "mesh_topic"}
+    for node in nodes:  # the inputs remapped by launch arguments, for every node alike
+        assert [(a, b["args"][0]) for a, b in node["remappings"]] == [
+            ("gbc/cloud", "cloud_topic"), ("gbc/mesh", "mesh_topic")]
 
 
 def test_every_node_has_its_console_script():
