@@ -49,6 +49,8 @@ PIP_ONLY = {
     "fcl": "python-fcl",
     "coacd": "coacd",
     "mcap": "mcap",
+    "ray": "ray",
+    "pyarrow": "pyarrow",
 }
 
 

@@ -25,7 +25,7 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
-  <!-- pip-only, no rosdep key (requirements/python.txt): rosbags -->
+  <!-- pip-only, no rosdep key (requirements/python.txt): pyarrow, ray, rosbags -->
 
   <test_depend>geometry_msgs</test_depend>
   <test_depend>python3-pytest</test_depend>

@@ -97,6 +97,16 @@ def mesh_to_msg(
     )
 
 
+def mesh_digest(msg: ObjectMeshMsg) -> str:
+    """sha256 of a mesh message's geometry as it travels (float32 vertices, uint32
+    triangles): the same mesh gives the same digest in every process."""
+    import hashlib
+
+    digest = hashlib.sha256(np.asarray(msg.vertices, dtype=np.float32).tobytes())
+    digest.update(np.asarray(msg.triangles, dtype=np.uint32).tobytes())
+    return digest.hexdigest()
+
+
 def mesh_from_msg(msg: ObjectMeshMsg) -> model.ObjectMesh:
     """Message -> validated ObjectMesh; GbcError(INVALID_INPUT) names what is wrong."""
     if len(msg.vertices) % 3:

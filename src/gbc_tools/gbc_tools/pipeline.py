@@ -118,6 +118,7 @@ def run_pipeline(
     time_budget: float | None = None,
     deadline: Deadline | None = None,
     on_stage: Callable[[str, PipelineResult], None] | None = None,
+    handled: SegmentedObject | None = None,
 ) -> PipelineResult:
     """Run the stages up to `until` (segment, fit, handle, grasp) on one mesh.
 
@@ -138,7 +139,9 @@ def run_pipeline(
     A caller's `deadline` replaces the one made from `time_budget`; cancelling it (an
     action goal's cancel) stops the run at the stage's next check, also during validation
     (between trials), with status CANCELED. `on_stage(stage, result)` is called as each
-    stage starts, with the results so far (progress feedback).
+    stage starts, with the results so far (progress feedback). `handled`, the segmented
+    object of an earlier run up to "handle" on this mesh, skips those stages (several
+    hands on one object: segmentation, fitting and handle once).
     """
     if until not in UNTIL:
         raise GbcError(ErrorCode.INVALID_PARAMETER, f"until must be one of {sorted(UNTIL)}, got {until!r}")
@@ -170,30 +173,33 @@ def run_pipeline(
                 from gbc_grasp.validation import require_hand
 
                 require_hand(config.grasp.hand)
-        stage = enter(STAGES[0])
-        mesh.validate()
-        mesh, _ = outward_oriented(mesh)  # inside-out input: winding reversed, face order kept
-        result.mesh = mesh
-        from gbc_segmentation import segment
+        if handled is not None:  # segmented, fitted and given a handle by an earlier run
+            result.mesh, result.segmented = handled.mesh, handled
+        else:
+            stage = enter(STAGES[0])
+            mesh.validate()
+            mesh, _ = outward_oriented(mesh)  # inside-out input: winding reversed, face order kept
+            result.mesh = mesh
+            from gbc_segmentation import segment
 
-        result.segmented = _timed(
-            timings, stage, segment, mesh, config.seeded(config.segmentation), deadline
-        )
-        if UNTIL[until] >= 2:
-            from gbc_superquadric import fit_parts
-
-            stage = enter("superquadric")
             result.segmented = _timed(
-                timings, stage, fit_parts, result.segmented, config.seeded(config.fit), deadline
+                timings, stage, segment, mesh, config.seeded(config.segmentation), deadline
             )
-        if UNTIL[until] >= 3:
-            from gbc_handle import choose_handle
+            if UNTIL[until] >= 2:
+                from gbc_superquadric import fit_parts
 
-            stage = enter("handle")
-            result.segmented = _timed(
-                timings, stage, choose_handle, result.segmented, config.seeded(config.handle),
-                deadline,
-            )
+                stage = enter("superquadric")
+                result.segmented = _timed(
+                    timings, stage, fit_parts, result.segmented, config.seeded(config.fit), deadline
+                )
+            if UNTIL[until] >= 3:
+                from gbc_handle import choose_handle
+
+                stage = enter("handle")
+                result.segmented = _timed(
+                    timings, stage, choose_handle, result.segmented, config.seeded(config.handle),
+                    deadline,
+                )
         if UNTIL[until] >= 4:
             from gbc_grasp import fallback_note
             from gbc_grasp.hand_planner import plan_grasps

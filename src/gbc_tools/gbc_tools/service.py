@@ -38,6 +38,7 @@ from gbc_interfaces.srv import PlanGrasp
 from gbc_ros import convert, markers
 from gbc_ros.pointcloud import cloud_to_arrays
 from gbc_ros.stage_node import PIPELINE_QOS, DeclaredParams, spin_node
+from gbc_tools.batch.lookup import BatchLookup, BatchLookupParams
 from gbc_tools.markers_node import object_markers
 from gbc_tools.params_file import UNDECLARED
 from gbc_tools.pipeline import (
@@ -62,6 +63,8 @@ class PlanGraspService(Node):
             name: DeclaredParams(self, params_type, prefix=f"{name}.", exclude=undeclared)
             for name, params_type in stage_params_types().items()
         }
+        self._batch = DeclaredParams(self, BatchLookupParams, prefix="batch.")
+        self._lookup: tuple[tuple[str, bool], BatchLookup | None] = (("", False), None)
         self.marker_publisher = self.create_publisher(MarkerArray, "gbc/markers", PIPELINE_QOS)
         # rclpy calls the newest callback first: a bad hand is refused before DeclaredParams takes it.
         self.add_on_set_parameters_callback(self._on_set_hand)
@@ -115,6 +118,9 @@ class PlanGraspService(Node):
         try:
             header = request.mesh.header if len(request.mesh.triangles) else request.cloud.header
             object_id = request.mesh.object_id
+            stored = self.stored_grasps(request)
+            if stored is not None:
+                return self._fill_stored(response, stored, header, object_id, start)
             result = plan_from_request(self, request)
             result.status.timings["service"] = time.perf_counter() - start
             self._fill(response, result, header, object_id)
@@ -126,6 +132,51 @@ class PlanGraspService(Node):
             response.status = convert.status_to_msg(status)
             response.grasp.status = response.status
             response.segmented_object.status = response.status
+        return response
+
+    def stored_grasps(self, request: PlanGrasp.Request):
+        """The GraspList a batch stored for this request's mesh and hand, or None."""
+        params = self._batch.value
+        if not params.results or not len(request.mesh.triangles) or not request.mesh.header.frame_id:
+            return None
+        if placement(*convert.pose_from_msg(request.object_pose)) is not None:
+            return None  # the stored grasps are in the mesh's own frame
+        wanted = (params.results, params.match_ids)
+        if self._lookup[0] != wanted:
+            try:
+                self._lookup = (wanted, BatchLookup(*wanted))
+                self.get_logger().info(f"batch results {params.results}: {len(self._lookup[1])} meshes")
+            except Exception as error:  # a bad folder: logged, and every request planned
+                self.get_logger().error(f"batch.results {params.results}: {error}")
+                self._lookup = (wanted, None)
+        lookup = self._lookup[1]
+        if lookup is None:
+            return None
+        hand = request.hand_name or self._stage_params["grasp"].value.hand
+        return lookup.find(convert.mesh_digest(request.mesh), request.mesh.object_id, hand)
+
+    def _fill_stored(self, response: PlanGrasp.Response, stored, header, object_id: str,
+                     start: float) -> PlanGrasp.Response:
+        """The stored ranked grasps, in the request's frame (the mesh's own), stamped now."""
+        status = Status(message=f"answered from batch results {self._batch.value.results}",
+                        timings={"service": time.perf_counter() - start})
+        response.status = convert.status_to_msg(status)
+        for grasp in stored.grasps:
+            grasp.header = header
+            grasp.object_id = object_id or grasp.object_id
+            grasp.status = response.status
+            for stamped in (grasp.grasp_pose, grasp.pre_grasp_approach.direction,
+                            grasp.post_grasp_retreat.direction):
+                stamped.header = header
+            for posture in (grasp.pre_grasp_posture, grasp.grasp_posture):
+                posture.header = header
+        response.grasps = list(stored.grasps)
+        response.grasp = response.grasps[0]
+        response.segmented_object.header = header
+        response.segmented_object.object_id = object_id
+        response.segmented_object.status = response.status
+        response.segmented_object.handle_part = response.grasp.handle_part
+        self.get_logger().info(f"{object_id or 'object'}: {len(stored.grasps)} grasp(s) from batch results")
         return response
 
     def _fill(self, response: PlanGrasp.Response, result: PipelineResult, header, object_id: str) -> None:
