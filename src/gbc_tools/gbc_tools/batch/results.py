@@ -23,7 +23,8 @@ GRASP = pa.struct([
     ("epsilon", pa.float64()),
     ("position", pa.list_(pa.float64())),  # wrist (or contact centroid), object frame, m
     ("quaternion", pa.list_(pa.float64())),  # x y z w
-    ("grasp_joints", pa.list_(pa.float64())),  # the hand's actuated joints, rad or m
+    ("pre_grasp_joints", pa.list_(pa.float64())),  # the hand's actuated joints, open, rad or m
+    ("grasp_joints", pa.list_(pa.float64())),  # and closed on the contacts
     ("held", pa.bool_()),  # simulated: held in every test (null: not simulated)
 ])
 SCHEMA = pa.schema([

@@ -152,6 +152,7 @@ def _grasp_cell(grasp: Grasp, held: bool | None) -> dict[str, Any]:
         "epsilon": float(grasp.epsilon),
         "position": [float(v) for v in grasp.grasp_pose.position],
         "quaternion": [float(v) for v in grasp.grasp_pose.orientation],
+        "pre_grasp_joints": [float(v) for v in grasp.pre_grasp_posture.positions],
         "grasp_joints": [float(v) for v in grasp.grasp_posture.positions],
         "held": held,
     }
