@@ -106,6 +106,55 @@ def file_cases(work: Path) -> list[Outcome]:
     return outcomes
 
 
+def _cli_peak(args: list[str], timeout: float = 600.0) -> tuple[subprocess.CompletedProcess, float]:
+    """A `gbc` command in its own process, and that process's peak resident memory (MiB)."""
+    wrapper = ("import resource, sys; from gbc_tools.cli import main; code = main(sys.argv[1:]); "
+               "print('PEAK_KIB', resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, file=sys.stderr); "
+               "sys.exit(code)")
+    done = subprocess.run([sys.executable, "-c", wrapper, *args], capture_output=True, text=True,
+                          timeout=timeout)
+    peak = [line.split()[1] for line in done.stderr.splitlines() if line.startswith("PEAK_KIB")]
+    return done, float(peak[0]) / 1024.0 if peak else float("nan")
+
+
+def _error_line(stderr: str) -> str:
+    return next((line for line in stderr.splitlines() if "error" in line), "")
+
+
+def limit_cases(work: Path) -> list[Outcome]:
+    """Issue 19, limits: a mesh just above the default size limit is refused before any
+    work; one just below it is segmented, with its peak memory (`gbc segment FILE`)."""
+    from gbc_common.meshio import save_mesh
+    from gbc_common.model import ObjectMesh
+    from gbc_objects import make_object
+    from gbc_segmentation import SegmentationParams
+
+    limit = SegmentationParams().max_vertices
+    count = 3 * (limit // 3 + 1)  # a triangle soup just above the limit
+    rng = np.random.default_rng(0)
+    soup = save_mesh(ObjectMesh(rng.uniform(0.0, 0.1, (count, 3)), np.arange(count).reshape(-1, 3)),
+                     work / "soup_over_limit.ply")
+    below = make_object("mug", seed=0, target_vertices=int(0.97 * limit)).mesh
+    below_path = save_mesh(below, work / "mug_at_limit.ply")
+    outcomes = []
+    start = time.perf_counter()
+    done, peak = _cli_peak(["segment", str(soup), "--json"])
+    seconds = time.perf_counter() - start
+    outcomes.append(Outcome(
+        19, f"limit: {count:,} vertices (segmentation.max_vertices {limit:,})",
+        "exit 2 naming the limit, before any work",
+        f"exit {done.returncode}, peak {peak:.0f} MiB: {_error_line(done.stderr)[:70]}",
+        done.returncode == 2 and "max_vertices" in done.stderr and "Traceback" not in done.stderr, seconds))
+    start = time.perf_counter()
+    done, peak = _cli_peak(["segment", str(below_path), "--json"])
+    seconds = time.perf_counter() - start
+    outcomes.append(Outcome(
+        19, f"limit: a mug of {below.vertex_count:,} vertices, {below.face_count:,} faces",
+        "segmented; peak memory stated", f"exit {done.returncode}, peak {peak:.0f} MiB",
+        done.returncode == 0, seconds))
+    return outcomes
+
+
 def interrupt_cases(work: Path) -> list[Outcome]:
     """Defect 15: Ctrl-C early in a `gbc` command (the ./gbc script) never prints a
     traceback. It ends the command with 130 (or, while the script's shell is still setting
@@ -517,6 +566,7 @@ def run(report) -> None:
         stages = [
             ("files", lambda: file_cases(work)),
             ("interrupts", lambda: interrupt_cases(work)),
+            ("limits", lambda: limit_cases(work)),
             ("suite", lambda: ros_cases(domain, report)),
             ("supervision", lambda: supervision_cases((domain + 7) % 230, work)),
         ]

@@ -32,6 +32,9 @@ def _check_cloud(points: np.ndarray, normals: np.ndarray | None, params: CloudTo
         raise GbcError(ErrorCode.INVALID_INPUT, f"points must be numbers: {error}") from None
     if points.ndim != 2 or points.shape[1] != 3:
         raise GbcError(ErrorCode.INVALID_INPUT, f"points must have shape (N, 3), got {points.shape}")
+    if points.shape[0] > params.max_points:
+        raise GbcError(ErrorCode.INVALID_INPUT, f"point cloud has {points.shape[0]} points, more than "
+                       f"cloud_to_mesh.max_points = {params.max_points}: downsample it, or raise the limit")
     finite = np.isfinite(points).all(axis=1)
     if normals is not None:
         normals = np.asarray(normals, dtype=np.float64)

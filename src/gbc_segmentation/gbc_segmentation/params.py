@@ -97,6 +97,13 @@ class SegmentationParams(StageParams):
         0.0,
         1.0,
     )
+    max_vertices: int = param(
+        1_000_000, "largest mesh accepted, in vertices: a larger one is refused (INVALID_INPUT) "
+        "before any work, so one input cannot take the node's memory", 100, 100_000_000,
+    )
+    max_faces: int = param(
+        2_000_000, "largest mesh accepted, in faces (refused like max_vertices)", 100, 200_000_000,
+    )
     seed: int = param(0, "seed of the surface sampling that pools the features", 0, SEED_MAX)
 
 
@@ -186,4 +193,8 @@ class CloudToMeshParams(StageParams):
         0.5,
     )
     min_points: int = param(20, "fewest points accepted", 4, 1000000)
+    max_points: int = param(
+        1_000_000, "largest cloud accepted, in points: a larger one is refused (INVALID_INPUT) "
+        "before any work", 100, 100_000_000,
+    )
     seed: int = param(0, "seed for open3d's randomised steps", 0, SEED_MAX)

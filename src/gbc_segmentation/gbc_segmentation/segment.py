@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from gbc_common.deadline import Deadline, as_deadline
+from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.geometry import face_areas, face_normals
 from gbc_common.model import ObjectMesh, Part, SegmentedObject
 from gbc_segmentation.cleanup import clean_mesh
@@ -22,6 +23,15 @@ from gbc_segmentation.regions import (
 DEFAULT_PARAMS = SegmentationParams()
 
 
+def check_size(mesh: ObjectMesh, params: SegmentationParams) -> None:
+    """GbcError(INVALID_INPUT) for a mesh above the size limits, before any work."""
+    for count, limit, what in ((mesh.vertex_count, params.max_vertices, "vertices"),
+                               (mesh.face_count, params.max_faces, "faces")):
+        if count > limit:
+            raise GbcError(ErrorCode.INVALID_INPUT, f"mesh has {count} {what}, more than "
+                           f"segmentation.max_{what} = {limit}: decimate it, or raise the limit")
+
+
 def segment(
     mesh: ObjectMesh, params: SegmentationParams = DEFAULT_PARAMS, deadline: Deadline | None = None
 ) -> SegmentedObject:
@@ -35,6 +45,7 @@ def segment(
     steps and every merge round).
     """
     params.validate()
+    check_size(mesh, params)
     deadline = as_deadline(deadline)
     deadline.check(STAGE)
     clean = clean_mesh(mesh)
