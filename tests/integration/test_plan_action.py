@@ -137,3 +137,58 @@ def test_cloud_and_shape_mesh_goals_and_bad_goals(client, test_node, mug):
     assert "goal holds mesh and shape_mesh: give exactly one input" in result.status.message
     unframed = Goal(client, test_node, PlanGrasp.Goal(mesh=convert.mesh_to_msg(mug, Header())))
     assert unframed.result().status.code == StatusMsg.INVALID_INPUT
+
+
+def test_a_cancel_is_served_while_more_goals_run_than_threads(client, test_node):
+    # Goals that would each search for their whole 60 s (no force closure on a sphere at
+    # mu 0.01), more of them than the node's executor threads (4): the cancel of one is
+    # answered, and that goal ends, while every other still runs.
+    import trimesh
+
+    from gbc_common.model import ObjectMesh
+
+    ball = trimesh.creation.icosphere(subdivisions=3, radius=0.04)
+    sphere = ObjectMesh(ball.vertices, ball.faces, object_id="ball")
+    goals = [Goal(client, test_node, mesh_goal(sphere, fingers=3, friction_coefficient=0.01,
+                                               time_budget=60.0, seed=s)) for s in range(6)]
+    assert all(goal.accepted() for goal in goals)
+    first = goals[0]
+    assert spin_until(test_node, lambda: any(f.stage == "grasp" for f in first.feedback), 120.0)
+    cancelling = first.handle.cancel_goal_async()
+    assert spin_until(test_node, cancelling.done, 60.0)
+    assert first.result().status.code == StatusMsg.CANCELED
+    assert not any(goal._result.done() for goal in goals[1:]), "the cancel waited for other goals"
+    for goal in goals[1:]:
+        goal.handle.cancel_goal_async()
+    for goal in goals[1:]:
+        assert goal.result().status.code == StatusMsg.CANCELED
+
+
+def test_ctrl_c_in_gbc_call_action_cancels_the_goal(client, test_node, tmp_path):
+    import signal
+    import subprocess
+    import sys
+
+    import trimesh
+    from action_msgs.msg import GoalStatusArray
+
+    from gbc_tools.ros_harness import Collector
+
+    path = tmp_path / "ball.ply"
+    trimesh.creation.icosphere(subdivisions=3, radius=0.04).export(path)
+    statuses = Collector(test_node, GoalStatusArray, "gbc/plan_grasp/_action/status")
+    command = [sys.executable, "-m", "gbc_tools.cli", "call", str(path), "--action", "--fingers", "3",
+               "--mu", "0.01", "--time-budget", "60"]
+    call = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    seen = ""
+    while call.poll() is None and "[gbc call] grasp" not in seen:
+        seen += call.stderr.readline()
+    call.send_signal(signal.SIGINT)
+    _, rest = call.communicate(timeout=60)
+    assert call.returncode == 130 and "Traceback" not in rest, seen + rest
+
+    def cancelled() -> bool:
+        return any(s.status == GoalStatus.STATUS_CANCELED for m in statuses.messages for s in m.status_list)
+
+    assert spin_until(test_node, cancelled, 30.0), "the server's goal was not cancelled"
+    test_node.destroy_subscription(statuses.subscription)

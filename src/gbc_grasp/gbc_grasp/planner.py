@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -108,11 +109,13 @@ def search_grasps(
     params: GraspParams,
     rank: bool = True,
     verify: bool = True,
+    stop: Callable[[], bool] | None = None,
 ) -> SearchResult:
     """Run the paper's algorithm on `candidates` within `params.time_budget`.
 
     rank=False stops at the first certified grasp (no epsilon). verify=False skips the
-    exact LP check of the reported grasps (their force_closure stays False).
+    exact LP check of the reported grasps (their force_closure stays False). `stop` (a
+    cancelled request) ends the listing at its next batch of placements.
     """
     params.validate()
     _check_fingers(params.fingers)
@@ -121,7 +124,7 @@ def search_grasps(
     budget = params.time_budget
     wanted = params.grasps_to_rank if rank else 1
     _collect(candidates, params, result, start, wanted,
-             start + (COLLECT_SHARE * budget if rank else budget))
+             start + (COLLECT_SHARE * budget if rank else budget), stop)
     if rank:
         _rank(candidates, params, result, start)
     else:
@@ -133,14 +136,14 @@ def search_grasps(
 
 
 def _collect(candidates: ContactCandidates, params: GraspParams, result: SearchResult,
-             start: float, wanted: int, deadline: float) -> None:
+             start: float, wanted: int, deadline: float, stop: Callable[[], bool] | None = None) -> None:
     """The listing: certified grasps in search order until `wanted` or the deadline."""
     rng = np.random.default_rng(params.seed)
     fingers, edges = params.fingers, candidates.cone_edges
     combinations = sufficient.cone_combinations(edges)
     per_candidate = edges * (5 if fingers == 3 else 6)  # beta / D e elements
     batch = FIRST_BATCH
-    while time.perf_counter() < deadline and len(result.grasps) < wanted:
+    while time.perf_counter() < deadline and len(result.grasps) < wanted and not (stop and stop()):
         placements = rng.integers(0, candidates.count, (batch, fingers - 1))
         result.placements_tried += batch
         batch = min(2 * batch, LARGEST_BATCH)
@@ -338,7 +341,9 @@ def plan_grasp_with_result(
         raise _timeout(deadline, "before the grasp search")
     cut_short = budget < params.time_budget
     search_params = dataclasses.replace(params, time_budget=budget) if cut_short else params
-    result = search_grasps(candidates, search_params)
+    result = search_grasps(candidates, search_params, stop=lambda: deadline.cancelled)
+    if deadline.cancelled:  # no grasp from a search the caller stopped
+        raise GbcError(ErrorCode.CANCELED, f"{STAGE}: cancelled", stage=STAGE)
     if result.best is None:
         if cut_short:
             raise _timeout(

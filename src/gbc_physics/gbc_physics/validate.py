@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -82,6 +83,7 @@ class Simulator:
         self.cache_size = cache_size
         self._scenes: dict[tuple, Scene] = {}
         self.last_decomposition_time = 0.0
+        self._lock = threading.RLock()
 
     def scene(self, mesh: ObjectMesh, hand: Hand, params: SimulationParams) -> Scene:
         started = time.perf_counter()
@@ -106,6 +108,11 @@ class Simulator:
 
     def validate(self, mesh: ObjectMesh, grasps: list[Grasp], params: SimulationParams,
                  budget: float = math.inf, stop: Callable[[], bool] | None = None) -> Validation:
+        with self._lock:  # one MjData per cached scene: concurrent requests take turns
+            return self._validate(mesh, grasps, params, budget, stop)
+
+    def _validate(self, mesh: ObjectMesh, grasps: list[Grasp], params: SimulationParams,
+                  budget: float, stop: Callable[[], bool] | None) -> Validation:
         """Simulate `grasps` in order within `budget` seconds of trials; re-rank them.
         `stop` (a cancelled request) ends the trials within a few milliseconds of
         simulation (gbc_physics.trial.STOP_CHECK_STEPS); the trial it interrupts is left out."""

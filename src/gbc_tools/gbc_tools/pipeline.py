@@ -219,8 +219,10 @@ def run_pipeline(
                     config.validation.budget, config.seeded(config.simulation),
                     lambda: deadline.cancelled,
                 )
-                result.validation, result.grasps = checked, checked.grasps
-                result.grasp = result.grasps[0]
+                result.validation = checked
+                if checked.grasps:  # a cancel before the first trial leaves the planned list
+                    result.grasps = checked.grasps
+                    result.grasp = result.grasps[0]
                 result.status.message = "; ".join(m for m in (result.status.message, checked.note()) if m)
     except GbcError as error:
         result.status = Status.failure(error, timings, stage=stage)

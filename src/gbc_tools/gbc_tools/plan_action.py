@@ -4,9 +4,10 @@ For long planning (a large scan, a physics check): the same pipeline as the serv
 feedback as each stage starts (the stage, the time since the goal was accepted, the
 ranked grasps found so far) and cancel. A cancel request is always accepted; it cancels
 the goal's Deadline, which every stage checks between units of work (the hand search
-every wrist pose, validation before each simulated trial), and the goal ends CANCELED
-with what it had. Goals run concurrently (a reentrant callback group). Every goal ends
-with a result: succeeded (status OK), canceled, or aborted with the failure's status.
+every wrist pose, the physics check every 50 simulation steps), and the goal ends CANCELED
+with what it had. Goals run concurrently, on a pool of their own, so a cancel is served
+however many goals run. Every goal ends with a result: succeeded (status OK), canceled,
+or aborted with the failure's status.
 """
 
 from __future__ import annotations
@@ -15,10 +16,13 @@ import threading
 import time
 import traceback
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 
+from rclpy._rclpy_pybind11 import RCLError
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
+from rclpy.task import Future as RclpyFuture
 
 from gbc_common.deadline import Deadline
 from gbc_common.errors import ErrorCode, GbcError
@@ -29,6 +33,7 @@ from gbc_ros import convert
 from gbc_tools.pipeline import PipelineResult
 
 ACTION_NAME = "gbc/plan_grasp"
+GOAL_WORKERS = 4  # goals planned at once (the GIL shares the cores among them anyway)
 REQUEST_FIELDS = ("object_pose", "hand_name", "fingers", "friction_coefficient", "time_budget",
                   "seed", "validate", "validation_budget")
 
@@ -60,12 +65,18 @@ def input_header(request: PlanGrasp.Request):
 
 
 class PlanGraspActionServer:
-    """The action server on `node`; `plan(node, request, cancel, on_stage)` does the work."""
+    """The action server on `node`; `plan(node, request, cancel, on_stage)` does the work.
+
+    The planning runs on a pool of its own: `execute` awaits it, so the node's executor
+    threads stay free for cancel requests, new goals and the service however many goals
+    run (at most GOAL_WORKERS plan at once; the others wait their turn, cancellable).
+    """
 
     def __init__(self, node: Node, plan: Callable[..., PipelineResult]) -> None:
         self.node, self.plan = node, plan
         self._cancels: dict[bytes, Deadline] = {}
         self._lock = threading.Lock()
+        self._pool = ThreadPoolExecutor(max_workers=GOAL_WORKERS, thread_name_prefix="plan_goal")
         self.server = ActionServer(
             node, PlanGraspAction, ACTION_NAME, self.execute,
             goal_callback=lambda _goal: GoalResponse.ACCEPT,
@@ -73,50 +84,87 @@ class PlanGraspActionServer:
             callback_group=ReentrantCallbackGroup(),
         )
 
+    def shutdown(self) -> None:
+        """Stop every goal's work (they end within a stage check) and the pool."""
+        with self._lock:
+            for cancel in self._cancels.values():
+                cancel.cancel()
+        self._pool.shutdown(wait=True, cancel_futures=True)
+        self.server.destroy()
+
     def _cancel_of(self, goal_handle) -> Deadline:
         key = bytes(goal_handle.goal_id.uuid)
         with self._lock:
             return self._cancels.setdefault(key, Deadline.never())
 
     def on_cancel(self, goal_handle) -> CancelResponse:
-        self._cancel_of(goal_handle).cancel()
+        if goal_handle.is_active:  # a finished goal keeps no entry
+            self._cancel_of(goal_handle).cancel()
         return CancelResponse.ACCEPT
 
-    def execute(self, goal_handle) -> PlanGraspAction.Result:
+    async def execute(self, goal_handle) -> PlanGraspAction.Result:
         """Every goal ends with a result; nothing it holds may raise out of here."""
+        done = RclpyFuture()
+        work = self._pool.submit(self._work, goal_handle)
+        work.add_done_callback(lambda finished: done.set_result(finished.result()))
+        result, code = await done
+        try:
+            if code == ErrorCode.CANCELED:
+                _await_cancel_state(goal_handle)
+                if goal_handle.is_cancel_requested:
+                    goal_handle.canceled()
+                else:
+                    goal_handle.abort()
+            elif code == ErrorCode.OK:
+                goal_handle.succeed()
+            else:
+                goal_handle.abort()
+        except RCLError as error:  # a state the goal can no longer take: rclpy aborts it
+            self.node.get_logger().warning(f"{ACTION_NAME}: goal state: {error}")
+        return result
+
+    def _work(self, goal_handle) -> tuple[PlanGraspAction.Result, ErrorCode]:
+        """The goal's planning and its result message, on the pool; never raises."""
         start = time.perf_counter()
         cancel = self._cancel_of(goal_handle)
         result = PlanGraspAction.Result()
-        header, object_id = None, ""
         try:
-            request = request_from_goal(goal_handle.request)
-            header, object_id = input_header(request), request.mesh.object_id
+            header, object_id = None, ""
+            try:
+                request = request_from_goal(goal_handle.request)
+                header, object_id = input_header(request), request.mesh.object_id
 
-            def on_stage(stage: str, so_far: PipelineResult) -> None:
-                feedback = PlanGraspAction.Feedback(stage=stage, elapsed=time.perf_counter() - start)
-                feedback.grasps = [convert.grasp_to_msg(g, header, so_far.status, object_id)
-                                   for g in so_far.grasps]
-                goal_handle.publish_feedback(feedback)
+                def on_stage(stage: str, so_far: PipelineResult) -> None:
+                    feedback = PlanGraspAction.Feedback(stage=stage, elapsed=time.perf_counter() - start)
+                    feedback.grasps = [convert.grasp_to_msg(g, header, so_far.status, object_id)
+                                       for g in so_far.grasps]
+                    goal_handle.publish_feedback(feedback)
 
-            planned = self.plan(self.node, request, cancel, on_stage)
-        except Exception as error:  # a bad goal (GbcError) or a bug: a result, never a raise
-            if not isinstance(error, GbcError):
-                self.node.get_logger().error(f"{ACTION_NAME} goal crashed:\n{traceback.format_exc()}")
-                error = GbcError(ErrorCode.INTERNAL_ERROR, f"{type(error).__name__}: {error}")
-            planned = PipelineResult(status=Status.failure(error, {}, stage="request"))
+                planned = self.plan(self.node, request, cancel, on_stage)
+            except GbcError as error:  # a bad goal
+                planned = PipelineResult(status=Status.failure(error, {}, stage="request"))
+            status = planned.status
+            status.timings["action"] = time.perf_counter() - start
+            result.status = convert.status_to_msg(status)
+            if header is not None:
+                result.segmented_object = convert.segmented_to_msg(planned.segmented, header, status,
+                                                                   object_id)
+                result.grasps = [convert.grasp_to_msg(g, header, status, object_id) for g in planned.grasps]
+            return result, ErrorCode(status.code)
+        except Exception as error:  # a bug: a result, never a raise
+            self.node.get_logger().error(f"{ACTION_NAME} goal crashed:\n{traceback.format_exc()}")
+            bug = GbcError(ErrorCode.INTERNAL_ERROR, f"{type(error).__name__}: {error}")
+            failed = Status.failure(bug, {}, stage="action")
+            result = PlanGraspAction.Result(status=convert.status_to_msg(failed))
+            return result, ErrorCode.INTERNAL_ERROR
         finally:
             with self._lock:
                 self._cancels.pop(bytes(goal_handle.goal_id.uuid), None)
-        status = planned.status
-        status.timings["action"] = time.perf_counter() - start
-        result.status = convert.status_to_msg(status)
-        if header is not None:
-            result.segmented_object = convert.segmented_to_msg(planned.segmented, header, status, object_id)
-            result.grasps = [convert.grasp_to_msg(g, header, status, object_id) for g in planned.grasps]
-        if status.code == ErrorCode.CANCELED:
-            goal_handle.canceled()
-        elif status.success:
-            goal_handle.succeed()
-        else:
-            goal_handle.abort()
-        return result
+
+
+def _await_cancel_state(goal_handle, seconds: float = 1.0) -> None:
+    """rclpy marks a goal CANCELING only after the cancel callback returns; the work may
+    see the cancel first. Wait (briefly) for the state to follow."""
+    end = time.monotonic() + seconds
+    while not goal_handle.is_cancel_requested and time.monotonic() < end:
+        time.sleep(0.002)

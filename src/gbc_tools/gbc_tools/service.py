@@ -79,6 +79,10 @@ class PlanGraspService(Node):
         self.action = PlanGraspActionServer(self, plan_from_request)
         self.get_logger().info("gbc/plan_grasp ready (service and action)")
 
+    def destroy_node(self) -> None:
+        self.action.shutdown()  # running goals stop, so the process can exit
+        super().destroy_node()
+
     def _on_set_hand(self, parameters: list) -> SetParametersResult:
         return refuse_unloadable_hand(parameters)
 
@@ -139,6 +143,9 @@ class PlanGraspService(Node):
         params = self._batch.value
         if not params.results or not len(request.mesh.triangles) or not request.mesh.header.frame_id:
             return None
+        if (request.fingers or request.friction_coefficient or request.time_budget or request.validate
+                or request.validation_budget):
+            return None  # the request asks for settings of its own: planned afresh
         if placement(*convert.pose_from_msg(request.object_pose)) is not None:
             return None  # the stored grasps are in the mesh's own frame
         wanted = (params.results, params.match_ids)

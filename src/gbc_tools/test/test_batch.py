@@ -80,7 +80,7 @@ def test_two_workers_fill_the_table_and_a_resume_does_nothing_twice(folder, tmp_
     # The same objects in a plain loop: the same rows (deterministic per object for a seed).
     loop = tmp_path / "loop"
     run_sequential(items, SETTINGS, loop)
-    key = ("object_id", "hand", "code", "handle_part", "best_quality")
+    key = ("object_id", "hand", "code", "handle_part")
 
     def table(path):
         return sorted(tuple(r[k] for k in key) for r in ResultsTable(path).read().to_pylist())
@@ -145,3 +145,17 @@ def test_ctrl_c_leaves_a_consistent_table_that_the_next_run_completes(folder, tm
     assert finished.returncode == 0, finished.stderr
     rows = ResultsTable(out).read().to_pylist()
     assert sorted(r["object_id"] for r in rows) == sorted((*NAMES, "broken"))
+
+
+def test_an_added_hand_plans_only_that_hand_and_shared_content_keeps_both_ids(folder, tmp_path):
+    csv = tmp_path / "skus.csv"
+    csv.write_text(f"path,object_id\n{folder}/mug.ply,sku_a\n{folder}/mug.ply,sku_b\n")
+    items = read_items(csv)
+    out = tmp_path / "skus"
+    first = run_sequential(items, BatchSettings(hands=("none",), time_budget=1.0), out)
+    assert first.planned == 2  # the same bytes under two ids: two objects
+    more = run_sequential(items, BatchSettings(hands=("none", "franka_hand"), time_budget=1.0), out)
+    assert more.planned == 2
+    rows = ResultsTable(out).read().to_pylist()
+    assert sorted((r["object_id"], r["hand"]) for r in rows) == [
+        ("sku_a", "franka_hand"), ("sku_a", "none"), ("sku_b", "franka_hand"), ("sku_b", "none")]

@@ -4,8 +4,9 @@ A request whose mesh is one the batch planned (the same geometry as a message ca
 it: `gbc_ros.convert.mesh_digest`), or optionally whose object id is, for the same hand,
 is answered with the ranked grasps stored for it, before any planning. Only requests
 without an object pose qualify (the stored grasps are in the mesh's own frame, which is
-then the request's), and only rows with a grasp. The other settings (seed, budgets) are
-the batch's.
+then the request's), only requests that leave fingers, mu, budgets and validation to the
+server, and only rows with a grasp (the newest one, where the table holds several). The
+settings of the answer (seed, budgets, simulation) are the batch's.
 """
 
 from __future__ import annotations
@@ -24,7 +25,8 @@ class BatchLookupParams(StageParams):
 
     results: str = param(
         "", "a `gbc batch` results folder: a request for an object planned there (same mesh, "
-        "same hand, no object pose) is answered with its stored grasps; '' plans every request",
+        "same hand, no object pose, no settings of its own) is answered with its newest stored "
+        "grasps; '' plans every request",
     )
     match_ids: bool = param(
         False, "also answer from the table by the request's object id (for ids that name one "

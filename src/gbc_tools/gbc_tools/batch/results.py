@@ -2,8 +2,9 @@
 
 The table is a folder of part files (`DIR/results/part-*.parquet`), each written to a
 temporary name and renamed into place, so an interrupted batch leaves whole parts only:
-reading the folder always gives a consistent table. A row's key is (content hash of the
-input, params key of the settings, hand); a resume skips the keys already there.
+reading the folder always gives a consistent table. A row's key is (object id, content
+hash of the input, params key of the settings, hand); a resume skips the keys already
+there.
 """
 
 from __future__ import annotations
@@ -49,7 +50,7 @@ SCHEMA = pa.schema([
     ("worker_pid", pa.int64()),
     ("worker_peak_mib", pa.float64()),  # peak resident memory of the worker process so far
 ])
-Key = tuple[str, str, str]
+Key = tuple[str, str, str, str]
 
 
 class ResultsTable:
@@ -66,8 +67,8 @@ class ResultsTable:
 
     def keys(self) -> set[Key]:
         table = self.read()
-        return set(zip(table.column("content_hash").to_pylist(), table.column("params_key").to_pylist(),
-                       table.column("hand").to_pylist(), strict=True))
+        columns = [table.column(c).to_pylist() for c in ("object_id", "content_hash", "params_key", "hand")]
+        return set(zip(*columns, strict=True))
 
     def append(self, rows: list[dict[str, Any]]) -> None:
         """Write `rows` as one new part, atomically."""

@@ -11,6 +11,7 @@ resumes where it stopped.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -23,7 +24,9 @@ from gbc_tools.batch.task import BatchSettings, ObjectInput, failure_row, plan_o
 
 FLUSH_OBJECTS = 16  # objects per part file at most
 FLUSH_SECONDS = 10.0  # and at least this often while objects finish
-IN_FLIGHT_PER_CPU = 2  # tasks submitted ahead of the workers
+# Tasks are submitted as workers free up, so a task's time limit, counted from its
+# submission, is (nearly) its running time.
+IN_FLIGHT_PER_CPU = 1
 
 
 @dataclass
@@ -43,15 +46,33 @@ Progress = Callable[[int, int, float], None]  # (done, to do, seconds so far)
 
 
 def pending_items(items: list[BatchItem], settings: BatchSettings, table: ResultsTable
-                  ) -> list[tuple[BatchItem, str]]:
-    """The items (with their content hash) that miss a row for some hand."""
+                  ) -> list[tuple[BatchItem, str, BatchSettings]]:
+    """The items that miss a row for some hand: each with its content hash and the
+    settings for just those hands (a hand added to a batch plans only that hand)."""
     done = table.keys()
     todo = []
     for item in items:
-        content = item.content_hash()
-        if any((content, settings.key(hand), hand) not in done for hand in settings.hands):
-            todo.append((item, content))
+        try:
+            content = item.content_hash()
+        except OSError:
+            content = ""  # unreadable now: planned, and recorded as such
+        missing = tuple(hand for hand in settings.hands
+                        if (item.object_id, content, settings.key(hand), hand) not in done)
+        if missing:
+            todo.append((item, content, dataclasses.replace(settings, hands=missing)))
     return todo
+
+
+def _work(item: BatchItem, content: str) -> ObjectInput | None:
+    try:
+        return ObjectInput(item, item.path.read_bytes(), content)
+    except OSError:
+        return None
+
+
+def _unreadable(item: BatchItem, content: str, missing: BatchSettings) -> list:
+    status = Status.failure(GbcError(ErrorCode.INVALID_INPUT, f"cannot read {item.path}"), {}, stage="batch")
+    return [failure_row(item, content, missing, hand, status) for hand in missing.hands]
 
 
 def run_sequential(items: list[BatchItem], settings: BatchSettings, out: str,
@@ -61,8 +82,9 @@ def run_sequential(items: list[BatchItem], settings: BatchSettings, out: str,
     table = ResultsTable(out)
     todo = pending_items(items, settings, table)
     failed, buffer = 0, []
-    for done, (item, content) in enumerate(todo, start=1):
-        rows = plan_object(ObjectInput(item, item.path.read_bytes(), content), settings)
+    for done, (item, content, missing) in enumerate(todo, start=1):
+        work = _work(item, content)
+        rows = plan_object(work, missing) if work else _unreadable(item, content, missing)
         failed += sum(not row["success"] for row in rows)
         buffer += rows
         if done % FLUSH_OBJECTS == 0:
@@ -109,36 +131,40 @@ def run_batch(items: list[BatchItem], settings: BatchSettings, out: str, address
         failed += sum(not row["success"] for row in rows)
         full = len(buffer) >= FLUSH_OBJECTS * len(settings.hands)
         if full or time.monotonic() - flushed_at > FLUSH_SECONDS:
-            table.append(buffer)
-            buffer, flushed_at = [], time.monotonic()
+            writing, buffer = buffer, []  # taken first: a Ctrl-C now cannot write them twice
+            table.append(writing)
+            flushed_at = time.monotonic()
         if progress:
             progress(done, len(todo), time.perf_counter() - start)
 
-    def lost(item: BatchItem, content: str, code: ErrorCode, message: str) -> list:
+    def lost(item: BatchItem, content: str, missing: BatchSettings, code: ErrorCode, message: str) -> list:
         status = Status.failure(GbcError(code, message), {}, stage="batch")
-        return [failure_row(item, content, settings, hand, status) for hand in settings.hands]
+        return [failure_row(item, content, missing, hand, status) for hand in missing.hands]
 
     try:
         while queue or pending:
             while queue and len(pending) < limit:
-                item, content = queue.pop(0)
-                work = ray.put(ObjectInput(item, item.path.read_bytes(), content))
-                pending[remote.remote(work, settings)] = (item, content, time.monotonic())
+                item, content, missing = queue.pop(0)
+                work = _work(item, content)
+                if work is None:
+                    record(_unreadable(item, content, missing))
+                    continue
+                pending[remote.remote(ray.put(work), missing)] = (item, content, missing, time.monotonic())
             ready, _ = ray.wait(list(pending), num_returns=1, timeout=0.5)
             for ref in ready:
-                item, content, _ = pending.pop(ref)
+                item, content, missing, _ = pending.pop(ref)
                 try:
                     rows = ray.get(ref)
                 except ray.exceptions.RayError as error:  # lost more often than `retries`
-                    rows = lost(item, content, ErrorCode.INTERNAL_ERROR,
+                    rows = lost(item, content, missing, ErrorCode.INTERNAL_ERROR,
                                 f"task failed after {retries} retries: {type(error).__name__}")
                 record(rows)
             now = time.monotonic()
-            for ref, (item, content, submitted) in list(pending.items()):
+            for ref, (item, content, missing, submitted) in list(pending.items()):
                 if now - submitted > task_time_limit:
                     ray.cancel(ref, force=True)
                     del pending[ref]
-                    record(lost(item, content, ErrorCode.TIMEOUT,
+                    record(lost(item, content, missing, ErrorCode.TIMEOUT,
                                 f"task past its time limit of {task_time_limit:g} s, cancelled"))
     except KeyboardInterrupt:
         for ref in pending:

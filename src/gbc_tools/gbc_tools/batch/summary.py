@@ -16,7 +16,11 @@ def hand_rates(directory: str | Path) -> list[dict[str, Any]]:
     table = ResultsTable(directory).read()
     if table.num_rows == 0:
         raise GbcError(ErrorCode.INVALID_INPUT, f"{directory}: no batch results there")
-    rows = table.select(["hand", "success", "held", "object_seconds", "code"]).to_pylist()
+    columns = ["object_id", "content_hash", "params_key", "hand", "success", "held", "object_seconds", "code"]
+    newest = {}  # rows are in the order they were written: the newest per key wins
+    for row in table.select(columns).to_pylist():
+        newest[(row["object_id"], row["content_hash"], row["params_key"], row["hand"])] = row
+    rows = list(newest.values())
     out = []
     for hand in sorted({r["hand"] for r in rows}):
         mine = [r for r in rows if r["hand"] == hand]

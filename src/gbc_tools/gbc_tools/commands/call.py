@@ -26,7 +26,7 @@ def register(subparsers) -> argparse.ArgumentParser:
         "--action", action="store_true",
         help="use the planning action gbc/plan_grasp: progress per stage, Ctrl-C cancels the goal",
     )
-    parser.set_defaults(func=run)
+    parser.set_defaults(func=run, keyboard_interrupt=True)  # Ctrl-C reaches the client: cancel
     return parser
 
 
