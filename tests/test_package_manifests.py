@@ -168,3 +168,37 @@ def test_every_package_names_its_licence_and_the_files_exist(package: Path) -> N
         for description in sorted((package / "gbc_hands" / "descriptions").iterdir()):
             files = {str(p.relative_to(package)) for p in description.glob("LICENSE*")}
             assert files & named, f"{description.name}: its licence is not in package.xml"
+
+
+STAGES = ("gbc_segmentation", "gbc_superquadric", "gbc_handle", "gbc_grasp")
+
+
+@pytest.mark.parametrize("stage", STAGES)
+def test_no_stage_imports_another_stage(stage: str) -> None:
+    code, _ = _sources(ROOT / "src" / stage)
+    others = _imports(code) & (set(STAGES) - {stage})
+    assert not others, f"{stage} imports {sorted(others)}: stages meet through gbc_interfaces and gbc_common"
+
+
+def test_package_dependencies_have_no_cycle() -> None:
+    """colcon orders the build by the package.xml graph: a cycle would stop it."""
+    names = {p.name for p in PACKAGES}
+    graph = {}
+    for package in PACKAGES:
+        declared = _declared(package)
+        graph[package.name] = {d for tag in ("depend", "exec_depend", "build_depend", "test_depend")
+                               for d in declared[tag] if d in names}
+    visiting, done = set(), set()
+
+    def visit(name: str, path: list[str]) -> None:
+        assert name not in visiting, f"dependency cycle: {' -> '.join([*path, name])}"
+        if name in done:
+            return
+        visiting.add(name)
+        for child in sorted(graph[name]):
+            visit(child, [*path, name])
+        visiting.discard(name)
+        done.add(name)
+
+    for name in sorted(graph):
+        visit(name, [])

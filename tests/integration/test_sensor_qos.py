@@ -9,6 +9,8 @@ best-effort mesh with one grasp; by default the segmentation node does not match
 
 from __future__ import annotations
 
+import time
+
 import pytest
 
 rclpy = pytest.importorskip("rclpy")
@@ -76,3 +78,46 @@ def test_best_effort_mesh_gets_one_grasp_once_overridden(test_node, tmp_path, re
         stop_process(process)
         test_node.destroy_publisher(publisher)
         test_node.destroy_subscription(grasps.subscription)
+
+
+SENSOR = """
+import time, numpy as np, rclpy
+from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import PointCloud2
+from gbc_ros.pointcloud import arrays_to_cloud
+rclpy.init(); node = rclpy.create_node("sensor")
+publisher = node.create_publisher(PointCloud2, "gbc/cloud", qos_profile_sensor_data)
+cloud = arrays_to_cloud(np.random.default_rng(0).normal(size=(100, 3)))
+end = time.monotonic() + 12.0
+while time.monotonic() < end:
+    publisher.publish(cloud); rclpy.spin_once(node, timeout_sec=0.1)
+"""
+
+
+def test_gbc_bag_record_takes_a_best_effort_sensor(tmp_path):
+    """A best-effort sensor alone on gbc/cloud (its own ROS domain) is recorded through a
+    best-effort subscription, and its channel holds the QoS it offered."""
+    import os
+    import subprocess
+    import sys
+
+    from rosbags.rosbag2 import Reader
+
+    from gbc_tools.bag import read_bag
+
+    env = {**os.environ, "ROS_DOMAIN_ID": str((int(os.environ.get("ROS_DOMAIN_ID", "0")) + 17) % 230)}
+    sensor = subprocess.Popen([sys.executable, "-c", SENSOR], env=env)
+    out = tmp_path / "sensor_bag"
+    try:
+        time.sleep(2.0)  # the sensor is up before the recorder looks
+        recorded = subprocess.run([sys.executable, "-m", "gbc_tools.cli", "bag", "record", str(out),
+                                   "--topics", "gbc/cloud", "--duration", "4"],
+                                  env=env, capture_output=True, text=True, timeout=120)
+        assert recorded.returncode == 0, recorded.stderr
+    finally:
+        sensor.kill()
+        sensor.wait()
+    assert any(m.topic == "gbc/cloud" for m in read_bag(out))
+    with Reader(out) as reader:
+        offered = [q for c in reader.connections for q in c.ext.offered_qos_profiles]
+    assert offered and all(q.reliability.name == "BEST_EFFORT" for q in offered)

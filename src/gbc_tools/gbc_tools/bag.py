@@ -89,6 +89,20 @@ def offered_qos(node: Any, topic: str) -> list[Qos]:
     return list(dict.fromkeys(profiles))
 
 
+def recording_qos(node: Any, topic: str) -> Any:
+    """The subscription QoS that records `topic` from the publishers there now, as
+    `ros2 bag record` chooses it: reliable (GBC's pipeline QoS) unless every publisher
+    offers best effort (a sensor), which a reliable subscription would not match."""
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+    from gbc_ros.stage_node import PIPELINE_QOS
+
+    infos = node.get_publishers_info_by_topic(_ros_topic(topic))
+    if infos and all(i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for i in infos):
+        return QoSProfile(depth=PIPELINE_QOS.depth, reliability=ReliabilityPolicy.BEST_EFFORT)
+    return PIPELINE_QOS
+
+
 def pipeline_qos() -> list[Qos]:
     """What every GBC publisher offers (gbc_ros.stage_node.PIPELINE_QOS)."""
     from gbc_ros.stage_node import PIPELINE_QOS

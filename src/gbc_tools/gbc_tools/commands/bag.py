@@ -65,8 +65,8 @@ def run(args: argparse.Namespace) -> int:
 def record(node, args: argparse.Namespace) -> int:
     import rclpy
 
-    from gbc_ros.stage_node import PIPELINE_QOS
-    from gbc_tools.bag import PIPELINE_TOPICS, BagWriter, message_class, offered_qos
+    from gbc_tools.bag import PIPELINE_TOPICS, BagWriter, message_class, offered_qos, recording_qos
+    from gbc_tools.ros_harness import spin_until
 
     topics = {t: PIPELINE_TOPICS[t] for t in args.topics} if args.topics else PIPELINE_TOPICS
     count = 0
@@ -78,12 +78,13 @@ def record(node, args: argparse.Namespace) -> int:
             writer.write(topic, msgtype, data, time.time_ns(), offered_qos(node, topic))
             count += 1
 
+        spin_until(node, lambda: False, timeout=1.0)  # discovery: which publishers there are
         for topic, msgtype in topics.items():
             node.create_subscription(
                 message_class(msgtype),
                 topic,
                 lambda d, t=topic, m=msgtype: store(d, t, m),
-                PIPELINE_QOS,
+                recording_qos(node, topic),
                 raw=True,
             )
         print(f"[gbc bag] recording {', '.join(topics)} into {args.out}", file=sys.stderr)
