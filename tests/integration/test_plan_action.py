@@ -171,12 +171,16 @@ def test_ctrl_c_in_gbc_call_action_cancels_the_goal(client, test_node, tmp_path)
 
     import trimesh
     from action_msgs.msg import GoalStatusArray
-
-    from gbc_tools.ros_harness import Collector
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
     path = tmp_path / "ball.ply"
     trimesh.creation.icosphere(subdivisions=3, radius=0.04).export(path)
-    statuses = Collector(test_node, GoalStatusArray, "gbc/plan_grasp/_action/status")
+    # The action's status topic is transient local: the latest status reaches a late joiner.
+    seen_status: list = []
+    status_qos = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                            reliability=ReliabilityPolicy.RELIABLE)
+    subscription = test_node.create_subscription(GoalStatusArray, "gbc/plan_grasp/_action/status",
+                                                 seen_status.append, status_qos)
     command = [sys.executable, "-m", "gbc_tools.cli", "call", str(path), "--action", "--fingers", "3",
                "--mu", "0.01", "--time-budget", "60"]
     call = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -188,7 +192,7 @@ def test_ctrl_c_in_gbc_call_action_cancels_the_goal(client, test_node, tmp_path)
     assert call.returncode == 130 and "Traceback" not in rest, seen + rest
 
     def cancelled() -> bool:
-        return any(s.status == GoalStatus.STATUS_CANCELED for m in statuses.messages for s in m.status_list)
+        return any(s.status == GoalStatus.STATUS_CANCELED for m in seen_status for s in m.status_list)
 
     assert spin_until(test_node, cancelled, 30.0), "the server's goal was not cancelled"
-    test_node.destroy_subscription(statuses.subscription)
+    test_node.destroy_subscription(subscription)

@@ -92,7 +92,7 @@ class GraspClient:
         executor = SingleThreadedExecutor(context=self.node.context)
         executor.add_node(self.node)
         try:
-            executor.spin_until_future_complete(future, timeout_sec=timeout)
+            _spin_until(executor, future, timeout)
         finally:
             executor.remove_node(self.node)
         if not future.done():
@@ -109,6 +109,17 @@ class GraspClient:
         result = result_from_response(response)
         result.status.timings["round_trip"] = time.perf_counter() - start
         return result
+
+
+SPIN_SLICE = 0.1  # s: a blocking wait would hold a Ctrl-C back until the next message
+
+
+def _spin_until(executor, future, timeout: float) -> None:
+    """Spin until `future` is done or `timeout` s passed, in short slices, so that a
+    Ctrl-C (KeyboardInterrupt) is raised within SPIN_SLICE."""
+    end = time.monotonic() + timeout
+    while not future.done() and time.monotonic() < end:
+        executor.spin_once(timeout_sec=min(SPIN_SLICE, max(end - time.monotonic(), 0.0)))
 
 
 def goal_from_request(request: PlanGrasp.Request):
@@ -146,24 +157,38 @@ class ActionGraspClient:
             sent = self.client.send_goal_async(
                 goal_from_request(request),
                 feedback_callback=None if on_feedback is None else lambda m: on_feedback(m.feedback))
-            executor.spin_until_future_complete(sent, timeout_sec=timeout)
+            _spin_until(executor, sent, timeout)
             handle = sent.result() if sent.done() else None
             if handle is None or not handle.accepted:
                 error = GbcError(ErrorCode.TIMEOUT, f"{SERVICE_NAME}: goal not accepted within {timeout:g} s")
                 return PipelineResult(status=Status.failure(error))
             answer = handle.get_result_async()
-            left = max(timeout - (time.perf_counter() - start), 0.0)
-            executor.spin_until_future_complete(answer, timeout_sec=left)
+            _spin_until(executor, answer, max(timeout - (time.perf_counter() - start), 0.0))
             if not answer.done():
-                executor.spin_until_future_complete(handle.cancel_goal_async(), timeout_sec=5.0)
+                _spin_until(executor, handle.cancel_goal_async(), 5.0)
                 error = GbcError(ErrorCode.TIMEOUT, f"no result from {SERVICE_NAME} within {timeout:g} s")
                 return PipelineResult(status=Status.failure(error))
         except KeyboardInterrupt:
             if handle is not None:  # the server stops its work too
-                executor.spin_until_future_complete(handle.cancel_goal_async(), timeout_sec=2.0)
+                self._cancel(executor, handle)
             raise
         finally:
             executor.remove_node(self.node)
         result = result_from_response(answer.result().result)
         result.status.timings["round_trip"] = time.perf_counter() - start
         return result
+
+    @staticmethod
+    def _cancel(executor, handle) -> None:
+        """Cancel the goal and wait (briefly) for the server to take it."""
+        import sys
+
+        from rclpy.executors import ExternalShutdownException
+
+        try:
+            cancelling = handle.cancel_goal_async()
+            _spin_until(executor, cancelling, 5.0)
+            taken = cancelling.done() and len(cancelling.result().goals_canceling) > 0
+        except (ExternalShutdownException, KeyboardInterrupt):
+            taken = False
+        print(f"[gbc call] goal {'cancelled' if taken else 'cancel not confirmed'}", file=sys.stderr)

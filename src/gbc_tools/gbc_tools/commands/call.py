@@ -63,7 +63,11 @@ def run(args: argparse.Namespace) -> int:
     mesh, to_units = load_input_mesh(args)
     request = GraspRequest(args.fingers, args.mu, args.time_budget, args.seed, hand_name=args.hand,
                            validate=args.validate, validation_budget=args.validation_budget)
-    rclpy.init()
+    from rclpy.signals import SignalHandlerOptions
+
+    # Ctrl-C stays a KeyboardInterrupt here (rclpy's handler would shut the context down
+    # first), so that the client can still cancel its goal.
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node("gbc_call")
     try:
         client = ActionGraspClient(node) if args.action else GraspClient(node)
