@@ -160,7 +160,7 @@ def _collect(candidates: ContactCandidates, params: GraspParams, result: SearchR
         accepted = bases.placement_quality > 0
         result.placements_accepted += int(accepted.sum())
         found = _test_nth_fingers(candidates, params, placements, tries, bases, accepted,
-                                  combinations, per_candidate, result, deadline)
+                                  combinations, per_candidate, result, deadline, stop)
         now = time.perf_counter()
         result.test_seconds += now - test_start
         for indices, quality in found[: wanted - len(result.grasps)]:
@@ -239,6 +239,7 @@ def _test_nth_fingers(
     per_candidate: int,
     result: SearchResult,
     deadline: float,
+    stop: Callable[[], bool] | None = None,
 ) -> list[tuple[np.ndarray, float]]:
     """The ntry loop for every accepted placement at once; first certified try of each.
 
@@ -259,7 +260,7 @@ def _test_nth_fingers(
     distance = params.min_contact_distance
     valid = ((gaps >= distance * distance) & (gaps > 0)).all(axis=2)  # (S, nmax)
     for begin in range(0, rows.size, chunk):
-        if begin and time.perf_counter() > deadline:
+        if begin and (time.perf_counter() > deadline or (stop is not None and stop())):
             break
         block = rows[begin : begin + chunk]
         open_rows = block

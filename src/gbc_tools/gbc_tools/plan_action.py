@@ -106,7 +106,7 @@ class PlanGraspActionServer:
         """Every goal ends with a result; nothing it holds may raise out of here."""
         done = RclpyFuture()
         work = self._pool.submit(self._work, goal_handle)
-        work.add_done_callback(lambda finished: done.set_result(finished.result()))
+        work.add_done_callback(lambda finished: self._finish(done, finished))
         result, code = await done
         try:
             if code == ErrorCode.CANCELED:
@@ -122,6 +122,14 @@ class PlanGraspActionServer:
         except RCLError as error:  # a state the goal can no longer take: rclpy aborts it
             self.node.get_logger().warning(f"{ACTION_NAME}: goal state: {error}")
         return result
+
+    def _finish(self, done: RclpyFuture, finished) -> None:
+        """Hand the pool's result to the awaiting goal, and wake the executor: it would
+        otherwise resume the goal only at its next wake-up (up to 0.1 s later)."""
+        done.set_result(finished.result())
+        executor = self.node.executor
+        if executor is not None:
+            executor.wake()
 
     def _work(self, goal_handle) -> tuple[PlanGraspAction.Result, ErrorCode]:
         """The goal's planning and its result message, on the pool; never raises."""
