@@ -108,13 +108,13 @@ def file_cases(work: Path) -> list[Outcome]:
 
 def _cli_peak(args: list[str], timeout: float = 600.0) -> tuple[subprocess.CompletedProcess, float]:
     """A `gbc` command in its own process, and that process's peak resident memory (MiB)."""
-    wrapper = ("import resource, sys; from gbc_tools.cli import main; code = main(sys.argv[1:]); "
-               "print('PEAK_KIB', resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, file=sys.stderr); "
+    wrapper = ("import sys; from gbc_common.memory import peak_rss_mib; from gbc_tools.cli import main; "
+               "code = main(sys.argv[1:]); print('PEAK_MIB', peak_rss_mib(), file=sys.stderr); "
                "sys.exit(code)")
     done = subprocess.run([sys.executable, "-c", wrapper, *args], capture_output=True, text=True,
                           timeout=timeout)
-    peak = [line.split()[1] for line in done.stderr.splitlines() if line.startswith("PEAK_KIB")]
-    return done, float(peak[0]) / 1024.0 if peak else float("nan")
+    peak = [line.split()[1] for line in done.stderr.splitlines() if line.startswith("PEAK_MIB")]
+    return done, float(peak[0]) if peak else float("nan")
 
 
 def _error_line(stderr: str) -> str:

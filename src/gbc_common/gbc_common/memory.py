@@ -1,4 +1,5 @@
-"""Giving freed heap back to the operating system after a large transient allocation."""
+"""Giving freed heap back to the operating system after a large transient allocation, and
+reading a process's peak memory."""
 
 from __future__ import annotations
 
@@ -20,3 +21,17 @@ def release_freed_memory() -> None:
     trim = getattr(libc, "malloc_trim", None) if libc is not None else None
     if trim is not None:
         trim(0)
+
+
+def peak_rss_mib() -> float:
+    """This process's peak resident memory (MiB) since it started its program: Linux's
+    VmHWM, which execve resets (getrusage's ru_maxrss keeps the parent's peak at fork)."""
+    try:
+        for line in open("/proc/self/status"):
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0

@@ -8,7 +8,6 @@ import dataclasses
 import hashlib
 import json
 import os
-import resource
 import tempfile
 import time
 import traceback
@@ -19,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from gbc_common.errors import ErrorCode, GbcError
+from gbc_common.memory import peak_rss_mib
 from gbc_common.model import Grasp, Status
 from gbc_tools.batch.manifest import BatchItem
 
@@ -64,7 +64,7 @@ def plan_object(work: ObjectInput, settings: BatchSettings) -> list[dict[str, An
             rows.append({**_hand_row(work, settings, hand, mesh, handled), "mesh_digest": digest})
     except Exception as error:  # the file, or the stages before the grasp: every hand fails alike
         rows = [_failure_row(work, settings, hand, error) for hand in settings.hands]
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # MiB (Linux: KiB)
+    peak = peak_rss_mib()
     for row in rows:
         row.update(object_seconds=time.perf_counter() - start, worker_pid=os.getpid(),
                    worker_peak_mib=peak, path=str(item.path))
