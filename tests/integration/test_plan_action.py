@@ -53,8 +53,9 @@ class Goal:
 def client(suite, test_node) -> ActionClient:
     client = ActionClient(test_node, PlanGrasp, "gbc/plan_grasp")
     assert client.wait_for_server(timeout_sec=60.0)
-    yield client
-    client.destroy()
+    # Not destroyed after the module: a status message still in the session node's wait
+    # set would then meet a destroyed handle in every later spin. It goes with the node.
+    return client
 
 
 @pytest.fixture(scope="module")
