@@ -81,14 +81,15 @@ def test_best_effort_mesh_gets_one_grasp_once_overridden(test_node, tmp_path, re
 
 
 SENSOR = """
-import time, numpy as np, rclpy
+import sys, time, numpy as np, rclpy
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import PointCloud2
 from gbc_ros.pointcloud import arrays_to_cloud
 rclpy.init(); node = rclpy.create_node("sensor")
 publisher = node.create_publisher(PointCloud2, "gbc/cloud", qos_profile_sensor_data)
 cloud = arrays_to_cloud(np.random.default_rng(0).normal(size=(100, 3)))
-end = time.monotonic() + 12.0
+print("READY", flush=True)
+end = time.monotonic() + 60.0
 while time.monotonic() < end:
     publisher.publish(cloud); rclpy.spin_once(node, timeout_sec=0.1)
 """
@@ -106,10 +107,12 @@ def test_gbc_bag_record_takes_a_best_effort_sensor(tmp_path):
     from gbc_tools.bag import read_bag
 
     env = {**os.environ, "ROS_DOMAIN_ID": str((int(os.environ.get("ROS_DOMAIN_ID", "0")) + 17) % 230)}
-    sensor = subprocess.Popen([sys.executable, "-c", SENSOR], env=env)
+    sensor = subprocess.Popen([sys.executable, "-c", SENSOR], env=env, stdout=subprocess.PIPE, text=True)
     out = tmp_path / "sensor_bag"
     try:
-        time.sleep(2.0)  # the sensor is up before the recorder looks
+        # The sensor's publisher exists (and is discoverable) before the recorder looks.
+        assert "READY" in sensor.stdout.readline()
+        time.sleep(2.0)
         recorded = subprocess.run([sys.executable, "-m", "gbc_tools.cli", "bag", "record", str(out),
                                    "--topics", "gbc/cloud", "--duration", "4"],
                                   env=env, capture_output=True, text=True, timeout=120)

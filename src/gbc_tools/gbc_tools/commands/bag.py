@@ -62,6 +62,9 @@ def run(args: argparse.Namespace) -> int:
         rclpy.try_shutdown()
 
 
+DISCOVERY = 3.0  # s the recorder waits for the topics' publishers before subscribing
+
+
 def record(node, args: argparse.Namespace) -> int:
     import rclpy
 
@@ -78,7 +81,8 @@ def record(node, args: argparse.Namespace) -> int:
             writer.write(topic, msgtype, data, time.time_ns(), offered_qos(node, topic))
             count += 1
 
-        spin_until(node, lambda: False, timeout=1.0)  # discovery: which publishers there are
+        # Discovery: which publishers there are (a sensor's best effort sets the QoS below).
+        spin_until(node, lambda: all(node.count_publishers(t) > 0 for t in topics), timeout=DISCOVERY)
         for topic, msgtype in topics.items():
             node.create_subscription(
                 message_class(msgtype),
