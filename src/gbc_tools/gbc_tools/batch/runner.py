@@ -70,9 +70,14 @@ def _work(item: BatchItem, content: str) -> ObjectInput | None:
         return None
 
 
-def _unreadable(item: BatchItem, content: str, missing: BatchSettings) -> list:
-    status = Status.failure(GbcError(ErrorCode.INVALID_INPUT, f"cannot read {item.path}"), {}, stage="batch")
+def _failed(item: BatchItem, content: str, missing: BatchSettings, code: ErrorCode, message: str) -> list:
+    """The rows of an object that gave no answer (unreadable, lost or past its limit)."""
+    status = Status.failure(GbcError(code, message), {}, stage="batch")
     return [failure_row(item, content, missing, hand, status) for hand in missing.hands]
+
+
+def _unreadable(item: BatchItem, content: str, missing: BatchSettings) -> list:
+    return _failed(item, content, missing, ErrorCode.INVALID_INPUT, f"cannot read {item.path}")
 
 
 def run_sequential(items: list[BatchItem], settings: BatchSettings, out: str,
@@ -137,10 +142,6 @@ def run_batch(items: list[BatchItem], settings: BatchSettings, out: str, address
         if progress:
             progress(done, len(todo), time.perf_counter() - start)
 
-    def lost(item: BatchItem, content: str, missing: BatchSettings, code: ErrorCode, message: str) -> list:
-        status = Status.failure(GbcError(code, message), {}, stage="batch")
-        return [failure_row(item, content, missing, hand, status) for hand in missing.hands]
-
     try:
         while queue or pending:
             while queue and len(pending) < limit:
@@ -156,7 +157,7 @@ def run_batch(items: list[BatchItem], settings: BatchSettings, out: str, address
                 try:
                     rows = ray.get(ref)
                 except ray.exceptions.RayError as error:  # lost more often than `retries`
-                    rows = lost(item, content, missing, ErrorCode.INTERNAL_ERROR,
+                    rows = _failed(item, content, missing, ErrorCode.INTERNAL_ERROR,
                                 f"task failed after {retries} retries: {type(error).__name__}")
                 record(rows)
             now = time.monotonic()
@@ -164,7 +165,7 @@ def run_batch(items: list[BatchItem], settings: BatchSettings, out: str, address
                 if now - submitted > task_time_limit:
                     ray.cancel(ref, force=True)
                     del pending[ref]
-                    record(lost(item, content, missing, ErrorCode.TIMEOUT,
+                    record(_failed(item, content, missing, ErrorCode.TIMEOUT,
                                 f"task past its time limit of {task_time_limit:g} s, cancelled"))
     except KeyboardInterrupt:
         for ref in pending:
