@@ -22,7 +22,7 @@ from gbc_interfaces.msg import ObjectMesh as ObjectMeshMsg  # noqa: E402
 from gbc_objects import make_object  # noqa: E402
 from gbc_ros import convert  # noqa: E402
 from gbc_tools.processes import start_process, stop_process  # noqa: E402
-from gbc_tools.ros_harness import Collector, spin_until  # noqa: E402
+from gbc_tools.ros_harness import Collector, probe_mesh, spin_until, wait_for_link  # noqa: E402
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 NAMESPACE = "/qos_test"
@@ -59,6 +59,8 @@ def test_best_effort_mesh_gets_one_grasp_once_overridden(test_node, tmp_path, re
         assert linked == matched
         if not matched:
             return
+        # Every hop matched end to end (a stage that starts late misses volatile outputs).
+        wait_for_link(test_node, publisher, grasps, probe_mesh, timeout=120)
         message = convert.mesh_to_msg(make_object("mug", 0, 900).mesh)
         message.header.frame_id = "world"
         # Best effort has no retransmission, and the node may see the publisher a moment
@@ -66,12 +68,12 @@ def test_best_effort_mesh_gets_one_grasp_once_overridden(test_node, tmp_path, re
         # the repeats of an input it has taken, so one answer comes back).
         for _ in range(120):
             publisher.publish(message)
-            if spin_until(test_node, lambda: len(grasps.messages) > 0, timeout=0.5):
+            if spin_until(test_node, lambda: len(grasps.objects()) > 0, timeout=0.5):
                 break
-        assert spin_until(test_node, lambda: len(grasps.messages) > 0, timeout=60)
-        spin_until(test_node, lambda: len(grasps.messages) > 1, timeout=2.0)
-        assert len(grasps.messages) == 1, "repeats of one input must get one answer"
-        result = grasps.messages[0]
+        assert spin_until(test_node, lambda: len(grasps.objects()) > 0, timeout=60)
+        spin_until(test_node, lambda: len(grasps.objects()) > 1, timeout=2.0)
+        assert len(grasps.objects()) == 1, "repeats of one input must get one answer"
+        result = grasps.objects()[0]
         assert result.status.success and result.force_closure, result.status.message
         assert result.header.frame_id == "world" and result.object_id == message.object_id
     finally:
