@@ -13,10 +13,12 @@ BEGIN, END = "<!-- parameters -->", "<!-- /parameters -->"
 def render() -> str:
     from gbc_ros.node_params import NodeParams
     from gbc_tools.batch.lookup import BatchLookupParams
+    from gbc_tools.loss_tracker import WatchdogParams
     from gbc_tools.pipeline import stage_params_types
 
     lines = []
-    tables = {**stage_params_types(), "node": NodeParams, "batch": BatchLookupParams}
+    tables = {**stage_params_types(), "node": NodeParams, "batch": BatchLookupParams,
+              "watchdog": WatchdogParams}
     for namespace, params in tables.items():
         module, name = params.__module__.split(".")[0], params.__name__
         lines += [

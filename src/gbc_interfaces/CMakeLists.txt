@@ -21,6 +21,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/GripperTranslation.msg"
   "msg/Grasp.msg"
   "msg/GraspList.msg"
+  "msg/StageProgress.msg"
   "srv/PlanGrasp.srv"
   "action/PlanGrasp.action"
   DEPENDENCIES std_msgs geometry_msgs sensor_msgs trajectory_msgs shape_msgs action_msgs

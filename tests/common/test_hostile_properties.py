@@ -18,36 +18,46 @@ ObjectMesh) are kept as explicit regression tests at the end.
 
 from __future__ import annotations
 
-import array
-import functools
-import io
-import math
-import tempfile
-import zipfile
 from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, currently_in_test_context, example, given, settings
+from hostile_inputs import (
+    CLOUD_EXAMPLES,
+    PICKLED,
+    PLY_10_12,
+    TETRA_FACES,
+    TETRA_VERTICES,
+    any_arrays,
+    archive_spec,
+    cloud_msg,
+    cloud_spec,
+    fuzz_settings,
+    mesh_arrays,
+    mesh_msg,
+    mutated_files,
+    npy_header,
+    npz_archives,
+    numeric_mesh_arrays,
+    packed_clouds,
+    part_spec,
+    random_clouds,
+    random_files,
+    segmented_msg,
+    segmented_spec,
+    segmented_specs,
+    valid_file,
+    write_npz,
+)
+from hypothesis import currently_in_test_context, example, given
 from hypothesis import event as _event
 from hypothesis import strategies as st
-from hypothesis.extra import numpy as npst
 
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.extent import MAX_COORDINATE, MAX_EXTENT, MIN_EXTENT
-from gbc_common.meshio import LabelledMesh, load_labelled, load_mesh, save_labelled, save_mesh
+from gbc_common.meshio import load_labelled, load_mesh
 from gbc_common.model import NO_HANDLE, ObjectMesh
-
-
-def _settings(max_examples: int) -> settings:
-    return settings(
-        max_examples=max_examples,
-        derandomize=True,
-        database=None,
-        deadline=None,
-        suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
-    )
 
 
 def event(text: str) -> None:
@@ -88,366 +98,6 @@ def _assert_sound_mesh(mesh: ObjectMesh) -> None:
     assert mesh.faces.min() >= 0 and mesh.faces.max() < mesh.vertex_count
 
 
-# --- Strategies: numbers ------------------------------------------------------------------
-
-HOSTILE_FLOATS = (math.nan, math.inf, -math.inf, 1e30, -1e30, 3.4e38, -3.4e38, 1e200, -1e200,
-                  1e-45, 1e-40, 0.0, -0.0, 1e4, 1e4 + 1.0, 5e-7)  # fmt: skip
-FLOAT32_HOSTILE = sorted({float(np.float32(v)) for v in HOSTILE_FLOATS if abs(v) < 3.5e38}, key=repr)
-
-# Coordinates: mostly metres of a graspable object, else anything a float can be.
-coordinates = st.one_of(
-    st.floats(-0.2, 0.2), st.floats(-0.2, 0.2), st.sampled_from(HOSTILE_FLOATS), st.floats()
-)
-float32_coordinates = st.one_of(
-    st.floats(-0.25, 0.25, width=32),
-    st.floats(-0.25, 0.25, width=32),
-    st.sampled_from(FLOAT32_HOSTILE),
-    st.floats(width=32),
-)
-int32s = st.integers(-(2**31), 2**31 - 1)
-uint32s = st.integers(0, 2**32 - 1)
-
-
-# --- Strategies: PointCloud2 (as plain specs; _cloud_msg builds the message) -----------------
-
-DATATYPES = {1: "i1", 2: "u1", 3: "i2", 4: "u2", 5: "i4", 6: "u4", 7: "f4", 8: "f8"}
-XYZ = ("x", "y", "z")
-NORMALS = ("normal_x", "normal_y", "normal_z")
-FIELD_NAMES = st.one_of(st.sampled_from((*XYZ, *NORMALS, "rgb", "intensity")), st.text(max_size=6))
-SIZES = st.one_of(st.integers(0, 8), st.sampled_from([2**31 - 1, 2**31, 2**32 - 1]))
-STEPS = st.one_of(st.integers(0, 64), st.sampled_from([1, 12, 16, 24, 2**31, 2**32 - 1]))
-
-
-def _cloud_spec(fields, point_step, width, height=1, row_step=None, big_endian=False, data=b""):
-    """A PointCloud2 as plain data: fields are (name, offset, datatype, count)."""
-    return {
-        "fields": [tuple(field) for field in fields],
-        "point_step": point_step,
-        "row_step": width * point_step if row_step is None else row_step,
-        "width": width,
-        "height": height,
-        "is_bigendian": big_endian,
-        "data": bytes(data),
-    }
-
-
-def _packed(points: np.ndarray, code: str = "<f4", big_endian: bool = False) -> dict:
-    """Points packed as x y z of one numpy type; `big_endian` is the flag, whatever the data."""
-    datatype = {"f4": 7, "f8": 8}[code[1:]]
-    size = np.dtype(code).itemsize
-    fields = [(axis, size * index, datatype, 1) for index, axis in enumerate(XYZ)]
-    data = np.ascontiguousarray(points, dtype=code).tobytes()
-    return _cloud_spec(fields, 3 * size, len(points), big_endian=big_endian, data=data)
-
-
-_SPHERE = np.random.default_rng(5).normal(size=(20, 3)) * 0.05
-CLOUD_EXAMPLES = {
-    "big-endian flag over little-endian float32": _packed(_SPHERE, "<f4", big_endian=True),
-    "float32 1e30": _packed(_SPHERE * 2e31, "<f4"),
-    "float64 1e200": _packed(_SPHERE * 1e200, "<f8"),
-}
-
-
-@st.composite
-def random_clouds(draw) -> dict:
-    """Anything: random fields, steps, sizes and bytes (x, y, z usually among the fields)."""
-    names = list(draw(st.sampled_from([(), XYZ, XYZ, XYZ + NORMALS])))
-    names += draw(st.lists(FIELD_NAMES, max_size=4))
-    fields = [
-        (
-            name,
-            draw(st.one_of(st.integers(0, 40), uint32s)),
-            draw(st.one_of(st.integers(0, 9), st.integers(0, 255))),
-            draw(st.one_of(st.integers(0, 3), uint32s)),
-        )
-        for name in draw(st.permutations(names))
-    ]
-    return _cloud_spec(
-        fields,
-        draw(STEPS),
-        draw(SIZES),
-        height=draw(SIZES),
-        row_step=draw(st.one_of(STEPS, st.integers(0, 600))),
-        big_endian=draw(st.booleans()),
-        data=draw(st.binary(max_size=600)),
-    )
-
-
-@st.composite
-def packed_clouds(draw) -> dict:
-    """Decodable layouts (any field order, padding, rows) holding hostile values, in either
-    byte order and flagged with either (so often wrongly), sometimes cut short."""
-    names = list(XYZ) + (list(NORMALS) if draw(st.booleans()) else [])
-    names += draw(st.lists(st.sampled_from(["rgb", "intensity", "ring"]), unique=True, max_size=2))
-    order = draw(st.sampled_from("<>"))
-    fields, formats, offset = [], [], 0
-    for name in draw(st.permutations(names)):
-        datatype = draw(st.sampled_from([7, 7, 8, 8, 1, 2, 3, 4, 5, 6]))
-        count = draw(st.sampled_from([1, 1, 1, 1, 0, 2, 3]))
-        offset += draw(st.sampled_from([0, 0, 0, 1, 3]))  # padding, possibly misaligned
-        fields.append((name, offset, datatype, count))
-        code = order + DATATYPES[datatype]
-        formats.append((code, (count,)) if count > 1 else code)
-        offset += np.dtype(code).itemsize * max(count, 1)
-    point_step = offset + draw(st.integers(0, 8))
-    width, height = draw(st.integers(0, 10)), draw(st.integers(1, 3))
-    row_step = width * point_step + draw(st.sampled_from([0, 0, 4, 7]))
-    dtype = np.dtype({"names": [f[0] for f in fields], "formats": formats,
-                      "offsets": [f[1] for f in fields], "itemsize": point_step})  # fmt: skip
-    records = np.zeros(height * width, dtype=dtype)
-    for name in dtype.names:
-        column = records[name]
-        if column.dtype.kind == "f":
-            values = draw(npst.arrays(np.float64, column.shape, elements=coordinates))
-            with np.errstate(all="ignore"):  # 1e200 as float32 is inf: fine, it is hostile
-                column[...] = values.astype(column.dtype)
-        else:
-            column[...] = draw(npst.arrays(column.dtype, column.shape))
-    data = bytearray()
-    for row in range(height):
-        data += records[row * width : (row + 1) * width].tobytes()
-        data += bytes(row_step - width * point_step)
-    cut = draw(st.sampled_from([0, 0, 0, 1, 4, point_step]))
-    return _cloud_spec(
-        fields, point_step, width, height=height, row_step=row_step,
-        big_endian=draw(st.booleans()), data=data[: len(data) - cut],
-    )  # fmt: skip
-
-
-# --- Strategies: ObjectMesh and SegmentedObject messages ---------------------------------
-
-TETRA_VERTICES = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], dtype=np.float64) * 0.05
-TETRA_FACES = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
-
-
-@st.composite
-def mesh_arrays(draw) -> tuple[np.ndarray, np.ndarray]:
-    """(vertices float32, triangles uint32) as flat message arrays: mostly whole triples
-    and indices in range, with hostile values; sometimes lengths not a multiple of 3."""
-    vertex_count = draw(st.integers(0, 12))
-    length = 3 * vertex_count + draw(st.sampled_from([0, 0, 0, 0, 1, 2]))
-    vertices = draw(npst.arrays(np.float32, length, elements=float32_coordinates))
-    index = st.one_of(st.integers(0, max(vertex_count - 1, 0)), st.integers(0, vertex_count + 1), uint32s)
-    length = 3 * draw(st.integers(0, 8)) + draw(st.sampled_from([0, 0, 0, 0, 1, 2]))
-    triangles = draw(npst.arrays(np.uint32, length, elements=index))
-    return vertices, triangles
-
-
-TETRA_MESSAGE_ARRAYS = (TETRA_VERTICES.astype(np.float32).ravel(), TETRA_FACES.astype(np.uint32).ravel())
-sound_tetrahedron = st.just(TETRA_MESSAGE_ARRAYS)
-labels = st.one_of(st.integers(0, 4), st.integers(0, 4), st.just(-1), int32s)
-parts = st.fixed_dictionaries(
-    {
-        "label": labels,
-        "has_superquadric": st.booleans(),
-        "model_class": st.one_of(st.integers(0, 6), st.integers(0, 255)),
-        "a1": coordinates,
-        "handle_score": coordinates,
-    }
-)
-
-
-def _part(label: int, model_class: int = 0) -> dict:
-    return {"label": label, "has_superquadric": True, "model_class": model_class, "a1": math.nan,
-            "handle_score": 0.5}  # fmt: skip
-
-
-def _segmented(face_labels, parts, handle_part, status_code=0) -> dict:
-    """A spec of the tetrahedron with these labels, parts and handle."""
-    vertices, triangles = TETRA_MESSAGE_ARRAYS
-    return {"vertices": vertices, "triangles": triangles, "parts": parts,
-            "face_labels": np.array(face_labels, dtype=np.int32), "handle_part": handle_part,
-            "status_code": status_code}  # fmt: skip
-
-
-@st.composite
-def segmented_specs(draw) -> dict:
-    vertices, triangles = draw(st.one_of(sound_tetrahedron, sound_tetrahedron, mesh_arrays()))
-    face_count = len(triangles) // 3
-    length = max(face_count + draw(st.sampled_from([0, 0, 0, 0, -1, 1])), 0)
-    return {
-        "vertices": vertices,
-        "triangles": triangles,
-        "face_labels": draw(npst.arrays(np.int32, length, elements=labels)),
-        "parts": draw(st.lists(parts, max_size=5)),
-        "handle_part": draw(labels),
-        "status_code": 0 if draw(st.integers(0, 9)) < 8 else draw(st.integers(0, 255)),
-    }
-
-
-# --- Strategies: arrays for ObjectMesh ------------------------------------------------------
-
-numeric_dtypes = st.one_of(
-    npst.boolean_dtypes(),
-    npst.integer_dtypes(endianness="?"),
-    npst.unsigned_integer_dtypes(endianness="?"),
-    npst.floating_dtypes(endianness="?"),
-)
-any_dtypes = st.one_of(
-    npst.scalar_dtypes(),
-    npst.byte_string_dtypes(max_len=4),
-    npst.unicode_string_dtypes(max_len=4),
-)
-any_arrays = npst.arrays(any_dtypes, npst.array_shapes(min_dims=0, max_dims=3, min_side=0, max_side=5))
-
-
-@st.composite
-def numeric_mesh_arrays(draw, small: int) -> np.ndarray:
-    """An (n, 3) or flat (3n,) array of a real numeric dtype: often values in
-    [0, small], else anything the dtype holds (NaN, inf, 1e300, 2^64 - 1, ...)."""
-    dtype = draw(numeric_dtypes)
-    rows = draw(st.integers(0, 10))
-    shape = draw(st.sampled_from([(rows, 3), (3 * rows,)]))
-    if dtype.kind == "b":
-        elements = npst.from_dtype(dtype)
-    else:
-        elements = st.one_of(st.integers(0, small), npst.from_dtype(dtype))
-    if dtype.kind == "f" and dtype.itemsize > 2:
-        elements = st.one_of(elements, st.floats(-0.25, 0.25, width=8 * dtype.itemsize))
-    return draw(npst.arrays(dtype, shape, elements=elements))
-
-
-# --- Strategies: files -------------------------------------------------------------------------
-
-LABELLED_KEYS = ("vertices", "faces", "face_part", "part_names", "handle_parts")
-GOOD_LABELLED = {
-    "vertices": TETRA_VERTICES,
-    "faces": TETRA_FACES.astype(np.int32),
-    "face_part": np.array([0, 0, 1, 1], dtype=np.int32),
-    "part_names": np.array(["body", "handle"]),
-    "handle_parts": np.array(["handle"]),
-}
-GOOD = "the sound array"  # member contents resolved when written: GOOD_LABELLED[key],
-PICKLED = "pickled objects"  # or an object array of canaries, pickled
-
-
-def _npy_header(dtype: str, shape: tuple[int, ...]) -> bytes:
-    buffer = io.BytesIO()
-    np.lib.format.write_array_header_1_0(buffer, {"descr": dtype, "fortran_order": False, "shape": shape})
-    return buffer.getvalue()
-
-
-lying_npy = st.builds(
-    lambda dtype, shape, tail: _npy_header(dtype, shape) + tail,
-    st.sampled_from(["<f8", "<i4", "|u1", "<U4", "|O"]),
-    st.lists(st.one_of(st.integers(0, 10), st.integers(0, 10**12)), max_size=3).map(tuple),
-    st.binary(max_size=64),
-)
-member_contents = st.one_of(
-    st.sampled_from([GOOD, GOOD, GOOD, PICKLED]),
-    any_arrays,
-    st.binary(max_size=64),  # no .npy magic: the raw bytes
-    lying_npy,  # a .npy header declaring more (or other) than follows
-)
-
-
-@st.composite
-def npz_archives(draw) -> dict:
-    """A zip of the labelled keys, each good, random, pickled, raw or lying (or missing),
-    plus stray keys; members named KEY.npy or KEY; stored or deflated."""
-    members = []
-    for key in (*LABELLED_KEYS, *draw(st.lists(st.text(min_size=1, max_size=5), max_size=2))):
-        if draw(st.integers(0, 9)) == 0:
-            continue  # missing
-        name = key + draw(st.sampled_from([".npy", ".npy", ".npy", ""]))
-        members.append((name, draw(member_contents)))
-    compression = draw(st.sampled_from([zipfile.ZIP_STORED, zipfile.ZIP_DEFLATED]))
-    return {"members": members, "compression": compression}
-
-
-def _archive(**replaced) -> dict:
-    """A spec of the sound tetrahedron archive with some members' contents replaced."""
-    members = [(f"{key}.npy", replaced.get(key, GOOD)) for key in LABELLED_KEYS]
-    return {"members": members, "compression": zipfile.ZIP_STORED}
-
-
-class _Canary:
-    """Pickled into NPZ members; unpickling it creates `path` (the loaders must never)."""
-
-    def __init__(self, path: Path) -> None:
-        self.path = str(path)
-
-    def __reduce__(self):
-        return (open, (self.path, "w"))
-
-
-def _write_npz(path: Path, archive: dict, canary: Path) -> None:
-    with zipfile.ZipFile(path, "w", compression=archive["compression"]) as zipped:
-        for name, content in archive["members"]:
-            if isinstance(content, bytes):
-                zipped.writestr(name, content)
-                continue
-            if isinstance(content, str) and content == GOOD:
-                content = GOOD_LABELLED.get(name.removesuffix(".npy"), np.zeros(1))
-            elif isinstance(content, str) and content == PICKLED:
-                content = np.array([_Canary(canary), 1.5, "x"], dtype=object)
-            with zipped.open(name, "w") as member:
-                np.lib.format.write_array(member, np.asanyarray(content), allow_pickle=True)
-
-
-@functools.cache
-def _valid_file(kind: str) -> bytes:
-    """The bytes of a small sound file: a 42-vertex sphere saved by GBC's own writers
-    (".npz-stored": the tetrahedron of GOOD_LABELLED, uncompressed)."""
-    from gbc_objects.hostile import small_sphere
-
-    sphere = small_sphere(0)
-    with tempfile.TemporaryDirectory() as directory:
-        path = Path(directory) / f"sphere{kind.split('-')[0]}"
-        if kind == ".npz":
-            part = np.zeros(sphere.face_count, dtype=np.int64)
-            save_labelled(LabelledMesh(sphere, part, ["body"], ["body"]), path)
-        elif kind == ".npz-stored":  # uncompressed, so byte flips hit the .npy headers
-            np.savez(path, **{key: GOOD_LABELLED[key] for key in LABELLED_KEYS})
-        elif kind == ".ply-ascii":
-            import trimesh
-
-            surface = trimesh.Trimesh(sphere.vertices, sphere.faces, process=False)
-            path.write_bytes(surface.export(file_type="ply", encoding="ascii"))
-        else:
-            save_mesh(sphere, path)
-        return path.read_bytes()
-
-
-OVERWRITES = (b"\xff\xff\xff\xff", b"9999", b"\0\0\0\0", b"-1e9")
-MESH_KINDS = (".ply", ".ply-ascii", ".obj", ".stl", ".off", ".glb", ".npz", ".npz-stored")
-
-
-@st.composite
-def mutated_files(draw) -> tuple[str, bytes]:
-    """(suffix, bytes): a sound file cut at a random offset and/or with bytes flipped,
-    overwritten or inserted."""
-    kind = draw(st.sampled_from(MESH_KINDS))
-    data = bytearray(_valid_file(kind))
-    for _ in range(draw(st.integers(1, 4))):
-        position = draw(st.integers(0, len(data)))
-        operation = draw(st.sampled_from(["flip", "flip", "flip", "cut", "insert", "overwrite"]))
-        if operation == "cut":
-            del data[position:]
-        elif operation == "insert":
-            data[position:position] = draw(st.binary(min_size=1, max_size=8))
-        elif position < len(data):
-            if operation == "flip":
-                data[position] ^= draw(st.integers(1, 255))
-            else:
-                data[position : position + 4] = draw(st.sampled_from(OVERWRITES))
-    return kind.split("-")[0], bytes(data)
-
-
-MAGIC = (b"", b"PK\x03\x04", b"PK\x05\x06", b"\x93NUMPY\x01\x00", b"ply\n", b"solid ", b"OFF\n",
-         b"v ", b"glTF")  # fmt: skip
-random_files = st.tuples(
-    st.sampled_from([".npz", ".ply", ".obj", ".stl", ".off", ".glb"]),
-    st.builds(lambda magic, body: magic + body, st.sampled_from(MAGIC), st.binary(max_size=300)),
-)
-PLY_10_12 = (
-    ".ply",
-    b"ply\nformat binary_little_endian 1.0\nelement vertex 1000000000000\n"
-    b"property float x\nproperty float y\nproperty float z\n"
-    b"element face 10\nproperty list uchar int vertex_indices\nend_header\n" + bytes(1000),
-)
-
-
 @pytest.fixture(scope="module")
 def workdir(tmp_path_factory) -> Path:
     return tmp_path_factory.mktemp("hostile")
@@ -465,53 +115,16 @@ def msgs():
     return SimpleNamespace(sensor=sensor, gbc=gbc, convert=convert, cloud_to_arrays=cloud_to_arrays)
 
 
-def _cloud_msg(msgs, spec: dict):
-    fields = [
-        msgs.sensor.PointField(name=name, offset=offset, datatype=datatype, count=count)
-        for name, offset, datatype, count in spec["fields"]
-    ]
-    return msgs.sensor.PointCloud2(
-        fields=fields,
-        **{key: spec[key] for key in ("point_step", "row_step", "width", "height", "is_bigendian")},
-        data=spec["data"],
-    )
-
-
-def _mesh_msg(msgs, vertices: np.ndarray, triangles: np.ndarray):
-    msg = msgs.gbc.ObjectMesh(object_id="hostile")
-    msg.vertices = array.array("f", np.ascontiguousarray(vertices, dtype=np.float32).tobytes())
-    msg.triangles = array.array("I", np.ascontiguousarray(triangles, dtype=np.uint32).tobytes())
-    return msg
-
-
-def _segmented_msg(msgs, spec: dict):
-    gbc = msgs.gbc
-    msg = gbc.SegmentedObject(mesh=_mesh_msg(msgs, spec["vertices"], spec["triangles"]))
-    msg.face_labels = array.array("i", spec["face_labels"].astype(np.int32).tobytes())
-    msg.parts = [
-        gbc.Part(
-            label=part["label"],
-            has_superquadric=part["has_superquadric"],
-            handle_score=part["handle_score"],
-            superquadric=gbc.Superquadric(model_class=part["model_class"], a1=part["a1"]),
-        )
-        for part in spec["parts"]
-    ]
-    msg.handle_part = spec["handle_part"]
-    msg.status = gbc.Status(code=spec["status_code"], success=spec["status_code"] == 0)
-    return msg
-
-
 # --- 1. PointCloud2 -> arrays ----------------------------------------------------------------
 
 
-@_settings(max_examples=120)
+@fuzz_settings(max_examples=120)
 @given(spec=st.one_of(packed_clouds(), random_clouds()))
 @example(spec=CLOUD_EXAMPLES["big-endian flag over little-endian float32"])
 @example(spec=CLOUD_EXAMPLES["float32 1e30"])
 @example(spec=CLOUD_EXAMPLES["float64 1e200"])
 def test_cloud_to_arrays_decodes_sane_points_or_refuses(msgs, spec):
-    result = _outcome(lambda: msgs.cloud_to_arrays(_cloud_msg(msgs, spec)))
+    result = _outcome(lambda: msgs.cloud_to_arrays(cloud_msg(msgs, spec)))
     if result is None:
         return
     points, normals = result
@@ -523,7 +136,7 @@ def test_cloud_to_arrays_decodes_sane_points_or_refuses(msgs, spec):
 # --- 2. ObjectMesh message -> model ----------------------------------------------------------
 
 
-@_settings(max_examples=120)
+@fuzz_settings(max_examples=120)
 @given(arrays=mesh_arrays())
 @example(arrays=(np.array([1e30, 0, 0, 0, 1, 0, 0, 0, 1], np.float32), np.arange(3, dtype=np.uint32)))
 @example(arrays=(np.full(9, np.nan, np.float32), np.arange(3, dtype=np.uint32)))
@@ -531,7 +144,7 @@ def test_cloud_to_arrays_decodes_sane_points_or_refuses(msgs, spec):
 @example(arrays=(np.zeros(10, np.float32), np.arange(4, dtype=np.uint32)))
 def test_mesh_from_msg_gives_a_valid_mesh_or_refuses(msgs, arrays):
     vertices, triangles = arrays
-    mesh = _outcome(lambda: msgs.convert.mesh_from_msg(_mesh_msg(msgs, vertices, triangles)))
+    mesh = _outcome(lambda: msgs.convert.mesh_from_msg(mesh_msg(msgs, vertices, triangles)))
     if mesh is None:
         return
     _assert_sound_mesh(mesh)
@@ -543,16 +156,16 @@ def test_mesh_from_msg_gives_a_valid_mesh_or_refuses(msgs, arrays):
 # --- 3. Files -> meshes ------------------------------------------------------------------------
 
 
-@_settings(max_examples=150)
+@fuzz_settings(max_examples=150)
 @given(archive=npz_archives())
-@example(archive=_archive(vertices=PICKLED))
-@example(archive=_archive(vertices=np.zeros((10, 2))))
-@example(archive=_archive(faces=np.zeros((10, 4), dtype=np.int32)))
-@example(archive=_archive(vertices=np.array([["a", "b", "c"]] * 4)))
-@example(archive=_archive())
+@example(archive=archive_spec(vertices=PICKLED))
+@example(archive=archive_spec(vertices=np.zeros((10, 2))))
+@example(archive=archive_spec(faces=np.zeros((10, 4), dtype=np.int32)))
+@example(archive=archive_spec(vertices=np.array([["a", "b", "c"]] * 4)))
+@example(archive=archive_spec())
 def test_load_labelled_gives_a_valid_labelled_mesh_or_refuses(workdir, archive):
     path, canary = workdir / "archive.npz", workdir / "UNPICKLED_archive"
-    _write_npz(path, archive, canary)
+    write_npz(path, archive, canary)
     labelled = _outcome(lambda: load_labelled(path), one_line=True)
     assert not canary.exists(), "a pickle in the archive was loaded"
     if labelled is None:
@@ -565,7 +178,7 @@ def test_load_labelled_gives_a_valid_labelled_mesh_or_refuses(workdir, archive):
     assert set(labelled.handle_parts) <= set(names)
 
 
-@_settings(max_examples=150)
+@fuzz_settings(max_examples=150)
 @given(file=st.one_of(mutated_files(), random_files))
 @example(file=PLY_10_12)
 @example(file=(".npz", b"PK\x03\x04" + bytes(range(256)) * 4))
@@ -582,15 +195,16 @@ def test_load_mesh_gives_a_sound_mesh_or_refuses(workdir, file):
 # --- 4. SegmentedObject message -> model -------------------------------------------------------
 
 
-@_settings(max_examples=120)
+@fuzz_settings(max_examples=120)
 @given(spec=segmented_specs())
-@example(spec=_segmented([0, 0, 1, -5], parts=[], handle_part=7))
-@example(spec=_segmented([0, 2**31 - 1, 0, 0], parts=[_part(0, model_class=200)], handle_part=-(2**31)))
-@example(spec=_segmented([0, 0, 0, 0], parts=[_part(0)], handle_part=0, status_code=5))
+@example(spec=segmented_spec([0, 0, 1, -5], parts=[], handle_part=7))
+@example(spec=segmented_spec([0, 2**31 - 1, 0, 0], parts=[part_spec(0, model_class=200)],
+                             handle_part=-(2**31)))
+@example(spec=segmented_spec([0, 0, 0, 0], parts=[part_spec(0)], handle_part=0, status_code=5))
 def test_segmented_from_msg_gives_consistent_labels_or_refuses(msgs, spec):
     failed = spec["status_code"] != 0
     codes = (ErrorCode.UPSTREAM_FAILURE,) if failed else (ErrorCode.INVALID_INPUT,)
-    segmented = _outcome(lambda: msgs.convert.segmented_from_msg(_segmented_msg(msgs, spec)), codes)
+    segmented = _outcome(lambda: msgs.convert.segmented_from_msg(segmented_msg(msgs, spec)), codes)
     if segmented is None:
         return
     assert not failed, "a failure status was converted into a SegmentedObject"
@@ -605,7 +219,7 @@ def test_segmented_from_msg_gives_consistent_labels_or_refuses(msgs, spec):
 # --- 5. ObjectMesh(...).validate() -----------------------------------------------------------------
 
 
-@_settings(max_examples=150)
+@fuzz_settings(max_examples=150)
 @given(vertices=numeric_mesh_arrays(small=1), faces=numeric_mesh_arrays(small=12))
 @example(vertices=TETRA_VERTICES * 1e200, faces=TETRA_FACES)
 @example(vertices=TETRA_VERTICES.astype(np.float32) * np.float32(1e30), faces=TETRA_FACES)
@@ -623,7 +237,7 @@ def test_object_mesh_validate_gives_a_valid_mesh_or_refuses(vertices, faces):
 
 def test_the_canary_tells_when_a_pickle_is_loaded(workdir):
     path, canary = workdir / "canary_check.npz", workdir / "UNPICKLED_check"
-    _write_npz(path, _archive(vertices=PICKLED), canary)
+    write_npz(path, archive_spec(vertices=PICKLED), canary)
     with np.load(path, allow_pickle=True) as data:
         data["vertices"]
     assert canary.exists()
@@ -632,7 +246,7 @@ def test_the_canary_tells_when_a_pickle_is_loaded(workdir):
 # --- Crashes found by the properties above, kept as regression tests ----------------------------
 
 
-@_settings(max_examples=50)
+@fuzz_settings(max_examples=50)
 @given(vertices=any_arrays, faces=any_arrays)
 @example(vertices=np.zeros((10, 2)), faces=TETRA_FACES)
 @example(vertices=np.arange(12.0).reshape(6, 2) * 0.01, faces=np.array([[0, 1, 2]]))
@@ -651,7 +265,7 @@ def test_object_mesh_refuses_arrays_of_any_shape_and_dtype(vertices, faces):
 
 def _archive_with(directory: Path, key: str, content) -> Path:
     path = directory / f"bug_{key}.npz"
-    _write_npz(path, _archive(**{key: content}), directory / "canary")
+    write_npz(path, archive_spec(**{key: content}), directory / "canary")
     return path
 
 
@@ -662,7 +276,7 @@ def _written(path: Path, data: bytes) -> Path:
 
 def _patched_central_directory(directory: Path, name: str, offset: int, value: int) -> Path:
     """A sound NPZ with one byte of every central-directory entry set to `value`."""
-    data = bytearray(_valid_file(".npz-stored"))
+    data = bytearray(valid_file(".npz-stored"))
     start = data.find(b"PK\x01\x02")
     while start >= 0:
         data[start + offset] = value
@@ -670,7 +284,7 @@ def _patched_central_directory(directory: Path, name: str, offset: int, value: i
     return _written(directory / f"bug_{name}.npz", bytes(data))
 
 
-HUGE_NPY = _npy_header("<f8", (10**12, 3)) + bytes(64)
+HUGE_NPY = npy_header("<f8", (10**12, 3)) + bytes(64)
 READ = "meshio._read_npz (np.load / NpzFile.__getitem__)"
 # name -> (what load_labelled raises now, where, the file's builder). Central-directory
 # entry bytes: +6 version needed to extract, +8 general purpose flags, +10 compression.
@@ -715,6 +329,6 @@ def test_cloud_normals_with_a_field_count_above_one_are_refused_or_match_points(
               ("normal_x", 12, 7, 2), ("normal_y", 20, 7, 1), ("normal_z", 24, 7, 1)]  # fmt: skip
     data = np.random.default_rng(0).uniform(0.0, 0.1, (5, 7)).astype("<f4").tobytes()
     points, normals = _outcome(
-        lambda: msgs.cloud_to_arrays(_cloud_msg(msgs, _cloud_spec(fields, 28, 5, data=data)))
+        lambda: msgs.cloud_to_arrays(cloud_msg(msgs, cloud_spec(fields, 28, 5, data=data)))
     ) or (np.zeros((0, 3)), None)
     assert normals is None or normals.shape == points.shape, (points.shape, normals.shape)

@@ -22,6 +22,7 @@ class ErrorCode(enum.IntEnum):
     HAND_COLLISION = 11
     HAND_APERTURE = 12
     CANCELED = 13
+    NODE_DIED = 14
 
 
 class GbcError(Exception):

@@ -13,6 +13,8 @@ uint8 HAND_UNREACHABLE = 10    # force-closure contacts exist, but the hand's fi
 uint8 HAND_COLLISION = 11      # the hand reaches contacts only with a link in the object (or itself)
 uint8 HAND_APERTURE = 12       # a parallel jaw: the part is wider than the jaw opens (or no antipodal pair)
 uint8 CANCELED = 13            # the caller cancelled the goal (action); the work stopped
+uint8 NODE_DIED = 14           # the node holding the input died (or was down when it was sent); answered for it by
+                               # the pipeline's watchdog, or by a service client whose server vanished
 
 bool success                   # false: the output carries only header, object id and this status
                                # (a message whose code is OK, the default, counts as success)

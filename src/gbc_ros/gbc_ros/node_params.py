@@ -39,3 +39,10 @@ class NodeParams(StageParams):
         0.0,
         86_400.0,
     )
+    heartbeat_period: float = param(
+        0.5,
+        "seconds between the node's ALIVE messages on gbc/progress; the watchdog takes a node "
+        "silent for watchdog.lease seconds as dead and answers for the inputs it held",
+        0.05,
+        60.0,
+    )

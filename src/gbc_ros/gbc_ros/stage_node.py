@@ -13,6 +13,7 @@ import queue
 import threading
 import time
 import traceback
+import uuid
 from collections.abc import Callable
 from typing import Any
 
@@ -35,7 +36,7 @@ from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.model import Status
 from gbc_common.params import StageParams
 from gbc_common.shutdown import STOP, ignore_further_signals, install_stop_handlers
-from gbc_interfaces.msg import StageTiming
+from gbc_interfaces.msg import StageProgress, StageTiming
 from gbc_interfaces.msg import Status as StatusMsg
 from gbc_ros import convert
 from gbc_ros.node_params import NodeParams
@@ -45,6 +46,10 @@ PIPELINE_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, his
 # Stage inputs keep every sample until the node has taken it: a burst larger than any depth
 # is delivered in full (the node then queues it, or answers OVERLOADED past its limit).
 INPUT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_ALL)
+# gbc/progress: every event reaches the watchdog (events are small, and lost ones would make
+# it answer for inputs a stage had taken).
+PROGRESS_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_ALL)
+PROGRESS_TOPIC = "gbc/progress"
 _BIG = 1e300
 
 
@@ -124,6 +129,10 @@ class StageNode(Node):
     input (same object id, stamp, frame and geometry: a second suite or publisher on the
     domain) is dropped, so duplicates do not multiply down the pipeline. A failure from
     upstream is passed on with its code, stage and message unchanged.
+
+    On gbc/progress the node says what it did (StageProgress: TAKEN, ANSWERED, and ALIVE
+    every node.heartbeat_period), under an instance id of its own process, so that the
+    watchdog can answer for the inputs a node that died had taken.
     """
 
     stage = "stage"
@@ -146,6 +155,9 @@ class StageNode(Node):
         self._inputs: queue.Queue = queue.Queue()
         self._stopping = threading.Event()
         self.publisher = self.create_publisher(output_type, output_topic, PIPELINE_QOS)
+        self.instance = uuid.uuid4().hex
+        self.progress_publisher = self.create_publisher(StageProgress, PROGRESS_TOPIC, PROGRESS_QOS)
+        self._heartbeat = self.create_timer(self.node_params.heartbeat_period, self._alive)
         # `qos_overrides.<topic>.subscription.reliability: best_effort` (and history, depth)
         # in the parameter file lets a sensor's best-effort publisher through;
         # the default stays reliable, which a best-effort publisher does not match.
@@ -181,6 +193,7 @@ class StageNode(Node):
         received = time.perf_counter()
         try:
             if not is_failure(msg) and self._is_duplicate(msg):
+                self._progress(StageProgress.DROPPED, msg)
                 return
             limit = self.node_params.queue_limit
             if self._inputs.qsize() >= limit:
@@ -192,6 +205,7 @@ class StageNode(Node):
                 self._publish(msg, Status.failure(error, stage=self.stage), received)
                 return
             self._inputs.put((msg, received))
+            self._progress(StageProgress.TAKEN, msg)
         except Exception:  # a bug must not take the node down
             self.get_logger().error(f"{self.stage}: receiving failed:\n{traceback.format_exc()}")
 
@@ -235,6 +249,25 @@ class StageNode(Node):
             timings[f"{self.stage}_queue"] = start - received
         output.status.timings = [StageTiming(stage=k, seconds=v) for k, v in timings.items()]
         self.publish_output(output)
+        self._progress(StageProgress.ANSWERED, msg)
+
+    def input_object_id(self, msg: Any) -> str:
+        """The object id an input travels the pipeline under."""
+        return _object_id(msg)
+
+    def _progress(self, event: int, msg: Any) -> None:
+        self.progress_publisher.publish(StageProgress(
+            header=msg.header, object_id=self.input_object_id(msg), stage=self.stage,
+            instance=self.instance, event=event,
+        ))
+
+    def _alive(self) -> None:
+        period = self.node_params.heartbeat_period
+        if abs(self._heartbeat.timer_period_ns - period * 1e9) > 1e3:
+            self._heartbeat.timer_period_ns = int(period * 1e9)
+        progress = StageProgress(stage=self.stage, instance=self.instance, event=StageProgress.ALIVE)
+        progress.header.stamp = self.get_clock().now().to_msg()
+        self.progress_publisher.publish(progress)
 
     def publish_output(self, output: Any) -> None:
         """Send one answer; a node with a second view of its output publishes it here too."""

@@ -58,6 +58,9 @@ class CloudToMeshNode(StageNode):
         mesh.object_id, mesh.frame_id = cloud_object_id(msg), msg.header.frame_id
         return convert.mesh_to_msg(mesh, msg.header)
 
+    def input_object_id(self, msg: PointCloud2) -> str:
+        return cloud_object_id(msg)
+
     def failure(self, msg: PointCloud2, status: Status) -> ObjectMeshMsg:
         empty = ObjectMesh(vertices=[], faces=[], object_id=cloud_object_id(msg))
         return convert.mesh_to_msg(empty, msg.header, status)

@@ -7,6 +7,7 @@ Used by `gbc call`, the demo, the integration tests and the service benchmark.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -92,17 +93,23 @@ class GraspClient:
         executor = SingleThreadedExecutor(context=self.node.context)
         executor.add_node(self.node)
         try:
-            _spin_until(executor, future, timeout)
+            gone = _spin_until(executor, future, timeout, self.client.service_is_ready)
         finally:
             executor.remove_node(self.node)
         if not future.done():
             self.client.remove_pending_request(future)
+            if gone:
+                raise ServerGoneError(f"the {SERVICE_NAME} server went away before answering (it died or "
+                                 "was stopped); the request may be sent again once it is back")
             return None
         return future.result()
 
     def call(self, request: PlanGrasp.Request, timeout: float) -> PipelineResult:
         start = time.perf_counter()
-        response = self.response(request, timeout)
+        try:
+            response = self.response(request, timeout)
+        except ServerGoneError as gone:
+            return PipelineResult(status=Status.failure(GbcError(ErrorCode.NODE_DIED, str(gone))))
         if response is None:
             error = GbcError(ErrorCode.TIMEOUT, f"no answer from {SERVICE_NAME} within {timeout:g} s")
             return PipelineResult(status=Status.failure(error))
@@ -112,14 +119,35 @@ class GraspClient:
 
 
 SPIN_SLICE = 0.1  # s: a blocking wait would hold a Ctrl-C back until the next message
+# s the server may be missing from the graph before a pending call counts as lost: a
+# server that died leaves it once the middleware notices (its process' liveliness).
+SERVER_GONE_S = 1.0
 
 
-def _spin_until(executor, future, timeout: float) -> None:
+class ServerGoneError(Exception):
+    """The server vanished with a request pending."""
+
+
+def _spin_until(executor, future, timeout: float, server_up: Callable[[], bool] | None = None) -> bool:
     """Spin until `future` is done or `timeout` s passed, in short slices, so that a
-    Ctrl-C (KeyboardInterrupt) is raised within SPIN_SLICE."""
+    Ctrl-C (KeyboardInterrupt) is raised within SPIN_SLICE. With `server_up`, stop early
+    once it has been false for SERVER_GONE_S after being true; returns whether it stopped
+    for that."""
     end = time.monotonic() + timeout
+    missing_since, seen = None, False
     while not future.done() and time.monotonic() < end:
         executor.spin_once(timeout_sec=min(SPIN_SLICE, max(end - time.monotonic(), 0.0)))
+        if server_up is None or future.done():
+            continue
+        if server_up():
+            missing_since, seen = None, True
+        elif not seen:
+            continue
+        elif missing_since is None:
+            missing_since = time.monotonic()
+        elif time.monotonic() - missing_since >= SERVER_GONE_S:
+            return True
+    return False
 
 
 def goal_from_request(request: PlanGrasp.Request):
@@ -163,7 +191,12 @@ class ActionGraspClient:
                 error = GbcError(ErrorCode.TIMEOUT, f"{SERVICE_NAME}: goal not accepted within {timeout:g} s")
                 return PipelineResult(status=Status.failure(error))
             answer = handle.get_result_async()
-            _spin_until(executor, answer, max(timeout - (time.perf_counter() - start), 0.0))
+            gone = _spin_until(executor, answer, max(timeout - (time.perf_counter() - start), 0.0),
+                               self.client.server_is_ready)
+            if gone:
+                error = GbcError(ErrorCode.NODE_DIED, f"the {SERVICE_NAME} action server went away "
+                                 "before the result (it died or was stopped)")
+                return PipelineResult(status=Status.failure(error))
             if not answer.done():
                 _spin_until(executor, handle.cancel_goal_async(), 5.0)
                 error = GbcError(ErrorCode.TIMEOUT, f"no result from {SERVICE_NAME} within {timeout:g} s")

@@ -15,10 +15,12 @@ NODES = {
     "grasp": "gbc_grasp.node:main",
     "plan_grasp_service": "gbc_tools.service:main",
     "markers": "gbc_tools.markers_node:main",
+    "watchdog": "gbc_tools.watchdog_node:main",
 }
 
-# The topic pipeline (gbc/cloud or gbc/mesh in, gbc/grasp out), without service and markers.
-PIPELINE_NODES = ("cloud_to_mesh", "segmentation", "superquadric", "handle", "grasp")
+# The topic pipeline (gbc/cloud or gbc/mesh in, gbc/grasp out) and its watchdog, without
+# service and markers.
+PIPELINE_NODES = ("cloud_to_mesh", "segmentation", "superquadric", "handle", "grasp", "watchdog")
 
 EXECUTABLE_SUFFIX = "_node"
 

@@ -51,6 +51,9 @@ def node_declarations() -> dict[str, dict[str, type]]:
     from gbc_tools.batch.lookup import BatchLookupParams
 
     table["plan_grasp_service"] = {**stages, "batch": BatchLookupParams}
+    from gbc_tools.loss_tracker import WatchdogParams
+
+    table["watchdog"] = {"watchdog": WatchdogParams}
     return table
 
 

@@ -52,15 +52,16 @@ def wait_for_link(
     Seeing the far side's endpoints in the graph is not enough: each side discovers the
     other on its own, and an output published before the far publisher matched our
     subscription is lost (volatile QoS). A probe answered end to end proves every hop is
-    matched. Probes carry an id `__probe_<n>` that callers skip (`is_probe`); `poll`
-    runs between probes (e.g. Suite.poll).
+    matched (an answer the watchdog gave for a lost probe proves nothing). Probes carry an
+    id `__probe_<n>` that callers skip (`is_probe`); `poll` runs between probes (e.g.
+    Suite.poll).
     """
     deadline = time.monotonic() + timeout
     for attempt in range(1_000_000):
         if poll is not None:
             poll()
         publisher.publish(make_probe(attempt))
-        if spin_until(node, lambda: any(map(is_probe, answers.messages)), timeout=2.0):
+        if spin_until(node, lambda: any(map(_probe_came_through, answers.messages)), timeout=2.0):
             return
         if time.monotonic() > deadline:
             raise TimeoutError(f"no probe came back within {timeout:g} s")
@@ -87,3 +88,9 @@ def probe_mesh(attempt: int) -> ObjectMesh:
 
 def is_probe(msg: Any) -> bool:
     return msg.object_id.startswith(PROBE_PREFIX)
+
+
+def _probe_came_through(msg: Any) -> bool:
+    """A probe answered by the pipeline, not by its watchdog for a lost one."""
+    status = getattr(msg, "status", None)
+    return is_probe(msg) and (status is None or status.code != status.NODE_DIED)

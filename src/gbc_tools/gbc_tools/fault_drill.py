@@ -1,0 +1,104 @@
+"""A stage process killed (SIGKILL) while a burst of objects flows through the topic
+pipeline: does every input still get exactly one answer on gbc/grasp?
+
+Used by the fault test and the reliability benchmark. The suite (a `gbc_tools.suite.Suite`
+run by the caller, with the watchdog among its nodes) restarts the stage; the watchdog
+answers NODE_DIED for the inputs the dead process swallowed.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import time
+from collections import Counter
+from dataclasses import dataclass, field
+
+from rclpy.node import Node
+
+from gbc_interfaces.msg import Grasp, ObjectMesh, Status
+from gbc_ros.stage_node import PIPELINE_QOS
+from gbc_tools.ros_harness import Collector, is_probe, probe_mesh, spin_until, wait_for_link
+from gbc_tools.suite import Suite
+
+
+@dataclass
+class DrillResult:
+    stage: str  # killed stage, "" for none
+    sent: int
+    answered_once: int
+    lost: int
+    duplicated: int
+    succeeded: int  # answers that are grasps
+    node_died: int  # answers NODE_DIED (the watchdog's), naming the killed stage
+    restarted: bool  # the suite started the stage again
+    seconds: float  # from the first input to the last answer
+    codes: Counter = field(default_factory=Counter)
+
+
+class FaultDrill:
+    """One node on the test's side: a publisher on gbc/mesh and a collector on gbc/grasp,
+    in `namespace`, against a running Suite."""
+
+    def __init__(self, node: Node, suite: Suite, namespace: str) -> None:
+        self.node, self.suite, self.namespace = node, suite, namespace.rstrip("/")
+        self.publisher = node.create_publisher(ObjectMesh, f"{self.namespace}/gbc/mesh", PIPELINE_QOS)
+        self.answers = Collector(node, Grasp, f"{self.namespace}/gbc/grasp")
+
+    def ready(self, timeout: float = 180.0) -> None:
+        """Until a probe has travelled the whole pipeline (every hop matched)."""
+        wait_for_link(self.node, self.publisher, self.answers, probe_mesh, timeout, self.suite.poll)
+
+    def burst(self, objects: list[ObjectMesh], kill: str = "", kill_after: int = 1,
+              timeout: float = 180.0, settle: float = 3.0) -> DrillResult:
+        """Publish `objects` at once; SIGKILL stage `kill` once `kill_after` answers came
+        back (so that it holds the rest); collect until each has an answer or `timeout`,
+        then `settle` seconds more for duplicates."""
+        ids = [msg.object_id for msg in objects]
+        if len(set(ids)) != len(ids):
+            raise ValueError("burst objects need distinct object ids")
+        first = len(self.answers.messages)
+        start = time.monotonic()
+        for msg in objects:
+            self.publisher.publish(msg)
+        killed_pid = None
+
+        def answers() -> list[Grasp]:
+            return [m for m in self.answers.messages[first:] if not is_probe(m)]
+
+        def step() -> bool:
+            nonlocal killed_pid
+            self.suite.poll()
+            if kill and killed_pid is None and len(answers()) >= kill_after:
+                killed_pid = self.suite.processes[kill].pid
+                os.kill(killed_pid, signal.SIGKILL)
+            return {m.object_id for m in answers()} >= set(ids)
+
+        spin_until(self.node, step, timeout=timeout)
+        elapsed = time.monotonic() - start
+        spin_until(self.node, lambda: (self.suite.poll(), False)[1], timeout=settle)
+        got = answers()
+        counts = Counter(m.object_id for m in got if m.object_id in set(ids))
+        restarted = bool(kill) and killed_pid is not None and self._restarted(kill, killed_pid)
+        return DrillResult(
+            stage=kill, sent=len(ids),
+            answered_once=sum(1 for i in ids if counts[i] == 1),
+            lost=sum(1 for i in ids if counts[i] == 0),
+            duplicated=sum(1 for i in ids if counts[i] > 1),
+            succeeded=sum(1 for m in got if m.status.code == Status.OK),
+            node_died=sum(1 for m in got if m.status.code == Status.NODE_DIED and m.status.stage == kill),
+            restarted=restarted, seconds=elapsed,
+            codes=Counter(int(m.status.code) for m in got),
+        )
+
+    def _restarted(self, stage: str, killed_pid: int, timeout: float = 60.0) -> bool:
+        def up() -> bool:
+            self.suite.poll()
+            process = self.suite.processes[stage]
+            return process.pid != killed_pid and process.poll() is None
+
+        return spin_until(self.node, up, timeout=timeout)
+
+    def close(self) -> None:
+        self.node.destroy_publisher(self.publisher)
+        self.node.destroy_subscription(self.answers.subscription)

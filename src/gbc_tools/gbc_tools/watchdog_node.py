@@ -1,0 +1,117 @@
+"""The watchdog at the end of the topic pipeline: every input gets one answer on gbc/grasp,
+even when a stage process dies holding it.
+
+It listens to the entry topics (gbc/cloud, gbc/mesh), to what each stage node says it did
+(gbc/progress: TAKEN, ANSWERED, DROPPED, ALIVE) and to the answers (gbc/grasp). An input
+that a dead stage swallowed (`gbc_tools.loss_tracker`: taken by a node silent for
+`watchdog.lease` s, or sent to a stage that took it not within `watchdog.take_timeout` s)
+is answered here, on gbc/grasps and gbc/grasp as the grasp node would, with NODE_DIED
+naming the stage and why. The suite (or launch's respawn) restarts the dead stage.
+"""
+
+from __future__ import annotations
+
+import time
+import traceback
+
+from rclpy.node import Node
+from rclpy.qos_overriding_options import QoSOverridingOptions
+from sensor_msgs.msg import PointCloud2
+
+from gbc_common.errors import ErrorCode, GbcError
+from gbc_common.model import Status
+from gbc_grasp.node import best_of
+from gbc_interfaces.msg import Grasp as GraspMsg
+from gbc_interfaces.msg import GraspList as GraspListMsg
+from gbc_interfaces.msg import ObjectMesh as ObjectMeshMsg
+from gbc_interfaces.msg import StageProgress
+from gbc_ros import convert
+from gbc_ros.pointcloud import cloud_object_id
+from gbc_ros.stage_node import (
+    INPUT_QOS,
+    PIPELINE_QOS,
+    PROGRESS_QOS,
+    PROGRESS_TOPIC,
+    DeclaredParams,
+    spin_node,
+)
+from gbc_tools.loss_tracker import Key, LossTracker, WatchdogParams
+
+CHAIN = ("cloud_to_mesh", "segmentation", "superquadric", "handle", "grasp")
+ENTRIES = {"gbc/cloud": "cloud_to_mesh", "gbc/mesh": "segmentation"}
+CHECK_PERIOD = 0.2  # s between looks for lost inputs
+
+
+def progress_key(msg: StageProgress) -> Key:
+    stamp = msg.header.stamp
+    return (msg.object_id, int(stamp.sec), int(stamp.nanosec), msg.header.frame_id)
+
+
+def message_key(msg, object_id: str) -> Key:
+    stamp = msg.header.stamp
+    return (object_id, int(stamp.sec), int(stamp.nanosec), msg.header.frame_id)
+
+
+class WatchdogNode(Node):
+    def __init__(self) -> None:
+        super().__init__("watchdog")
+        self._declared = DeclaredParams(self, WatchdogParams, prefix="watchdog.")
+        self.tracker = LossTracker(CHAIN, ENTRIES)
+        self.list_publisher = self.create_publisher(GraspListMsg, "gbc/grasps", PIPELINE_QOS)
+        self.best_publisher = self.create_publisher(GraspMsg, "gbc/grasp", PIPELINE_QOS)
+        overridable = QoSOverridingOptions.with_default_policies()
+        # Entry topics as the stages take them (the same qos_overrides let a sensor through).
+        self.create_subscription(PointCloud2, "gbc/cloud", self._on_cloud, INPUT_QOS,
+                                 qos_overriding_options=overridable)
+        self.create_subscription(ObjectMeshMsg, "gbc/mesh", self._on_mesh, INPUT_QOS,
+                                 qos_overriding_options=overridable)
+        self.create_subscription(StageProgress, PROGRESS_TOPIC, self._on_progress, PROGRESS_QOS)
+        self.create_subscription(GraspMsg, "gbc/grasp", self._on_grasp, INPUT_QOS)
+        self.create_timer(CHECK_PERIOD, self._check)
+        self.get_logger().info(f"watchdog: {PROGRESS_TOPIC} -> answers for lost inputs on gbc/grasp")
+
+    def _configure(self) -> None:
+        params = self._declared.value
+        self.tracker.lease, self.tracker.take_timeout = params.lease, params.take_timeout
+
+    def _on_cloud(self, msg: PointCloud2) -> None:
+        self.tracker.sent("gbc/cloud", message_key(msg, cloud_object_id(msg)), msg.header, time.monotonic())
+
+    def _on_mesh(self, msg: ObjectMeshMsg) -> None:
+        self.tracker.sent("gbc/mesh", message_key(msg, msg.object_id), msg.header, time.monotonic())
+
+    def _on_progress(self, msg: StageProgress) -> None:
+        if msg.stage not in CHAIN:
+            return
+        now, key = time.monotonic(), progress_key(msg)
+        if msg.event == StageProgress.ALIVE:
+            self.tracker.alive(msg.stage, msg.instance, now)
+        elif msg.event == StageProgress.TAKEN:
+            self.tracker.taken(msg.stage, msg.instance, key, msg.header, now)
+        elif msg.event == StageProgress.ANSWERED:
+            self.tracker.answered(msg.stage, msg.instance, key, msg.header, now)
+        elif msg.event == StageProgress.DROPPED:
+            self.tracker.dropped(msg.stage, msg.instance, key, now)
+
+    def _on_grasp(self, msg: GraspMsg) -> None:
+        self.tracker.finish(message_key(msg, msg.object_id))
+
+    def _check(self) -> None:
+        try:
+            self._configure()
+            for lost in self.tracker.due(time.monotonic()):
+                object_id = lost.key[0]
+                error = GbcError(ErrorCode.NODE_DIED, f"{lost.stage}: no answer: {lost.reason}")
+                answer = convert.grasp_list_to_msg(
+                    [], lost.header, Status.failure(error, stage=lost.stage), object_id=object_id
+                )
+                self.list_publisher.publish(answer)
+                self.best_publisher.publish(best_of(answer))
+                if not object_id.startswith("__probe"):
+                    self.get_logger().warning(f"answered {object_id!r} for the pipeline: {error}")
+        except Exception:  # a bug must not take the watchdog down
+            self.get_logger().error(f"watchdog check failed:\n{traceback.format_exc()}")
+
+
+def main(args: list[str] | None = None) -> None:
+    spin_node(WatchdogNode, args)

@@ -1,0 +1,56 @@
+"""SIGKILL of a stage process while a burst flows through the topic pipeline: every input
+still gets exactly one answer on gbc/grasp (a grasp, or NODE_DIED from the watchdog naming
+the dead stage), the suite restarts the stage, and the next burst is served whole. The
+reliability benchmark runs the same drill (`gbc_tools.fault_drill`) for every stage with
+bursts of 100."""
+
+from __future__ import annotations
+
+import pytest
+
+pytest.importorskip("rclpy")
+
+from gbc_objects import make_object
+from gbc_ros import convert
+from gbc_tools.fault_drill import FaultDrill
+from gbc_tools.suite import Suite, default_params_file
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+NAMESPACE = "/fault_test"
+NODES = ["segmentation", "superquadric", "handle", "grasp", "watchdog"]
+BURST = 24
+
+
+def burst(tag: str) -> list:
+    objects = []
+    for n in range(BURST):
+        msg = convert.mesh_to_msg(make_object(("mug", "hammer", "pan")[n % 3], n, 400).mesh)
+        msg.object_id, msg.header.frame_id = f"{tag}_{n}", "world"
+        objects.append(msg)
+    return objects
+
+
+@pytest.fixture(scope="module")
+def drill(test_node):
+    suite = Suite(NODES, default_params_file(), respawn=True, ros_args=["-r", f"__ns:={NAMESPACE}"])
+    suite.start()
+    drill = FaultDrill(test_node, suite, NAMESPACE)
+    try:
+        drill.ready()
+        yield drill
+    finally:
+        drill.close()
+        suite.stop()
+
+
+@pytest.mark.parametrize("stage", ["segmentation", "grasp"])
+def test_a_killed_stage_loses_no_input_and_is_restarted(drill, stage):
+    result = drill.burst(burst(f"{stage}_killed"), kill=stage, kill_after=2)
+    assert (result.lost, result.duplicated) == (0, 0), result
+    assert result.answered_once == BURST
+    assert result.restarted, f"the suite did not restart {stage}"
+    assert result.node_died > 0, f"{stage} held nothing when killed: the drill proved nothing ({result})"
+    assert result.succeeded + result.node_died == BURST, result.codes
+    drill.ready()
+    after = drill.burst(burst(f"{stage}_after"))
+    assert (after.answered_once, after.succeeded, after.lost, after.duplicated) == (BURST, BURST, 0, 0), after
