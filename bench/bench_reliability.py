@@ -590,6 +590,7 @@ def run(report) -> None:
     )
     report.result("handled", passed)
     report.result("cases", len(outcomes))
+    drills(report, domain)
     report.result(
         "outcomes",
         [
@@ -603,3 +604,81 @@ def run(report) -> None:
             for o in outcomes
         ],
     )
+
+
+def drills(report, domain: int) -> None:
+    """Issue 19's measured drills (bench/reliability_drills.py), each with its table."""
+    sys.path.insert(0, str(ROOT / "bench"))
+    import reliability_drills as drill
+
+    quick = report.quick
+    examples = 100 if quick else drill.FUZZ_EXAMPLES
+    table, run = drill.fuzz(report, examples)
+    report.text(
+        f"**Fuzzing** (Hypothesis, {examples} random cases per entry point, with its example database in "
+        f"`.hypothesis/gbc-fuzz`; the test suite runs a fixed-seed slice of the same tests, "
+        f"`tests/integration/test_fuzz_nodes.py`). Property: answered once with a status code "
+        f"naming the problem, within a bound (60 s topics and files, 90 s requests), no traceback to the "
+        f"user, every node up. pytest exit {run['pytest_exit']}, {run['seconds']:.0f} s"
+        + (f"; failing: {'; '.join(run['failed'])}" if run["failed"] else "") + "."
+    )
+    report.table(["entry point", "cases", "answered OK", "refused (a status naming it)", "crashes",
+                  "hangs", "tracebacks", "unanswered", "median / max s"], table)
+    report.result("fuzz", {"table": table, **run})
+
+    rows = drill.budgets((domain + 11) % 230, report)
+    report.table(["budget (s)", "request", "status", "in the service (s)", "round trip (s)",
+                  "service / budget", "within budget + 10 %"], rows,
+                 caption="Time budgets: the service's time on heavy requests against budget + 10 %")
+    report.result("budgets", rows)
+
+    clients, requests = (drill.LOAD_CLIENTS, 25) if quick else (drill.LOAD_CLIENTS, drill.LOAD_REQUESTS)
+    rows, summary = drill.load((domain + 13) % 230, report, clients, requests)
+    report.table(
+        ["requests", "sent", "answered", "wrong", "identical to a lone client's answer", "p50 (s)",
+         "p95 (s)", "p99 (s)"], rows,
+        caption=f"Load: {clients} concurrent service clients x {requests} requests (valid objects of "
+                f"{', '.join(map(str, drill.LOAD_SIZES))} vertices, {drill.BAD_SHARE:.0%} bad), "
+                f"{summary['requests_per_s']:.1f} requests/s over {summary['wall_s']:.0f} s")
+    report.result("load", summary)
+
+    seconds = 60.0 if quick else drill.SOAK_SECONDS
+    rows, summary = drill.soak((domain + 17) % 230, report, seconds)
+    report.table(
+        ["node", "RSS at start (MiB)", f"after {drill.SOAK_WARMUP_S:g} s", "at the end", "peak",
+         "growth from start", f"growth after {drill.SOAK_WARMUP_S:g} s (target < 20 MB)", "restarts"], rows,
+        caption=f"Soak: {seconds / 60:g} min of mixed traffic, one mesh on gbc/mesh and one service "
+                f"request at a time: {summary['topic_answered']} of {summary['topic_inputs']} topic "
+                f"inputs answered, {summary['requests_succeeded']} of {summary['requests']} requests "
+                f"planned (the bad share refused); RSS sampled every {drill.SOAK_SAMPLE_S:g} s")
+    report.result("soak", {k: v for k, v in summary.items() if k != "samples"})
+    _soak_plot(report, summary["samples"])
+
+    burst = 30 if quick else drill.BURST
+    rows = drill.faults((domain + 19) % 230, report, burst)
+    report.table(
+        ["killed (SIGKILL)", "inputs sent", "answered once", "lost", "duplicated", "grasps",
+         "NODE_DIED (watchdog)", "restarted", "next burst", "s / when"], rows,
+        caption=f"Faults: each stage killed while a burst of {burst} objects flows (5 answered before "
+                "the kill); the watchdog answers NODE_DIED for what the dead process held "
+                "(watchdog.lease 3 s, watchdog.take_timeout 5 s) and the suite restarts it")
+    report.result("faults", rows)
+
+
+def _soak_plot(report, samples: dict) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, axes = plt.subplots(figsize=(7, 3.5))
+    for name, series in samples.items():
+        times, values = np.array(series).T
+        axes.plot(times / 60.0, values, label=name)
+    axes.set_xlabel("minutes")
+    axes.set_ylabel("RSS (MiB)")
+    axes.set_title("Soak: resident memory per node")
+    axes.legend(fontsize=7, ncol=2)
+    figure.tight_layout()
+    figure.savefig(report.plot_path("soak_rss"), dpi=110)
+    plt.close(figure)

@@ -69,7 +69,8 @@ def fuzz_case(entry: str, bound: float) -> Iterator[Case]:
     try:
         yield case
     except BaseException as error:
-        case.outcome = f"crash: {type(error).__name__}"
+        if not case.outcome or case.outcome == "answered" or case.outcome.startswith("refused"):
+            case.outcome = f"crash: {type(error).__name__}"
         raise
     finally:
         case.seconds = time.perf_counter() - start

@@ -24,6 +24,22 @@ import pytest
 
 rclpy = pytest.importorskip("rclpy")
 
+from hostile_inputs import (  # noqa: E402
+    PLY_10_12,
+    cloud_msg,
+    fuzz_case,
+    fuzz_settings,
+    mesh_arrays,
+    mesh_msg,
+    mutated_files,
+    npz_archives,
+    packed_clouds,
+    random_clouds,
+    random_files,
+    request_msg,
+    request_specs,
+    write_npz,
+)
 from hypothesis import given  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
@@ -31,13 +47,10 @@ from gbc_common.errors import ErrorCode  # noqa: E402
 from gbc_interfaces.msg import Grasp as GraspMsg  # noqa: E402
 from gbc_interfaces.msg import ObjectMesh as ObjectMeshMsg  # noqa: E402
 from gbc_interfaces.msg import Status as StatusMsg  # noqa: E402
+from gbc_ros import convert  # noqa: E402
 from gbc_ros.stage_node import PIPELINE_QOS  # noqa: E402
 from gbc_tools.client import ActionGraspClient, GraspClient  # noqa: E402
 from gbc_tools.ros_harness import Collector, probe_mesh, spin_until, wait_for_link  # noqa: E402
-from hostile_inputs import (  # noqa: E402
-    PLY_10_12, cloud_msg, fuzz_case, fuzz_settings, mesh_arrays, mesh_msg, mutated_files, npz_archives,
-    packed_clouds, random_clouds, random_files, request_msg, request_specs, write_npz,
-)
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
@@ -48,19 +61,25 @@ CODES = {int(code) for code in ErrorCode if code != ErrorCode.INTERNAL_ERROR}
 _ids = itertools.count()
 
 
-def _answered_properly(status, entry: str) -> str:
-    assert status.code in CODES, f"{entry}: status code {status.code} ({status.message})"
-    assert "Traceback" not in status.message, status.message
-    if status.code != StatusMsg.OK:
-        assert status.message.strip(), f"{entry}: a failure without a message"
-    return "answered" if status.code == StatusMsg.OK else f"refused: {status.code}"
+def _answered_properly(status, entry: str, case) -> None:
+    """The case's outcome from the status of its answer; a traceback (INTERNAL_ERROR, or
+    one in the message) or a failure without a message fails it."""
+    if int(status.code) not in CODES or "Traceback" in status.message:
+        case.outcome = "traceback"
+    elif status.code != StatusMsg.OK and not status.message.strip():
+        case.outcome = "no message"
+    else:
+        case.outcome = "answered" if status.code == StatusMsg.OK else f"refused: {int(status.code)}"
+    assert case.outcome == "answered" or case.outcome.startswith("refused"), \
+        f"{entry}: {case.outcome}: code {int(status.code)}: {status.message}"
 
 
 @pytest.fixture(scope="module")
 def msgs():
+    import sensor_msgs.msg as sensor
+
     import gbc_interfaces.msg as gbc
     import gbc_interfaces.srv as srv
-    import sensor_msgs.msg as sensor
 
     return SimpleNamespace(gbc=gbc, srv=srv, sensor=sensor)
 
@@ -78,16 +97,20 @@ class Topics:
         wait_for_link(node, self.mesh, self.answers, probe_mesh, timeout=120.0, poll=suite.poll)
         self.restarts = dict(suite.restarts)
 
-    def answer(self, object_id: str, entry: str) -> str:
+    def answer(self, object_id: str, entry: str, case) -> None:
         def found():
             return [m for m in self.answers.messages if m.object_id == object_id]
 
-        assert spin_until(self.node, lambda: bool(found()), timeout=TOPIC_BOUND), f"{entry}: no answer"
+        if not spin_until(self.node, lambda: bool(found()), timeout=TOPIC_BOUND):
+            case.outcome = "unanswered"
+            raise AssertionError(f"{entry}: no answer within {TOPIC_BOUND:g} s")
         self.still_up()
         answers = found()
-        assert len(answers) == 1, f"{entry}: {len(answers)} answers"
+        if len(answers) != 1:
+            case.outcome = "answered twice"
+            raise AssertionError(f"{entry}: {len(answers)} answers")
         self.answers.messages.clear()
-        return _answered_properly(answers[0].status, entry)
+        _answered_properly(answers[0].status, entry, case)
 
     def still_up(self) -> None:
         self.suite.poll()
@@ -113,7 +136,7 @@ def test_object_mesh_messages_on_gbc_mesh_are_each_answered_once(topics, msgs, a
         msg = mesh_msg(msgs, *arrays)
         msg.object_id, msg.header.frame_id = f"fuzz_mesh_{next(_ids)}", "world"
         topics.mesh.publish(msg)
-        case.outcome = topics.answer(msg.object_id, entry)
+        topics.answer(msg.object_id, entry, case)
 
 
 @fuzz_settings(max_examples=25)
@@ -127,7 +150,7 @@ def test_point_clouds_on_gbc_cloud_are_each_answered_once(topics, msgs, spec, fr
         msg.header.frame_id = frame
         msg.header.stamp.sec, msg.header.stamp.nanosec = 1_000_000 + next(_ids), 0
         topics.cloud.publish(msg)
-        case.outcome = topics.answer(cloud_object_id(msg), entry)
+        topics.answer(cloud_object_id(msg), entry, case)
 
 
 @pytest.fixture(scope="module")
@@ -144,9 +167,11 @@ def test_plan_grasp_requests_are_each_answered(clients, topics, msgs, spec):
     with fuzz_case(entry, REQUEST_BOUND) as case:
         response = clients.service.response(request_msg(msgs, spec, f"fuzz_request_{next(_ids)}"),
                                             timeout=REQUEST_BOUND)
-        assert response is not None, f"{entry}: no response"
+        if response is None:
+            case.outcome = "unanswered"
+            raise AssertionError(f"{entry}: no response within {REQUEST_BOUND:g} s")
         topics.still_up()
-        case.outcome = _answered_properly(response.status, entry)
+        _answered_properly(response.status, entry, case)
 
 
 @fuzz_settings(max_examples=15)
@@ -156,11 +181,11 @@ def test_plan_grasp_goals_are_each_answered(clients, topics, msgs, spec):
     with fuzz_case(entry, REQUEST_BOUND) as case:
         result = clients.action.call(request_msg(msgs, spec, f"fuzz_goal_{next(_ids)}"),
                                      timeout=REQUEST_BOUND)
+        if result.status.code == ErrorCode.TIMEOUT and "no result" in result.status.message:
+            case.outcome = "unanswered"
+            raise AssertionError(f"{entry}: {result.status.message}")
         topics.still_up()
-        code = result.status.code
-        assert code != ErrorCode.TIMEOUT or "no result" not in result.status.message, f"{entry}: no result"
-        case.outcome = "answered" if result.status.success else f"refused: {int(code)}"
-        assert int(code) in CODES, result.status.message
+        _answered_properly(convert.status_to_msg(result.status), entry, case)
 
 
 @pytest.fixture(scope="module")
@@ -192,9 +217,13 @@ def test_mesh_files_given_to_gbc_grasp_are_each_answered(file_dir, file):
         path.write_bytes(content)
     with fuzz_case(entry, FILE_BOUND) as case:
         code, printed = _grasp_file(path)
-        assert code in (0, 1, 2), f"{entry}: exit {code}\n{printed}"
-        assert "Traceback" not in printed, printed
-        assert code == 0 or "error" in printed, f"{entry}: exit {code} without a message"
-        case.outcome = "answered" if code == 0 else f"refused: exit {code}"
+        if "Traceback" in printed or code not in (0, 1, 2):
+            case.outcome = "traceback"
+        elif code != 0 and "error" not in printed:
+            case.outcome = "no message"
+        else:
+            case.outcome = "answered" if code == 0 else f"refused: exit {code}"
+        assert case.outcome == "answered" or case.outcome.startswith("refused"), \
+            f"{entry}: {case.outcome}: exit {code}\n{printed}"
     assert not canary.exists(), "a pickled object was unpickled"
     path.unlink()

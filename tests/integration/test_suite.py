@@ -274,18 +274,27 @@ def test_killed_stage_restarts_and_pipeline_resumes(pipeline, test_node, suite):
     os.killpg(victim.pid, signal.SIGKILL)
     victim.wait()
     assert spin_until(test_node, lambda: (suite.poll(), suite.restarts["superquadric"] == 1)[1], timeout=10)
-    # Objects published before the new process has matched its subscription are lost
-    # (volatile QoS, like any ROS node restart); probe until the pipeline answers again.
-    sent = set()
-    for attempt in range(8):
+    # Objects published before the new process has matched its subscription are lost to
+    # it (volatile QoS, like any ROS node restart): the watchdog answers those NODE_DIED.
+    # Send until one is planned again; every object sent gets exactly one answer.
+    sent: list[str] = []
+
+    def answers(object_id: str) -> list:
+        return [m for m in grasps.messages if m.object_id == object_id]
+
+    for attempt in range(12):
         mesh = make_object("bottle", seed=10 + attempt, target_vertices=TEST_VERTICES).mesh
-        sent.add(mesh.object_id)
+        sent.append(mesh.object_id)
         mesh_pub.publish(convert.mesh_to_msg(mesh, stamped(500 + attempt)))
-        if spin_until(test_node, lambda: any(m.object_id in sent for m in grasps.messages), timeout=15):
+        if spin_until(test_node, lambda: any(m.status.success for i in sent for m in answers(i)), timeout=6):
             break
-    got = [m for m in grasps.messages if m.object_id in sent]
-    assert got, "the pipeline did not resume after the superquadric node was restarted"
-    assert got[0].status.success, got[0].status.message
+    assert any(m.status.success for i in sent for m in answers(i)), \
+        "the pipeline did not resume after the superquadric node was restarted"
+    spin_until(test_node, lambda: all(answers(i) for i in sent), timeout=15)
+    for object_id in sent:
+        got = answers(object_id)
+        assert len(got) == 1, f"{object_id}: {len(got)} answers"
+        assert got[0].status.success or got[0].status.code == got[0].status.NODE_DIED, got[0].status.message
     assert suite.processes["superquadric"].poll() is None
 
 

@@ -1,0 +1,401 @@
+"""The reliability benchmark's measured drills (issue 19): fuzzing at every entry point,
+time budgets, load, soak, and stage processes killed mid-burst. `bench_reliability` runs
+them after its hostile cases; each returns what its table shows.
+
+Every drill that needs ROS runs its own suite (gbc_tools.suite.Suite, one process per node)
+on a ROS domain of its own, and this process's rclpy context on that domain.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from collections import Counter, defaultdict
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+FUZZ_TEST = ROOT / "tests" / "integration" / "test_fuzz_nodes.py"
+FUZZ_EXAMPLES = 1000
+LOAD_CLIENTS, LOAD_REQUESTS = 8, 200
+LOAD_SIZES = (400, 1500, 7613)  # vertices of the valid objects
+BAD_SHARE = 0.2
+SOAK_SECONDS = 600.0
+SOAK_SAMPLE_S = 10.0
+SOAK_WARMUP_S = 60.0  # growth is stated from here (imports, caches and pools filled) and from the start
+BURST = 100
+KILLED_STAGES = ("segmentation", "superquadric", "handle", "grasp")
+
+
+# --- Fuzzing ---------------------------------------------------------------------------------
+
+
+def fuzz(report, examples: int = FUZZ_EXAMPLES) -> tuple[list[list], dict]:
+    """test_fuzz_nodes with `examples` cases per entry point (random, with the example
+    database), in a pytest process of its own; per entry point what its cases recorded."""
+    records = Path(os.environ.get("TMPDIR", "/tmp")) / f"gbc_fuzz_{os.getpid()}.jsonl"
+    records.unlink(missing_ok=True)
+    env = {**os.environ, "GBC_FUZZ_EXAMPLES": str(examples), "GBC_FUZZ_REPORT": str(records)}
+    env.pop("ROS_DOMAIN_ID", None)  # the test run picks a domain of its own
+    report.progress(f"fuzzing: {examples} cases per entry point")
+    start = time.perf_counter()
+    done = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:warnings", str(FUZZ_TEST)],
+                          cwd=ROOT, env=env, capture_output=True, text=True)
+    seconds = time.perf_counter() - start
+    rows = [json.loads(line) for line in records.read_text().splitlines()] if records.exists() else []
+    records.unlink(missing_ok=True)
+    by_entry: dict[str, list[dict]] = defaultdict(list)
+    for row in rows:
+        by_entry[row["entry"]].append(row)
+    table = []
+    for entry, cases in by_entry.items():
+        outcomes = Counter(c["outcome"] for c in cases)
+        crashes = sum(n for o, n in outcomes.items() if o.startswith("crash"))
+        refused = sum(n for o, n in outcomes.items() if o.startswith("refused"))
+        table.append([entry, len(cases), outcomes["answered"], refused, crashes,
+                      sum(c["hang"] for c in cases), outcomes["traceback"], outcomes["unanswered"],
+                      f"{np.median([c['seconds'] for c in cases]):.3f} / "
+                      f"{max(c['seconds'] for c in cases):.2f}"])
+    failed = [line for line in done.stdout.splitlines() if line.startswith(("FAILED", "ERROR"))]
+    return table, {"pytest_exit": done.returncode, "failed": failed, "seconds": seconds,
+                   "tail": done.stdout[-3000:] if done.returncode else ""}
+
+
+# --- A suite of our own ---------------------------------------------------------------------
+
+
+@contextmanager
+def running_suite(domain: int, nodes: list[str], report, ready: bool = True) -> Iterator:
+    """A Suite of `nodes` on `domain`, this process's rclpy on it, a node for the drill."""
+    import rclpy
+
+    from gbc_tools.suite import Suite, default_params_file
+
+    os.environ["ROS_DOMAIN_ID"] = str(domain)
+    suite = Suite(nodes, default_params_file(), respawn=True)
+    suite.start()
+    rclpy.init(domain_id=domain)
+    node = rclpy.create_node(f"gbc_bench_drill_{os.getpid()}")
+    try:
+        yield suite, node
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+        suite.stop()
+
+
+def rss_mib(pid: int) -> float:
+    try:
+        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    return float("nan")
+
+
+def _request(mesh, object_id: str, **fields):
+    from std_msgs.msg import Header
+
+    from gbc_tools.client import GraspRequest, build_request
+
+    request = build_request(GraspRequest(**fields), mesh, header=Header(frame_id="world"))
+    request.mesh.object_id = object_id
+    return request
+
+
+BAD_KINDS = ("NaN vertex", "empty mesh", "fingers 50", "unknown hand", "empty frame")
+
+
+def _bad_request(kind: str, mesh, object_id: str):
+    from gbc_common.errors import ErrorCode
+
+    request = _request(mesh, object_id)
+    if kind == "NaN vertex":
+        values = np.array(request.mesh.vertices, dtype=np.float32)
+        values[4] = np.nan
+        request.mesh.vertices = values.tolist()
+        return request, ErrorCode.INVALID_INPUT
+    if kind == "empty mesh":
+        request.mesh.vertices, request.mesh.triangles = [], []
+        return request, ErrorCode.INVALID_INPUT
+    if kind == "fingers 50":
+        request.fingers = 50
+        return request, ErrorCode.INVALID_PARAMETER
+    if kind == "unknown hand":
+        request.hand_name = "no_such_hand"
+        return request, ErrorCode.INVALID_PARAMETER
+    request.mesh.header.frame_id = ""
+    return request, ErrorCode.INVALID_INPUT
+
+
+# --- Time budgets ------------------------------------------------------------------------------
+
+
+def budgets(domain: int, report) -> list[list]:
+    """Requests with a time budget on heavy inputs: the service's time and the round trip
+    against budget + 10 %."""
+    from gbc_objects import hostile, make_object
+    from gbc_tools.client import GraspClient
+
+    cases = [("mug, 7613 vertices, hand barrett_bh282 + validation",
+              make_object("mug", 3, 7613).mesh, {"hand_name": "barrett_bh282", "validate": True}),
+             ("mug with 500 floating fragments", hostile.fragmented_mug(500), {}),
+             ("3,922 random triangles", hostile.triangle_soup(3922), {}),
+             ("jug, 7613 vertices, 10 point contacts", make_object("jug", 1, 7613).mesh, {"fingers": 10})]
+    rows = []
+    with running_suite(domain, ["plan_grasp_service"], report) as (_, node):
+        client = GraspClient(node)
+        client.wait(120.0)
+        report.progress("time budgets")
+        for budget in (0.25, 1.0, 2.0):
+            for name, mesh, fields in cases:
+                request = _request(mesh, f"budget_{budget}", time_budget=budget, **fields)
+                if fields.get("validate"):
+                    request.validation_budget = budget / 2
+                start = time.perf_counter()
+                result = client.call(request, budget + 120.0)
+                round_trip = time.perf_counter() - start
+                served = result.status.timings.get("service", float("nan"))
+                rows.append([f"{budget:g}", name, result.status.code.name, served, round_trip,
+                             served / budget, "yes" if served <= 1.1 * budget else "NO"])
+    return rows
+
+
+# --- Load -----------------------------------------------------------------------------------
+
+
+@dataclass
+class LoadAnswer:
+    client: int
+    kind: str  # "valid <size>" or a BAD_KINDS entry
+    seconds: float
+    correct: bool
+    identical: bool  # a valid answer equal to the one given to a lone client
+    code: str
+
+
+def _grasp_signature(response) -> tuple:
+    grasp = response.grasps[0] if response.grasps else None
+    if grasp is None:
+        return ()
+    return (round(grasp.epsilon, 9), tuple(round(c.position.x, 7) for c in grasp.contacts))
+
+
+def load(domain: int, report, clients: int = LOAD_CLIENTS, requests: int = LOAD_REQUESTS
+         ) -> tuple[list, dict]:
+    """`clients` concurrent service clients, `requests` each: valid objects of three sizes
+    and BAD_SHARE bad requests, in a seeded random order."""
+    import rclpy
+
+    from gbc_common.errors import ErrorCode
+    from gbc_objects import make_object
+    from gbc_tools.client import GraspClient
+
+    kinds = ("mug", "hammer", "mug")
+    objects = {size: make_object(kinds[i], i, size).mesh for i, size in enumerate(LOAD_SIZES)}
+    answers: list[LoadAnswer] = []
+    lock = threading.Lock()
+    with running_suite(domain, ["plan_grasp_service"], report) as (_, node):
+        lone = GraspClient(node)
+        lone.wait(120.0)
+        reference = {}
+        for size, mesh in objects.items():
+            response = lone.response(_request(mesh, f"reference_{size}", fingers=4, time_budget=30.0), 300.0)
+            reference[size] = _grasp_signature(response)
+
+        def client_loop(index: int) -> None:
+            own = rclpy.create_node(f"gbc_load_client_{index}")
+            client = GraspClient(own)
+            client.wait(60.0)
+            rng = np.random.default_rng(index)
+            try:
+                for n in range(requests):
+                    size = LOAD_SIZES[int(rng.integers(len(LOAD_SIZES)))]
+                    object_id = f"load_{index}_{n}"
+                    if rng.random() < BAD_SHARE:
+                        kind = BAD_KINDS[int(rng.integers(len(BAD_KINDS)))]
+                        request, expected = _bad_request(kind, objects[size], object_id)
+                    else:
+                        kind, expected = f"valid {size}", ErrorCode.OK
+                        request = _request(objects[size], object_id, fingers=4, time_budget=30.0)
+                    start = time.perf_counter()
+                    response = client.response(request, 600.0)
+                    seconds = time.perf_counter() - start
+                    code = "none" if response is None else ErrorCode(response.status.code).name
+                    correct = (response is not None and response.status.code == expected
+                               and response.grasp.object_id in (object_id, ""))
+                    if correct and expected == ErrorCode.OK:
+                        correct = response.grasp.force_closure and response.grasp.object_id == object_id
+                    identical = (expected != ErrorCode.OK or
+                                 (response is not None and _grasp_signature(response) == reference[size]))
+                    with lock:
+                        answers.append(LoadAnswer(index, kind, seconds, correct, identical, code))
+            finally:
+                own.destroy_node()
+
+        report.progress(f"load: {clients} clients x {requests} requests")
+        start = time.perf_counter()
+        threads = [threading.Thread(target=client_loop, args=(i,)) for i in range(clients)]
+        for thread in threads:
+            thread.start()
+        for thread in threads:
+            thread.join()
+        wall = time.perf_counter() - start
+    rows = []
+    for kind in sorted({a.kind for a in answers}):
+        chosen = [a for a in answers if a.kind == kind]
+        seconds = np.array([a.seconds for a in chosen])
+        rows.append([kind, len(chosen), sum(a.code != "none" for a in chosen),
+                     sum(not a.correct for a in chosen), sum(a.identical for a in chosen),
+                     *np.percentile(seconds, [50, 95, 99])])
+    seconds = np.array([a.seconds for a in answers])
+    summary = {"sent": clients * requests, "answered": sum(a.code != "none" for a in answers),
+               "wrong": sum(not a.correct for a in answers), "wall_s": wall,
+               "p50_p95_p99_s": [float(v) for v in np.percentile(seconds, [50, 95, 99])],
+               "requests_per_s": len(answers) / wall}
+    rows.append(["all", len(answers), summary["answered"], summary["wrong"],
+                 sum(a.identical for a in answers), *summary["p50_p95_p99_s"]])
+    return rows, summary
+
+
+# --- Soak -------------------------------------------------------------------------------------
+
+
+def soak(domain: int, report, seconds: float = SOAK_SECONDS) -> tuple[list, dict]:
+    """Mixed traffic for `seconds`: meshes (three sizes, 20 % bad) through the topic
+    pipeline and requests to the service, one at a time each; every node's RSS sampled."""
+    from gbc_interfaces.msg import Grasp as GraspMsg
+    from gbc_interfaces.msg import ObjectMesh as ObjectMeshMsg
+    from gbc_objects import make_object
+    from gbc_ros import convert
+    from gbc_ros.stage_node import PIPELINE_QOS
+    from gbc_tools.client import GraspClient
+    from gbc_tools.node_table import NODES
+    from gbc_tools.ros_harness import Collector, probe_mesh, spin_until, wait_for_link
+
+    objects = [make_object(kind, seed, size).mesh
+               for kind, seed, size in (("mug", 0, 400), ("hammer", 1, 1500), ("pan", 2, 7613))]
+    samples: dict[str, list[tuple[float, float]]] = defaultdict(list)
+    sent = answered = requests = served = 0
+    with running_suite(domain, list(NODES), report) as (suite, node):
+        publisher = node.create_publisher(ObjectMeshMsg, "gbc/mesh", PIPELINE_QOS)
+        grasps = Collector(node, GraspMsg, "gbc/grasp")
+        wait_for_link(node, publisher, grasps, probe_mesh, 240.0, suite.poll)
+        client = GraspClient(node)
+        client.wait(120.0)
+        rng = np.random.default_rng(0)
+        start = next_sample = time.monotonic()
+        report.progress(f"soak: {seconds:g} s of mixed traffic")
+        while time.monotonic() - start < seconds:
+            now = time.monotonic()
+            if now >= next_sample:
+                for name, process in suite.processes.items():
+                    samples[name].append((now - start, rss_mib(process.pid)))
+                next_sample += SOAK_SAMPLE_S
+            mesh = objects[int(rng.integers(len(objects)))]
+            msg = convert.mesh_to_msg(mesh)
+            msg.object_id, msg.header.frame_id = f"soak_{sent}", "world"
+            if rng.random() < BAD_SHARE:
+                msg.vertices = msg.vertices[:-1]  # not whole triples: refused
+            grasps.messages.clear()
+            publisher.publish(msg)
+            sent += 1
+            object_id = msg.object_id
+            if spin_until(node, lambda wanted=object_id: any(m.object_id == wanted for m in grasps.messages),
+                          120.0):
+                answered += 1
+            requests += 1
+            request = _request(mesh, f"soak_request_{requests}", fingers=4, time_budget=5.0)
+            result = client.call(request, 120.0)
+            served += bool(result.status.success)
+            suite.poll()
+        for name, process in suite.processes.items():
+            samples[name].append((time.monotonic() - start, rss_mib(process.pid)))
+        restarts = dict(suite.restarts)
+    rows = []
+    for name, series in samples.items():
+        times, values = np.array(series).T
+        warm = values[times >= SOAK_WARMUP_S]
+        rows.append([name, values[0], warm[0] if len(warm) else float("nan"), values[-1], values.max(),
+                     values[-1] - values[0], (values[-1] - warm[0]) if len(warm) else float("nan"),
+                     restarts.get(name, 0)])
+    return rows, {"seconds": seconds, "topic_inputs": sent, "topic_answered": answered,
+                  "requests": requests, "requests_succeeded": served, "samples": dict(samples)}
+
+
+# --- Faults -----------------------------------------------------------------------------------
+
+
+def faults(domain: int, report, burst: int = BURST) -> list[list]:
+    """Each stage SIGKILLed in turn during a burst of `burst` objects; then a burst served
+    whole. Last, the service server SIGKILLed with a request pending, then served again."""
+    from gbc_objects import make_object
+    from gbc_ros import convert
+    from gbc_tools.fault_drill import FaultDrill
+
+    def objects(tag: str) -> list:
+        made = []
+        for n in range(burst):
+            msg = convert.mesh_to_msg(make_object(("mug", "hammer", "pan")[n % 3], n, 400).mesh)
+            msg.object_id, msg.header.frame_id = f"{tag}_{n}", "world"
+            made.append(msg)
+        return made
+
+    rows = []
+    nodes = ["segmentation", "superquadric", "handle", "grasp", "watchdog"]
+    with running_suite(domain, nodes, report) as (suite, node):
+        drill = FaultDrill(node, suite, "/")
+        drill.ready()
+        for stage in KILLED_STAGES:
+            report.progress(f"faults: SIGKILL {stage} mid-burst")
+            killed = drill.burst(objects(f"{stage}_killed"), kill=stage, kill_after=5)
+            drill.ready()
+            after = drill.burst(objects(f"{stage}_after"))
+            rows.append([stage, killed.sent, killed.answered_once, killed.lost, killed.duplicated,
+                         killed.succeeded, killed.node_died, "yes" if killed.restarted else "NO",
+                         f"{after.answered_once}/{after.sent} ({after.succeeded} grasps)", killed.seconds])
+        drill.close()
+    rows.append(service_kill(domain + 1, report))
+    return rows
+
+
+def service_kill(domain: int, report) -> list:
+    """A request pending when its server is SIGKILLed: the client's answer, and when."""
+    from gbc_objects import make_object
+    from gbc_tools.client import GraspClient
+
+    with running_suite(domain, ["plan_grasp_service"], report) as (suite, node):
+        client = GraspClient(node)
+        client.wait(120.0)
+        mug = make_object("mug", 3, 7613).mesh
+        client.call(_request(mug, "warm", fingers=4), 120.0)
+        report.progress("faults: SIGKILL the service mid-request")
+        request = _request(mug, "pending", hand_name="barrett_bh282", validate=True, time_budget=20.0)
+        request.validation_budget = 10.0
+        pid = suite.processes["plan_grasp_service"].pid
+        threading.Timer(1.0, os.kill, (pid, signal.SIGKILL)).start()
+        start = time.perf_counter()
+        result = client.call(request, 180.0)
+        answered_after = time.perf_counter() - start - 1.0
+        restarted = False
+        deadline = time.monotonic() + 60.0
+        while time.monotonic() < deadline and not restarted:
+            suite.poll()
+            restarted = suite.processes["plan_grasp_service"].pid != pid
+            time.sleep(0.1)
+        client.wait(120.0)
+        again = client.call(_request(mug, "after", fingers=4), 120.0)
+    return ["plan_grasp_service (a client waiting)", 1, 1, 0, 0, 0,
+            int(result.status.code.name == "NODE_DIED"), "yes" if restarted else "NO",
+            f"next request: {again.status.code.name}",
+            f"{result.status.code.name} {answered_after:.1f} s after the kill"]
