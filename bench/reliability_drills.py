@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import os
-import signal
 import subprocess
 import sys
 import threading
@@ -373,29 +372,17 @@ def service_kill(domain: int, report) -> list:
     """A request pending when its server is SIGKILLed: the client's answer, and when."""
     from gbc_objects import make_object
     from gbc_tools.client import GraspClient
+    from gbc_tools.fault_drill import kill_server_mid_request
 
     with running_suite(domain, ["plan_grasp_service"], report) as (suite, node):
+        mug = make_object("mug", 3, 7613).mesh
         client = GraspClient(node)
         client.wait(120.0)
-        mug = make_object("mug", 3, 7613).mesh
         client.call(_request(mug, "warm", fingers=4), 120.0)
         report.progress("faults: SIGKILL the service mid-request")
-        request = _request(mug, "pending", hand_name="barrett_bh282", validate=True, time_budget=20.0)
-        request.validation_budget = 10.0
-        pid = suite.processes["plan_grasp_service"].pid
-        threading.Timer(1.0, os.kill, (pid, signal.SIGKILL)).start()
-        start = time.perf_counter()
-        result = client.call(request, 180.0)
-        answered_after = time.perf_counter() - start - 1.0
-        restarted = False
-        deadline = time.monotonic() + 60.0
-        while time.monotonic() < deadline and not restarted:
-            suite.poll()
-            restarted = suite.processes["plan_grasp_service"].pid != pid
-            time.sleep(0.1)
-        client.wait(120.0)
-        again = client.call(_request(mug, "after", fingers=4), 120.0)
-    return ["plan_grasp_service (a client waiting)", 1, 1, 0, 0, 0,
-            int(result.status.code.name == "NODE_DIED"), "yes" if restarted else "NO",
-            f"next request: {again.status.code.name}",
-            f"{result.status.code.name} {answered_after:.1f} s after the kill"]
+        pending = _request(mug, "pending", hand_name="barrett_bh282", validate=True, time_budget=20.0)
+        pending.validation_budget = 10.0
+        got = kill_server_mid_request(node, suite, pending, _request(mug, "after", fingers=4))
+    return ["plan_grasp_service (a client waiting)", 1, 1, 0, 0, 0, int(got.code == "NODE_DIED"),
+            "yes" if got.restarted else "NO", f"next request: {got.next_code}",
+            f"{got.code} {got.answered_after:.1f} s after the kill"]

@@ -8,16 +8,16 @@ from __future__ import annotations
 
 import pytest
 
-pytest.importorskip("rclpy")
+rclpy = pytest.importorskip("rclpy")
 
-from gbc_objects import make_object
-from gbc_ros import convert
-from gbc_tools.fault_drill import FaultDrill
-from gbc_tools.suite import Suite, default_params_file
+from gbc_objects import make_object  # noqa: E402
+from gbc_ros import convert  # noqa: E402
+from gbc_tools.fault_drill import FaultDrill, kill_server_mid_request  # noqa: E402
+from gbc_tools.suite import Suite, default_params_file  # noqa: E402
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 NAMESPACE = "/fault_test"
-NODES = ["segmentation", "superquadric", "handle", "grasp", "watchdog"]
+NODES = ["segmentation", "superquadric", "handle", "grasp", "watchdog", "plan_grasp_service"]
 BURST = 24
 
 
@@ -41,6 +41,26 @@ def drill(test_node):
     finally:
         drill.close()
         suite.stop()
+
+
+def test_a_client_whose_server_dies_mid_request_gets_node_died_and_the_restarted_one_serves(drill):
+    from std_msgs.msg import Header
+
+    from gbc_tools.client import GraspRequest, build_request
+
+    node = rclpy.create_node("fault_client", namespace=NAMESPACE)
+    try:
+        mug = make_object("mug", 3, 7613).mesh
+        slow = build_request(GraspRequest(hand_name="barrett_bh282", validate=True, time_budget=20.0,
+                                          validation_budget=10.0), mug, header=Header(frame_id="world"))
+        quick = build_request(GraspRequest(fingers=4), make_object("mug", 0, 400).mesh,
+                              header=Header(frame_id="world"))
+        got = kill_server_mid_request(node, drill.suite, slow, quick)
+    finally:
+        node.destroy_node()
+    assert got.code == "NODE_DIED", got
+    assert got.answered_after < 10.0, got  # heartbeats: not the middleware's ~20 s lease
+    assert got.restarted and got.next_code == "OK", got
 
 
 @pytest.mark.parametrize("stage", ["segmentation", "grasp"])

@@ -13,7 +13,6 @@ import queue
 import threading
 import time
 import traceback
-import uuid
 from collections.abc import Callable
 from typing import Any
 
@@ -39,6 +38,7 @@ from gbc_common.shutdown import STOP, ignore_further_signals, install_stop_handl
 from gbc_interfaces.msg import StageProgress, StageTiming
 from gbc_interfaces.msg import Status as StatusMsg
 from gbc_ros import convert
+from gbc_ros.heartbeat import Heartbeat
 from gbc_ros.node_params import NodeParams
 
 # Publishers and outside subscribers: reliable with a deep queue.
@@ -46,10 +46,6 @@ PIPELINE_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, his
 # Stage inputs keep every sample until the node has taken it: a burst larger than any depth
 # is delivered in full (the node then queues it, or answers OVERLOADED past its limit).
 INPUT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_ALL)
-# gbc/progress: every event reaches the watchdog (events are small, and lost ones would make
-# it answer for inputs a stage had taken).
-PROGRESS_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_ALL)
-PROGRESS_TOPIC = "gbc/progress"
 _BIG = 1e300
 
 
@@ -155,9 +151,7 @@ class StageNode(Node):
         self._inputs: queue.Queue = queue.Queue()
         self._stopping = threading.Event()
         self.publisher = self.create_publisher(output_type, output_topic, PIPELINE_QOS)
-        self.instance = uuid.uuid4().hex
-        self.progress_publisher = self.create_publisher(StageProgress, PROGRESS_TOPIC, PROGRESS_QOS)
-        self._heartbeat = self.create_timer(self.node_params.heartbeat_period, self._alive)
+        self.heartbeat = Heartbeat(self, self.stage, lambda: self.node_params.heartbeat_period)
         # `qos_overrides.<topic>.subscription.reliability: best_effort` (and history, depth)
         # in the parameter file lets a sensor's best-effort publisher through;
         # the default stays reliable, which a best-effort publisher does not match.
@@ -184,6 +178,7 @@ class StageNode(Node):
         raise NotImplementedError
 
     def destroy_node(self) -> None:
+        self.heartbeat.stop()
         self._stopping.set()
         self._worker.join(timeout=1.0)  # a long computation is abandoned (daemon thread)
         super().destroy_node()
@@ -256,18 +251,7 @@ class StageNode(Node):
         return _object_id(msg)
 
     def _progress(self, event: int, msg: Any) -> None:
-        self.progress_publisher.publish(StageProgress(
-            header=msg.header, object_id=self.input_object_id(msg), stage=self.stage,
-            instance=self.instance, event=event,
-        ))
-
-    def _alive(self) -> None:
-        period = self.node_params.heartbeat_period
-        if abs(self._heartbeat.timer_period_ns - period * 1e9) > 1e3:
-            self._heartbeat.timer_period_ns = int(period * 1e9)
-        progress = StageProgress(stage=self.stage, instance=self.instance, event=StageProgress.ALIVE)
-        progress.header.stamp = self.get_clock().now().to_msg()
-        self.progress_publisher.publish(progress)
+        self.heartbeat.event(event, msg.header, self.input_object_id(msg))
 
     def publish_output(self, output: Any) -> None:
         """Send one answer; a node with a second view of its output publishes it here too."""

@@ -17,8 +17,9 @@ from std_msgs.msg import Header
 
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.model import ObjectMesh, Status
+from gbc_interfaces.msg import StageProgress
 from gbc_interfaces.srv import PlanGrasp
-from gbc_ros import convert
+from gbc_ros import convert, heartbeat
 from gbc_tools.pipeline import PipelineResult
 
 SERVICE_NAME = "gbc/plan_grasp"
@@ -82,9 +83,12 @@ class GraspClient:
     def __init__(self, node: Node) -> None:
         self.node = node
         self.client = node.create_client(PlanGrasp, SERVICE_NAME)
+        self.watch = ServerWatch(node, self.client.service_is_ready)
 
     def wait(self, timeout: float) -> bool:
-        return self.client.wait_for_service(timeout_sec=timeout)
+        """Until the server is in the graph and its heartbeat is heard (a server killed
+        moments ago lingers in the graph, silent), at most `timeout` seconds."""
+        return self.watch.wait_ready(self.node, timeout)
 
     def response(self, request: PlanGrasp.Request, timeout: float) -> PlanGrasp.Response | None:
         """The service's response message as it came, or None after `timeout` seconds."""
@@ -93,7 +97,7 @@ class GraspClient:
         executor = SingleThreadedExecutor(context=self.node.context)
         executor.add_node(self.node)
         try:
-            gone = _spin_until(executor, future, timeout, self.client.service_is_ready)
+            gone = _spin_until(executor, future, timeout, self.watch.gone_check())
         finally:
             executor.remove_node(self.node)
         if not future.done():
@@ -119,8 +123,20 @@ class GraspClient:
 
 
 SPIN_SLICE = 0.1  # s: a blocking wait would hold a Ctrl-C back until the next message
-# s the server may be missing from the graph before a pending call counts as lost: a
-# server that died leaves it once the middleware notices (its process' liveliness).
+HOLDERS_S = 1.0  # s after sending in which the servers heard alive may hold the request
+
+
+def _with_executor(node: Node, run: Callable) -> None:
+    """Run `run(executor)` with `node` in an executor of its own (clients in several threads
+    must not share the global one)."""
+    executor = SingleThreadedExecutor(context=node.context)
+    executor.add_node(node)
+    try:
+        run(executor)
+    finally:
+        executor.remove_node(node)
+# s the server may be missing from the graph before a pending call counts as lost (without
+# heartbeats, a killed server leaves the graph once the middleware's lease runs out).
 SERVER_GONE_S = 1.0
 
 
@@ -128,24 +144,68 @@ class ServerGoneError(Exception):
     """The server vanished with a request pending."""
 
 
-def _spin_until(executor, future, timeout: float, server_up: Callable[[], bool] | None = None) -> bool:
+class ServerWatch:
+    """Whether the server that has a pending request of ours is still there: the PlanGrasp
+    servers' heartbeats on gbc/progress (each process an instance), and the ROS graph."""
+
+    def __init__(self, node: Node, in_graph: Callable[[], bool]) -> None:
+        self.in_graph = in_graph
+        self.heard: dict[str, float] = {}
+        node.create_subscription(StageProgress, heartbeat.PROGRESS_TOPIC, self._on_progress,
+                                 heartbeat.PROGRESS_QOS)
+
+    def _on_progress(self, msg: StageProgress) -> None:
+        if msg.stage == heartbeat.SERVER_STAGE:
+            self.heard[msg.instance] = time.monotonic()
+
+    def alive(self) -> set[str]:
+        now = time.monotonic()
+        return {i for i, heard in self.heard.items() if now - heard <= heartbeat.LEASE}
+
+    def gone_check(self) -> Callable[[], bool]:
+        """For one request sent now: true once every server heard alive in the first
+        HOLDERS_S of the wait has been silent for heartbeat.LEASE (one restarted later is
+        another process, which never got the request), or the server has been missing from
+        the graph for SERVER_GONE_S. Heartbeats that queued while nobody spun count once
+        taken in."""
+        sent = time.monotonic()
+        holders: set[str] = set()
+        missing_since, seen = None, False
+
+        def gone() -> bool:
+            nonlocal missing_since, seen
+            now = time.monotonic()
+            if now - sent < HOLDERS_S:
+                holders.update(self.alive())
+            elif holders and all(now - self.heard[i] > heartbeat.LEASE for i in holders):
+                return True
+            if self.in_graph():
+                missing_since, seen = None, True
+            elif seen and missing_since is None:
+                missing_since = now
+            return missing_since is not None and now - missing_since >= SERVER_GONE_S
+
+        return gone
+
+    def wait_ready(self, node: Node, timeout: float) -> bool:
+        end = time.monotonic() + timeout
+
+        def wait(executor) -> None:
+            while not (self.in_graph() and self.alive()) and time.monotonic() < end:
+                executor.spin_once(timeout_sec=SPIN_SLICE)
+
+        _with_executor(node, wait)
+        return bool(self.in_graph() and self.alive())
+
+
+def _spin_until(executor, future, timeout: float, gone: Callable[[], bool] | None = None) -> bool:
     """Spin until `future` is done or `timeout` s passed, in short slices, so that a
-    Ctrl-C (KeyboardInterrupt) is raised within SPIN_SLICE. With `server_up`, stop early
-    once it has been false for SERVER_GONE_S after being true; returns whether it stopped
-    for that."""
+    Ctrl-C (KeyboardInterrupt) is raised within SPIN_SLICE. With `gone`, stop early once it
+    says the server went away; returns whether it stopped for that."""
     end = time.monotonic() + timeout
-    missing_since, seen = None, False
     while not future.done() and time.monotonic() < end:
         executor.spin_once(timeout_sec=min(SPIN_SLICE, max(end - time.monotonic(), 0.0)))
-        if server_up is None or future.done():
-            continue
-        if server_up():
-            missing_since, seen = None, True
-        elif not seen:
-            continue
-        elif missing_since is None:
-            missing_since = time.monotonic()
-        elif time.monotonic() - missing_since >= SERVER_GONE_S:
+        if gone is not None and not future.done() and gone():
             return True
     return False
 
@@ -172,9 +232,12 @@ class ActionGraspClient:
 
         self.node = node
         self.client = ActionClient(node, PlanGraspAction, SERVICE_NAME)
+        self.watch = ServerWatch(node, self.client.server_is_ready)
 
     def wait(self, timeout: float) -> bool:
-        return self.client.wait_for_server(timeout_sec=timeout)
+        """Until the server is in the graph and its heartbeat is heard (a server killed
+        moments ago lingers in the graph, silent), at most `timeout` seconds."""
+        return self.watch.wait_ready(self.node, timeout)
 
     def call(self, request: PlanGrasp.Request, timeout: float, on_feedback=None) -> PipelineResult:
         start = time.perf_counter()
@@ -192,7 +255,7 @@ class ActionGraspClient:
                 return PipelineResult(status=Status.failure(error))
             answer = handle.get_result_async()
             gone = _spin_until(executor, answer, max(timeout - (time.perf_counter() - start), 0.0),
-                               self.client.server_is_ready)
+                               self.watch.gone_check())
             if gone:
                 error = GbcError(ErrorCode.NODE_DIED, f"the {SERVICE_NAME} action server went away "
                                  "before the result (it died or was stopped)")

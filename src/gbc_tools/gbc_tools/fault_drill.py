@@ -102,3 +102,42 @@ class FaultDrill:
     def close(self) -> None:
         self.node.destroy_publisher(self.publisher)
         self.node.destroy_subscription(self.answers.subscription)
+
+
+@dataclass
+class ServerKillResult:
+    code: str  # what the waiting client got (NODE_DIED expected)
+    answered_after: float  # s from the kill to the client's answer
+    restarted: bool
+    next_code: str  # the next request's, once the restarted server is ready
+
+
+def kill_server_mid_request(node: Node, suite: Suite, request, next_request, after: float = 1.0,
+                            timeout: float = 180.0) -> ServerKillResult:
+    """Send `request` to the suite's plan_grasp_service, SIGKILL the server `after` s later;
+    once it is restarted and ready, send `next_request`."""
+    import threading
+
+    from gbc_tools.client import GraspClient
+
+    client = GraspClient(node)
+    if not client.wait(120.0):
+        raise TimeoutError("no PlanGrasp server")
+    pid = suite.processes["plan_grasp_service"].pid
+    killer = threading.Timer(after, os.kill, (pid, signal.SIGKILL))
+    killer.start()
+    start = time.monotonic()
+    result = client.call(request, timeout)
+    answered_after = time.monotonic() - start - after
+    killer.join()
+
+    def restarted() -> bool:
+        suite.poll()
+        process = suite.processes["plan_grasp_service"]
+        return process.pid != pid and process.poll() is None
+
+    back = spin_until(node, restarted, timeout=60.0)
+    next_code = "not ready"
+    if back and client.wait(120.0):
+        next_code = client.call(next_request, timeout).status.code.name
+    return ServerKillResult(result.status.code.name, answered_after, back, next_code)

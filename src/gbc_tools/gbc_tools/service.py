@@ -35,7 +35,7 @@ from gbc_common.model import Status
 from gbc_grasp.node import HAND_PARAMETER, refuse_unloadable_hand
 from gbc_grasp.params import check_hand
 from gbc_interfaces.srv import PlanGrasp
-from gbc_ros import convert, markers
+from gbc_ros import convert, heartbeat, markers
 from gbc_ros.pointcloud import cloud_to_arrays
 from gbc_ros.stage_node import PIPELINE_QOS, DeclaredParams, spin_node
 from gbc_tools.batch.lookup import BatchLookup, BatchLookupParams
@@ -77,9 +77,13 @@ class PlanGraspService(Node):
             PlanGrasp, "gbc/plan_grasp", self.handle_request, callback_group=ReentrantCallbackGroup()
         )
         self.action = PlanGraspActionServer(self, plan_from_request)
+        # Clients take the server for dead (NODE_DIED) once these stop, rather than wait out
+        # the middleware's liveliness lease (~20 s) before a killed server leaves the graph.
+        self.heartbeat = heartbeat.Heartbeat(self, heartbeat.SERVER_STAGE, lambda: heartbeat.PERIOD)
         self.get_logger().info("gbc/plan_grasp ready (service and action)")
 
     def destroy_node(self) -> None:
+        self.heartbeat.stop()
         self.action.shutdown()  # running goals stop, so the process can exit
         super().destroy_node()
 

@@ -26,15 +26,9 @@ from gbc_interfaces.msg import GraspList as GraspListMsg
 from gbc_interfaces.msg import ObjectMesh as ObjectMeshMsg
 from gbc_interfaces.msg import StageProgress
 from gbc_ros import convert
+from gbc_ros.heartbeat import PROGRESS_QOS, PROGRESS_TOPIC
 from gbc_ros.pointcloud import cloud_object_id
-from gbc_ros.stage_node import (
-    INPUT_QOS,
-    PIPELINE_QOS,
-    PROGRESS_QOS,
-    PROGRESS_TOPIC,
-    DeclaredParams,
-    spin_node,
-)
+from gbc_ros.stage_node import INPUT_QOS, PIPELINE_QOS, DeclaredParams, spin_node
 from gbc_tools.loss_tracker import Key, LossTracker, WatchdogParams
 
 CHAIN = ("cloud_to_mesh", "segmentation", "superquadric", "handle", "grasp")
