@@ -103,21 +103,22 @@ def antipodal_pairs(
     picks = rng.permutation(candidates.count)[:RAYS]
     directions = -candidates.normals[picks]
     origins = candidates.points[picks] + 1e-6 * directions
-    distance, faces = target.first_hits(origins, directions)
+    # Every face the ray leaves the part through within the aperture, not only the first:
+    # across a thin wall, and across the whole of a hollow part (a cup held round its outside).
+    distances, faces = target.hits_along(origins, directions, width[1])
     cosine = np.cos(np.arctan(mu))
     pairs = []
-    for row in np.flatnonzero(np.isfinite(distance)):
-        length = float(distance[row])
-        if not width[0] <= length <= width[1]:
+    for row, hit in zip(*np.nonzero(np.isfinite(distances)), strict=True):
+        length, face = float(distances[row, hit]), int(faces[row, hit])
+        if length < width[0]:
             continue
-        index, face = int(picks[row]), int(faces[row])
         if on_part is not None and not on_part[face]:
-            continue  # the ray left the part: the far pad would hold another part
+            continue  # the far pad would hold another part
         normal = target.mesh.face_normals[face]
         # Pad 0 pushes along the ray (into the object at the candidate), pad 1 against it;
         # the ray is the candidate's inward normal, so only the far side's cone is in doubt.
         if normal @ directions[row] >= cosine:
-            pairs.append((index, origins[row] + length * directions[row], normal, face))
+            pairs.append((int(picks[row]), origins[row] + length * directions[row], normal, face))
     return pairs
 
 

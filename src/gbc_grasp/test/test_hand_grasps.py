@@ -145,3 +145,21 @@ def test_contacts_stay_on_the_grasped_part(mug: SegmentedObject, name: str) -> N
     for grasp in plan.grasps:
         faces = np.array([c.face for c in grasp.contacts])
         assert np.all(mug.face_labels[faces] == grasp.handle_part), (grasp.id, faces)
+
+
+def test_a_hollow_cup_narrower_than_the_jaw_is_grasped_round_its_outside():
+    """A thin-walled can (5.4 cm across, 2 mm wall, capped, no handle): the Franka jaw
+    (7.8 cm) squeezes it across the whole body; pinching the wall alone would put a finger
+    inside."""
+    outer = trimesh.creation.cylinder(radius=0.027, height=0.12, sections=64)
+    inner = trimesh.creation.cylinder(radius=0.025, height=0.12, sections=64)
+    inner.invert()
+    cup = trimesh.util.concatenate([outer, inner])
+    segmented = SegmentedObject(
+        mesh=ObjectMesh(cup.vertices, cup.faces, object_id="cup"),
+        face_labels=np.zeros(len(cup.faces), dtype=np.int64), parts=[], handle_part=0)
+    plan = plan_hand_grasps(segmented, dataclasses.replace(PARAMS, hand="franka_hand"))
+    widths = [np.linalg.norm(c.points[1] - c.points[0]) for c in plan.candidates]
+    assert min(widths) > 0.05, widths  # across the body, not across the 2 mm wall
+    for candidate in plan.candidates:
+        assert lp_force_closure(candidate.wrenches.reshape(-1, 6))

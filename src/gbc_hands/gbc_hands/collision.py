@@ -79,6 +79,28 @@ class ObjectCollider:
         face[~np.isfinite(distance)] = -1
         return distance, face
 
+    def hits_along(self, origins: np.ndarray, directions: np.ndarray, max_distance: float,
+                   max_hits: int = 6) -> tuple[np.ndarray, np.ndarray]:
+        """The first `max_hits` faces each unit ray crosses within `max_distance`: distances
+        (n, max_hits; inf past the last) and faces (-1 there), nearest first. A ray through a
+        thin-walled part (a glass, a vase) crosses both walls: the outer side is among them."""
+        distances = np.full((len(origins), max_hits), np.inf)
+        faces = np.full((len(origins), max_hits), -1, dtype=np.int64)
+        travelled = np.zeros(len(origins))
+        active = np.arange(len(origins))
+        for hit in range(max_hits):
+            if not active.size:
+                break
+            step, face = self.first_hits(origins[active] + travelled[active, None] * directions[active],
+                                         directions[active])
+            travelled[active] += step
+            found = np.isfinite(step) & (travelled[active] <= max_distance)
+            distances[active[found], hit] = travelled[active[found]]
+            faces[active[found], hit] = face[found]
+            active = active[found]
+            travelled[active] += 1e-6  # past the face just crossed
+        return distances, faces
+
     def distance(self, link: fcl.CollisionObject) -> float:
         """Distance from a posed link to the object; 0 when they touch or intersect."""
         if fcl.collide(link, self.body, fcl.CollisionRequest(), fcl.CollisionResult()):

@@ -50,3 +50,26 @@ def test_the_open_hand_has_no_self_collision_and_overlapping_fingertips_have(nam
     first, second = hand.spec.fingers[0].tip_link, hand.spec.fingers[1].tip_link
     hand.collider.set_link_pose(first, poses[second])  # one fingertip put inside the other
     assert tuple(sorted((first, second))) in hand.collider.self_collisions()
+
+
+def test_hits_along_finds_every_wall_a_ray_crosses_like_trimesh() -> None:
+    # A hollow can (a wall 4 mm thick): a ray across it crosses four faces.
+    outer = trimesh.creation.cylinder(radius=0.03, height=0.1, sections=48)
+    inner = trimesh.creation.cylinder(radius=0.026, height=0.1, sections=48)
+    inner.invert()
+    wall = trimesh.util.concatenate([outer, inner])
+    target = ObjectCollider(wall.vertices, wall.faces)
+    rng = np.random.default_rng(0)
+    heights = rng.uniform(-0.04, 0.04, 20)
+    angles = rng.uniform(0, 2 * np.pi, 20)
+    origins = np.stack([0.05 * np.cos(angles), 0.05 * np.sin(angles), heights], axis=1)
+    directions = -origins * np.array([1, 1, 0]) / 0.05
+    distances, faces = target.hits_along(origins, directions, max_distance=0.2)
+    reference = trimesh.ray.ray_triangle.RayMeshIntersector(wall)
+    locations, rows, _ = reference.intersects_location(origins, directions, multiple_hits=True)
+    for row in range(len(origins)):
+        expected = np.sort(np.linalg.norm(locations[rows == row] - origins[row], axis=1))
+        found = distances[row][np.isfinite(distances[row])]
+        assert len(found) == 4 == len(expected)
+        np.testing.assert_allclose(found, expected, atol=1e-5)
+        assert (faces[row][: len(found)] >= 0).all()
