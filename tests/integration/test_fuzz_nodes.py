@@ -17,6 +17,7 @@ from __future__ import annotations
 import contextlib
 import io
 import itertools
+import json
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -193,14 +194,20 @@ def file_dir(tmp_path_factory) -> Path:
     return tmp_path_factory.mktemp("fuzz_files")
 
 
-def _grasp_file(path: Path) -> tuple[int, str]:
-    """`gbc grasp FILE --json` in this process: its exit code and what it printed."""
+def _grasp_file(path: Path) -> tuple[int, str, str]:
+    """`gbc grasp FILE --json` in this process: its exit code, its JSON's failure message
+    (stdout), and its stderr."""
     from gbc_tools.cli import main
 
     out, err = io.StringIO(), io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
         code = main(["grasp", str(path), "--json", "--seed", "0"])
-    return code, err.getvalue()
+    try:
+        answer = json.loads(out.getvalue() or "{}")
+    except json.JSONDecodeError:
+        answer = {}
+    message = "" if answer.get("success", True) else f"{answer.get('code')}: {answer.get('message', '')}"
+    return code, message, err.getvalue()
 
 
 @fuzz_settings(max_examples=25)
@@ -216,11 +223,11 @@ def test_mesh_files_given_to_gbc_grasp_are_each_answered(file_dir, file):
     else:
         path.write_bytes(content)
     with fuzz_case(entry, FILE_BOUND) as case:
-        code, printed = _grasp_file(path)
+        code, failure, printed = _grasp_file(path)
         if "Traceback" in printed or code not in (0, 1, 2):
             case.outcome = "traceback"
-        elif code != 0 and "error" not in printed:
-            case.outcome = "no message"
+        elif (code == 2 and "error" not in printed) or (code == 1 and not failure.strip(": ")):
+            case.outcome = "no message"  # exit 2: on stderr; exit 1: in the JSON
         else:
             case.outcome = "answered" if code == 0 else f"refused: exit {code}"
         assert case.outcome == "answered" or case.outcome.startswith("refused"), \
