@@ -159,3 +159,16 @@ def test_an_added_hand_plans_only_that_hand_and_shared_content_keeps_both_ids(fo
     rows = ResultsTable(out).read().to_pylist()
     assert sorted((r["object_id"], r["hand"]) for r in rows) == [
         ("sku_a", "franka_hand"), ("sku_a", "none"), ("sku_b", "franka_hand"), ("sku_b", "none")]
+
+
+def test_the_row_key_is_the_hash_of_the_bytes_planned(tmp_path):
+    """A file rewritten after the resume check hashed it is recorded under what the worker got."""
+    from gbc_tools.batch.runner import _work, pending_items
+
+    path = save_mesh(make_object("mug", 0, 300).mesh, tmp_path / "mug.ply")
+    items = read_items(tmp_path)
+    (item, content, _), = pending_items(items, BatchSettings(), ResultsTable(tmp_path / "out"))
+    save_mesh(make_object("mug", 1, 300).mesh, path)
+    work = _work(item)
+    assert work.content_hash == item.content_hash() != content
+    assert work.content_hash == item.content_hash(path.read_bytes())

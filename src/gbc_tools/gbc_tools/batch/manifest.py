@@ -27,9 +27,10 @@ class BatchItem:
     units: str = "m"
     pose: tuple[float, ...] | None = None  # x y z qx qy qz qw
 
-    def content_hash(self) -> str:
-        """sha256 of the file's bytes, its units and pose: the row key a resume looks for."""
-        digest = hashlib.sha256(self.path.read_bytes())
+    def content_hash(self, data: bytes | None = None) -> str:
+        """sha256 of the file's bytes (`data`, else read now), its units and pose: the row
+        key a resume looks for."""
+        digest = hashlib.sha256(self.path.read_bytes() if data is None else data)
         digest.update(json.dumps([self.units, self.pose]).encode())
         return digest.hexdigest()
 

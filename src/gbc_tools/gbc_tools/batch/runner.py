@@ -63,11 +63,14 @@ def pending_items(items: list[BatchItem], settings: BatchSettings, table: Result
     return todo
 
 
-def _work(item: BatchItem, content: str) -> ObjectInput | None:
+def _work(item: BatchItem) -> ObjectInput | None:
+    """The item with the bytes sent to the worker, keyed by the hash of those very bytes
+    (a file rewritten since `pending_items` hashed it is recorded as what was planned)."""
     try:
-        return ObjectInput(item, item.path.read_bytes(), content)
+        data = item.path.read_bytes()
     except OSError:
         return None
+    return ObjectInput(item, data, item.content_hash(data))
 
 
 def _failed(item: BatchItem, content: str, missing: BatchSettings, code: ErrorCode, message: str) -> list:
@@ -88,7 +91,7 @@ def run_sequential(items: list[BatchItem], settings: BatchSettings, out: str,
     todo = pending_items(items, settings, table)
     failed, buffer = 0, []
     for done, (item, content, missing) in enumerate(todo, start=1):
-        work = _work(item, content)
+        work = _work(item)
         rows = plan_object(work, missing) if work else _unreadable(item, content, missing)
         failed += sum(not row["success"] for row in rows)
         buffer += rows
@@ -146,11 +149,12 @@ def run_batch(items: list[BatchItem], settings: BatchSettings, out: str, address
         while queue or pending:
             while queue and len(pending) < limit:
                 item, content, missing = queue.pop(0)
-                work = _work(item, content)
+                work = _work(item)
                 if work is None:
                     record(_unreadable(item, content, missing))
                     continue
-                pending[remote.remote(ray.put(work), missing)] = (item, content, missing, time.monotonic())
+                pending[remote.remote(ray.put(work), missing)] = (item, work.content_hash, missing,
+                                                                  time.monotonic())
             ready, _ = ray.wait(list(pending), num_returns=1, timeout=0.5)
             for ref in ready:
                 item, content, missing, _ = pending.pop(ref)
