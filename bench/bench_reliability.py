@@ -330,7 +330,8 @@ def ros_cases(domain: int, report) -> list[Outcome]:
     from gbc_interfaces.msg import ObjectMesh as ObjectMeshMsg
     from gbc_interfaces.msg import Status as StatusMsg
     from gbc_objects import hostile, make_object
-    from gbc_objects.hostile import absurd_clouds, small_sphere
+    from gbc_objects.hostile import small_sphere
+from gbc_tools.hostile_clouds import absurd_clouds
     from gbc_ros import convert
     from gbc_ros.stage_node import PIPELINE_QOS
     from gbc_tools.client import GraspClient, GraspRequest, build_request

@@ -8,10 +8,8 @@
   <license>Apache-2.0</license>
 
   <exec_depend>gbc_common</exec_depend>
-  <exec_depend>gbc_ros</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-trimesh</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
   <!-- pip-only, no rosdep key (requirements/python.txt): manifold3d -->
 
   <test_depend>python3-pytest</test_depend>

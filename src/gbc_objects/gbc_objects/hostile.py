@@ -5,12 +5,12 @@ files an outside tester used to break GBC, built deterministically from a seed.
   tetrahedra around it (each one a part: hundreds of parts).
 - `triangle_soup(faces, seed)`: unconnected random triangles in a 10 cm box.
 - `inside_out(mesh)`: every face's winding reversed (normals point in).
-- `absurd_clouds()`: PointCloud2 messages with float32 1e30 and float64 1e200
-  coordinates, and little-endian data flagged big-endian (decoded up to 3e38).
 - `small_sphere(index)`: a 42-vertex sphere, quick through every stage (bursts).
 - `broken_npz_files(directory, mesh)`, `corrupt_mesh_files(directory, mesh)`,
   `absurd_scale_files(directory, mesh)`: files each of which a loader or the pipeline
   must refuse with a message naming the problem.
+
+The hostile PointCloud2 messages, which need ROS, are `gbc_tools.hostile_clouds`.
 """
 
 from __future__ import annotations
@@ -159,26 +159,3 @@ def small_sphere(index: int) -> ObjectMesh:
 
     sphere = trimesh.creation.icosphere(subdivisions=1, radius=0.03 + 0.0001 * index)
     return ObjectMesh(sphere.vertices, sphere.faces, object_id=f"sphere_{index}")
-
-
-def absurd_clouds(stamp: int = 700) -> dict:
-    """Clouds that crashed the service, stamped `stamp`, `stamp` + 1, + 2; name -> msg."""
-    from std_msgs.msg import Header
-
-    from gbc_ros.pointcloud import arrays_to_cloud
-
-    def header(offset: int) -> Header:
-        result = Header(frame_id="scanner")
-        result.stamp.sec = stamp + offset
-        return result
-
-    points = np.random.default_rng(5).normal(size=(500, 3)) * 0.05
-    huge32 = arrays_to_cloud(points * 2e31, None, header(0))
-    huge64 = arrays_to_cloud(points, None, header(1))
-    for field in huge64.fields:
-        field.datatype, field.offset = 8, 8 * "xyz".index(field.name)
-    huge64.point_step, huge64.row_step = 24, 24 * huge64.width
-    huge64.data = np.ascontiguousarray(points * 1e200, dtype="<f8").tobytes()
-    swapped = arrays_to_cloud(points, None, header(2))
-    swapped.is_bigendian = True
-    return {"float32 1e30": huge32, "float64 1e200": huge64, "big-endian flag": swapped}
