@@ -331,10 +331,10 @@ def ros_cases(domain: int, report) -> list[Outcome]:
     from gbc_interfaces.msg import Status as StatusMsg
     from gbc_objects import hostile, make_object
     from gbc_objects.hostile import small_sphere
-from gbc_tools.hostile_clouds import absurd_clouds
     from gbc_ros import convert
     from gbc_ros.stage_node import PIPELINE_QOS
     from gbc_tools.client import GraspClient, GraspRequest, build_request
+    from gbc_tools.hostile_clouds import absurd_clouds
     from gbc_tools.ros_harness import Collector, probe_mesh, spin_until, wait_for_link
 
     def stamped(seconds: int) -> Header:

@@ -17,7 +17,7 @@ from gbc_interfaces.msg import ObjectMesh as ObjectMeshMsg  # noqa: E402
 from gbc_interfaces.msg import SegmentedObject as SegmentedObjectMsg  # noqa: E402
 from gbc_interfaces.msg import Status as StatusMsg  # noqa: E402
 from gbc_objects import make_object  # noqa: E402
-from gbc_objects.hostile import small_sphere
+from gbc_objects.hostile import small_sphere  # noqa: E402
 from gbc_ros import convert  # noqa: E402
 from gbc_ros.stage_node import PIPELINE_QOS  # noqa: E402
 from gbc_tools.client import GraspClient, GraspRequest, build_request  # noqa: E402
