@@ -213,6 +213,19 @@ TETRA_VERTICES = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], dtype=np
 TETRA_FACES = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
 
 
+HUGE_VERTEX_COUNT = 1_000_003  # one triple over segmentation.max_vertices' default
+
+
+def _huge_arrays() -> tuple[np.ndarray, np.ndarray]:
+    vertices = np.zeros(3 * HUGE_VERTEX_COUNT, dtype=np.float32)
+    vertices[: 3 * 4] = TETRA_VERTICES.astype(np.float32).ravel()
+    return vertices, TETRA_FACES.astype(np.uint32).ravel()
+
+
+# A message over the size limit: HUGE_VERTEX_COUNT vertex triples (12 MB), a few triangles.
+huge_mesh_arrays = st.builds(_huge_arrays)
+
+
 @st.composite
 def mesh_arrays(draw) -> tuple[np.ndarray, np.ndarray]:
     """(vertices float32, triangles uint32) as flat message arrays: mostly whole triples
@@ -439,6 +452,45 @@ PLY_10_12 = (
     b"property float x\nproperty float y\nproperty float z\n"
     b"element face 10\nproperty list uchar int vertex_indices\nend_header\n" + bytes(1000),
 )
+
+# Headers claiming 2^31 elements (a signed 32-bit count's overflow) over a few bytes of data.
+HUGE_COUNT_FILES = (
+    (".ply", b"ply\nformat binary_little_endian 1.0\nelement vertex 2147483648\n"
+             b"property float x\nproperty float y\nproperty float z\n"
+             b"element face 2147483648\nproperty list uchar int vertex_indices\nend_header\n" + bytes(256)),
+    (".stl", bytes(80) + (2**31).to_bytes(4, "little") + bytes(100)),
+    (".off", b"OFF\n2147483648 2147483648 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"),
+)
+huge_count_files = st.sampled_from(HUGE_COUNT_FILES)
+FILE_FORMATS = ("ply", "obj", "stl", "off", "glb")
+
+
+@st.composite
+def degenerate_mesh_files(draw) -> tuple[str, bytes]:
+    """Sound files (every format GBC writes or reads) of unsound meshes: NaN or inf
+    coordinates, zero-area and duplicate faces, a non-manifold fin, a single triangle."""
+    import trimesh
+
+    kind = draw(st.sampled_from(["nan", "inf", "zero-area", "duplicate", "fin", "single"]))
+    vertices = np.array(TETRA_VERTICES, dtype=np.float64)
+    faces = np.array(TETRA_FACES)
+    if kind in ("nan", "inf"):
+        vertices[draw(st.integers(0, 3)), draw(st.integers(0, 2))] = np.nan if kind == "nan" else np.inf
+    elif kind == "zero-area":
+        vertices = np.vstack([vertices, vertices[0]])
+        faces = np.vstack([faces, [0, 4, 1]])  # vertex 4 sits on vertex 0
+    elif kind == "duplicate":
+        faces = np.vstack([faces, faces[: draw(st.integers(1, 4))]])
+    elif kind == "fin":  # a third face on edge 0-1: non-manifold
+        vertices = np.vstack([vertices, [0.025, -0.03, 0.0]])
+        faces = np.vstack([faces, [0, 1, 4]])
+    else:
+        faces = faces[:1]
+    suffix = draw(st.sampled_from(FILE_FORMATS))
+    surface = trimesh.Trimesh(vertices, faces, process=False, validate=False)
+    with np.errstate(all="ignore"):
+        data = surface.export(file_type=suffix)
+    return f".{suffix}", data if isinstance(data, bytes) else data.encode()
 
 
 # --- Messages from specs ---------------------------------------------------------------------

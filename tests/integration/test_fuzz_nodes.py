@@ -28,8 +28,11 @@ rclpy = pytest.importorskip("rclpy")
 from hostile_inputs import (  # noqa: E402
     PLY_10_12,
     cloud_msg,
+    degenerate_mesh_files,
     fuzz_case,
     fuzz_settings,
+    huge_count_files,
+    huge_mesh_arrays,
     mesh_arrays,
     mesh_msg,
     mutated_files,
@@ -130,7 +133,7 @@ def topics(suite, test_node):
 
 
 @fuzz_settings(max_examples=25)
-@given(arrays=mesh_arrays())
+@given(arrays=st.one_of(mesh_arrays(), mesh_arrays(), mesh_arrays(), mesh_arrays(), huge_mesh_arrays))
 def test_object_mesh_messages_on_gbc_mesh_are_each_answered_once(topics, msgs, arrays):
     entry = "ObjectMesh on gbc/mesh"
     with fuzz_case(entry, TOPIC_BOUND) as case:
@@ -211,8 +214,8 @@ def _grasp_file(path: Path) -> tuple[int, str, str]:
 
 
 @fuzz_settings(max_examples=25)
-@given(file=st.one_of(mutated_files(), random_files, st.just(PLY_10_12),
-                      npz_archives().map(lambda archive: (".npz", archive))))
+@given(file=st.one_of(mutated_files(), random_files, st.just(PLY_10_12), huge_count_files,
+                      degenerate_mesh_files(), npz_archives().map(lambda archive: (".npz", archive))))
 def test_mesh_files_given_to_gbc_grasp_are_each_answered(file_dir, file):
     entry = "mesh file to gbc grasp"
     suffix, content = file
