@@ -73,7 +73,7 @@ class LossTracker:
     entries: dict[str, str]  # entry topic -> the stage that takes it
     take_timeout: float = 5.0
     lease: float = 3.0
-    capacity: int = 100_000  # inputs tracked at most (the oldest are forgotten)
+    capacity: int = 10_000  # inputs tracked at most, and answered ones remembered (the oldest go)
     tracked: OrderedDict[Key, Tracked] = field(default_factory=OrderedDict)
     # Inputs answered: a stage's event that arrives after the answer (events of different
     # nodes may cross) must not start tracking the input again. Sending it anew does.

@@ -118,3 +118,12 @@ def test_a_restarted_node_serves_while_its_predecessors_inputs_are_answered(trac
     heartbeats(tracker, 10.0, skip="segmentation#1")
     lost = tracker.due(10.0)
     assert [item.key for item in lost] == [key(0)]
+
+
+def test_memory_is_bounded_whatever_never_gets_answered():
+    tracker = LossTracker(CHAIN, ENTRIES, capacity=1000)
+    for n in range(5000):
+        tracker.sent("gbc/cloud", key(n), None, float(n))  # no cloud_to_mesh node: never judged
+        tracker.finish(key(n + 100_000))
+    assert len(tracker.tracked) == 1000 and len(tracker.finished) == 1000
+    assert key(4999) in tracker.tracked and key(0) not in tracker.tracked
