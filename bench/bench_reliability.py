@@ -628,9 +628,10 @@ def drills(report, domain: int) -> None:
     report.result("fuzz", {"table": table, **run})
 
     rows = drill.budgets((domain + 11) % 230, report)
-    report.table(["budget (s)", "request", "status", "in the service (s)", "round trip (s)",
-                  "service / budget", "within budget + 10 %"], rows,
-                 caption="Time budgets: the service's time on heavy requests against budget + 10 %")
+    report.table(["budget (s): planning + validation", "request", "status", "in the service (s)",
+                  "round trip (s)", "service / budget", "within budget + 10 %"], rows,
+                 caption="Time budgets: the service's time on heavy requests against budget + 10 % "
+                         "(time_budget, plus validation_budget when the request validates)")
     report.result("budgets", rows)
 
     clients, requests = (drill.LOAD_CLIENTS, 25) if quick else (drill.LOAD_CLIENTS, drill.LOAD_REQUESTS)

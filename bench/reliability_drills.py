@@ -159,14 +159,18 @@ def budgets(domain: int, report) -> list[list]:
         for budget in (0.25, 1.0, 2.0):
             for name, mesh, fields in cases:
                 request = _request(mesh, f"budget_{budget}", time_budget=budget, **fields)
+                # Validation's simulated trials have a budget of their own, after planning's.
+                allowed = budget
                 if fields.get("validate"):
                     request.validation_budget = budget / 2
+                    allowed += request.validation_budget
                 start = time.perf_counter()
-                result = client.call(request, budget + 120.0)
+                result = client.call(request, allowed + 120.0)
                 round_trip = time.perf_counter() - start
                 served = result.status.timings.get("service", float("nan"))
-                rows.append([f"{budget:g}", name, result.status.code.name, served, round_trip,
-                             served / budget, "yes" if served <= 1.1 * budget else "NO"])
+                rows.append([f"{budget:g}" + (f" + {allowed - budget:g}" if allowed > budget else ""), name,
+                             result.status.code.name, served, round_trip, served / allowed,
+                             "yes" if served <= 1.1 * allowed else "NO"])
     return rows
 
 
