@@ -49,6 +49,7 @@ FIRST_TRY_WINDOW = 32
 # Shares of time_budget after which collecting certified grasps / screening them stops.
 COLLECT_SHARE = 0.15
 SCREEN_SHARE = 0.8
+REFINE_OVER_SCREEN = 4.0  # a full-cone epsilon's cost, in screenings (twice the edges)
 DEFAULT_PARAMS = GraspParams()  # frozen, so one shared default is safe
 STAGE = "grasp"  # the stage name a TIMEOUT names
 # Smallest search budget GraspParams accepts (its time_budget range starts here).
@@ -174,10 +175,12 @@ def _collect(candidates: ContactCandidates, params: GraspParams, result: SearchR
 
 def _rank(candidates: ContactCandidates, params: GraspParams, result: SearchResult,
           start: float) -> None:
-    """Screen the certified grasps by the inscribed cone's epsilon, refine the best ones."""
+    """Screen the certified grasps by the inscribed cone's epsilon, refine the best ones,
+    each refinement only if the time it is expected to take fits in the budget."""
     budget = params.time_budget
     edges = candidates.cone_edges
     stride = 2 if edges >= 6 else 1  # every other edge still leaves a cone of >= 3 edges
+    screening = time.perf_counter()
     for grasp in result.grasps:
         if result.screened and time.perf_counter() - start > SCREEN_SHARE * budget:
             break
@@ -185,17 +188,29 @@ def _rank(candidates: ContactCandidates, params: GraspParams, result: SearchResu
         grasp.screen_epsilon = ferrari_canny_epsilon(wrenches)
         result.screened += 1
     screened = result.grasps[: result.screened]
+    if not screened:
+        return
+    # qhull's cost grows faster than its point count: the full cone costs a few screenings.
+    expected = REFINE_OVER_SCREEN * (time.perf_counter() - screening) / len(screened)
     order = sorted(range(len(screened)), key=lambda k: -screened[k].screen_epsilon)
     for k in order[: params.grasps_to_refine]:
-        if result.refined and time.perf_counter() - start > budget:
+        if time.perf_counter() - start + expected > budget:
             break
         grasp = screened[k]
+        refining = time.perf_counter()
         grasp.epsilon = ferrari_canny_epsilon(candidates.wrenches[grasp.indices].reshape(-1, 6))
+        expected = time.perf_counter() - refining
         result.refined += 1
         if grasp.epsilon <= 0:  # qhull must agree with the certificate
             result.verification_failures += 1
         elif result.best is None or grasp.epsilon > result.best.epsilon:
             result.best = grasp
+    if not result.refined and screened[order[0]].screen_epsilon > 0:
+        # No time for the full cone: the best screened grasp, with the inscribed (half-edge)
+        # cone's epsilon, a lower bound of its own.
+        best = screened[order[0]]
+        best.epsilon = best.screen_epsilon
+        result.best = best
 
 
 def _verify_reported(candidates: ContactCandidates, result: SearchResult, start: float

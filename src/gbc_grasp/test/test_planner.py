@@ -234,3 +234,17 @@ def test_ungraspable_handle_falls_back_to_the_next_part_by_score(two_part, flat,
     with pytest.raises(GbcError) as error:
         plan_grasp(segmented, FAST.replace(fallback_to_next_part=False))
     assert error.value.code == ErrorCode.DEGENERATE_GEOMETRY and "flat" in str(error.value)
+
+
+def test_with_no_time_left_to_refine_the_best_screened_grasp_is_returned_verified(two_part, monkeypatch):
+    """A budget that fits no full-cone epsilon (simulated: its cost taken as unbounded)
+    still returns the best screened grasp, LP-verified, with the half-edge cone's epsilon."""
+    from gbc_grasp import planner
+
+    monkeypatch.setattr(planner, "REFINE_OVER_SCREEN", float("inf"))
+    grasp, result = plan_grasp_with_result(two_part, GraspParams(seed=3, time_budget=5.0))
+    assert result.refined == 0 and result.screened >= 1
+    best = max(result.grasps[: result.screened], key=lambda g: g.screen_epsilon)
+    assert result.best is best and grasp.epsilon == best.screen_epsilon > 0
+    assert grasp.force_closure and lp_force_closure(_independent_wrenches(two_part, grasp))
+    assert grasp.epsilon <= ferrari_canny_epsilon(_independent_wrenches(two_part, grasp)) + 1e-12

@@ -34,6 +34,7 @@ from gbc_common.memory import release_freed_memory
 from gbc_common.model import Status
 from gbc_grasp.node import HAND_PARAMETER, refuse_unloadable_hand
 from gbc_grasp.params import check_hand
+from gbc_hands import hand_names
 from gbc_interfaces.srv import PlanGrasp
 from gbc_ros import convert, heartbeat, markers
 from gbc_ros.pointcloud import cloud_to_arrays
@@ -73,6 +74,10 @@ class PlanGraspService(Node):
         except GbcError as error:
             # Kept: requests without a hand_name are answered INVALID_PARAMETER with this reason.
             self.get_logger().error(f"{HAND_PARAMETER}: {error}")
+        # Every shipped hand is built now (about 1.4 s in all): a request naming one must not
+        # spend its time budget building it (0.2-0.6 s each).
+        for name in hand_names():
+            check_hand(name)
         self.service = self.create_service(
             PlanGrasp, "gbc/plan_grasp", self.handle_request, callback_group=ReentrantCallbackGroup()
         )
