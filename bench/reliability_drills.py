@@ -342,17 +342,10 @@ def soak(domain: int, report, seconds: float = SOAK_SECONDS) -> tuple[list, dict
 def faults(domain: int, report, burst: int = BURST) -> list[list]:
     """Each stage SIGKILLed in turn during a burst of `burst` objects; then a burst served
     whole. Last, the service server SIGKILLed with a request pending, then served again."""
-    from gbc_objects import make_object
-    from gbc_ros import convert
-    from gbc_tools.fault_drill import FaultDrill
+    from gbc_tools.fault_drill import FaultDrill, burst_objects
 
     def objects(tag: str) -> list:
-        made = []
-        for n in range(burst):
-            msg = convert.mesh_to_msg(make_object(("mug", "hammer", "pan")[n % 3], n, 400).mesh)
-            msg.object_id, msg.header.frame_id = f"{tag}_{n}", "world"
-            made.append(msg)
-        return made
+        return burst_objects(tag, burst)
 
     rows = []
     nodes = ["segmentation", "superquadric", "handle", "grasp", "watchdog"]

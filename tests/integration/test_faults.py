@@ -11,8 +11,7 @@ import pytest
 rclpy = pytest.importorskip("rclpy")
 
 from gbc_objects import make_object  # noqa: E402
-from gbc_ros import convert  # noqa: E402
-from gbc_tools.fault_drill import FaultDrill, kill_server_mid_request  # noqa: E402
+from gbc_tools.fault_drill import FaultDrill, burst_objects, kill_server_mid_request  # noqa: E402
 from gbc_tools.suite import Suite, default_params_file  # noqa: E402
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
@@ -22,12 +21,7 @@ BURST = 24
 
 
 def burst(tag: str) -> list:
-    objects = []
-    for n in range(BURST):
-        msg = convert.mesh_to_msg(make_object(("mug", "hammer", "pan")[n % 3], n, 400).mesh)
-        msg.object_id, msg.header.frame_id = f"{tag}_{n}", "world"
-        objects.append(msg)
-    return objects
+    return burst_objects(tag, BURST)
 
 
 @pytest.fixture(scope="module")

@@ -36,6 +36,20 @@ class DrillResult:
     codes: Counter = field(default_factory=Counter)
 
 
+def burst_objects(tag: str, count: int, vertices: int = 400) -> list[ObjectMesh]:
+    """`count` small library objects (mugs, hammers, pans in turn) as messages with
+    distinct ids `<tag>_<n>`, in frame "world"."""
+    from gbc_objects import make_object
+    from gbc_ros import convert
+
+    objects = []
+    for n in range(count):
+        msg = convert.mesh_to_msg(make_object(("mug", "hammer", "pan")[n % 3], n, vertices).mesh)
+        msg.object_id, msg.header.frame_id = f"{tag}_{n}", "world"
+        objects.append(msg)
+    return objects
+
+
 class FaultDrill:
     """One node on the test's side: a publisher on gbc/mesh and a collector on gbc/grasp,
     in `namespace`, against a running Suite."""
