@@ -164,32 +164,39 @@ def clients(suite, test_node, topics):
     return SimpleNamespace(service=service, action=action)
 
 
+def _check_request(topics, entry: str, ask) -> None:
+    """One request case: `ask()` is its answer's Status message, None when none came."""
+    with fuzz_case(entry, REQUEST_BOUND) as case:
+        status = ask()
+        if status is None:
+            case.outcome = "unanswered"
+            raise AssertionError(f"{entry}: no answer within {REQUEST_BOUND:g} s")
+        topics.still_up()
+        _answered_properly(status, entry, case)
+
+
 @fuzz_settings(max_examples=25)
 @given(spec=request_specs())
 def test_plan_grasp_requests_are_each_answered(clients, topics, msgs, spec):
-    entry = "PlanGrasp service request"
-    with fuzz_case(entry, REQUEST_BOUND) as case:
+    def ask():
         response = clients.service.response(request_msg(msgs, spec, f"fuzz_request_{next(_ids)}"),
                                             timeout=REQUEST_BOUND)
-        if response is None:
-            case.outcome = "unanswered"
-            raise AssertionError(f"{entry}: no response within {REQUEST_BOUND:g} s")
-        topics.still_up()
-        _answered_properly(response.status, entry, case)
+        return None if response is None else response.status
+
+    _check_request(topics, "PlanGrasp service request", ask)
 
 
 @fuzz_settings(max_examples=15)
 @given(spec=request_specs())
 def test_plan_grasp_goals_are_each_answered(clients, topics, msgs, spec):
-    entry = "PlanGrasp action goal"
-    with fuzz_case(entry, REQUEST_BOUND) as case:
+    def ask():
         result = clients.action.call(request_msg(msgs, spec, f"fuzz_goal_{next(_ids)}"),
                                      timeout=REQUEST_BOUND)
         if result.status.code == ErrorCode.TIMEOUT and "no result" in result.status.message:
-            case.outcome = "unanswered"
-            raise AssertionError(f"{entry}: {result.status.message}")
-        topics.still_up()
-        _answered_properly(convert.status_to_msg(result.status), entry, case)
+            return None
+        return convert.status_to_msg(result.status)
+
+    _check_request(topics, "PlanGrasp action goal", ask)
 
 
 @pytest.fixture(scope="module")

@@ -9,6 +9,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from rclpy.executors import SingleThreadedExecutor
@@ -93,13 +94,8 @@ class GraspClient:
     def response(self, request: PlanGrasp.Request, timeout: float) -> PlanGrasp.Response | None:
         """The service's response message as it came, or None after `timeout` seconds."""
         future = self.client.call_async(request)
-        # An executor of its own: clients in several threads must not share the global one.
-        executor = SingleThreadedExecutor(context=self.node.context)
-        executor.add_node(self.node)
-        try:
-            gone = _spin_until(executor, future, timeout, self.watch.gone_check())
-        finally:
-            executor.remove_node(self.node)
+        gone_check = self.watch.gone_check()
+        gone = _with_executor(self.node, lambda executor: _spin_until(executor, future, timeout, gone_check))
         if not future.done():
             self.client.remove_pending_request(future)
             if gone:
@@ -126,15 +122,17 @@ SPIN_SLICE = 0.1  # s: a blocking wait would hold a Ctrl-C back until the next m
 HOLDERS_S = 1.0  # s after sending in which the servers heard alive may hold the request
 
 
-def _with_executor(node: Node, run: Callable) -> None:
-    """Run `run(executor)` with `node` in an executor of its own (clients in several threads
-    must not share the global one)."""
+def _with_executor(node: Node, run: Callable[[SingleThreadedExecutor], Any]) -> Any:
+    """`run(executor)`'s result, with `node` in an executor of its own (clients in several
+    threads must not share the global one)."""
     executor = SingleThreadedExecutor(context=node.context)
     executor.add_node(node)
     try:
-        run(executor)
+        return run(executor)
     finally:
         executor.remove_node(node)
+
+
 # s the server may be missing from the graph before a pending call counts as lost (without
 # heartbeats, a killed server leaves the graph once the middleware's lease runs out).
 SERVER_GONE_S = 1.0

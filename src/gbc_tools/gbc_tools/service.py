@@ -75,9 +75,13 @@ class PlanGraspService(Node):
             # Kept: requests without a hand_name are answered INVALID_PARAMETER with this reason.
             self.get_logger().error(f"{HAND_PARAMETER}: {error}")
         # Every shipped hand is built now (about 1.4 s in all): a request naming one must not
-        # spend its time budget building it (0.2-0.6 s each).
+        # spend its time budget building it (0.2-0.6 s each). One that cannot be built is
+        # refused by name when asked for, as before.
         for name in hand_names():
-            check_hand(name)
+            try:
+                check_hand(name)
+            except GbcError as error:
+                self.get_logger().error(f"hand {name!r}: {error}")
         self.service = self.create_service(
             PlanGrasp, "gbc/plan_grasp", self.handle_request, callback_group=ReentrantCallbackGroup()
         )

@@ -30,18 +30,16 @@ from gbc_ros.heartbeat import PROGRESS_QOS, PROGRESS_TOPIC
 from gbc_ros.pointcloud import cloud_object_id
 from gbc_ros.stage_node import INPUT_QOS, PIPELINE_QOS, DeclaredParams, spin_node
 from gbc_tools.loss_tracker import Key, LossTracker, WatchdogParams
+from gbc_tools.node_table import PIPELINE_NODES
 
-CHAIN = ("cloud_to_mesh", "segmentation", "superquadric", "handle", "grasp")
+# The stages in order (node names are stage names), from the node table.
+CHAIN = tuple(name for name in PIPELINE_NODES if name != "watchdog")
 ENTRIES = {"gbc/cloud": "cloud_to_mesh", "gbc/mesh": "segmentation"}
 CHECK_PERIOD = 0.2  # s between looks for lost inputs
 
 
-def progress_key(msg: StageProgress) -> Key:
-    stamp = msg.header.stamp
-    return (msg.object_id, int(stamp.sec), int(stamp.nanosec), msg.header.frame_id)
-
-
 def message_key(msg, object_id: str) -> Key:
+    """The tracker's key of a message with a header (a cloud's id is derived from it)."""
     stamp = msg.header.stamp
     return (object_id, int(stamp.sec), int(stamp.nanosec), msg.header.frame_id)
 
@@ -77,7 +75,7 @@ class WatchdogNode(Node):
     def _on_progress(self, msg: StageProgress) -> None:
         if msg.stage not in CHAIN:
             return
-        now, key = time.monotonic(), progress_key(msg)
+        now, key = time.monotonic(), message_key(msg, msg.object_id)
         if msg.event == StageProgress.ALIVE:
             self.tracker.alive(msg.stage, msg.instance, now)
         elif msg.event == StageProgress.TAKEN:
