@@ -59,11 +59,13 @@ def check_placement(
     collider = hand.collider
     poses = world_poses(hand, wrist, posture)
     collider.set_poses(poses)
-    # One fcl pass: a link's distance is 0 exactly when it touches or intersects.
-    distances = collider.clearances(target, body_links(hand))
-    hit = next((c.link for c in distances if c.distance <= 0.0), None)
+    # Most placements a search tries put some link into the object: fcl's overlap test
+    # finds that far sooner than a distance, so every link is tested for it first.
+    body = body_links(hand)
+    hit = collider.intersects(target, body)
     if hit is not None:
         return PlacementCheck(False, "collision", f"link {hit} intersects the object")
+    distances = collider.clearances(target, body, stop_below=clearance)
     smallest = min((c.distance for c in distances), default=np.inf)
     if smallest < clearance:
         return PlacementCheck(False, "collision", f"a link is {smallest * 1e3:.2f} mm from the object")

@@ -160,10 +160,16 @@ class HandCollider:
             if (a, b) not in self.allowed_pairs and self._touch(a, b)
         ]
 
-    def clearances(self, target: ObjectCollider, links: list[str] | None = None) -> list[LinkClearance]:
-        """Each link's distance to the object at the current poses."""
-        names = sorted(self.bodies) if links is None else links
-        return [LinkClearance(name, target.distance(self.bodies[name])) for name in names]
+    def clearances(self, target: ObjectCollider, links: list[str] | None = None,
+                   stop_below: float | None = None) -> list[LinkClearance]:
+        """Each link's distance to the object at the current poses; with `stop_below`, the
+        list ends at the first link nearer than that (the rest are not measured)."""
+        found = []
+        for name in sorted(self.bodies) if links is None else links:
+            found.append(LinkClearance(name, target.distance(self.bodies[name])))
+            if stop_below is not None and found[-1].distance < stop_below:
+                break
+        return found
 
     def intersects(self, target: ObjectCollider, links: list[str] | None = None) -> str | None:
         """The first link (of `links`) that touches the object, or None."""

@@ -34,6 +34,7 @@ class DrillResult:
     restarted: bool  # the suite started the stage again
     seconds: float  # from the first input to the last answer
     codes: Counter = field(default_factory=Counter)
+    repeated: dict[str, list[int]] = field(default_factory=dict)  # id answered twice -> its codes
 
 
 def burst_objects(tag: str, count: int, vertices: int = 400) -> list[ObjectMesh]:
@@ -64,10 +65,15 @@ class FaultDrill:
         wait_for_link(self.node, self.publisher, self.answers, probe_mesh, timeout, self.suite.poll)
 
     def burst(self, objects: list[ObjectMesh], kill: str = "", kill_after: int = 1,
-              timeout: float = 180.0, settle: float = 3.0) -> DrillResult:
-        """Publish `objects` at once; SIGKILL stage `kill` once `kill_after` answers came
-        back (so that it holds the rest); collect until each has an answer or `timeout`,
-        then `settle` seconds more for duplicates."""
+              kill_delay: float = 0.1, timeout: float = 180.0, settle: float = 3.0) -> DrillResult:
+        """Publish `objects` at once; SIGKILL stage `kill` `kill_delay` s after `kill_after`
+        answers came back (so that it holds the rest); collect until each has an answer or
+        `timeout`, then `settle` seconds more for duplicates.
+
+        The delay keeps the kill out of the instant the stage publishes: a process killed
+        between its answer reaching one reader and the next (the watchdog) is answered
+        twice, and a kill triggered by that very answer would land there far more often
+        than a crash does (docs/reliability.md)."""
         ids = [msg.object_id for msg in objects]
         if len(set(ids)) != len(ids):
             raise ValueError("burst objects need distinct object ids")
@@ -75,15 +81,17 @@ class FaultDrill:
         start = time.monotonic()
         for msg in objects:
             self.publisher.publish(msg)
-        killed_pid = None
+        killed_pid, triggered = None, None
 
         def answers() -> list[Grasp]:
             return [m for m in self.answers.messages[first:] if not is_probe(m)]
 
         def step() -> bool:
-            nonlocal killed_pid
+            nonlocal killed_pid, triggered
             self.suite.poll()
-            if kill and killed_pid is None and len(answers()) >= kill_after:
+            if kill and triggered is None and len(answers()) >= kill_after:
+                triggered = time.monotonic()
+            if triggered is not None and killed_pid is None and time.monotonic() >= triggered + kill_delay:
                 killed_pid = self.suite.processes[kill].pid
                 os.kill(killed_pid, signal.SIGKILL)
             return {m.object_id for m in answers()} >= set(ids)
@@ -103,6 +111,7 @@ class FaultDrill:
             node_died=sum(1 for m in got if m.status.code == Status.NODE_DIED and m.status.stage == kill),
             restarted=restarted, seconds=elapsed,
             codes=Counter(int(m.status.code) for m in got),
+            repeated={i: [int(m.status.code) for m in got if m.object_id == i] for i in ids if counts[i] > 1},
         )
 
     def _restarted(self, stage: str, killed_pid: int, timeout: float = 60.0) -> bool:
