@@ -61,12 +61,22 @@ class HandModel:
         self._qpos = np.array([self.model.jnt_qposadr[self._joint_id(j)] for j in self.moving_joints])
         self._dof = np.array([self.model.jnt_dofadr[self._joint_id(j)] for j in self.moving_joints])
         self.wrist_body = self._body_id(spec.wrist_link)
+        # A wrist on a joint chain moves with it: pad velocities are then taken relative to it.
+        self._wrist_moves = self._moves(self.wrist_body)
         self.tip_bodies = [self._body_id(f.tip_link) for f in spec.fingers]
         for name, posture in spec.postures.items():
             values = spec.posture(name)
             if not self.within_limits(values):
                 raise _fail(spec, f"posture {name!r} {posture} is outside the joint limits")
         self.finger_joints = self._finger_joints()
+
+    def _moves(self, body: int) -> bool:
+        """Whether a joint lies between the world and `body`."""
+        while body > 0:
+            if self.model.body_jntnum[body] > 0:
+                return True
+            body = int(self.model.body_parentid[body])
+        return False
 
     def _joint_id(self, name: str) -> int:
         return mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, name)
@@ -198,15 +208,20 @@ class HandModel:
         jacp = np.zeros((3, self.model.nv))
         jacr = np.zeros((3, self.model.nv))
         mujoco.mj_jac(self.model, self.data, jacp, jacr, point_world, body)
-        # The wrist may itself move with a joint (it does not in the shipped hands); take
-        # velocities relative to it.
-        wrist_p = np.zeros((3, self.model.nv))
-        wrist_r = np.zeros((3, self.model.nv))
-        mujoco.mj_jac(self.model, self.data, wrist_p, wrist_r, point_world, self.wrist_body)
+        if self._wrist_moves:
+            wrist_p = np.zeros((3, self.model.nv))
+            wrist_r = np.zeros((3, self.model.nv))
+            mujoco.mj_jac(self.model, self.data, wrist_p, wrist_r, point_world, self.wrist_body)
+            jacp, jacr = jacp - wrist_p, jacr - wrist_r
         rotation_t, origin = self._wrist_inverse()
-        joint_p = (jacp - wrist_p)[:, self._dof] @ self.coupling
-        joint_r = (jacr - wrist_r)[:, self._dof] @ self.coupling
-        normal_rate = np.cross(joint_r.T, normal_world).T
+        joint_p = jacp[:, self._dof] @ self.coupling
+        joint_r = jacr[:, self._dof] @ self.coupling
+        # Each column's rate crossed with the normal (np.cross costs more than this for 3 rows).
+        normal_rate = np.array([
+            joint_r[1] * normal_world[2] - joint_r[2] * normal_world[1],
+            joint_r[2] * normal_world[0] - joint_r[0] * normal_world[2],
+            joint_r[0] * normal_world[1] - joint_r[1] * normal_world[0],
+        ])
         return (
             rotation_t @ (point_world - origin),
             rotation_t @ normal_world,
