@@ -5,7 +5,8 @@ opposite surface; the pair is antipodal when the closing axis lies inside both f
 cones and its width is within the jaw's aperture. For each pair, rolls of the hand about
 the closing axis are tried (the approach direction turns with them): the finger joint
 comes from the jaw's pad distance (a table sampled once with FK), the wrist from mapping
-the hand's pad midpoint and closing direction onto the pair's. The pads are soft
+the hand's pad midpoint and closing direction onto the pair's (or, where that collides,
+the contacts nearer the fingertips' ends, the hand backed off). The pads are soft
 contacts (`gbc_grasp.soft_contact`); force closure and epsilon come from the exact LP
 and qhull on their wrenches (qhull screens, the LP verifies what is returned).
 """
@@ -32,6 +33,8 @@ ROLLS = 8  # hand rolls about the closing axis tried per antipodal pair
 TABLE_STEPS = 200  # pad-distance table over the finger joint's range
 WIDTH_MARGIN = 0.002  # m: the open jaw must be this much wider than the part
 PAD_OFFSET = 0.005  # m: the ray behind a pad starts this far outside its contact
+PAD_EDGE_MARGIN = 0.005  # m: a contact stays this far inside the end of the fingertip link
+MIN_PULL_BACK = 0.001  # m: a shorter pull-back is not worth a second placement check
 
 
 @functools.lru_cache(maxsize=16)
@@ -70,16 +73,25 @@ class JawClosure:
     posture: np.ndarray
     pads: np.ndarray  # (2, 3)
     frame: np.ndarray  # (3, 3): pad closing direction, then the approach across it
+    approach_axis: np.ndarray  # (3,) the hand's, wrist frame
+    # How far the hand may back off along the approach with the contacts still on the
+    # fingertip links, PAD_EDGE_MARGIN inside their ends (m, >= 0).
+    pull_back: float = 0.0
 
-    def wrist(self, points: np.ndarray, approach: np.ndarray) -> np.ndarray:
+    def wrist(self, points: np.ndarray, approach: np.ndarray, back: float = 0.0) -> np.ndarray:
         """The wrist pose that puts the pads' midpoint and closing direction on the pair's
-        (`points`, (2, 3)), approaching along `approach`."""
+        (`points`, (2, 3)), approaching along `approach`, backed off by `back` (the
+        contacts then lie `back` nearer the fingertips' ends than the pad points)."""
         closing = (points[1] - points[0]) / np.linalg.norm(points[1] - points[0])
         rotation = frame_from_axes(closing, approach) @ self.frame.T
         wrist = np.eye(4)
         wrist[:3, :3] = rotation
-        wrist[:3, 3] = points.mean(axis=0) - rotation @ self.pads.mean(axis=0)
+        wrist[:3, 3] = points.mean(axis=0) - rotation @ self.pads_at(back).mean(axis=0)
         return wrist
+
+    def pads_at(self, back: float) -> np.ndarray:
+        """Where on the closed jaw (wrist frame) the contacts lie with the hand backed off."""
+        return self.pads + back * self.approach_axis
 
 
 def close_jaw(hand: Hand, width: float) -> JawClosure:
@@ -91,7 +103,31 @@ def close_jaw(hand: Hand, width: float) -> JawClosure:
     pad_closing = (pads[1] - pads[0]) / np.linalg.norm(pads[1] - pads[0])
     approach = hand.spec.approach_axis
     frame = frame_from_axes(pad_closing, approach - (approach @ pad_closing) * pad_closing)
-    return JawClosure(posture, pads, frame)
+    return JawClosure(posture, pads, frame, approach, _pull_back(hand, posture, pads))
+
+
+def _pull_back(hand: Hand, posture: np.ndarray, pads: np.ndarray) -> float:
+    """How far past its pad point, along the approach, each fingertip link reaches (the
+    least of the fingers), less PAD_EDGE_MARGIN: a part close to something behind it (a
+    handle next to its cup) can be held nearer the fingertips, with the fingers short of
+    what is behind."""
+    poses = hand.model.link_poses_of(posture, [f.tip_link for f in hand.spec.fingers])
+    reach = []
+    for finger, pad in zip(hand.spec.fingers, pads, strict=True):
+        mesh = hand.collider.meshes.get(finger.tip_link)
+        if mesh is None:
+            return 0.0
+        pose = poses[finger.tip_link]
+        ends = (mesh.vertices @ pose[:3, :3].T + pose[:3, 3] - pad) @ hand.spec.approach_axis
+        reach.append(float(ends.max()))
+    return max(0.0, min(reach) - PAD_EDGE_MARGIN)
+
+
+def _link_offsets(hand: Hand, jaw: JawClosure, back: float) -> np.ndarray:
+    """The contacts in each fingertip link's frame, with the hand backed off by `back`."""
+    poses = hand.model.link_poses_of(jaw.posture, [f.tip_link for f in hand.spec.fingers])
+    shift = back * jaw.approach_axis
+    return np.array([f.pad_point + poses[f.tip_link][:3, :3].T @ shift for f in hand.spec.fingers])
 
 
 def antipodal_pairs(
@@ -166,7 +202,7 @@ def search_jaw_grasps(
             continue
         width = float(np.linalg.norm(points[1] - points[0]))
         jaw = close_jaw(hand, width)
-        posture, pads = jaw.posture, jaw.pads
+        posture = jaw.posture
         closing = (points[1] - points[0]) / width
         base = any_perpendicular(closing)
         other = cross(closing, base)
@@ -175,22 +211,28 @@ def search_jaw_grasps(
         clear = _clear_rolls(target, points, normals, approaches, depth)
         result.rejections["collision"] += int((~clear).sum())
         result.poses_tried += int((~clear).sum())
+        # The pads' middle on the pair first; where a link then meets the object (a cup
+        # behind its handle), the hand backed off as far as its fingertips allow.
+        backs = (0.0, jaw.pull_back) if jaw.pull_back >= MIN_PULL_BACK else (0.0,)
         for approach in approaches[clear]:
             if deadline.expired():
                 break
-            result.poses_tried += 1
-            wrist = jaw.wrist(points, approach)
-            check = check_placement(hand, target, wrist, posture, approach,
-                                    params.clearance, params.max_penetration)
+            for back in backs:
+                result.poses_tried += 1
+                wrist = jaw.wrist(points, approach, back)
+                check = check_placement(hand, target, wrist, posture, approach,
+                                        params.clearance, params.max_penetration)
+                if check.ok:
+                    break
             if not check.ok:
                 result.rejections[check.reason] += 1
                 continue
-            reached = pads @ wrist[:3, :3].T + wrist[:3, 3]
+            reached = jaw.pads_at(back) @ wrist[:3, :3].T + wrist[:3, 3]
             now = time.perf_counter() - start
             result.grasps.append(HandGraspCandidate(
                 wrist=wrist, posture=posture.copy(), points=points, normals=normals,
                 faces=np.array([candidates.faces[index], opposite_face]),
-                pad_points=np.array([f.pad_point for f in spec.fingers]), wrenches=wrenches,
+                pad_points=_link_offsets(hand, jaw, back), wrenches=wrenches,
                 approach=approach, epsilon=epsilon,
                 ik_residuals=np.linalg.norm(reached - points, axis=1),
                 clearance=check.clearance, penetration=check.penetration,

@@ -163,3 +163,48 @@ def test_a_hollow_cup_narrower_than_the_jaw_is_grasped_round_its_outside():
     assert min(widths) > 0.05, widths  # across the body, not across the 2 mm wall
     for candidate in plan.candidates:
         assert lp_force_closure(candidate.wrenches.reshape(-1, 6))
+
+
+def _bar_before_a_wall(gap: float, radius: float = 0.008) -> SegmentedObject:
+    """A 30 cm bar (the part to grasp) `gap` in front of a wall (another part): a handle
+    next to its cup, where fingers reaching past the bar meet what is behind it."""
+    bar = trimesh.creation.cylinder(radius=radius, height=0.3, sections=48)
+    wall = trimesh.creation.box(extents=(0.01, 0.2, 0.3))
+    wall.apply_translation((radius + gap + 0.005, 0.0, 0.0))
+    mesh = trimesh.util.concatenate([bar, wall])
+    labels = np.r_[np.zeros(len(bar.faces), dtype=np.int64), np.ones(len(wall.faces), dtype=np.int64)]
+    return SegmentedObject(mesh=ObjectMesh(mesh.vertices, mesh.faces, object_id="bar"),
+                           face_labels=labels, parts=[], handle_part=0)
+
+
+@pytest.mark.parametrize("name", ["franka_hand", "robotiq_2f85"])
+def test_a_bar_close_to_a_wall_is_held_nearer_the_fingertips(name: str, monkeypatch) -> None:
+    """4 mm behind the bar, pads centred on it put the fingers into the wall: the jaw backs
+    off and holds the bar nearer its fingertips; every grasp still re-checks exactly."""
+    import gbc_grasp.jaw_search as jaw_search
+
+    segmented = _bar_before_a_wall(0.004)
+    params = dataclasses.replace(PARAMS, hand=name, fallback_to_next_part=False)
+    hand = load_hand(name)
+    plan = plan_hand_grasps(segmented, params)
+    reference = trimesh.collision.CollisionManager()
+    reference.add_object("object", trimesh.Trimesh(segmented.mesh.vertices, segmented.mesh.faces,
+                                                   process=False))
+    tips = set(tip_links(hand))
+    for grasp, found in zip(plan.grasps, plan.candidates, strict=True):
+        assert np.all(segmented.face_labels[[c.face for c in grasp.contacts]] == 0)
+        wrist, posture = _wrist(grasp), np.array(grasp.grasp_posture.positions)
+        poses = hand.model.link_poses(posture)
+        pads = np.array([(wrist @ poses[hand.spec.fingers[c.finger].tip_link] @ np.append(local, 1.0))[:3]
+                         for c, local in zip(grasp.contacts, found.pad_points, strict=True)])
+        contacts = np.array([c.position for c in grasp.contacts])
+        assert np.linalg.norm(pads - contacts, axis=1).max() <= 1e-3
+        assert lp_force_closure(found.wrenches.reshape(-1, 6))
+        for link, mesh in hand.collider.meshes.items():
+            if link not in tips:
+                distance = reference.min_distance_single(mesh, transform=wrist @ poses[link])
+                assert distance >= params.clearance - 1e-6, f"{link} is {distance} m from the object"
+    monkeypatch.setattr(jaw_search, "MIN_PULL_BACK", 1.0)  # pads centred on the pair only
+    with pytest.raises(GbcError) as error:
+        plan_hand_grasps(segmented, params)
+    assert error.value.code == ErrorCode.HAND_COLLISION
