@@ -198,3 +198,37 @@ class CloudToMeshParams(StageParams):
         "before any work", 100, 100_000_000,
     )
     seed: int = param(0, "seed for open3d's randomised steps", 0, SEED_MAX)
+
+
+@dataclass(frozen=True)
+class SceneParams(StageParams):
+    """One depth view of a scene to the objects on its support (table) plane."""
+
+    voxel_size: float = param(
+        0.003, "points are thinned to one per cube of this side (m) before any fit (0: all)",
+        0.0, 0.1,
+    )
+    plane_distance: float = param(
+        0.008,
+        "RANSAC inlier distance (m) of the support plane: about three times a structured-light "
+        "camera's depth noise at 1.5 m", 0.0005, 0.1,
+    )
+    plane_iterations: int = param(1000, "RANSAC iterations for the support plane", 10, 100000)
+    min_plane_share: float = param(
+        0.05, "the support plane holds at least this share of the view's points, else the view "
+        "has no table in it and every point is kept", 0.0, 1.0,
+    )
+    above_plane: float = param(
+        0.01,
+        "points nearer the plane than this (m), or under it, are the table: a little above "
+        "plane_distance, so the table's noisy edge does not join the objects",
+        0.0, 0.1,
+    )
+    cluster_distance: float = param(
+        0.015, "DBSCAN neighbourhood (m): points nearer than this belong to one object", 0.001, 0.5,
+    )
+    min_cluster_points: int = param(
+        60, "a cluster of fewer points (after thinning) is noise, not an object", 3, 1000000,
+    )
+    max_objects: int = param(16, "objects answered at most per view (the largest)", 1, 1000)
+    seed: int = param(0, "seed of the plane's RANSAC", 0, SEED_MAX)

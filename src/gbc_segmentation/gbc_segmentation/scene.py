@@ -1,0 +1,117 @@
+"""One depth view of a scene to its objects: the support plane removed, the rest clustered.
+
+The table is the largest plane of the view (open3d's RANSAC); the points on it, and under
+it as seen from the camera, are dropped. What stands on it is split by DBSCAN (open3d) into
+objects, each answered on its own with an id derived from the view's: `<view id>/object_<k>`,
+k counting left to right in the image (the optical frame's x), so that ids stay put while
+the same scene is seen again. Points are in the camera's optical frame (z forward), the
+camera at the origin: normals are turned towards it, the side it saw.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from gbc_common.errors import ErrorCode, GbcError
+from gbc_common.extent import check_extent
+from gbc_segmentation.params import SceneParams
+
+MIN_VIEW_POINTS = 10
+DEFAULT_PARAMS = SceneParams()
+
+
+@dataclass
+class SceneObject:
+    object_id: str
+    points: np.ndarray  # (n, 3) optical frame
+    normals: np.ndarray  # (n, 3) unit, towards the camera
+    indices: np.ndarray  # (n,) rows of the view's (finite) points, before thinning: every point of it
+
+
+@dataclass
+class SceneSplit:
+    view_id: str
+    plane: np.ndarray | None  # (4,) a, b, c, d with a x + b y + c z + d = 0, normal towards the camera
+    objects: list[SceneObject] = field(default_factory=list)
+    table_points: int = 0
+    noise_points: int = 0  # in clusters too small to be objects
+    dropped_objects: int = 0  # beyond max_objects
+
+
+def object_id(view_id: str, index: int) -> str:
+    return f"{view_id}/object_{index}"
+
+
+def split_scene(points: np.ndarray, view_id: str, params: SceneParams = DEFAULT_PARAMS) -> SceneSplit:
+    """The objects of a view: `points` (N, 3) or an organized (H, W, 3) cloud, NaN allowed."""
+    import open3d as o3d
+
+    params.validate()
+    try:
+        points = np.asarray(points, dtype=np.float64)
+    except (TypeError, ValueError) as error:
+        raise GbcError(ErrorCode.INVALID_INPUT, f"view points must be numbers: {error}") from None
+    if points.ndim not in (2, 3) or points.shape[-1] != 3:
+        raise GbcError(ErrorCode.INVALID_INPUT,
+                       f"view points must be (N, 3) or (H, W, 3), got {points.shape}")
+    points = points.reshape(-1, 3)
+    finite = np.flatnonzero(np.isfinite(points).all(axis=1))
+    points = points[finite]
+    if len(points) < MIN_VIEW_POINTS:
+        raise GbcError(ErrorCode.INVALID_INPUT, f"the view has {len(points)} valid points; "
+                       f"at least {MIN_VIEW_POINTS} needed")
+    check_extent(points, "view")
+    o3d.utility.random.seed(params.seed % 2**31)
+    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
+    sparse = cloud.voxel_down_sample(params.voxel_size) if params.voxel_size > 0 else cloud
+    sparse_points = np.asarray(sparse.points)
+    split = SceneSplit(view_id, None)
+    keep = np.ones(len(points), dtype=bool)
+    if len(sparse_points) >= 3:
+        plane, inliers = sparse.segment_plane(params.plane_distance, 3, params.plane_iterations)
+        plane = np.asarray(plane, dtype=np.float64)
+        plane /= np.linalg.norm(plane[:3])
+        if plane[3] < 0:  # the camera (the origin) on the positive side
+            plane = -plane
+        if len(inliers) >= params.min_plane_share * len(sparse_points):
+            split.plane = plane
+            keep = points @ plane[:3] + plane[3] > params.above_plane
+            split.table_points = int((~keep).sum())
+    kept_rows = np.flatnonzero(keep)
+    if kept_rows.size == 0:
+        return split
+    standing = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points[kept_rows]))
+    thinned = standing.voxel_down_sample(params.voxel_size) if params.voxel_size > 0 else standing
+    thin_points = np.asarray(thinned.points)
+    labels = np.asarray(thinned.cluster_dbscan(params.cluster_distance, 1, print_progress=False))
+    sizes = np.bincount(labels[labels >= 0]) if (labels >= 0).any() else np.zeros(0, dtype=np.int64)
+    clusters = [k for k in np.argsort(-sizes, kind="stable") if sizes[k] >= params.min_cluster_points]
+    split.noise_points = int(len(thin_points) - sum(int(sizes[k]) for k in clusters))
+    split.dropped_objects = max(0, len(clusters) - params.max_objects)
+    clusters = clusters[: params.max_objects]
+    # Every full-resolution point goes to the cluster of its nearest thinned point, if near.
+    from scipy.spatial import cKDTree
+
+    distance, nearest = cKDTree(thin_points).query(points[kept_rows])
+    full_labels = np.where(distance <= params.cluster_distance, labels[nearest], -1)
+    members = [kept_rows[full_labels == k] for k in clusters]
+    members.sort(key=lambda rows: float(np.median(points[rows, 0] / points[rows, 2])))
+    for index, rows in enumerate(members):
+        split.objects.append(SceneObject(object_id(view_id, index), points[rows],
+                                         _normals_towards_camera(points[rows]), finite[rows]))
+    return split
+
+
+def _normals_towards_camera(points: np.ndarray, neighbours: int = 20) -> np.ndarray:
+    """Normals from each point's neighbours, turned towards the camera at the origin."""
+    import open3d as o3d
+
+    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
+    cloud.estimate_normals(o3d.geometry.KDTreeSearchParamKNN(min(neighbours, max(len(points) - 1, 3))))
+    cloud.orient_normals_towards_camera_location(np.zeros(3))
+    normals = np.asarray(cloud.normals)
+    if normals.shape != points.shape:
+        raise GbcError(ErrorCode.DEGENERATE_GEOMETRY, "normals could not be estimated for an object")
+    return normals
