@@ -27,7 +27,7 @@ class SceneObject:
     object_id: str
     points: np.ndarray  # (n, 3) optical frame
     normals: np.ndarray  # (n, 3) unit, towards the camera
-    indices: np.ndarray  # (n,) rows of the view's (finite) points, before thinning: every point of it
+    indices: np.ndarray  # (n,) its rows of the input, flattened (pixels of an organized cloud)
 
 
 @dataclass

@@ -1,0 +1,59 @@
+"""One rendered depth view through the whole pipeline (gbc_tools.view_pipeline)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import trimesh
+
+from gbc_common.camera import CameraIntrinsics, depth_to_points, look_at
+from gbc_common.errors import ErrorCode
+from gbc_objects import make_object
+from gbc_objects.views import DepthNoise, place_on_table, render_view
+from gbc_tools.pipeline import PipelineConfig
+from gbc_tools.view_pipeline import run_view_pipeline
+
+CAMERA = CameraIntrinsics.from_fov(320, 240, 58.0)
+POSE = look_at(np.array([0.35, -0.2, 0.35]), np.array([0.0, 0.0, 0.05]))
+
+
+@pytest.fixture(scope="module")
+def mug_view():
+    mug = make_object("mug", seed=101)
+    placed = place_on_table(mug.mesh.vertices, 0.3, np.zeros(2))
+    view = render_view([(placed, mug.mesh.faces)], POSE, CAMERA, DepthNoise(), np.random.default_rng(3))
+    return view, placed, mug
+
+
+def test_a_mug_on_a_table_is_one_object_meshed_where_it_was_seen(mug_view) -> None:
+    view, placed, mug = mug_view
+    points = depth_to_points(view.depth, CAMERA)
+    result = run_view_pipeline(points, "kitchen_7", PipelineConfig(), until="handle")
+    assert result.status.success and result.plane is not None
+    assert [o.object_id for o in result.objects] == ["kitchen_7/object_0"]
+    found = result.objects[0]
+    # Its points are the mug's pixels (the split's indices are pixel rows), nearly all of them.
+    pixels = view.object_index.reshape(-1)
+    assert (pixels[found.indices] == 0).mean() >= 0.99
+    assert len(found.indices) >= 0.9 * (pixels == 0).sum()
+    assert found.status.success, found.status.message
+    # The mesh stays in the camera's frame, on the mug's true surface as the camera saw it.
+    inverse = np.linalg.inv(POSE)
+    truth = trimesh.Trimesh(placed @ inverse[:3, :3].T + inverse[:3, 3], mug.mesh.faces, process=False)
+    _, distance, _ = truth.nearest.on_surface(found.mesh.vertices[:: max(1, found.mesh.vertex_count // 500)])
+    assert np.median(distance) < 0.003
+    assert found.result.segmented.mesh.object_id == "kitchen_7/object_0"
+    assert {"cloud_to_mesh", "segmentation", "superquadric", "handle"} <= set(found.status.timings)
+
+
+def test_a_view_of_the_bare_table_answers_no_object() -> None:
+    view = render_view([], POSE, CAMERA, None, np.random.default_rng(0))
+    result = run_view_pipeline(depth_to_points(view.depth, CAMERA), "empty", PipelineConfig())
+    assert result.status.success and result.objects == []
+
+
+def test_a_view_with_no_reading_is_one_failure_naming_it() -> None:
+    result = run_view_pipeline(np.full((24, 32, 3), np.nan), "blind", PipelineConfig())
+    assert not result.status.success
+    assert result.status.code == ErrorCode.INVALID_INPUT and result.status.stage == "scene"
+    assert "valid points" in result.status.message
