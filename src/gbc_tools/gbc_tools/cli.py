@@ -27,7 +27,7 @@ if TYPE_CHECKING:
 # Order is the order of `gbc --help`; a module missing here is a stage not built yet.
 COMMAND_MODULES = (
     "objects", "segment", "fit", "handle", "grasp", "hands", "simulate", "train_handle", "suite", "call",
-    "bag", "batch",
+    "bag", "batch", "view",
 )
 INTERRUPTED = 130  # what a shell reports for a command ended by SIGINT
 
