@@ -25,6 +25,7 @@ ROSDEP_KEYS = {
     "scipy": "python3-scipy",
     "yaml": "python3-yaml",
     "matplotlib": "python3-matplotlib",
+    "PIL": "python3-pil",
     "mpl_toolkits": "python3-matplotlib",
     "trimesh": "python3-trimesh",
     "networkx": "python3-networkx",
