@@ -16,7 +16,7 @@ INTERFACES = ROOT / "src" / "gbc_interfaces"
 BEGIN, END = "<!-- interfaces -->", "<!-- /interfaces -->"
 ORDER = [
     "ObjectMesh", "SegmentedObject", "Part", "Superquadric", "Grasp", "GraspList", "GripperTranslation",
-    "Contact", "Status", "StageTiming", "StageProgress",
+    "Contact", "Status", "StageTiming", "StageProgress", "ViewSummary",
 ]
 
 

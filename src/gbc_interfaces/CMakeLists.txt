@@ -22,6 +22,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Grasp.msg"
   "msg/GraspList.msg"
   "msg/StageProgress.msg"
+  "msg/ViewSummary.msg"
   "srv/PlanGrasp.srv"
   "action/PlanGrasp.action"
   DEPENDENCIES std_msgs geometry_msgs sensor_msgs trajectory_msgs shape_msgs action_msgs

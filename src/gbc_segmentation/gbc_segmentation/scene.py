@@ -10,13 +10,16 @@ camera at the origin: normals are turned towards it, the side it saw.
 
 from __future__ import annotations
 
+import dataclasses
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.extent import check_extent
-from gbc_segmentation.params import SceneParams
+from gbc_common.model import ObjectMesh
+from gbc_segmentation.params import CloudToMeshParams, SceneParams
 
 MIN_VIEW_POINTS = 10
 DEFAULT_PARAMS = SceneParams()
@@ -115,3 +118,30 @@ def _normals_towards_camera(points: np.ndarray, neighbours: int = 20) -> np.ndar
     if normals.shape != points.shape:
         raise GbcError(ErrorCode.DEGENERATE_GEOMETRY, "normals could not be estimated for an object")
     return normals
+
+
+@dataclass
+class MeshedObject:
+    found: SceneObject
+    mesh: ObjectMesh | None  # None: meshing failed (error says why)
+    error: GbcError | None
+    seconds: float
+
+
+def mesh_seen_sides(split: SceneSplit, params: CloudToMeshParams) -> list[MeshedObject]:
+    """Each object of the split meshed from the side the camera saw (`cloud_to_mesh`), its id
+    carried on. A seen side is open by nature: its boundary is the silhouette, not a hole in
+    a wall too thin for the noise, so the offset reconstruction is left out."""
+    from gbc_segmentation.cloud import cloud_to_mesh
+
+    seen_side = dataclasses.replace(params, outward_offset=0.0)
+    meshed = []
+    for found in split.objects:
+        started = time.perf_counter()
+        try:
+            mesh = cloud_to_mesh(found.points, found.normals, seen_side)
+            mesh.object_id = found.object_id
+            meshed.append(MeshedObject(found, mesh, None, time.perf_counter() - started))
+        except GbcError as error:
+            meshed.append(MeshedObject(found, None, error, time.perf_counter() - started))
+    return meshed

@@ -9,6 +9,7 @@ PACKAGE = "gbc_tools"
 # name -> "module:function"; the function takes the node's argv (rclpy skips argv[0]).
 NODES = {
     "cloud_to_mesh": "gbc_segmentation.node:main_cloud_to_mesh",
+    "view_to_meshes": "gbc_segmentation.view_node:main",
     "segmentation": "gbc_segmentation.node:main_segmentation",
     "superquadric": "gbc_superquadric.node:main",
     "handle": "gbc_handle.node:main",

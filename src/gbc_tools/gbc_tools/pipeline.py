@@ -40,6 +40,7 @@ class PipelineConfig:
 
     segmentation: Any = field(default_factory=lambda: _default("gbc_segmentation", "SegmentationParams"))
     cloud: Any = field(default_factory=lambda: _default("gbc_segmentation", "CloudToMeshParams"))
+    scene: Any = field(default_factory=lambda: _default("gbc_segmentation.params", "SceneParams"))
     fit: Any = field(default_factory=lambda: _default("gbc_superquadric", "FitParams"))
     handle: Any = field(default_factory=lambda: _default("gbc_handle", "HandleParams"))
     grasp: Any = field(default_factory=lambda: _default("gbc_grasp", "GraspParams"))
@@ -54,7 +55,8 @@ class PipelineConfig:
         return params
 
     def validate(self) -> PipelineConfig:
-        for params in (self.segmentation, self.cloud, self.fit, self.handle, self.grasp, self.validation):
+        for params in (self.segmentation, self.cloud, self.scene, self.fit, self.handle, self.grasp,
+                       self.validation):
             params.validate()
         return self
 
@@ -63,6 +65,7 @@ class PipelineConfig:
 NAMESPACES = {
     "segmentation": "segmentation",
     "cloud_to_mesh": "cloud",
+    "view_to_meshes": "scene",
     "superquadric": "fit",
     "handle": "handle",
     "grasp": "grasp",

@@ -10,15 +10,14 @@ view; a view with no object on its table gets none (its summary says so).
 
 from __future__ import annotations
 
-import dataclasses
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from gbc_common.errors import ErrorCode, GbcError
+from gbc_common.errors import GbcError
 from gbc_common.model import ObjectMesh, Status
-from gbc_tools.pipeline import PipelineConfig, PipelineResult, mesh_from_cloud, run_pipeline
+from gbc_tools.pipeline import PipelineConfig, PipelineResult, run_pipeline
 
 
 @dataclass
@@ -42,48 +41,33 @@ class ViewResult:
 
 
 def run_view_pipeline(points: np.ndarray, view_id: str, config: PipelineConfig | None = None,
-                      scene_params=None, until: str = "grasp") -> ViewResult:
+                      until: str = "grasp") -> ViewResult:
     """Split the view (N, 3) or (H, W, 3), optical frame, NaN for no reading) and run every
     object through the pipeline up to `until`. Never raises for bad input."""
-    from gbc_segmentation.params import SceneParams
-    from gbc_segmentation.scene import split_scene
+    from gbc_segmentation.scene import mesh_seen_sides, split_scene
 
     config = config or PipelineConfig()
-    scene_params = scene_params or SceneParams(seed=config.seed)
     started = time.perf_counter()
     try:
-        split = split_scene(points, view_id, scene_params)
+        split = split_scene(points, view_id, config.seeded(config.scene))
     except GbcError as error:
         return ViewResult(view_id, Status.failure(error, stage="scene"),
                           split_seconds=time.perf_counter() - started)
     view = ViewResult(view_id, Status(), split.plane, split_seconds=time.perf_counter() - started)
-    for found in split.objects:
-        view.objects.append(_run_object(found, config, until))
+    for meshed in mesh_seen_sides(split, config.seeded(config.cloud)):
+        view.objects.append(_run_object(meshed, config, until))
     return view
 
 
-def _run_object(found, config: PipelineConfig, until: str) -> ViewObject:
-    started = time.perf_counter()
-    item = ViewObject(found.object_id, found.points, found.indices, Status())
-    timings: dict[str, float] = {}
-    # A seen side is open by nature: its boundary is the silhouette, not a hole in a wall
-    # too thin for the noise, so cloud_to_mesh's offset reconstruction has nothing to close.
-    seen_side = dataclasses.replace(config, cloud=dataclasses.replace(config.cloud, outward_offset=0.0))
-    try:
-        mesh = mesh_from_cloud(found.points, found.normals, seen_side, timings)
-    except GbcError as error:
-        item.status = Status.failure(error, stage="cloud_to_mesh")
-        item.seconds = time.perf_counter() - started
+def _run_object(meshed, config: PipelineConfig, until: str) -> ViewObject:
+    found = meshed.found
+    item = ViewObject(found.object_id, found.points, found.indices, Status(), seconds=meshed.seconds)
+    if meshed.mesh is None:
+        item.status = Status.failure(meshed.error, {"cloud_to_mesh": meshed.seconds}, stage="cloud_to_mesh")
         return item
-    except Exception as error:  # a bug in one object must not lose the view's others
-        item.status = Status.failure(GbcError(ErrorCode.INTERNAL_ERROR, f"{type(error).__name__}: {error}"),
-                                     stage="cloud_to_mesh")
-        item.seconds = time.perf_counter() - started
-        return item
-    mesh.object_id = found.object_id
-    item.mesh = mesh
-    item.result = run_pipeline(mesh, config, until=until)
-    item.result.status.timings = {**timings, **item.result.status.timings}
+    item.mesh = meshed.mesh
+    item.result = run_pipeline(meshed.mesh, config, until=until)
+    item.result.status.timings = {"cloud_to_mesh": meshed.seconds, **item.result.status.timings}
     item.status = item.result.status
-    item.seconds = time.perf_counter() - started
+    item.seconds += item.result.status.timings.get("total", 0.0)
     return item

@@ -1,0 +1,92 @@
+"""`view_to_meshes`: one depth view (sensor_msgs/Image + CameraInfo) to a mesh per object.
+
+- in: `gbc/view/depth` (16UC1 mm or 32FC1 m, the camera's optical frame) with the latest
+  `gbc/view/camera_info` of the same frame;
+- out: each object on the view's table as gbc_interfaces/ObjectMesh on `gbc/mesh`, id
+  `view_<sec>_<nanosec>/object_<k>` (left to right), the view's header (frame and stamp),
+  answered on `gbc/grasp` by the pipeline like any mesh; then one ViewSummary per view on
+  `gbc/view/summary`, naming them, or saying why the view gave none.
+"""
+
+from __future__ import annotations
+
+import threading
+
+from sensor_msgs.msg import CameraInfo, Image
+
+from gbc_common.camera import CameraIntrinsics, depth_in_metres, depth_to_points
+from gbc_common.deadline import Deadline
+from gbc_common.errors import ErrorCode, GbcError
+from gbc_common.model import ObjectMesh, Status
+from gbc_interfaces.msg import ObjectMesh as ObjectMeshMsg
+from gbc_interfaces.msg import ViewSummary
+from gbc_ros import convert
+from gbc_ros.depth_image import depth_from_msg, intrinsics_from_msg, view_id
+from gbc_ros.stage_node import INPUT_QOS, PIPELINE_QOS, DeclaredParams, StageNode, spin_node
+from gbc_segmentation.params import CloudToMeshParams, SceneParams
+from gbc_segmentation.scene import mesh_seen_sides, split_scene
+
+
+class ViewToMeshesNode(StageNode):
+    stage = "view_to_meshes"
+
+    def __init__(self) -> None:
+        super().__init__("view_to_meshes", SceneParams, Image, "gbc/view/depth", ViewSummary,
+                         "gbc/view/summary")
+        # Meshing is cloud_to_mesh's, configured by the same YAML section.
+        self._cloud_declared = DeclaredParams(self, CloudToMeshParams, prefix="cloud_to_mesh.")
+        self.mesh_publisher = self.create_publisher(ObjectMeshMsg, "gbc/mesh", PIPELINE_QOS)
+        self._cameras: dict[str, CameraIntrinsics] = {}
+        self._cameras_lock = threading.Lock()
+        self.create_subscription(CameraInfo, "gbc/view/camera_info", self._on_camera_info, INPUT_QOS)
+
+    def _on_camera_info(self, msg: CameraInfo) -> None:
+        try:
+            camera = intrinsics_from_msg(msg)
+        except GbcError as error:
+            self.get_logger().warning(f"camera_info of {msg.header.frame_id!r} ignored: {error}",
+                                      throttle_duration_sec=10.0)
+            return
+        with self._cameras_lock:
+            self._cameras[msg.header.frame_id] = camera
+
+    def input_object_id(self, msg: Image) -> str:
+        return view_id(msg.header)
+
+    def process(self, msg: Image, params: SceneParams, deadline: Deadline) -> ViewSummary:
+        with self._cameras_lock:
+            camera = self._cameras.get(msg.header.frame_id)
+        if camera is None:
+            raise GbcError(ErrorCode.INVALID_INPUT,
+                           f"no CameraInfo for frame {msg.header.frame_id!r} on gbc/view/camera_info yet")
+        image, encoding = depth_from_msg(msg)
+        if (image.shape[1], image.shape[0]) != (camera.width, camera.height):
+            raise GbcError(ErrorCode.INVALID_INPUT, f"the depth image is {image.shape[1]}x{image.shape[0]}, "
+                           f"its CameraInfo {camera.width}x{camera.height}")
+        name = view_id(msg.header)
+        split = split_scene(depth_to_points(depth_in_metres(image, encoding), camera), name, params)
+        deadline.check(self.stage)
+        published = []
+        for meshed in mesh_seen_sides(split, self._cloud_declared.value):
+            if meshed.mesh is None:
+                # The object still gets its one answer: a failed mesh, carried to gbc/grasp.
+                empty = ObjectMesh(vertices=[], faces=[], object_id=meshed.found.object_id)
+                failed = Status.failure(meshed.error, stage="cloud_to_mesh")
+                self.mesh_publisher.publish(convert.mesh_to_msg(empty, msg.header, failed))
+            else:
+                meshed.mesh.frame_id = msg.header.frame_id
+                self.mesh_publisher.publish(convert.mesh_to_msg(meshed.mesh, msg.header))
+            published.append(meshed.found.object_id)
+        summary = ViewSummary(header=msg.header, view_id=name, object_ids=published,
+                              table_points=split.table_points, status=convert.status_to_msg(Status()))
+        if split.plane is not None:
+            summary.plane = [float(v) for v in split.plane]
+        return summary
+
+    def failure(self, msg: Image, status: Status) -> ViewSummary:
+        return ViewSummary(header=msg.header, view_id=view_id(msg.header),
+                           status=convert.status_to_msg(status))
+
+
+def main(args: list[str] | None = None) -> None:
+    spin_node(ViewToMeshesNode, args)

@@ -1,0 +1,123 @@
+"""A depth camera's view (sensor_msgs/Image + CameraInfo) through the topic pipeline.
+
+The `view_to_meshes` node (its own process, with the pipeline's stages in theirs) splits a
+rendered view of two objects on a table into one mesh per object on gbc/mesh; each object
+gets one answer on gbc/grasp under `<view id>/object_<k>`, in the camera's frame, and the
+view one summary. A bad image or a missing CameraInfo gets a failed summary naming it, and
+the node goes on.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+
+from builtin_interfaces.msg import Time  # noqa: E402
+from sensor_msgs.msg import CameraInfo, Image  # noqa: E402
+from std_msgs.msg import Header  # noqa: E402
+
+from gbc_common.camera import CameraIntrinsics, look_at  # noqa: E402
+from gbc_interfaces.msg import Grasp as GraspMsg  # noqa: E402
+from gbc_interfaces.msg import Status, ViewSummary  # noqa: E402
+from gbc_objects import make_object  # noqa: E402
+from gbc_objects.views import DepthNoise, render_view, scene_layout  # noqa: E402
+from gbc_ros.depth_image import camera_info_to_msg, depth_to_msg  # noqa: E402
+from gbc_tools.processes import start_process, stop_process  # noqa: E402
+from gbc_tools.ros_harness import Collector, spin_until  # noqa: E402
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+NAMESPACE = "/view_test"
+FRAME = "camera_depth_optical_frame"
+CAMERA = CameraIntrinsics.from_fov(240, 180, 58.0)
+NODES = ["view_to_meshes", "segmentation", "superquadric", "handle", "grasp"]
+
+
+def _view(names: list[str], seed: int) -> np.ndarray:
+    objects = [make_object(n, seed=101) for n in names]
+    placed = scene_layout([o.mesh for o in objects], np.random.default_rng(seed))
+    pose = look_at(np.array([0.0, -0.5, 0.45]), np.array([0.0, 0.0, 0.04]))
+    view = render_view([(v, o.mesh.faces) for v, o in zip(placed, objects, strict=True)], pose, CAMERA,
+                       DepthNoise(), np.random.default_rng(seed))
+    return view.depth
+
+
+@pytest.fixture(scope="module")
+def pipeline(test_node):
+    process = start_process("gbc_tools.suite", ["--nodes", *NODES, "--ros-args", "-r", f"__ns:={NAMESPACE}"])
+    info = test_node.create_publisher(CameraInfo, f"{NAMESPACE}/gbc/view/camera_info", 10)
+    depth = test_node.create_publisher(Image, f"{NAMESPACE}/gbc/view/depth", 10)
+    summaries = Collector(test_node, ViewSummary, f"{NAMESPACE}/gbc/view/summary")
+    grasps = Collector(test_node, GraspMsg, f"{NAMESPACE}/gbc/grasp")
+
+    def send(image: np.ndarray, stamp: int, encoding: str = "16UC1", frame: str = FRAME) -> str:
+        header = Header(frame_id=frame, stamp=Time(sec=stamp))
+        info.publish(camera_info_to_msg(CAMERA, Header(frame_id=FRAME, stamp=Time(sec=stamp))))
+        spin_until(test_node, lambda: False, timeout=0.2)  # the CameraInfo first
+        depth.publish(depth_to_msg(image, header, encoding) if encoding in ("16UC1", "32FC1")
+                      else _raw(image, header, encoding))
+        return f"view_{stamp}_000000000"
+
+    try:
+        # A view travelling the whole way proves every hop matched (volatile topics).
+        probe = _view(["bottle"], 0)
+        for stamp in range(1, 60):
+            name = send(probe, stamp)
+            if spin_until(test_node, lambda n=name: _answered(summaries, grasps, n), timeout=8.0):
+                break
+        else:
+            pytest.fail("no probe view travelled the pipeline")
+        yield send, summaries, grasps
+    finally:
+        stop_process(process)
+
+
+def _raw(image: np.ndarray, header: Header, encoding: str) -> Image:
+    data = np.zeros((image.shape[0], image.shape[1], 3), dtype=np.uint8)
+    return Image(header=header, height=image.shape[0], width=image.shape[1], encoding=encoding,
+                 step=image.shape[1] * 3, data=data.tobytes())
+
+
+def _summary(summaries: Collector, name: str) -> ViewSummary | None:
+    return next((s for s in summaries.messages if s.view_id == name), None)
+
+
+def _answered(summaries: Collector, grasps: Collector, name: str) -> bool:
+    summary = _summary(summaries, name)
+    if summary is None:
+        return False
+    answered = {g.object_id for g in grasps.messages}
+    return all(i in answered for i in summary.object_ids)
+
+
+def test_each_object_of_a_view_is_answered_once_in_the_camera_frame(test_node, pipeline) -> None:
+    send, summaries, grasps = pipeline
+    name = send(_view(["mug", "hammer"], 4), 1000)
+    assert spin_until(test_node, lambda: _answered(summaries, grasps, name), timeout=120)
+    spin_until(test_node, lambda: False, timeout=2.0)  # any repeat would come now
+    summary = _summary(summaries, name)
+    assert summary.status.code == Status.OK, summary.status.message
+    assert list(summary.object_ids) == [f"{name}/object_0", f"{name}/object_1"]
+    assert summary.header.frame_id == FRAME and np.linalg.norm(summary.plane[:3]) == pytest.approx(1.0)
+    for object_id in summary.object_ids:
+        answers = [g for g in grasps.messages if g.object_id == object_id]
+        assert len(answers) == 1, f"{object_id}: {len(answers)} answers"
+        assert answers[0].header.frame_id == FRAME and answers[0].header.stamp.sec == 1000
+
+
+@pytest.mark.parametrize("encoding, frame, words", [
+    ("rgb8", FRAME, "encoding 'rgb8'"),
+    ("16UC1", "another_camera", "no CameraInfo for frame 'another_camera'"),
+])
+def test_a_bad_view_gets_one_failed_summary_and_the_node_goes_on(test_node, pipeline, encoding, frame,
+                                                                 words) -> None:
+    send, summaries, grasps = pipeline
+    stamp = 2000 if encoding == "rgb8" else 2001
+    name = send(_view(["mug"], 1), stamp, encoding, frame)
+    assert spin_until(test_node, lambda: _summary(summaries, name) is not None, timeout=30)
+    summary = _summary(summaries, name)
+    assert summary.status.code == Status.INVALID_INPUT and words in summary.status.message
+    assert list(summary.object_ids) == []
+    good = send(_view(["mug"], 1), stamp + 100)
+    assert spin_until(test_node, lambda: _answered(summaries, grasps, good), timeout=60)
