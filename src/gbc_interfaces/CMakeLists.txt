@@ -24,6 +24,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/StageProgress.msg"
   "msg/ViewSummary.msg"
   "srv/PlanGrasp.srv"
+  "srv/PlanViewGrasps.srv"
   "action/PlanGrasp.action"
   DEPENDENCIES std_msgs geometry_msgs sensor_msgs trajectory_msgs shape_msgs action_msgs
 )

@@ -243,7 +243,7 @@ def test_gbc_call_and_bag_record_play_through_the_running_suite(suite, test_node
             break
     spin_until(test_node, lambda: False, timeout=2.0)  # discovery
     play = subprocess.run(
-        [*gbc, "bag", "play", str(source), "--fast", "--wait-for", "2"],
+        [*gbc, "bag", "play", str(source), "--fast", "--wait-for", "3"],  # segmentation, watchdog, recorder
         capture_output=True,
         text=True,
         timeout=120,

@@ -48,6 +48,7 @@ def node_declarations() -> dict[str, dict[str, type]]:
     for name, params_type in stages.items():
         table[name] = {name: params_type, "node": NodeParams}  # stage nodes (StageNode)
     table["grasp"]["validation"] = stages["validation"]  # the grasp node validates too
+    table["view_to_meshes"]["cloud_to_mesh"] = stages["cloud_to_mesh"]  # it meshes the objects
     from gbc_tools.batch.lookup import BatchLookupParams
 
     table["plan_grasp_service"] = {**stages, "batch": BatchLookupParams}

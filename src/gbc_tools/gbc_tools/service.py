@@ -35,7 +35,7 @@ from gbc_common.model import Status
 from gbc_grasp.node import HAND_PARAMETER, refuse_unloadable_hand
 from gbc_grasp.params import check_hand
 from gbc_hands import hand_names
-from gbc_interfaces.srv import PlanGrasp
+from gbc_interfaces.srv import PlanGrasp, PlanViewGrasps
 from gbc_ros import convert, heartbeat, markers
 from gbc_ros.pointcloud import cloud_to_arrays
 from gbc_ros.stage_node import PIPELINE_QOS, DeclaredParams, spin_node
@@ -51,6 +51,7 @@ from gbc_tools.pipeline import (
     stage_params_types,
 )
 from gbc_tools.plan_action import PlanGraspActionServer
+from gbc_tools.view_service import answer_view
 
 EMPTY_FRAME = "frame_id is empty: every pose of the answer is in the input's frame"
 
@@ -86,10 +87,14 @@ class PlanGraspService(Node):
             PlanGrasp, "gbc/plan_grasp", self.handle_request, callback_group=ReentrantCallbackGroup()
         )
         self.action = PlanGraspActionServer(self, plan_from_request)
+        self.view_service = self.create_service(
+            PlanViewGrasps, "gbc/plan_view_grasps", self.handle_view_request,
+            callback_group=ReentrantCallbackGroup(),
+        )
         # Clients take the server for dead (NODE_DIED) once these stop, rather than wait out
         # the middleware's liveliness lease (~20 s) before a killed server leaves the graph.
         self.heartbeat = heartbeat.Heartbeat(self, heartbeat.SERVER_STAGE, lambda: heartbeat.PERIOD)
-        self.get_logger().info("gbc/plan_grasp ready (service and action)")
+        self.get_logger().info("gbc/plan_grasp ready (service and action), gbc/plan_view_grasps")
 
     def destroy_node(self) -> None:
         self.heartbeat.stop()
@@ -99,12 +104,14 @@ class PlanGraspService(Node):
     def _on_set_hand(self, parameters: list) -> SetParametersResult:
         return refuse_unloadable_hand(parameters)
 
+    def base_config(self, seed: int) -> PipelineConfig:
+        """The node's pipeline parameters, every stage seeded from `seed`."""
+        return PipelineConfig(
+            seed=seed, **{NAMESPACES[name]: declared.value for name, declared in self._stage_params.items()})
+
     def config(self, request: PlanGrasp.Request) -> PipelineConfig:
         """Pipeline parameters: the node's, overridden by the request's non-zero fields."""
-        config = PipelineConfig(
-            seed=int(request.seed),
-            **{NAMESPACES[name]: declared.value for name, declared in self._stage_params.items()},
-        )
+        config = self.base_config(int(request.seed))
         overrides = {}
         if request.fingers:
             overrides["fingers"] = int(request.fingers)
@@ -149,6 +156,16 @@ class PlanGraspService(Node):
             response.status = convert.status_to_msg(status)
             response.grasp.status = response.status
             response.segmented_object.status = response.status
+        return response
+
+    def handle_view_request(self, request: PlanViewGrasps.Request,
+                            response: PlanViewGrasps.Response) -> PlanViewGrasps.Response:
+        response = answer_view(request, self.base_config(int(request.seed)), check_hand,
+                               self.get_logger().error)
+        summary = response.summary
+        self.get_logger().info(f"{summary.view_id}: {len(summary.object_ids)} object(s), "
+                               f"{sum(1 for o in response.objects if o.grasps)} grasped"
+                               + ("" if summary.status.code == 0 else f" ({summary.status.message})"))
         return response
 
     def stored_grasps(self, request: PlanGrasp.Request):

@@ -1,0 +1,89 @@
+"""The `gbc/plan_view_grasps` service: one depth view in, a ranked grasp list per object out.
+
+Served by the plan_grasp_service node beside `gbc/plan_grasp`, with the same parameters
+(the node's `view_to_meshes.*`, `cloud_to_mesh.*` and stage sections), overridden by the
+request's non-zero fields. Every request gets a response; a view that gives no object
+answers a failed summary naming why, and no object lists.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+import traceback
+from collections.abc import Callable
+from typing import Any
+
+from gbc_common.camera import depth_in_metres, depth_to_points
+from gbc_common.errors import ErrorCode, GbcError
+from gbc_common.model import Status
+from gbc_interfaces.msg import GraspList, ViewSummary
+from gbc_interfaces.srv import PlanViewGrasps
+from gbc_ros import convert
+from gbc_ros.depth_image import depth_from_msg, intrinsics_from_msg, view_id
+from gbc_tools.pipeline import PipelineConfig
+from gbc_tools.view_pipeline import run_view_pipeline
+
+STAGE = "view_to_meshes"
+
+
+def view_config(base: PipelineConfig, request: PlanViewGrasps.Request) -> PipelineConfig:
+    """The node's parameters, the request's hand, budget and seed over them."""
+    overrides: dict[str, Any] = {}
+    if request.hand_name:
+        overrides["hand"] = request.hand_name
+    if request.time_budget:
+        overrides["time_budget"] = float(request.time_budget)
+    try:
+        grasp = dataclasses.replace(base.grasp, **overrides).validate()
+    except GbcError as error:
+        raise GbcError(ErrorCode.INVALID_PARAMETER, f"request: {error}") from None
+    return dataclasses.replace(base, grasp=grasp, seed=int(request.seed))
+
+
+def answer_view(request: PlanViewGrasps.Request, base: PipelineConfig, check_hand: Callable[[str], Any],
+                log_error: Callable[[str], Any]) -> PlanViewGrasps.Response:
+    """The response to one request; never raises (`check_hand` raises GbcError for a hand
+    that cannot be used; `log_error` hears a bug's traceback)."""
+    response = PlanViewGrasps.Response()
+    header = request.depth.header
+    name = view_id(header)
+    started = time.perf_counter()
+    try:
+        if not header.frame_id:
+            raise GbcError(ErrorCode.INVALID_INPUT, "depth.header.frame_id is empty: the camera's frame "
+                           "is the frame of every answer")
+        config = view_config(base, request)
+        if request.hand_name:
+            check_hand(request.hand_name)
+        image, encoding = depth_from_msg(request.depth)
+        camera = intrinsics_from_msg(request.camera_info)
+        if (image.shape[1], image.shape[0]) != (camera.width, camera.height):
+            raise GbcError(ErrorCode.INVALID_INPUT, f"the depth image is {image.shape[1]}x{image.shape[0]}, "
+                           f"its camera_info {camera.width}x{camera.height}")
+        result = run_view_pipeline(depth_to_points(depth_in_metres(image, encoding), camera), name, config)
+    except GbcError as error:
+        response.summary = _summary(header, name, Status.failure(error, stage=STAGE))
+        return response
+    except Exception as error:  # a bug: one failed answer, the service goes on
+        log_error(f"plan_view_grasps crashed:\n{traceback.format_exc()}")
+        failure = GbcError(ErrorCode.INTERNAL_ERROR, f"{type(error).__name__}: {error}")
+        response.summary = _summary(header, name, Status.failure(failure, stage=STAGE))
+        return response
+    status = result.status
+    status.timings = {**status.timings, "service": time.perf_counter() - started}
+    response.summary = _summary(header, name, status, [o.object_id for o in result.objects])
+    if result.plane is not None:
+        response.summary.plane = [float(v) for v in result.plane]
+    response.objects = [_object_list(item, header) for item in result.objects]
+    return response
+
+
+def _summary(header, name: str, status: Status, object_ids: list[str] | None = None) -> ViewSummary:
+    return ViewSummary(header=header, view_id=name, object_ids=object_ids or [],
+                       status=convert.status_to_msg(status))
+
+
+def _object_list(item, header) -> GraspList:
+    grasps = item.result.grasps if item.result is not None else []
+    return convert.grasp_list_to_msg(grasps, header, item.status, object_id=item.object_id)
