@@ -1,7 +1,8 @@
 """A depth camera's view (sensor_msgs/Image + CameraInfo) through the topic pipeline.
 
 The `view_to_meshes` node (its own process, with the pipeline's stages in theirs) splits a
-rendered view of two objects on a table into one mesh per object on gbc/mesh; each object
+rendered view of two objects on a table (a depth image, or the same as a PointCloud2) into
+one mesh per object on gbc/mesh; each object
 gets one answer on gbc/grasp under `<view id>/object_<k>`, in the camera's frame, and the
 view one summary. A bad image or a missing CameraInfo gets a failed summary naming it, and
 the node goes on.
@@ -15,15 +16,16 @@ import pytest
 rclpy = pytest.importorskip("rclpy")
 
 from builtin_interfaces.msg import Time  # noqa: E402
-from sensor_msgs.msg import CameraInfo, Image  # noqa: E402
+from sensor_msgs.msg import CameraInfo, Image, PointCloud2  # noqa: E402
 from std_msgs.msg import Header  # noqa: E402
 
-from gbc_common.camera import CameraIntrinsics, look_at  # noqa: E402
+from gbc_common.camera import CameraIntrinsics, depth_to_points, look_at  # noqa: E402
 from gbc_interfaces.msg import Grasp as GraspMsg  # noqa: E402
 from gbc_interfaces.msg import Status, ViewSummary  # noqa: E402
 from gbc_objects import make_object  # noqa: E402
 from gbc_objects.views import DepthNoise, render_view, scene_layout  # noqa: E402
 from gbc_ros.depth_image import camera_info_to_msg, depth_to_msg  # noqa: E402
+from gbc_ros.pointcloud import arrays_to_cloud  # noqa: E402
 from gbc_tools.processes import start_process, stop_process  # noqa: E402
 from gbc_tools.ros_harness import Collector, spin_until  # noqa: E402
 
@@ -48,11 +50,16 @@ def pipeline(test_node):
     process = start_process("gbc_tools.suite", ["--nodes", *NODES, "--ros-args", "-r", f"__ns:={NAMESPACE}"])
     info = test_node.create_publisher(CameraInfo, f"{NAMESPACE}/gbc/view/camera_info", 10)
     depth = test_node.create_publisher(Image, f"{NAMESPACE}/gbc/view/depth", 10)
+    cloud = test_node.create_publisher(PointCloud2, f"{NAMESPACE}/gbc/view/cloud", 10)
     summaries = Collector(test_node, ViewSummary, f"{NAMESPACE}/gbc/view/summary")
     grasps = Collector(test_node, GraspMsg, f"{NAMESPACE}/gbc/grasp")
 
     def send(image: np.ndarray, stamp: int, encoding: str = "16UC1", frame: str = FRAME) -> str:
         header = Header(frame_id=frame, stamp=Time(sec=stamp))
+        if encoding == "points":  # the same view as an unorganized cloud
+            points = depth_to_points(image, CAMERA).reshape(-1, 3)
+            cloud.publish(arrays_to_cloud(points[np.isfinite(points).all(axis=1)], header=header))
+            return f"view_{stamp}_000000000"
         info.publish(camera_info_to_msg(CAMERA, Header(frame_id=FRAME, stamp=Time(sec=stamp))))
         spin_until(test_node, lambda: False, timeout=0.2)  # the CameraInfo first
         depth.publish(depth_to_msg(image, header, encoding) if encoding in ("16UC1", "32FC1")
@@ -91,9 +98,11 @@ def _answered(summaries: Collector, grasps: Collector, name: str) -> bool:
     return all(i in answered for i in summary.object_ids)
 
 
-def test_each_object_of_a_view_is_answered_once_in_the_camera_frame(test_node, pipeline) -> None:
+@pytest.mark.parametrize("encoding, stamp", [("16UC1", 1000), ("points", 1500)])
+def test_each_object_of_a_view_is_answered_once_in_the_camera_frame(test_node, pipeline, encoding,
+                                                                     stamp) -> None:
     send, summaries, grasps = pipeline
-    name = send(_view(["mug", "hammer"], 4), 1000)
+    name = send(_view(["mug", "hammer"], 4), stamp, encoding)
     assert spin_until(test_node, lambda: _answered(summaries, grasps, name), timeout=120)
     spin_until(test_node, lambda: False, timeout=2.0)  # any repeat would come now
     summary = _summary(summaries, name)
@@ -103,7 +112,7 @@ def test_each_object_of_a_view_is_answered_once_in_the_camera_frame(test_node, p
     for object_id in summary.object_ids:
         answers = [g for g in grasps.messages if g.object_id == object_id]
         assert len(answers) == 1, f"{object_id}: {len(answers)} answers"
-        assert answers[0].header.frame_id == FRAME and answers[0].header.stamp.sec == 1000
+        assert answers[0].header.frame_id == FRAME and answers[0].header.stamp.sec == stamp
 
 
 @pytest.mark.parametrize("encoding, frame, words", [

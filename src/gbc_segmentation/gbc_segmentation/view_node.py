@@ -1,7 +1,8 @@
 """`view_to_meshes`: one depth view (sensor_msgs/Image + CameraInfo) to a mesh per object.
 
 - in: `gbc/view/depth` (16UC1 mm or 32FC1 m, the camera's optical frame) with the latest
-  `gbc/view/camera_info` of the same frame;
+  `gbc/view/camera_info` of the same frame; or `gbc/view/cloud`, a PointCloud2 (organized
+  or not) in the camera's optical frame, the camera at its origin;
 - out: each object on the view's table as gbc_interfaces/ObjectMesh on `gbc/mesh`, id
   `view_<sec>_<nanosec>/object_<k>` (left to right), the view's header (frame and stamp),
   answered on `gbc/grasp` by the pipeline like any mesh; then one ViewSummary per view on
@@ -12,7 +13,9 @@ from __future__ import annotations
 
 import threading
 
-from sensor_msgs.msg import CameraInfo, Image
+import numpy as np
+from rclpy.qos_overriding_options import QoSOverridingOptions
+from sensor_msgs.msg import CameraInfo, Image, PointCloud2
 
 from gbc_common.camera import CameraIntrinsics, depth_in_metres, depth_to_points
 from gbc_common.deadline import Deadline
@@ -22,6 +25,7 @@ from gbc_interfaces.msg import ObjectMesh as ObjectMeshMsg
 from gbc_interfaces.msg import ViewSummary
 from gbc_ros import convert
 from gbc_ros.depth_image import depth_from_msg, intrinsics_from_msg, view_id
+from gbc_ros.pointcloud import cloud_to_arrays
 from gbc_ros.stage_node import INPUT_QOS, PIPELINE_QOS, DeclaredParams, StageNode, spin_node
 from gbc_segmentation.params import CloudToMeshParams, SceneParams
 from gbc_segmentation.scene import mesh_seen_sides, split_scene
@@ -39,6 +43,9 @@ class ViewToMeshesNode(StageNode):
         self._cameras: dict[str, CameraIntrinsics] = {}
         self._cameras_lock = threading.Lock()
         self.create_subscription(CameraInfo, "gbc/view/camera_info", self._on_camera_info, INPUT_QOS)
+        # A view as points takes the same queue, worker and answers as a depth image.
+        self.create_subscription(PointCloud2, "gbc/view/cloud", self._on_input, INPUT_QOS,
+                                 qos_overriding_options=QoSOverridingOptions.with_default_policies())
 
     def _on_camera_info(self, msg: CameraInfo) -> None:
         try:
@@ -50,10 +57,13 @@ class ViewToMeshesNode(StageNode):
         with self._cameras_lock:
             self._cameras[msg.header.frame_id] = camera
 
-    def input_object_id(self, msg: Image) -> str:
+    def input_object_id(self, msg: Image | PointCloud2) -> str:
         return view_id(msg.header)
 
-    def process(self, msg: Image, params: SceneParams, deadline: Deadline) -> ViewSummary:
+    def view_points(self, msg: Image | PointCloud2) -> np.ndarray:
+        """The view's points in the camera's optical frame."""
+        if isinstance(msg, PointCloud2):
+            return cloud_to_arrays(msg)[0]
         with self._cameras_lock:
             camera = self._cameras.get(msg.header.frame_id)
         if camera is None:
@@ -63,8 +73,11 @@ class ViewToMeshesNode(StageNode):
         if (image.shape[1], image.shape[0]) != (camera.width, camera.height):
             raise GbcError(ErrorCode.INVALID_INPUT, f"the depth image is {image.shape[1]}x{image.shape[0]}, "
                            f"its CameraInfo {camera.width}x{camera.height}")
+        return depth_to_points(depth_in_metres(image, encoding), camera)
+
+    def process(self, msg: Image | PointCloud2, params: SceneParams, deadline: Deadline) -> ViewSummary:
         name = view_id(msg.header)
-        split = split_scene(depth_to_points(depth_in_metres(image, encoding), camera), name, params)
+        split = split_scene(self.view_points(msg), name, params)
         deadline.check(self.stage)
         published = []
         for meshed in mesh_seen_sides(split, self._cloud_declared.value):
@@ -83,7 +96,7 @@ class ViewToMeshesNode(StageNode):
             summary.plane = [float(v) for v in split.plane]
         return summary
 
-    def failure(self, msg: Image, status: Status) -> ViewSummary:
+    def failure(self, msg: Image | PointCloud2, status: Status) -> ViewSummary:
         return ViewSummary(header=msg.header, view_id=view_id(msg.header),
                            status=convert.status_to_msg(status))
 
