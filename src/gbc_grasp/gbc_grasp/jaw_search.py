@@ -26,6 +26,7 @@ from gbc_grasp.hand_result import HandGraspCandidate, HandSearchResult
 from gbc_grasp.params import GraspParams
 from gbc_grasp.sampler import ContactCandidates
 from gbc_grasp.soft_contact import soft_wrenches
+from gbc_grasp.wrench import tangent_frames
 from gbc_hands import Hand, ObjectCollider
 
 RAYS = 300  # contact candidates cast through the object
@@ -33,6 +34,8 @@ ROLLS = 8  # hand rolls about the closing axis tried per antipodal pair
 TABLE_STEPS = 200  # pad-distance table over the finger joint's range
 WIDTH_MARGIN = 0.002  # m: the open jaw must be this much wider than the part
 PAD_OFFSET = 0.005  # m: the ray behind a pad starts this far outside its contact
+TILTED_RAYS = 4  # rays per candidate besides its normal, round the friction cone
+TILT_SHARE = 0.7  # of the cone's half-angle, off the normal: inside it, clear of its edge
 PAD_EDGE_MARGIN = 0.005  # m: a contact stays this far inside the end of the fingertip link
 MIN_PULL_BACK = 0.001  # m: a shorter pull-back is not worth a second placement check
 
@@ -134,10 +137,22 @@ def antipodal_pairs(
     target: ObjectCollider, candidates: ContactCandidates, mu: float, width: tuple[float, float],
     rng: np.random.Generator, on_part: np.ndarray | None = None,
 ) -> list[tuple[int, np.ndarray, np.ndarray, int]]:
-    """(candidate index, opposite point, opposite normal, opposite face) of antipodal pairs;
-    with `on_part` (a mask over the object's faces) the opposite face must be on the part."""
+    """(candidate index, opposite point, opposite normal, opposite face, tilted) of antipodal
+    pairs, those along a candidate's normal first (`tilted` False); with `on_part` (a mask
+    over the object's faces) the opposite face must be on the part."""
     picks = rng.permutation(candidates.count)[:RAYS]
-    directions = -candidates.normals[picks]
+    # The closing axis anywhere in the candidate's friction cone, not only along its normal:
+    # the normal ray and TILTED_RAYS rays TILT_SHARE of the cone's half-angle off it (a
+    # cylinder seen from one side is held across its visible flanks, whose normals are not
+    # opposite).
+    inward = -candidates.normals[picks]
+    tilt = TILT_SHARE * np.arctan(mu)
+    first, second = tangent_frames(inward)
+    azimuths = rng.uniform(0.0, 2.0 * np.pi) + 2.0 * np.pi * np.arange(TILTED_RAYS) / TILTED_RAYS
+    tilted = [np.cos(tilt) * inward + np.sin(tilt) * (np.cos(a) * first + np.sin(a) * second)
+              for a in azimuths]
+    directions = np.concatenate([inward, *tilted])
+    picks = np.tile(picks, TILTED_RAYS + 1)
     origins = candidates.points[picks] + 1e-6 * directions
     # Every face the ray leaves the part through within the aperture, not only the first:
     # across a thin wall, and across the whole of a hollow part (a cup held round its outside).
@@ -152,10 +167,18 @@ def antipodal_pairs(
             continue  # the far pad would hold another part
         normal = target.mesh.face_normals[face]
         # Pad 0 pushes along the ray (into the object at the candidate), pad 1 against it;
-        # the ray is the candidate's inward normal, so only the far side's cone is in doubt.
+        # the ray lies inside the candidate's cone, so only the far side's is in doubt.
         if normal @ directions[row] >= cosine:
-            pairs.append((int(picks[row]), origins[row] + length * directions[row], normal, face))
+            pairs.append((int(picks[row]), origins[row] + length * directions[row], normal, face,
+                          row >= RAYS))
     return pairs
+
+
+def pair_order(pairs: list, rng: np.random.Generator) -> np.ndarray:
+    """The pairs to try, in random order, those along a candidate's normal first: a pad
+    square to the surface sinks into a curved part the least."""
+    tilted = np.array([pair[4] for pair in pairs], dtype=bool)
+    return np.concatenate([rng.permutation(np.flatnonzero(~tilted)), rng.permutation(np.flatnonzero(tilted))])
 
 
 def _clear_rolls(target: ObjectCollider, points: np.ndarray, normals: np.ndarray,
@@ -186,11 +209,11 @@ def search_jaw_grasps(
         return result
     torsion = pad_torsion(hand, params.friction_coefficient)
     depth = abs(float(spec.tcp @ spec.approach_axis))  # TCP to wrist origin along the approach
-    for pair_index in rng.permutation(len(pairs)):
+    for pair_index in pair_order(pairs, rng):
         if (len(result.grasps) >= params.hand_grasps or result.poses_tried >= params.hand_poses
                 or deadline.expired()):
             break
-        index, opposite, opposite_normal, opposite_face = pairs[pair_index]
+        index, opposite, opposite_normal, opposite_face, _ = pairs[pair_index]
         points = np.array([candidates.points[index], opposite])
         normals = np.array([candidates.normals[index], opposite_normal])
         wrenches = soft_wrenches(points, normals, params.friction_coefficient, params.cone_edges,
