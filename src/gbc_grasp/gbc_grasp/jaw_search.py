@@ -35,9 +35,13 @@ TABLE_STEPS = 200  # pad-distance table over the finger joint's range
 WIDTH_MARGIN = 0.002  # m: the open jaw must be this much wider than the part
 PAD_OFFSET = 0.005  # m: the ray behind a pad starts this far outside its contact
 TILTED_RAYS = 4  # rays per candidate besides its normal, round the friction cone
-TILT_SHARE = 0.7  # of the cone's half-angle, off the normal: inside it, clear of its edge
+TILT_SHARE = 0.7  # of the cone's half-angle, off the normal: inside the cone, clear of its edge
 PAD_EDGE_MARGIN = 0.005  # m: a contact stays this far inside the end of the fingertip link
 MIN_PULL_BACK = 0.001  # m: a shorter pull-back is not worth a second placement check
+
+
+# (candidate index, opposite point, opposite normal, opposite face, found by a tilted ray)
+Pair = tuple[int, np.ndarray, np.ndarray, int, bool]
 
 
 @functools.lru_cache(maxsize=16)
@@ -136,23 +140,34 @@ def _link_offsets(hand: Hand, jaw: JawClosure, back: float) -> np.ndarray:
 def antipodal_pairs(
     target: ObjectCollider, candidates: ContactCandidates, mu: float, width: tuple[float, float],
     rng: np.random.Generator, on_part: np.ndarray | None = None,
-) -> list[tuple[int, np.ndarray, np.ndarray, int]]:
+) -> list[Pair]:
     """(candidate index, opposite point, opposite normal, opposite face, tilted) of antipodal
-    pairs, those along a candidate's normal first (`tilted` False); with `on_part` (a mask
-    over the object's faces) the opposite face must be on the part."""
+    pairs; with `on_part` (a mask over the object's faces) the opposite face must be on the
+    part.
+
+    Rays go along each candidate's inward normal. Only when none finds a pair (a part seen
+    from one side: no opposite surface along any normal) do rays round each candidate's
+    friction cone follow (`tilted` True): TILTED_RAYS rays TILT_SHARE of its half-angle off
+    the normal, which hold a cylinder seen from one side across its visible flanks.
+    """
     picks = rng.permutation(candidates.count)[:RAYS]
-    # The closing axis anywhere in the candidate's friction cone, not only along its normal:
-    # the normal ray and TILTED_RAYS rays TILT_SHARE of the cone's half-angle off it (a
-    # cylinder seen from one side is held across its visible flanks, whose normals are not
-    # opposite).
     inward = -candidates.normals[picks]
+    pairs = _pairs_along(target, candidates, picks, inward, mu, width, on_part, tilted=False)
+    if pairs:
+        return pairs
     tilt = TILT_SHARE * np.arctan(mu)
     first, second = tangent_frames(inward)
     azimuths = rng.uniform(0.0, 2.0 * np.pi) + 2.0 * np.pi * np.arange(TILTED_RAYS) / TILTED_RAYS
-    tilted = [np.cos(tilt) * inward + np.sin(tilt) * (np.cos(a) * first + np.sin(a) * second)
-              for a in azimuths]
-    directions = np.concatenate([inward, *tilted])
-    picks = np.tile(picks, TILTED_RAYS + 1)
+    round_cone = [np.cos(a) * first + np.sin(a) * second for a in azimuths]
+    directions = np.concatenate([np.cos(tilt) * inward + np.sin(tilt) * across for across in round_cone])
+    return _pairs_along(target, candidates, np.tile(picks, TILTED_RAYS), directions, mu, width, on_part,
+                        tilted=True)
+
+
+def _pairs_along(target: ObjectCollider, candidates: ContactCandidates, picks: np.ndarray,
+                 directions: np.ndarray, mu: float, width: tuple[float, float],
+                 on_part: np.ndarray | None, tilted: bool) -> list[Pair]:
+    """The pairs of rays from candidates `picks` along `directions` (inside their cones)."""
     origins = candidates.points[picks] + 1e-6 * directions
     # Every face the ray leaves the part through within the aperture, not only the first:
     # across a thin wall, and across the whole of a hollow part (a cup held round its outside).
@@ -169,16 +184,8 @@ def antipodal_pairs(
         # Pad 0 pushes along the ray (into the object at the candidate), pad 1 against it;
         # the ray lies inside the candidate's cone, so only the far side's is in doubt.
         if normal @ directions[row] >= cosine:
-            pairs.append((int(picks[row]), origins[row] + length * directions[row], normal, face,
-                          row >= RAYS))
+            pairs.append((int(picks[row]), origins[row] + length * directions[row], normal, face, tilted))
     return pairs
-
-
-def pair_order(pairs: list, rng: np.random.Generator) -> np.ndarray:
-    """The pairs to try, in random order, those along a candidate's normal first: a pad
-    square to the surface sinks into a curved part the least."""
-    tilted = np.array([pair[4] for pair in pairs], dtype=bool)
-    return np.concatenate([rng.permutation(np.flatnonzero(~tilted)), rng.permutation(np.flatnonzero(tilted))])
 
 
 def _clear_rolls(target: ObjectCollider, points: np.ndarray, normals: np.ndarray,
@@ -209,7 +216,7 @@ def search_jaw_grasps(
         return result
     torsion = pad_torsion(hand, params.friction_coefficient)
     depth = abs(float(spec.tcp @ spec.approach_axis))  # TCP to wrist origin along the approach
-    for pair_index in pair_order(pairs, rng):
+    for pair_index in rng.permutation(len(pairs)):
         if (len(result.grasps) >= params.hand_grasps or result.poses_tried >= params.hand_poses
                 or deadline.expired()):
             break
