@@ -159,9 +159,18 @@ class StageNode(Node):
             input_type, input_topic, self._on_input, INPUT_QOS,
             qos_overriding_options=QoSOverridingOptions.with_default_policies(),
         )
+        self.input_subscriptions = [self.subscription]
         self._worker = threading.Thread(target=self._work, name=f"{self.stage}_worker", daemon=True)
         self._worker.start()
         self.get_logger().info(f"{self.stage}: {input_topic} -> {output_topic}")
+
+    def add_input(self, input_type: type, input_topic: str) -> None:
+        """A second input topic (another message type for the same job): the same QoS and
+        overrides, queue, worker and answers as the first."""
+        self.input_subscriptions.append(self.create_subscription(
+            input_type, input_topic, self._on_input, INPUT_QOS,
+            qos_overriding_options=QoSOverridingOptions.with_default_policies(),
+        ))
 
     @property
     def params(self) -> StageParams:

@@ -14,7 +14,6 @@ from __future__ import annotations
 import threading
 
 import numpy as np
-from rclpy.qos_overriding_options import QoSOverridingOptions
 from sensor_msgs.msg import CameraInfo, Image, PointCloud2
 
 from gbc_common.camera import CameraIntrinsics, depth_in_metres, depth_to_points
@@ -43,9 +42,7 @@ class ViewToMeshesNode(StageNode):
         self._cameras: dict[str, CameraIntrinsics] = {}
         self._cameras_lock = threading.Lock()
         self.create_subscription(CameraInfo, "gbc/view/camera_info", self._on_camera_info, INPUT_QOS)
-        # A view as points takes the same queue, worker and answers as a depth image.
-        self.create_subscription(PointCloud2, "gbc/view/cloud", self._on_input, INPUT_QOS,
-                                 qos_overriding_options=QoSOverridingOptions.with_default_policies())
+        self.add_input(PointCloud2, "gbc/view/cloud")  # a view as points, answered alike
 
     def _on_camera_info(self, msg: CameraInfo) -> None:
         try:

@@ -174,14 +174,14 @@ def test_declarations_match_what_the_nodes_declare(monkeypatch):
             node = factory()
             try:
                 actual = {p: node.get_parameter(p).type_ for p in node._parameters}
-                input_topic = node.subscription.topic_name if hasattr(node, "subscription") else None
+                inputs = [s.topic_name for s in getattr(node, "input_subscriptions", [])]
             finally:
                 node.destroy_node()
-            # A stage node's input takes rclpy's QoS overrides (the check accepts them by pattern).
+            # A stage node's inputs take rclpy's QoS overrides (the check accepts them by pattern).
             overrides = {p for p in actual if QOS_OVERRIDE.fullmatch(p)}
-            if input_topic is not None and name != "plan_grasp_service":
-                prefix = f"qos_overrides.{input_topic}.subscription."
-                assert overrides == {prefix + policy for policy in ("depth", "history", "reliability")}
+            if inputs:
+                assert overrides == {f"qos_overrides.{topic}.subscription.{policy}" for topic in inputs
+                                     for policy in ("depth", "history", "reliability")}, name
             actual = {p: kind for p, kind in actual.items() if p not in overrides}
             declared = declared_parameters(tables[name], UNDECLARED.get(name, frozenset()))
             expected = {p: kinds[type(d.default)] for p, d in declared.items()}
