@@ -157,19 +157,13 @@ def _run_view(placed, labelled, camera_pose, rng, config):
                 contacts = np.array([c.position for c in grasps[0].contacts])
                 row["grasp"] = True
                 row["on_true"], row["fc_true"] = _true_checks(contacts, surface, mu)
-            pair = _antipodal_baseline(item.points, _normals(item), rng, mu, aperture)
+            pair = _antipodal_baseline(item.points, item.normals, rng, mu, aperture)
             if pair is not None:
                 row["baseline_on_true"], row["baseline_fc_true"] = _true_checks(pair, surface, mu)
                 faces = surface.nearest.on_surface(pair)[2]
                 row["baseline_on_handle"] = all(int(f) in handle for f in faces)
         rows.append(row)
     return rows, wall
-
-
-def _normals(item) -> np.ndarray:
-    from gbc_segmentation.scene import _normals_towards_camera
-
-    return _normals_towards_camera(item.points)
 
 
 def _complete_mesh_row(labelled, config) -> dict:

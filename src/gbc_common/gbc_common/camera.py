@@ -82,9 +82,14 @@ def depth_to_points(depth_m: np.ndarray, intrinsics: CameraIntrinsics) -> np.nda
     depth_m = np.asarray(depth_m, dtype=np.float64)
     if depth_m.shape != (intrinsics.height, intrinsics.width):
         raise GbcError(ErrorCode.INVALID_INPUT,
-                       f"depth image is {depth_m.shape[1] if depth_m.ndim == 2 else '?'}x"
+                       f"the depth image is {depth_m.shape[1] if depth_m.ndim == 2 else '?'}x"
                        f"{depth_m.shape[0]}, the camera {intrinsics.width}x{intrinsics.height}")
     return intrinsics.rays() * depth_m[..., None]
+
+
+def depth_image_points(image: np.ndarray, encoding: str, intrinsics: CameraIntrinsics) -> np.ndarray:
+    """A depth image as REP 118 encodes it to its organized cloud (H, W, 3), optical frame."""
+    return depth_to_points(depth_in_metres(image, encoding), intrinsics)
 
 
 def look_at(eye: np.ndarray, target: np.ndarray, up: tuple[float, float, float] | np.ndarray = (0.0, 0.0, 1.0)

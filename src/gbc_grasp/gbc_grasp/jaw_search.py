@@ -81,6 +81,7 @@ class JawClosure:
     pads: np.ndarray  # (2, 3)
     frame: np.ndarray  # (3, 3): pad closing direction, then the approach across it
     approach_axis: np.ndarray  # (3,) the hand's, wrist frame
+    tip_rotations: np.ndarray  # (2, 3, 3) the fingertip links' orientations, wrist frame
     # How far the hand may back off along the approach with the contacts still on the
     # fingertip links, PAD_EDGE_MARGIN inside their ends (m, >= 0).
     pull_back: float = 0.0
@@ -110,21 +111,23 @@ def close_jaw(hand: Hand, width: float) -> JawClosure:
     pad_closing = (pads[1] - pads[0]) / np.linalg.norm(pads[1] - pads[0])
     approach = hand.spec.approach_axis
     frame = frame_from_axes(pad_closing, approach - (approach @ pad_closing) * pad_closing)
-    return JawClosure(posture, pads, frame, approach, _pull_back(hand, posture, pads))
+    tips = hand.model.link_poses_of(posture, [f.tip_link for f in hand.spec.fingers])
+    return JawClosure(posture, pads, frame, approach,
+                      np.array([tips[f.tip_link][:3, :3] for f in hand.spec.fingers]),
+                      _pull_back(hand, tips, pads))
 
 
-def _pull_back(hand: Hand, posture: np.ndarray, pads: np.ndarray) -> float:
+def _pull_back(hand: Hand, tips: dict[str, np.ndarray], pads: np.ndarray) -> float:
     """How far past its pad point, along the approach, each fingertip link reaches (the
     least of the fingers), less PAD_EDGE_MARGIN: a part close to something behind it (a
     handle next to its cup) can be held nearer the fingertips, with the fingers short of
     what is behind."""
-    poses = hand.model.link_poses_of(posture, [f.tip_link for f in hand.spec.fingers])
     reach = []
     for finger, pad in zip(hand.spec.fingers, pads, strict=True):
         mesh = hand.collider.meshes.get(finger.tip_link)
         if mesh is None:
             return 0.0
-        pose = poses[finger.tip_link]
+        pose = tips[finger.tip_link]
         ends = (mesh.vertices @ pose[:3, :3].T + pose[:3, 3] - pad) @ hand.spec.approach_axis
         reach.append(float(ends.max()))
     return max(0.0, min(reach) - PAD_EDGE_MARGIN)
@@ -132,9 +135,9 @@ def _pull_back(hand: Hand, posture: np.ndarray, pads: np.ndarray) -> float:
 
 def _link_offsets(hand: Hand, jaw: JawClosure, back: float) -> np.ndarray:
     """The contacts in each fingertip link's frame, with the hand backed off by `back`."""
-    poses = hand.model.link_poses_of(jaw.posture, [f.tip_link for f in hand.spec.fingers])
     shift = back * jaw.approach_axis
-    return np.array([f.pad_point + poses[f.tip_link][:3, :3].T @ shift for f in hand.spec.fingers])
+    return np.array([f.pad_point + rotation.T @ shift
+                     for f, rotation in zip(hand.spec.fingers, jaw.tip_rotations, strict=True)])
 
 
 def antipodal_pairs(

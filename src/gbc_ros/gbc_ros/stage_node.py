@@ -155,18 +155,16 @@ class StageNode(Node):
         # `qos_overrides.<topic>.subscription.reliability: best_effort` (and history, depth)
         # in the parameter file lets a sensor's best-effort publisher through;
         # the default stays reliable, which a best-effort publisher does not match.
-        self.subscription = self.create_subscription(
-            input_type, input_topic, self._on_input, INPUT_QOS,
-            qos_overriding_options=QoSOverridingOptions.with_default_policies(),
-        )
-        self.input_subscriptions = [self.subscription]
+        self.input_subscriptions: list = []
+        self.add_input(input_type, input_topic)
+        self.subscription = self.input_subscriptions[0]
         self._worker = threading.Thread(target=self._work, name=f"{self.stage}_worker", daemon=True)
         self._worker.start()
         self.get_logger().info(f"{self.stage}: {input_topic} -> {output_topic}")
 
     def add_input(self, input_type: type, input_topic: str) -> None:
-        """A second input topic (another message type for the same job): the same QoS and
-        overrides, queue, worker and answers as the first."""
+        """An input topic: every one (a second is another message type for the same job)
+        has the same QoS and overrides, queue, worker and answers."""
         self.input_subscriptions.append(self.create_subscription(
             input_type, input_topic, self._on_input, INPUT_QOS,
             qos_overriding_options=QoSOverridingOptions.with_default_policies(),

@@ -16,7 +16,7 @@ import threading
 import numpy as np
 from sensor_msgs.msg import CameraInfo, Image, PointCloud2
 
-from gbc_common.camera import CameraIntrinsics, depth_in_metres, depth_to_points
+from gbc_common.camera import CameraIntrinsics, depth_image_points
 from gbc_common.deadline import Deadline
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.model import ObjectMesh, Status
@@ -66,11 +66,7 @@ class ViewToMeshesNode(StageNode):
         if camera is None:
             raise GbcError(ErrorCode.INVALID_INPUT,
                            f"no CameraInfo for frame {msg.header.frame_id!r} on gbc/view/camera_info yet")
-        image, encoding = depth_from_msg(msg)
-        if (image.shape[1], image.shape[0]) != (camera.width, camera.height):
-            raise GbcError(ErrorCode.INVALID_INPUT, f"the depth image is {image.shape[1]}x{image.shape[0]}, "
-                           f"its CameraInfo {camera.width}x{camera.height}")
-        return depth_to_points(depth_in_metres(image, encoding), camera)
+        return depth_image_points(*depth_from_msg(msg), camera)
 
     def process(self, msg: Image | PointCloud2, params: SceneParams, deadline: Deadline) -> ViewSummary:
         name = view_id(msg.header)

@@ -24,6 +24,7 @@ from gbc_tools.pipeline import PipelineConfig, PipelineResult, run_pipeline
 class ViewObject:
     object_id: str
     points: np.ndarray  # (n, 3) the object's seen points, optical frame
+    normals: np.ndarray  # (n, 3) their unit normals, towards the camera
     indices: np.ndarray  # its rows of the view's points, flattened (pixels of an organized cloud)
     status: Status
     mesh: ObjectMesh | None = None  # meshed from the seen side
@@ -61,7 +62,8 @@ def run_view_pipeline(points: np.ndarray, view_id: str, config: PipelineConfig |
 
 def _run_object(meshed, config: PipelineConfig, until: str) -> ViewObject:
     found = meshed.found
-    item = ViewObject(found.object_id, found.points, found.indices, Status(), seconds=meshed.seconds)
+    item = ViewObject(found.object_id, found.points, found.normals, found.indices, Status(),
+                      seconds=meshed.seconds)
     if meshed.mesh is None:
         item.status = Status.failure(meshed.error, {"cloud_to_mesh": meshed.seconds}, stage="cloud_to_mesh")
         return item

@@ -14,7 +14,7 @@ import traceback
 from collections.abc import Callable
 from typing import Any
 
-from gbc_common.camera import depth_in_metres, depth_to_points
+from gbc_common.camera import depth_image_points
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.model import Status
 from gbc_interfaces.msg import GraspList, ViewSummary
@@ -56,12 +56,8 @@ def answer_view(request: PlanViewGrasps.Request, base: PipelineConfig, check_han
         config = view_config(base, request)
         if request.hand_name:
             check_hand(request.hand_name)
-        image, encoding = depth_from_msg(request.depth)
-        camera = intrinsics_from_msg(request.camera_info)
-        if (image.shape[1], image.shape[0]) != (camera.width, camera.height):
-            raise GbcError(ErrorCode.INVALID_INPUT, f"the depth image is {image.shape[1]}x{image.shape[0]}, "
-                           f"its camera_info {camera.width}x{camera.height}")
-        result = run_view_pipeline(depth_to_points(depth_in_metres(image, encoding), camera), name, config)
+        points = depth_image_points(*depth_from_msg(request.depth), intrinsics_from_msg(request.camera_info))
+        result = run_view_pipeline(points, name, config)
     except GbcError as error:
         response.summary = _summary(header, name, Status.failure(error, stage=STAGE))
         return response

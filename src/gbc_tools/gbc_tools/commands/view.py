@@ -77,16 +77,13 @@ def read_camera(args: argparse.Namespace, width: int, height: int):
     except (OSError, yaml.YAMLError, KeyError, TypeError, ValueError) as error:
         raise GbcError(ErrorCode.INVALID_INPUT, f"{args.camera_info}: not a camera calibration YAML "
                        f"({type(error).__name__}: {error})") from None
-    if (camera.width, camera.height) != (width, height):
-        raise GbcError(ErrorCode.INVALID_INPUT, f"the depth image is {width}x{height}, the camera "
-                       f"{camera.width}x{camera.height}")
-    return camera
+    return camera  # its size is checked against the image's by depth_image_points
 
 
 def run(args: argparse.Namespace) -> int:
     import dataclasses
 
-    from gbc_common.camera import depth_in_metres, depth_to_points
+    from gbc_common.camera import depth_image_points
     from gbc_common.errors import GbcError
     from gbc_tools.commands.common import emit
     from gbc_tools.pipeline import PipelineConfig
@@ -95,7 +92,7 @@ def run(args: argparse.Namespace) -> int:
 
     image, encoding = read_depth(args.depth)
     camera = read_camera(args, image.shape[1], image.shape[0])
-    points = depth_to_points(depth_in_metres(image, encoding), camera)
+    points = depth_image_points(image, encoding, camera)
     config = PipelineConfig(seed=args.seed)
     config.grasp = dataclasses.replace(config.grasp, hand=args.hand)
     view_id = args.view_id or args.depth.stem
