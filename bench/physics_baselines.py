@@ -63,7 +63,7 @@ def _ranked_pairs(hand: Hand, target: ObjectCollider, candidates: ContactCandida
     pairs = antipodal_pairs(target, candidates, params.friction_coefficient, pair_widths(hand), rng)
     torsion = pad_torsion(hand, params.friction_coefficient)
     scored = []
-    for index, opposite, opposite_normal, opposite_face, _ in pairs[:PAIRS]:
+    for index, opposite, opposite_normal, opposite_face in pairs[:PAIRS]:
         points = np.array([candidates.points[index], opposite])
         normals = np.array([candidates.normals[index], opposite_normal])
         wrenches = soft_wrenches(points, normals, params.friction_coefficient, params.cone_edges,

@@ -40,8 +40,8 @@ PAD_EDGE_MARGIN = 0.005  # m: a contact stays this far inside the end of the fin
 MIN_PULL_BACK = 0.001  # m: a shorter pull-back is not worth a second placement check
 
 
-# (candidate index, opposite point, opposite normal, opposite face, found by a tilted ray)
-Pair = tuple[int, np.ndarray, np.ndarray, int, bool]
+# (candidate index, opposite point, opposite normal, opposite face)
+Pair = tuple[int, np.ndarray, np.ndarray, int]
 
 
 @functools.lru_cache(maxsize=16)
@@ -144,18 +144,17 @@ def antipodal_pairs(
     target: ObjectCollider, candidates: ContactCandidates, mu: float, width: tuple[float, float],
     rng: np.random.Generator, on_part: np.ndarray | None = None,
 ) -> list[Pair]:
-    """(candidate index, opposite point, opposite normal, opposite face, tilted) of antipodal
-    pairs; with `on_part` (a mask over the object's faces) the opposite face must be on the
-    part.
+    """(candidate index, opposite point, opposite normal, opposite face) of antipodal pairs;
+    with `on_part` (a mask over the object's faces) the opposite face must be on the part.
 
     Rays go along each candidate's inward normal. Only when none finds a pair (a part seen
     from one side: no opposite surface along any normal) do rays round each candidate's
-    friction cone follow (`tilted` True): TILTED_RAYS rays TILT_SHARE of its half-angle off
+    friction cone follow: TILTED_RAYS rays TILT_SHARE of its half-angle off
     the normal, which hold a cylinder seen from one side across its visible flanks.
     """
     picks = rng.permutation(candidates.count)[:RAYS]
     inward = -candidates.normals[picks]
-    pairs = _pairs_along(target, candidates, picks, inward, mu, width, on_part, tilted=False)
+    pairs = _pairs_along(target, candidates, picks, inward, mu, width, on_part)
     if pairs:
         return pairs
     tilt = TILT_SHARE * np.arctan(mu)
@@ -163,13 +162,12 @@ def antipodal_pairs(
     azimuths = rng.uniform(0.0, 2.0 * np.pi) + 2.0 * np.pi * np.arange(TILTED_RAYS) / TILTED_RAYS
     round_cone = [np.cos(a) * first + np.sin(a) * second for a in azimuths]
     directions = np.concatenate([np.cos(tilt) * inward + np.sin(tilt) * across for across in round_cone])
-    return _pairs_along(target, candidates, np.tile(picks, TILTED_RAYS), directions, mu, width, on_part,
-                        tilted=True)
+    return _pairs_along(target, candidates, np.tile(picks, TILTED_RAYS), directions, mu, width, on_part)
 
 
 def _pairs_along(target: ObjectCollider, candidates: ContactCandidates, picks: np.ndarray,
                  directions: np.ndarray, mu: float, width: tuple[float, float],
-                 on_part: np.ndarray | None, tilted: bool) -> list[Pair]:
+                 on_part: np.ndarray | None) -> list[Pair]:
     """The pairs of rays from candidates `picks` along `directions` (inside their cones)."""
     origins = candidates.points[picks] + 1e-6 * directions
     # Every face the ray leaves the part through within the aperture, not only the first:
@@ -187,7 +185,7 @@ def _pairs_along(target: ObjectCollider, candidates: ContactCandidates, picks: n
         # Pad 0 pushes along the ray (into the object at the candidate), pad 1 against it;
         # the ray lies inside the candidate's cone, so only the far side's is in doubt.
         if normal @ directions[row] >= cosine:
-            pairs.append((int(picks[row]), origins[row] + length * directions[row], normal, face, tilted))
+            pairs.append((int(picks[row]), origins[row] + length * directions[row], normal, face))
     return pairs
 
 
@@ -223,7 +221,7 @@ def search_jaw_grasps(
         if (len(result.grasps) >= params.hand_grasps or result.poses_tried >= params.hand_poses
                 or deadline.expired()):
             break
-        index, opposite, opposite_normal, opposite_face, _ = pairs[pair_index]
+        index, opposite, opposite_normal, opposite_face = pairs[pair_index]
         points = np.array([candidates.points[index], opposite])
         normals = np.array([candidates.normals[index], opposite_normal])
         wrenches = soft_wrenches(points, normals, params.friction_coefficient, params.cone_edges,
