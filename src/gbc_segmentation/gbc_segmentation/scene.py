@@ -22,6 +22,7 @@ from gbc_common.model import ObjectMesh
 from gbc_segmentation.params import CloudToMeshParams, SceneParams
 
 MIN_VIEW_POINTS = 10
+SCORE_POINTS = 4000  # points each RANSAC hypothesis is scored on
 DEFAULT_PARAMS = SceneParams()
 
 
@@ -73,9 +74,7 @@ def split_scene(points: np.ndarray, view_id: str, params: SceneParams = DEFAULT_
     split = SceneSplit(view_id, None)
     keep = np.ones(len(points), dtype=bool)
     if len(sparse_points) >= 3:
-        plane, inliers = sparse.segment_plane(params.plane_distance, 3, params.plane_iterations)
-        plane = np.asarray(plane, dtype=np.float64)
-        plane /= np.linalg.norm(plane[:3])
+        plane, inliers = support_plane(sparse_points, params)
         if plane[3] < 0:  # the camera (the origin) on the positive side
             plane = -plane
         if len(inliers) >= params.min_plane_share * len(sparse_points):
@@ -105,6 +104,37 @@ def split_scene(points: np.ndarray, view_id: str, params: SceneParams = DEFAULT_
         split.objects.append(SceneObject(object_id(view_id, index), points[rows],
                                          _normals_towards_camera(points[rows]), finite[rows]))
     return split
+
+
+def support_plane(points: np.ndarray, params: SceneParams) -> tuple[np.ndarray, np.ndarray]:
+    """RANSAC's largest plane (unit normal, d) and its inliers, refitted to them by least
+    squares. Seeded numpy, not open3d's segment_plane: that one runs its trials on several
+    threads and gives a slightly different plane from call to call, seed or not."""
+    rng = np.random.default_rng(params.seed)
+    samples = points[rng.integers(len(points), size=(params.plane_iterations, 3))]
+    normals = np.cross(samples[:, 1] - samples[:, 0], samples[:, 2] - samples[:, 0])
+    lengths = np.linalg.norm(normals, axis=1)
+    valid = lengths > 1e-12
+    normals, anchors = normals[valid] / lengths[valid, None], samples[valid, 0]
+    if not len(normals):
+        return np.array([0.0, 0.0, 1.0, 0.0]), np.zeros(0, dtype=np.int64)
+    # Hypotheses scored on a fixed subset; the best on every point.
+    scored = points[rng.permutation(len(points))[:SCORE_POINTS]]
+    best, best_count = 0, -1
+    for start in range(0, len(normals), 256):
+        chunk = slice(start, start + 256)
+        offsets = -np.einsum("ij,ij->i", normals[chunk], anchors[chunk])
+        counts = (np.abs(scored @ normals[chunk].T + offsets) <= params.plane_distance).sum(axis=0)
+        if counts.max() > best_count:
+            best, best_count = start + int(np.argmax(counts)), int(counts.max())
+    normal, offset = normals[best], -float(normals[best] @ anchors[best])
+    inliers = np.flatnonzero(np.abs(points @ normal + offset) <= params.plane_distance)
+    if len(inliers) >= 3:
+        centre = points[inliers].mean(axis=0)
+        refit = np.linalg.svd(points[inliers] - centre, full_matrices=False)[2][2]
+        normal, offset = refit, -float(refit @ centre)
+        inliers = np.flatnonzero(np.abs(points @ normal + offset) <= params.plane_distance)
+    return np.append(normal, offset), inliers
 
 
 def _normals_towards_camera(points: np.ndarray, neighbours: int = 20) -> np.ndarray:
