@@ -122,7 +122,7 @@ def test_real_ring_handles_fit_as_strong_bends():
                if not e["name"].startswith("Plier")]
     strong = []
     for entry in entries:
-        labels = np.load(PSB / f"{entry['name']}.labels.npy")
+        labels = np.load(PSB / f"{entry['name']}.labels.npy", allow_pickle=False)
         mesh = load_mesh(PSB / f"{entry['name']}.ply")
         segmented = SegmentedObject(mesh, labels, [Part(int(k)) for k in np.unique(labels)])
         params = FitParams()
