@@ -30,11 +30,11 @@ from gbc_common.coding import object_coding
 from gbc_common.meshio import LabelledMesh
 from gbc_common.metrics import face_iou
 from gbc_handle import HandleParams, choose_handle, load_model
-from gbc_handle.archetypes import ARCHETYPE_NAMES
 from gbc_handle.classify import usable_parts
 from gbc_handle.model import HandleModel
 from gbc_handle.train import SHIPPED_CONFIG, TrainConfig, cross_validate, train, train_members
 from gbc_objects.catalog import make_object, shared_objects
+from gbc_tools.archetypes import ARCHETYPE_NAMES
 from gbc_tools.handle_data import stale_entries, training_set
 from gbc_tools.pipeline import PipelineConfig, run_pipeline
 

@@ -24,7 +24,6 @@ from gbc_common.geometry import face_areas
 from gbc_common.meshio import LabelledMesh
 from gbc_common.metrics import face_iou
 from gbc_common.model import Part, SegmentedObject
-from gbc_handle.archetypes import ARCHETYPE_NAMES, ARCHETYPES, EDGE_FRACTION, VARIATIONS, build_variation
 from gbc_handle.dataset import (
     DATA_SEED,
     DATA_VERSION,
@@ -32,6 +31,7 @@ from gbc_handle.dataset import (
     TrainingSet,
     load_training_set,
 )
+from gbc_tools.archetypes import ARCHETYPE_NAMES, ARCHETYPES, EDGE_FRACTION, VARIATIONS, build_variation
 
 MATCH_IOU = 0.5
 Progress = Callable[[int, int, str], None]

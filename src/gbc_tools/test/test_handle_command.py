@@ -8,8 +8,8 @@ import pytest
 
 from gbc_common.meshio import load_labelled
 from gbc_common.metrics import face_iou
-from gbc_handle.archetypes import build_variation
 from gbc_objects.catalog import default_shared_directory
+from gbc_tools.archetypes import build_variation
 from gbc_tools.commands import handle as handle_command
 from gbc_tools.handle_data import ground_truth_segmentation, match_two_parts
 
