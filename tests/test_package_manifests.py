@@ -27,10 +27,9 @@ ROSDEP_KEYS = {
     "matplotlib": "python3-matplotlib",
     "PIL": "python3-pil",
     "mpl_toolkits": "python3-matplotlib",
-    "trimesh": "python3-trimesh",
+    "trimesh": "python3-trimesh-pip",
     "networkx": "python3-networkx",
     "rtree": "python3-rtree",
-    "torch": "python3-torch",
     "pytest": "python3-pytest",
     "hypothesis": "python3-hypothesis",
     "ament_index_python": "ament_index_python",
@@ -52,6 +51,7 @@ PIP_ONLY = {
     "mcap": "mcap",
     "ray": "ray",
     "pyarrow": "pyarrow",
+    "torch": "torch",
 }
 
 
@@ -146,7 +146,8 @@ def test_gbc_common_is_ros_free() -> None:
 
 
 def test_pip_only_modules_are_pinned_and_documented() -> None:
-    pinned = {line.split("==")[0].strip().lower() for line in
+    # A distribution's extras ("ray[client]") pin the distribution itself.
+    pinned = {line.split("==")[0].split("[")[0].strip().lower() for line in
               (ROOT / "requirements" / "python.txt").read_text().splitlines()
               if "==" in line and not line.startswith("#")}
     readme = (ROOT / "README.md").read_text()

@@ -9,10 +9,9 @@
 
   <exec_depend>gbc_common</exec_depend>
   <exec_depend>gbc_interfaces</exec_depend>
-  <exec_depend>gbc_objects</exec_depend>
   <exec_depend>gbc_ros</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-torch</exec_depend>
+  <!-- pip-only, no rosdep key (requirements/python.txt): torch -->
 
   <test_depend>python3-pytest</test_depend>
 

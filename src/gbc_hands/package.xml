@@ -15,7 +15,7 @@
   <exec_depend>gbc_common</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
-  <exec_depend>python3-trimesh</exec_depend>
+  <exec_depend>python3-trimesh-pip</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <!-- pip-only, no rosdep key (requirements/python.txt): mujoco, open3d-cpu, python-fcl -->
 

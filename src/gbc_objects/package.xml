@@ -9,7 +9,7 @@
 
   <exec_depend>gbc_common</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-trimesh</exec_depend>
+  <exec_depend>python3-trimesh-pip</exec_depend>
   <!-- pip-only, no rosdep key (requirements/python.txt): manifold3d -->
 
   <test_depend>python3-pytest</test_depend>

@@ -11,7 +11,7 @@
   <exec_depend>gbc_hands</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
-  <exec_depend>python3-trimesh</exec_depend>
+  <exec_depend>python3-trimesh-pip</exec_depend>
   <!-- pip-only, no rosdep key (requirements/python.txt): coacd, mujoco, open3d-cpu -->
 
   <test_depend>python3-pytest</test_depend>

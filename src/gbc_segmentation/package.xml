@@ -12,7 +12,7 @@
   <exec_depend>gbc_ros</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
-  <exec_depend>python3-trimesh</exec_depend>
+  <exec_depend>python3-trimesh-pip</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <!-- pip-only, no rosdep key (requirements/python.txt): open3d-cpu -->
 

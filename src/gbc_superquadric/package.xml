@@ -16,7 +16,7 @@
 
   <test_depend>gbc_objects</test_depend>
   <test_depend>python3-pytest</test_depend>
-  <test_depend>python3-trimesh</test_depend>
+  <test_depend>python3-trimesh-pip</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

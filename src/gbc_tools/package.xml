@@ -32,7 +32,7 @@
   <test_depend>geometry_msgs</test_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-scipy</test_depend>
-  <test_depend>python3-trimesh</test_depend>
+  <test_depend>python3-trimesh-pip</test_depend>
   <test_depend>trajectory_msgs</test_depend>
 
   <export>
