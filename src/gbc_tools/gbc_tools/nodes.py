@@ -17,7 +17,7 @@ from gbc_tools.node_table import EXECUTABLE_SUFFIX, NODES
 
 def entry_point(name: str):
     try:
-        module, function = NODES[name].split(":")
+        module, function = NODES[name].entry.split(":")
     except KeyError:
         raise SystemExit(f"unknown node {name!r}; known: {', '.join(NODES)}") from None
     return getattr(importlib.import_module(module), function)

@@ -37,25 +37,24 @@ class Declared:
     prefix: str = ""
 
 
-def node_declarations() -> dict[str, dict[str, type]]:
-    """Node name -> {parameter prefix: StageParams class} of what each GBC node declares."""
+def parameter_types() -> dict[str, type]:
+    """Parameter namespace -> the StageParams class declared under it."""
     from gbc_ros.node_params import NodeParams
-    from gbc_tools.node_table import NODES
+    from gbc_tools.batch.lookup import BatchLookupParams
+    from gbc_tools.loss_tracker import WatchdogParams
     from gbc_tools.pipeline import stage_params_types
 
-    stages = stage_params_types()
-    table: dict[str, dict[str, type]] = {name: {} for name in NODES}
-    for name, params_type in stages.items():
-        table[name] = {name: params_type, "node": NodeParams}  # stage nodes (StageNode)
-    table["grasp"]["validation"] = stages["validation"]  # the grasp node validates too
-    table["view_to_meshes"]["cloud_to_mesh"] = stages["cloud_to_mesh"]  # it meshes the objects
-    from gbc_tools.batch.lookup import BatchLookupParams
+    return {**stage_params_types(), "node": NodeParams, "batch": BatchLookupParams,
+            "watchdog": WatchdogParams}
 
-    table["plan_grasp_service"] = {**stages, "batch": BatchLookupParams}
-    from gbc_tools.loss_tracker import WatchdogParams
 
-    table["watchdog"] = {"watchdog": WatchdogParams}
-    return table
+def node_declarations() -> dict[str, dict[str, type]]:
+    """Node name -> {parameter prefix: StageParams class} of what each GBC node declares,
+    from the node table."""
+    from gbc_tools.node_table import NODES
+
+    types = parameter_types()
+    return {name: {prefix: types[prefix] for prefix in node.parameters} for name, node in NODES.items()}
 
 
 # Fields a node does not declare (it sets them per request): the service's stage seeds.

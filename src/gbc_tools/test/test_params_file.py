@@ -157,8 +157,8 @@ def test_declarations_match_what_the_nodes_declare(monkeypatch):
 
         return spin_node
 
-    for name, target in NODES.items():
-        module_name, function = target.split(":")
+    for name, node in NODES.items():
+        module_name, function = node.entry.split(":")
         module = importlib.import_module(module_name)
         monkeypatch.setattr(module, "spin_node", capture(name))
         getattr(module, function)([name])  # the node's main hands its class to spin_node
@@ -212,3 +212,15 @@ def test_input_qos_overrides_are_accepted_and_their_values_checked(tmp_path):
                   reliability: sometimes
     """)
     assert "qos_overrides./gbc/cloud.subscription.reliability must be one of reliable" in message
+
+
+def test_declarations_are_per_node_and_cover_every_namespace():
+    """The check's table has one entry per node of the node table, and each documented
+    parameter namespace belongs to some node (a namespace no node declares could never be set)."""
+    from gbc_tools.node_table import NODES
+    from gbc_tools.params_file import parameter_types
+
+    tables = node_declarations()
+    assert set(tables) == set(NODES)
+    declared = {prefix for prefixes in tables.values() for prefix in prefixes}
+    assert declared == set(parameter_types())
