@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
-from rosbags.rosbag2 import Reader, StoragePlugin, Writer
+from rosbags.rosbag2 import Reader, ReaderError, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from gbc_common.errors import ErrorCode, GbcError
@@ -160,12 +160,26 @@ class BagMessage:
 def read_bag(path: str | Path, topics: set[str] | None = None) -> Iterator[BagMessage]:
     """Messages of a bag in time order (optionally only `topics`)."""
     path = Path(path)
+    check_bag(path)
+    try:
+        with Reader(path) as reader:
+            wanted = [c for c in reader.connections if topics is None or c.topic.lstrip("/") in topics]
+            for connection, stamp, data in reader.messages(connections=wanted):
+                yield BagMessage(connection.topic.lstrip("/"), connection.msgtype, stamp, bytes(data))
+    except (ReaderError, OSError) as error:  # a file of the bag cut short or corrupt
+        raise GbcError(ErrorCode.INVALID_INPUT, f"cannot read bag {path}: {error}") from None
+
+
+def check_bag(path: str | Path) -> None:
+    """Raise GbcError INVALID_INPUT naming `path` unless it is a rosbag2 bag that opens."""
+    path = Path(path)
     if not path.exists():
         raise GbcError(ErrorCode.INVALID_INPUT, f"bag not found: {path}")
-    with Reader(path) as reader:
-        wanted = [c for c in reader.connections if topics is None or c.topic.lstrip("/") in topics]
-        for connection, stamp, data in reader.messages(connections=wanted):
-            yield BagMessage(connection.topic.lstrip("/"), connection.msgtype, stamp, bytes(data))
+    try:
+        with Reader(path):
+            pass
+    except (ReaderError, OSError) as error:  # no metadata.yaml, an unknown storage, ...
+        raise GbcError(ErrorCode.INVALID_INPUT, f"{path} is not a rosbag2 bag: {error}") from None
 
 
 def play(

@@ -13,7 +13,9 @@ from __future__ import annotations
 import argparse
 import shutil
 import sys
+import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 
@@ -48,7 +50,27 @@ def register(subparsers) -> argparse.ArgumentParser:
     return parser
 
 
+def check_arguments(args: argparse.Namespace) -> None:
+    """Raise GbcError INVALID_INPUT for topics GBC does not record, a bag path to record
+    that is taken, or a bag that does not open: before ROS starts."""
+    from gbc_common.errors import ErrorCode, GbcError
+    from gbc_tools.bag import PIPELINE_TOPICS, check_bag
+
+    if args.action == "record":
+        unknown = [t for t in args.topics or () if t.lstrip("/") not in PIPELINE_TOPICS]
+        if unknown:
+            raise GbcError(ErrorCode.INVALID_INPUT, f"not a pipeline topic: {', '.join(unknown)}; "
+                           f"the pipeline topics are {', '.join(PIPELINE_TOPICS)}")
+        if args.out.exists():
+            raise GbcError(ErrorCode.INVALID_INPUT, f"bag {args.out} exists; choose a new path")
+        if not args.out.parent.is_dir():
+            raise GbcError(ErrorCode.INVALID_INPUT, f"no folder {args.out.parent} to record {args.out} into")
+    else:
+        check_bag(args.bag)
+
+
 def run(args: argparse.Namespace) -> int:
+    check_arguments(args)
     import rclpy
 
     rclpy.init()
@@ -71,7 +93,8 @@ def record(node, args: argparse.Namespace) -> int:
     from gbc_tools.bag import PIPELINE_TOPICS, BagWriter, message_class, offered_qos, recording_qos
     from gbc_tools.ros_harness import spin_until
 
-    topics = {t: PIPELINE_TOPICS[t] for t in args.topics} if args.topics else PIPELINE_TOPICS
+    names = [t.lstrip("/") for t in args.topics] if args.topics else PIPELINE_TOPICS
+    topics = {t: PIPELINE_TOPICS[t] for t in names}
     count = 0
     with BagWriter(args.out) as writer:
 
@@ -171,14 +194,25 @@ def rebase(node, args: argparse.Namespace) -> int:
             f"[gbc bag] only {actual.grasp_count()} of {len(inputs)} answered; bag unchanged", file=sys.stderr
         )
         return 1
-    # Written beside the old bag under the same name (rosbag2 names its file after the
-    # folder), then swapped in.
-    staging = args.bag.parent / ".gbc-rebase"
-    shutil.rmtree(staging, ignore_errors=True)
-    staging.mkdir()
-    write_regression_bag(staging / args.bag.name, inputs, actual)
-    shutil.rmtree(args.bag)
-    (staging / args.bag.name).rename(args.bag)
-    staging.rmdir()
+    replace_bag(args.bag, lambda path: write_regression_bag(path, inputs, actual))
     print(f"[gbc bag] rebased {args.bag}: {len(inputs)} objects", file=sys.stderr)
     return 0
+
+
+def replace_bag(bag: Path, write: Callable[[Path], object]) -> None:
+    """Replace the bag folder `bag` by the one `write(path)` makes. It is written into a
+    fresh hidden folder beside `bag` (the same file system, so the swap is a rename) under
+    the same name (rosbag2 names its file after the folder); that folder, and only it, is
+    removed afterwards. A failed write leaves `bag` as it was."""
+    staging = Path(tempfile.mkdtemp(dir=bag.parent, prefix=".gbc-rebase-"))
+    try:
+        fresh, previous = staging / bag.name, staging / "previous"
+        write(fresh)
+        bag.rename(previous)
+        try:
+            fresh.rename(bag)
+        except OSError:
+            previous.rename(bag)
+            raise
+    finally:
+        shutil.rmtree(staging)
