@@ -48,8 +48,10 @@ def test_planned_grasp_is_force_closure_on_the_handle(two_part, fingers, mu):
     wrenches = _independent_wrenches(two_part, grasp)
     assert grasp.force_closure
     assert hull_force_closure(wrenches) and lp_force_closure(wrenches)
-    assert grasp.epsilon == pytest.approx(ferrari_canny_epsilon(wrenches), rel=1e-9)
-    assert grasp.grasp_quality == grasp.epsilon > 0
+    epsilon = ferrari_canny_epsilon(wrenches)  # of the returned contacts, recomputed
+    assert epsilon > 0
+    assert grasp.epsilon == pytest.approx(epsilon, rel=1e-9)
+    assert grasp.grasp_quality == pytest.approx(epsilon, rel=1e-9)  # point contacts: quality is epsilon
     assert 0 < grasp.basis_quality <= 1
     assert grasp.friction_coefficient == mu and grasp.cone_edges == 8
 
@@ -60,7 +62,9 @@ def test_best_is_at_least_the_first_and_counts_add_up(two_part):
     assert len(result.grasps) == 6
     assert result.best.epsilon == max(g.epsilon for g in result.grasps)
     assert result.best.epsilon >= result.first.epsilon
-    assert grasp.epsilon == result.best.epsilon
+    # The returned contacts are the best grasp's: their epsilon, recomputed, is the best one.
+    recomputed = ferrari_canny_epsilon(_independent_wrenches(two_part, grasp))
+    assert recomputed == pytest.approx(result.best.epsilon, rel=1e-9)
     assert result.verification_failures == 0
     assert result.certified >= len(result.grasps)
     assert result.placements_accepted <= result.placements_tried
