@@ -393,7 +393,7 @@ def run(report) -> None:
         + "The pipeline segments each input once (to the handle choice); every hand and method starts "
         "from that result. Each method's best grasp is simulated once on the true object (a cloud's: "
         "the mesh it was sampled from) with the default SimulationParams, seed 0, the protocol of the "
-        "README's \"Physics check\" (approach, close and squeeze within the hand's force cap, lift "
+        "[physics check](docs/physics.md) (approach, close and squeeze within the hand's force cap, lift "
         "and shake, six gravity directions; held when the object moved less than 2 cm and 15 degrees "
         "in the hand in every test). \"On the handle\": every contact on a ground-truth handle face "
         f"(clouds: the labelled mesh's face nearest the contact). Searches (ours, (a), the "

@@ -1,4 +1,4 @@
-"""Reliability: the hostile inputs, loads and faults an outside tester used to break GBC,
+"""Reliability: hostile inputs (broken, lying or absurd files and clouds), loads and faults,
 each run the way a user meets it (command line, service, topics, the suite process), and
 counted as handled or not.
 

@@ -1,5 +1,6 @@
-"""Hostile inputs for reliability tests and the reliability benchmark: the shapes and
-files an outside tester used to break GBC, built deterministically from a seed.
+"""Hostile inputs for reliability tests and the reliability benchmark: shapes and files
+that a loader or a stage must survive or refuse by name (hundreds of parts, triangle soup,
+inverted winding, broken or lying files, absurd scales), built deterministically from a seed.
 
 - `fragmented_mug(fragments, seed)`: a library mug plus that many small floating
   tetrahedra around it (each one a part: hundreds of parts).
