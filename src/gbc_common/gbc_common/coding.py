@@ -26,9 +26,13 @@ import numpy as np
 from gbc_common.model import SegmentedObject, Superquadric
 
 CODING_VERSION = 2  # bump when the code of a superquadric changes (training caches record it)
-CODE_LENGTH = 8
+# The slots of a code, in the order of Superquadric.shape_parameters.
 CODE_NAMES = ("a1", "a2", "a3", "e1", "e2", "kx", "ky", "bend")
-SIZE_COLUMNS = slice(0, 3)
+CODE_LENGTH = len(CODE_NAMES)
+A1, A2, A3, E1, E2, KX, KY, BEND = range(CODE_LENGTH)
+SIZE_COLUMNS = slice(A1, A3 + 1)
+EXPONENT_COLUMNS = slice(E1, E2 + 1)
+TAPER_COLUMNS = slice(KX, KY + 1)
 ROUND_TOLERANCE = 0.2
 FLAT = 1e-6  # deformations below this count as none
 
@@ -41,18 +45,18 @@ def superquadric_code(superquadric: Superquadric | None) -> np.ndarray:
     if superquadric is None:
         return np.full(CODE_LENGTH, np.nan)
     code = superquadric.shape_parameters().copy()
-    if code[5] + code[6] < 0.0:
-        code[5:7] = -code[5:7]
-    code[7] = abs(code[7])
+    if code[KX] + code[KY] < 0.0:
+        code[TAPER_COLUMNS] = -code[TAPER_COLUMNS]
+    code[BEND] = abs(code[BEND])
     if not np.isfinite(code).all():
         return code
-    undeformed = abs(code[5]) < FLAT and abs(code[6]) < FLAT and code[7] < FLAT
-    if undeformed and abs(code[3] - 1.0) < ROUND_TOLERANCE and abs(code[4] - 1.0) < ROUND_TOLERANCE:
-        small, middle, large = np.sort(code[:3])
-        code[:3] = (middle, small, large)
-    elif code[7] < FLAT and code[1] > code[0]:
-        code[[0, 1]] = code[[1, 0]]
-        code[[5, 6]] = code[[6, 5]]
+    undeformed = abs(code[KX]) < FLAT and abs(code[KY]) < FLAT and code[BEND] < FLAT
+    if undeformed and abs(code[E1] - 1.0) < ROUND_TOLERANCE and abs(code[E2] - 1.0) < ROUND_TOLERANCE:
+        small, middle, large = np.sort(code[SIZE_COLUMNS])
+        code[SIZE_COLUMNS] = (middle, small, large)
+    elif code[BEND] < FLAT and code[A2] > code[A1]:
+        code[[A1, A2]] = code[[A2, A1]]
+        code[[KX, KY]] = code[[KY, KX]]
     return code
 
 

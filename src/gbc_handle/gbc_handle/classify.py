@@ -21,7 +21,7 @@ import copy
 
 import numpy as np
 
-from gbc_common.coding import object_coding
+from gbc_common.coding import SIZE_COLUMNS, object_coding
 from gbc_common.deadline import Deadline, as_deadline
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.model import SegmentedObject
@@ -32,7 +32,7 @@ from gbc_handle.reduce import STAGE, reduce_parts
 
 def usable_parts(segmented: SegmentedObject, codes: np.ndarray) -> np.ndarray:
     """True for each part (in `segmented.parts` order) that the classifier can score."""
-    usable = np.isfinite(codes).all(axis=1) & (codes[:, :3] > 0).all(axis=1)
+    usable = np.isfinite(codes).all(axis=1) & (codes[:, SIZE_COLUMNS] > 0).all(axis=1)
     for index, part in enumerate(segmented.parts):
         if part.superquadric is None or part.superquadric.degenerate:
             usable[index] = False

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from gbc_common.coding import CODE_LENGTH
+from gbc_common.coding import CODE_LENGTH, SIZE_COLUMNS
 from gbc_common.errors import ErrorCode, GbcError
 
 WEIGHTS_FORMAT = "gbc_handle.pair_mlp"
@@ -38,12 +38,12 @@ def pair_inputs(codes_a: np.ndarray, codes_b: np.ndarray) -> tuple[np.ndarray, n
         raise GbcError(ErrorCode.INVALID_INPUT, "pair codes must have the same number of rows")
     if not (np.isfinite(codes_a).all() and np.isfinite(codes_b).all()):
         raise GbcError(ErrorCode.INVALID_INPUT, "part codes contain NaN or inf")
-    if (codes_a[:, :3] <= 0).any() or (codes_b[:, :3] <= 0).any():
+    if (codes_a[:, SIZE_COLUMNS] <= 0).any() or (codes_b[:, SIZE_COLUMNS] <= 0).any():
         raise GbcError(ErrorCode.INVALID_INPUT, "part sizes a1 a2 a3 must be positive")
-    largest = np.maximum(codes_a[:, :3].max(axis=1), codes_b[:, :3].max(axis=1))[:, None]
+    largest = np.maximum(codes_a[:, SIZE_COLUMNS].max(axis=1), codes_b[:, SIZE_COLUMNS].max(axis=1))[:, None]
     out_a, out_b = codes_a.copy(), codes_b.copy()
-    out_a[:, :3] /= largest
-    out_b[:, :3] /= largest
+    out_a[:, SIZE_COLUMNS] /= largest
+    out_b[:, SIZE_COLUMNS] /= largest
     return out_a, out_b
 
 

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from gbc_common.coding import CODE_LENGTH
+from gbc_common.coding import BEND, CODE_LENGTH, EXPONENT_COLUMNS, SIZE_COLUMNS, TAPER_COLUMNS
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_handle.model import HandleModel, pair_inputs
 from gbc_handle.network import PairMLPStack
@@ -58,6 +58,8 @@ SHIPPED_CONFIG = TrainConfig(members=5, epochs=500, augment_copies=8, augment_no
 # Jitter of each code entry, in units of augment_noise.
 SIZE_JITTER, EXPONENT_JITTER, TAPER_JITTER, BEND_JITTER = 1.0, 1.0, 0.5, 1.5
 MIN_EXPONENT = 0.05
+# Jittered tapers stay in the fitter's range: |k| <= 1 keeps 1 + k z / a3 >= 0 on the part.
+MAX_TAPER = 1.0
 
 
 def jitter_pairs(
@@ -72,15 +74,18 @@ def jitter_pairs(
     """
     rng = np.random.default_rng(seed)
     jittered = np.repeat(pairs[None], copies, axis=0)
-    shape = jittered[..., 0].shape
-    jittered[..., 0:3] *= np.exp(rng.normal(0.0, SIZE_JITTER * noise, (*shape, 3)))
-    jittered[..., 3:5] = np.maximum(
-        jittered[..., 3:5] + rng.normal(0.0, EXPONENT_JITTER * noise, (*shape, 2)), MIN_EXPONENT
+
+    def shifts(columns: slice | int, jitter: float) -> np.ndarray:
+        return rng.normal(0.0, jitter * noise, jittered[..., columns].shape)
+
+    jittered[..., SIZE_COLUMNS] *= np.exp(shifts(SIZE_COLUMNS, SIZE_JITTER))
+    jittered[..., EXPONENT_COLUMNS] = np.maximum(
+        jittered[..., EXPONENT_COLUMNS] + shifts(EXPONENT_COLUMNS, EXPONENT_JITTER), MIN_EXPONENT
     )
-    jittered[..., 5:7] = np.clip(
-        jittered[..., 5:7] + rng.normal(0.0, TAPER_JITTER * noise, (*shape, 2)), -1.0, 1.0
+    jittered[..., TAPER_COLUMNS] = np.clip(
+        jittered[..., TAPER_COLUMNS] + shifts(TAPER_COLUMNS, TAPER_JITTER), -MAX_TAPER, MAX_TAPER
     )
-    jittered[..., 7] = np.abs(jittered[..., 7] + rng.normal(0.0, BEND_JITTER * noise, shape))
+    jittered[..., BEND] = np.abs(jittered[..., BEND] + shifts(BEND, BEND_JITTER))
     return (
         np.concatenate([pairs, jittered.reshape(-1, *pairs.shape[1:])]),
         np.concatenate([first_is_handle, np.tile(first_is_handle, copies)]),
@@ -91,7 +96,7 @@ def _check(pairs: np.ndarray, first_is_handle: np.ndarray) -> tuple[np.ndarray, 
     pairs = np.asarray(pairs, dtype=np.float64)
     labels = np.asarray(first_is_handle, dtype=np.float64).reshape(-1)
     if pairs.ndim != 3 or pairs.shape[1:] != (2, CODE_LENGTH) or pairs.shape[0] != labels.size:
-        raise GbcError(ErrorCode.INVALID_INPUT, f"pairs must be (N, 2, 8) with N labels, got "
+        raise GbcError(ErrorCode.INVALID_INPUT, f"pairs must be (N, 2, {CODE_LENGTH}) with N labels, got "
                        f"{pairs.shape} and {labels.size} labels")
     if pairs.shape[0] == 0:
         raise GbcError(ErrorCode.INVALID_INPUT, "no training pairs")

@@ -3,12 +3,11 @@
 import numpy as np
 import pytest
 
+from gbc_common.coding import E1, E2
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.model import ObjectMesh, Part, SegmentedObject, Superquadric
 from gbc_handle.classify import choose_handle
 from gbc_handle.params import HandleParams
-
-E1 = 3
 
 
 def _object(codes, labels=None, degenerate=()):
@@ -59,7 +58,7 @@ def test_degenerate_and_nan_parts_are_left_out(params, make_codes):
     codes = make_codes(4, 5)
     codes[:, E1] = [0.5, 1.9, 1.8, 0.2]  # part 1 would win, part 2 next
     nan_codes = [list(row) for row in codes]
-    nan_codes[2][4] = float("nan")
+    nan_codes[2][E2] = float("nan")
     result = choose_handle(_object(nan_codes, degenerate={1}), params)
     assert result.handle_part == 0
     assert result.parts[1].handle_score == 0.0 and result.parts[2].handle_score == 0.0

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 import torch
 
+from gbc_common.coding import E2, SIZE_COLUMNS
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_handle.model import SHIPPED_WEIGHTS, HandleModel, load_model, pair_inputs
 from gbc_handle.network import PairMLP
@@ -22,8 +23,8 @@ def test_pair_score_ignores_the_objects_scale(make_codes, make_random_model):
     model = make_random_model(4)
     a, b = make_codes(20, 5), make_codes(20, 6)
     scaled_a, scaled_b = a.copy(), b.copy()
-    scaled_a[:, :3] *= 7.5
-    scaled_b[:, :3] *= 7.5
+    scaled_a[:, SIZE_COLUMNS] *= 7.5
+    scaled_b[:, SIZE_COLUMNS] *= 7.5
     np.testing.assert_allclose(model.pair_score(a, b), model.pair_score(scaled_a, scaled_b))
 
 
@@ -82,7 +83,7 @@ def test_missing_weights_file_is_a_clear_error(tmp_path):
 
 def test_nan_codes_are_rejected(make_codes, make_random_model):
     a = make_codes(2, 1)
-    a[1, 4] = np.nan
+    a[1, E2] = np.nan
     with pytest.raises(GbcError, match="NaN"):
         make_random_model(0).pair_score(a, make_codes(2, 2))
 
@@ -101,13 +102,13 @@ def test_sizes_per_pair_or_as_given_agree_when_the_pair_holds_the_largest_size(
 ):
     model = make_random_model(4)
     a, b = make_codes(30, 6), make_codes(30, 7)
-    largest = np.maximum(a[:, :3].max(axis=1), b[:, :3].max(axis=1))[:, None]
-    a[:, :3] /= largest
-    b[:, :3] /= largest
+    largest = np.maximum(a[:, SIZE_COLUMNS].max(axis=1), b[:, SIZE_COLUMNS].max(axis=1))[:, None]
+    a[:, SIZE_COLUMNS] /= largest
+    b[:, SIZE_COLUMNS] /= largest
     np.testing.assert_allclose(model.pair_score(a, b, per_pair_sizes=False), model.pair_score(a, b))
     # halving both pairs' sizes changes the as-given score but not the per-pair one
     a2, b2 = a.copy(), b.copy()
-    a2[:, :3] *= 0.5
-    b2[:, :3] *= 0.5
+    a2[:, SIZE_COLUMNS] *= 0.5
+    b2[:, SIZE_COLUMNS] *= 0.5
     np.testing.assert_allclose(model.pair_score(a2, b2), model.pair_score(a, b))
     assert not np.allclose(model.pair_score(a2, b2, per_pair_sizes=False), model.pair_score(a, b))

@@ -3,10 +3,9 @@
 import numpy as np
 import pytest
 
+from gbc_common.coding import E1  # the code column the ranking model ranks by
 from gbc_common.errors import GbcError
 from gbc_handle.reduce import pairwise_reduction, reduce_parts, round_robin
-
-E1 = 3  # code column the ranking model ranks by
 
 
 @pytest.mark.parametrize("count", [2, 3, 7, 20])

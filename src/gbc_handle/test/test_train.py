@@ -5,6 +5,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+from gbc_common.coding import A1, A2, A3, BEND, CODE_LENGTH, EXPONENT_COLUMNS, SIZE_COLUMNS, TAPER_COLUMNS
 from gbc_common.errors import GbcError
 from gbc_handle.train import TrainConfig, accuracy, average_models, cross_validate, train
 
@@ -15,7 +16,7 @@ def _thinner_is_handle(random_codes, count: int, seed: int):
     """Pairs where the part with the smaller cross-section (a1 * a2) relative to its length
     is the handle: a stand-in for "the elongated part" that the net must discover."""
     a, b = random_codes(count, seed), random_codes(count, seed + 100)
-    slenderness = lambda c: c[:, 2] / np.sqrt(c[:, 0] * c[:, 1])  # noqa: E731
+    slenderness = lambda c: c[:, A3] / np.sqrt(c[:, A1] * c[:, A2])  # noqa: E731
     return np.stack([a, b], axis=1), (slenderness(a) > slenderness(b)).astype(float)
 
 
@@ -88,15 +89,15 @@ def test_averaging_needs_one_standardisation_and_bad_configs_are_rejected(
 
 
 def test_jittered_copies_keep_labels_and_valid_codes_and_are_seeded(make_codes):
-    from gbc_handle.train import MIN_EXPONENT, jitter_pairs
+    from gbc_handle.train import MAX_TAPER, MIN_EXPONENT, jitter_pairs
 
     pairs, labels = _thinner_is_handle(make_codes, 40, 5)
     more, more_labels = jitter_pairs(pairs, labels, 3, 0.2, seed=7)
-    assert more.shape == (160, 2, 8)
+    assert more.shape == (160, 2, CODE_LENGTH)
     np.testing.assert_array_equal(more[:40], pairs)
     np.testing.assert_array_equal(more_labels, np.tile(labels, 4))
-    assert (more[..., 0:3] > 0).all() and (more[..., 3:5] >= MIN_EXPONENT).all()
-    assert (np.abs(more[..., 5:7]) <= 1.0).all() and (more[..., 7] >= 0).all()
+    assert (more[..., SIZE_COLUMNS] > 0).all() and (more[..., EXPONENT_COLUMNS] >= MIN_EXPONENT).all()
+    assert (np.abs(more[..., TAPER_COLUMNS]) <= MAX_TAPER).all() and (more[..., BEND] >= 0).all()
     assert not np.allclose(more[40:80], pairs)
     again, _ = jitter_pairs(pairs, labels, 3, 0.2, seed=7)
     np.testing.assert_array_equal(again, more)

@@ -4,6 +4,7 @@ canonical form relies on keep the surface; codes of fits are pose and scale inva
 import numpy as np
 import pytest
 
+from gbc_common.coding import A1, BEND, CODE_LENGTH, E2, KX, SIZE_COLUMNS, TAPER_COLUMNS
 from gbc_common.model import ObjectMesh, Part, SegmentedObject, Superquadric, matrix_to_quaternion
 from gbc_superquadric import FitParams, fit_parts, object_coding, superquadric_mesh
 from gbc_superquadric.model import inside_outside
@@ -21,9 +22,9 @@ def test_half_turns_used_by_the_canonical_form_keep_the_surface(axis):
                       orientation=[0.2, -0.1, 0.4, 0.8])
     shape = sq.shape_parameters()
     if axis == 2:
-        shape[7] = -shape[7]
+        shape[BEND] = -shape[BEND]
     else:
-        shape[5:7] = -shape[5:7]
+        shape[TAPER_COLUMNS] = -shape[TAPER_COLUMNS]
     turned = Superquadric(*shape, position=sq.position,
                           orientation=matrix_to_quaternion(sq.rotation_matrix() @ half_turn(axis)))
     points, _ = superquadric_mesh(sq, 16)  # vertices lie exactly on the surface
@@ -51,11 +52,12 @@ def test_code_is_invariant_to_rotation_translation_and_scale():
     q = np.array([0.3, -0.5, 0.2, 0.7])
     rotation = Superquadric(orientation=q).rotation_matrix()
     moved = object_coding(fit_parts(two_part_object(rotation, np.array([3.0, -1.0, 2.0]), 7.0), params))
-    assert reference.shape == (2, 8)
-    assert reference[:, :3].max() == pytest.approx(1.0)
-    assert np.allclose(moved[:, :5], reference[:, :5], atol=0.05)
-    assert np.allclose(moved[:, 5:], reference[:, 5:], atol=0.1)
-    assert reference[1, 7] == pytest.approx(1.5, abs=0.15)  # the handle's bend is recovered
+    assert reference.shape == (2, CODE_LENGTH)
+    assert reference[:, SIZE_COLUMNS].max() == pytest.approx(1.0)
+    sizes_and_exponents, deformations = slice(A1, E2 + 1), slice(KX, BEND + 1)
+    assert np.allclose(moved[:, sizes_and_exponents], reference[:, sizes_and_exponents], atol=0.05)
+    assert np.allclose(moved[:, deformations], reference[:, deformations], atol=0.1)
+    assert reference[1, BEND] == pytest.approx(1.5, abs=0.15)  # the handle's bend is recovered
 
 
 def test_unfitted_parts_code_as_nan_rows():
