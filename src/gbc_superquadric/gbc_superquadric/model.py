@@ -31,6 +31,9 @@ TINY = 1e-300
 MIN_TAPER_FACTOR = 0.02
 # |k| below this (curvature times size, dimensionless) is treated with the k -> 0 series.
 SMALL_CURVATURE = 1e-9
+# log F^(-e1/2), the scale onto the surface along the ray, is clipped to +-this, so the
+# scale and its products stay finite.
+MAX_LOG_SCALE = 60.0
 
 
 def _sinc(u: np.ndarray) -> np.ndarray:
@@ -106,7 +109,7 @@ def radial_distance(x, y, z, a1, a2, a3, e1, e2):
     finite for points at the centre.
     """
     log_f = log_inside_outside(x, y, z, a1, a2, a3, e1, e2)
-    scale = np.exp(np.clip(-0.5 * e1 * log_f, -60.0, 60.0))
+    scale = np.exp(np.clip(-0.5 * e1 * log_f, -MAX_LOG_SCALE, MAX_LOG_SCALE))
     return np.sqrt(x * x + y * y + z * z) * (1.0 - scale)
 
 

@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from gbc_superquadric.model import (
+    MAX_LOG_SCALE,
     MIN_TAPER_FACTOR,
     SMALL_CURVATURE,
     TINY,
@@ -26,14 +27,32 @@ from gbc_superquadric.model import (
 
 PARAMETER_COUNT = 14
 T, R, A, E1, E2, KX, KY, BEND = slice(0, 3), slice(3, 6), slice(6, 9), 9, 10, 11, 12, 13
+RX, RY, RZ = 3, 4, 5
 A1, A2, A3 = 6, 7, 8
-SHAPE = slice(6, 14)  # a1 a2 a3 e1 e2 kx ky bend, the order of Superquadric.shape_parameters
-DEFORMATION = slice(11, 14)  # kx ky bend
+SECTION = slice(A1, A2 + 1)  # a1 a2, the half-sizes across the axis
+EXPONENTS = slice(E1, E2 + 1)  # e1 e2
+TAPER = slice(KX, KY + 1)  # kx ky
+SHAPE = slice(A1, BEND + 1)  # a1 a2 a3 e1 e2 kx ky bend, the order of Superquadric.shape_parameters
+DEFORMATION = slice(KX, BEND + 1)  # kx ky bend
+# Columns of a shape row params[:, SHAPE] (and of its derivatives d_shape): each slot less
+# SHAPE's start.
+SHAPE_COLUMNS = tuple(slot - SHAPE.start for slot in (A1, A2, A3, E1, E2, KX, KY, BEND))
+SHAPE_A1, SHAPE_A2, SHAPE_A3, SHAPE_E1, SHAPE_E2, SHAPE_KX, SHAPE_KY, SHAPE_BEND = SHAPE_COLUMNS
 # |bend| <= BEND_RADIUS_LIMIT * 2 a3 / a1 keeps the centre of curvature (radius 2 a3 / |bend|)
 # outside the section, where un-bending is one-to-one; without it a tiny a3 with a half-turn
 # bend "explains" any blob.
 BEND_RADIUS_LIMIT = 1.0
 INITIAL_DAMPING = 1e-3
+# Marquardt's schedule: lambda is divided by DAMPING_DECREASE after an accepted step (towards
+# Gauss-Newton) and multiplied by DAMPING_INCREASE after a rejected one (towards gradient
+# descent), never below MIN_DAMPING; a candidate stops when its cost falls by less than
+# MIN_RELATIVE_GAIN or lambda exceeds MAX_DAMPING (no step helps any more).
+DAMPING_DECREASE, DAMPING_INCREASE = 3.0, 4.0
+MIN_DAMPING, MAX_DAMPING = 1e-9, 1e8
+MIN_RELATIVE_GAIN = 1e-7
+# Floor of the Marquardt scale diag J^T J, relative to its largest entry: a free parameter
+# the residuals do not see still gets a regular system.
+MIN_SCALE = 1e-12
 # Floor of |grad r| in the distance weights (r / |grad r| is a distance near the surface).
 MIN_GRADIENT = 0.1
 
@@ -84,7 +103,7 @@ def shape_residuals(local: np.ndarray, shape: np.ndarray) -> np.ndarray:
     identity then), which makes the plain restarts cheaper.
     """
     col = shape[:, :, None]
-    a1, a2, a3, e1, e2, kx, ky, bend = (col[:, i] for i in range(8))
+    a1, a2, a3, e1, e2, kx, ky, bend = (col[:, column] for column in SHAPE_COLUMNS)
     X, Y, Z = local[..., 0], local[..., 1], local[..., 2]
     if bend.any():
         X, Y, Z = unbend_points(X, Y, Z, a3, bend)
@@ -126,8 +145,8 @@ def _radial_with_gradient(x, y, z, a1, a2, a3, e1, e2):
     sC = np.exp(C - L)
     sD = 1.0 - sC
     exponent = -0.5 * e1 * L
-    unclipped = np.abs(exponent) < 60.0
-    w = np.exp(np.clip(exponent, -60.0, 60.0))
+    unclipped = np.abs(exponent) < MAX_LOG_SCALE
+    w = np.exp(np.clip(exponent, -MAX_LOG_SCALE, MAX_LOG_SCALE))
     rho = np.sqrt(x * x + y * y + z * z)
     r = rho * (1.0 - w)
     # dr/dL at fixed |q| (0 where the clip is active: w is constant there).
@@ -199,10 +218,10 @@ def residuals_and_gradients(local: np.ndarray, shape: np.ndarray):
     derivatives: d/d(local) (B, N, 3) and d/d(shape) (B, N, 8).
     """
     col = shape[:, :, None]
-    a1, a2, a3, e1, e2, kx, ky, bend = (col[:, i] for i in range(8))
+    a1, a2, a3, e1, e2, kx, ky, bend = (col[:, column] for column in SHAPE_COLUMNS)
     X, Y, Z = local[..., 0], local[..., 1], local[..., 2]
     count, n = X.shape
-    d_shape = np.zeros((count, n, 8))
+    d_shape = np.zeros((count, n, len(SHAPE_COLUMNS)))
     d_local = np.empty((count, n, 3))
     bent = bool(bend.any())
     if bent:
@@ -221,8 +240,8 @@ def residuals_and_gradients(local: np.ndarray, shape: np.ndarray):
         gXu, gYu = gx * dx["X"], gy * dy["Y"]
         gZu = gz + gx * dx["Z"] + gy * dy["Z"]
         ga3 = ga3 + gx * dx["a3"] + gy * dy["a3"]
-        d_shape[..., 5] = gx * dx["kx"]
-        d_shape[..., 6] = gy * dy["ky"]
+        d_shape[..., SHAPE_KX] = gx * dx["kx"]
+        d_shape[..., SHAPE_KY] = gy * dy["ky"]
     else:
         gXu, gYu, gZu = gx, gy, gz
     # Back through the un-bending: k = bend / (2 a3), dk/dbend = 1 / (2 a3), dk/da3 = -k / a3.
@@ -231,13 +250,13 @@ def residuals_and_gradients(local: np.ndarray, shape: np.ndarray):
         d_local[..., 2] = gXu * xz + gZu * zz
         gk = gXu * xk + gZu * zk
         ga3 = ga3 - gk * (k / a3)
-        d_shape[..., 7] = gk / (2.0 * a3)
+        d_shape[..., SHAPE_BEND] = gk / (2.0 * a3)
     else:
         d_local[..., 0] = gXu
         d_local[..., 2] = gZu
     d_local[..., 1] = gYu
-    d_shape[..., 0], d_shape[..., 1], d_shape[..., 2] = ga1, ga2, ga3
-    d_shape[..., 3], d_shape[..., 4] = ge1, ge2
+    d_shape[..., SHAPE_A1], d_shape[..., SHAPE_A2], d_shape[..., SHAPE_A3] = ga1, ga2, ga3
+    d_shape[..., SHAPE_E1], d_shape[..., SHAPE_E2] = ge1, ge2
     return r, d_local, d_shape
 
 
@@ -267,9 +286,9 @@ def jacobians(
     jac[:, :, T] = -g @ np.swapaxes(rot, 1, 2)
     lx, ly, lz = local[..., 0], local[..., 1], local[..., 2]
     gx, gy, gz = g[..., 0], g[..., 1], g[..., 2]
-    jac[:, :, 3] = gy * lz - gz * ly
-    jac[:, :, 4] = gz * lx - gx * lz
-    jac[:, :, 5] = gx * ly - gy * lx
+    jac[:, :, RX] = gy * lz - gz * ly
+    jac[:, :, RY] = gz * lx - gx * lz
+    jac[:, :, RZ] = gx * ly - gy * lx
     jac[:, :, SHAPE] = d_shape
     jac *= free[:, None, :]
     if weighted:
@@ -306,8 +325,8 @@ def levenberg_marquardt(
     of candidate b is base[b] (params' r = 0).
 
     Marquardt scaling (damping proportional to diag J^T J, i.e. x_scale='jac'), lambda
-    divided by 3 after a successful step and multiplied by 4 after a rejected one; a
-    candidate stops when its cost falls by less than 1e-7 relative or lambda explodes.
+    following the schedule of DAMPING_DECREASE and DAMPING_INCREASE; a candidate stops when
+    its cost falls by less than MIN_RELATIVE_GAIN relative or lambda exceeds MAX_DAMPING.
     Fixed parameters have zero Jacobian columns; a unit diagonal keeps their step at 0.
     """
     params = project(params.astype(np.float64, copy=True), lower, upper)
@@ -348,7 +367,7 @@ def levenberg_marquardt(
             break
         system = normal[run]
         diag = system[:, diagonal, diagonal]
-        scale = np.maximum(diag, 1e-12 * (1.0 + diag.max(axis=1, keepdims=True)))
+        scale = np.maximum(diag, MIN_SCALE * (1.0 + diag.max(axis=1, keepdims=True)))
         system[:, diagonal, diagonal] = diag + damping[run, None] * scale + fixed[run]
         step = np.linalg.solve(system, -gradient[run][..., None])[..., 0]
         trial = project(params[run] + step, lower, upper)
@@ -358,17 +377,17 @@ def levenberg_marquardt(
         trial_cost = np.einsum("bn,bn->b", trial_res, trial_res)
         better = np.isfinite(trial_cost) & (trial_cost < cost[run])
         accepted = run[better]
-        gain = (cost[accepted] - trial_cost[better]) / np.maximum(cost[accepted], 1e-300)
+        gain = (cost[accepted] - trial_cost[better]) / np.maximum(cost[accepted], TINY)
         # The accepted rotation is folded into the base: the Jacobian is always at r = 0.
         params[accepted] = trial[better]
         base[accepted] = trial_base[better]
         current[accepted] = trial_res[better]
         cost[accepted] = trial_cost[better]
-        damping[accepted] = np.maximum(damping[accepted] / 3.0, 1e-9)
+        damping[accepted] = np.maximum(damping[accepted] / DAMPING_DECREASE, MIN_DAMPING)
         rejected = run[~better]
-        damping[rejected] *= 4.0
+        damping[rejected] *= DAMPING_INCREASE
         need_jac[:] = False
         need_jac[accepted] = True
-        active[accepted[gain < 1e-7]] = False
-        active[rejected[damping[rejected] > 1e8]] = False
+        active[accepted[gain < MIN_RELATIVE_GAIN]] = False
+        active[rejected[damping[rejected] > MAX_DAMPING]] = False
     return params, base, cost

@@ -22,17 +22,18 @@ def test_analytic_jacobian_matches_central_differences():
     params[:, solver.T] = rng.normal(size=(count, 3)) * 0.1
     params[:, solver.A] = rng.uniform(0.3, 1.5, size=(count, 3))
     params[:, solver.A3] = np.maximum(params[:, solver.A3], params[:, solver.A1])
-    params[:, solver.E1:solver.E2 + 1] = rng.uniform(0.2, 1.8, size=(count, 2))
-    params[:, solver.KX:solver.KY + 1] = rng.uniform(-0.6, 0.6, size=(count, 2))
+    params[:, solver.EXPONENTS] = rng.uniform(0.2, 1.8, size=(count, 2))
+    params[:, solver.TAPER] = rng.uniform(-0.6, 0.6, size=(count, 2))
     params[:, solver.BEND] = rng.uniform(0.3, 1.5, size=count) * rng.choice([-1, 1], size=count)
-    params[1, 11:] = 0.0  # plain
-    params[2, 11:13] = 0.0  # bent only
-    params[3, 13] = 0.0  # tapered only
+    params[1, solver.DEFORMATION] = 0.0  # plain
+    params[2, solver.TAPER] = 0.0  # bent only
+    params[3, solver.BEND] = 0.0  # tapered only
     base = np.stack([np.linalg.qr(rng.normal(size=(3, 3)))[0] for _ in range(count)])
     base[np.linalg.det(base) < 0] *= -1.0
     points = rng.normal(size=(300, 3))
     free = np.ones((count, solver.PARAMETER_COUNT))
-    free[1, 11:] = free[2, 11:13] = free[3, 13] = 0.0  # zero columns are not compared
+    # zero columns are not compared
+    free[1, solver.DEFORMATION] = free[2, solver.TAPER] = free[3, solver.BEND] = 0.0
     value, jac = solver.jacobians(params, base, points, free)
     assert np.allclose(value, solver.residuals(params, base, points))
     step = 1e-6

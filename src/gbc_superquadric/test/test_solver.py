@@ -22,6 +22,28 @@ def random_frames(rng, count):
     return Rotation.random(count, random_state=rng).as_matrix()
 
 
+def test_named_slots_cover_the_parameter_vector_once_and_match_the_shape_order():
+    slots = [solver.T, solver.R, solver.A, solver.E1, solver.E2, solver.KX, solver.KY, solver.BEND]
+    covered = np.zeros(solver.PARAMETER_COUNT, dtype=int)
+    for slot in slots:
+        covered[slot] += 1
+    assert (covered == 1).all()
+    vector = np.arange(solver.PARAMETER_COUNT, dtype=float)
+    shape = vector[solver.SHAPE]
+    sq = Superquadric(*shape)  # Superquadric's positional order is shape_parameters'
+    named = {"a1": (solver.A1, solver.SHAPE_A1), "a2": (solver.A2, solver.SHAPE_A2),
+             "a3": (solver.A3, solver.SHAPE_A3), "e1": (solver.E1, solver.SHAPE_E1),
+             "e2": (solver.E2, solver.SHAPE_E2), "kx": (solver.KX, solver.SHAPE_KX),
+             "ky": (solver.KY, solver.SHAPE_KY), "bend": (solver.BEND, solver.SHAPE_BEND)}
+    for name, (slot, column) in named.items():
+        assert getattr(sq, name) == vector[slot] == shape[column], name
+    np.testing.assert_array_equal(vector[[solver.RX, solver.RY, solver.RZ]], vector[solver.R])
+    np.testing.assert_array_equal(vector[solver.SECTION], [sq.a1, sq.a2])
+    np.testing.assert_array_equal(vector[solver.EXPONENTS], [sq.e1, sq.e2])
+    np.testing.assert_array_equal(vector[solver.TAPER], [sq.kx, sq.ky])
+    np.testing.assert_array_equal(vector[solver.DEFORMATION], [sq.kx, sq.ky, sq.bend])
+
+
 def test_rodrigues_matches_scipy_including_tiny_angles():
     rng = np.random.default_rng(0)
     vectors = np.concatenate([rng.normal(size=(20, 3)), 1e-10 * rng.normal(size=(3, 3)),
@@ -36,14 +58,14 @@ def test_jacobian_matches_central_differences_for_small_bends(bend):
     rng = np.random.default_rng(1)
     params = np.zeros((2, solver.PARAMETER_COUNT))
     params[:, solver.A] = [[0.4, 0.5, 1.2], [0.6, 0.3, 1.0]]
-    params[:, solver.E1:solver.E2 + 1] = [[0.4, 0.9], [1.2, 0.5]]
-    params[:, solver.KX:solver.KY + 1] = [[0.3, -0.2], [0.0, 0.0]]
+    params[:, solver.EXPONENTS] = [[0.4, 0.9], [1.2, 0.5]]
+    params[:, solver.TAPER] = [[0.3, -0.2], [0.0, 0.0]]
     params[:, solver.BEND] = [bend, -bend]
     base = random_frames(rng, 2)
     points = rng.normal(size=(200, 3)) * 0.8
     free = np.ones((2, solver.PARAMETER_COUNT))
     _, jac = solver.jacobians(params, base, points, free)
-    for column in (6, 8, 13, 0, 4):
+    for column in (solver.A1, solver.A3, solver.BEND, solver.T.start, solver.RY):
         step = 1e-6
         plus, minus = params.copy(), params.copy()
         plus[:, column] += step
@@ -61,7 +83,7 @@ def test_batches_with_own_point_sets_equal_separate_runs_and_inputs_stay():
     points = np.stack([surface_points(sq, 150, seed=i)[0] for i, sq in enumerate(shapes)])
     starts = np.zeros((2, solver.PARAMETER_COUNT))
     starts[:, solver.A] = 0.7
-    starts[:, solver.E1:solver.E2 + 1] = 1.0
+    starts[:, solver.EXPONENTS] = 1.0
     frames = random_frames(rng, 2)
     free = np.repeat(PLAIN_FREE[None], 2, axis=0)
     kept = starts.copy(), frames.copy()
@@ -81,9 +103,9 @@ def test_weighted_cost_is_the_sum_of_squared_first_order_distances():
     truth = Superquadric(0.4, 0.6, 1.0, 0.2, 0.8, kx=0.3)
     points = surface_points(truth, 300, seed=0)[0] + 0.01 * rng.normal(size=(300, 3))
     start = np.zeros((1, solver.PARAMETER_COUNT))
-    start[0, 6:] = [0.45, 0.55, 1.1, 0.5, 1.0, 0.1, 0.0, 0.0]
+    start[0, solver.SHAPE] = [0.45, 0.55, 1.1, 0.5, 1.0, 0.1, 0.0, 0.0]
     free = np.ones((1, solver.PARAMETER_COUNT), dtype=bool)
-    free[0, 13] = False
+    free[0, solver.BEND] = False
     fitted, frame, cost = solver.levenberg_marquardt(
         start, np.eye(3)[None], points, free, lower, upper, 8, weighted=True
     )
