@@ -78,12 +78,45 @@ ROTATION_STEP = 1.0
 SIZE_BOUNDS = (1e-3, 4.0)
 EXPONENT_BOUNDS = (0.1, 1.9)
 START_EXPONENT = 1.0
+# Floor of a start's half-sizes (normalised units, RMS radius 1), so a nearly flat extent
+# still starts the fit well inside the size bounds.
+MIN_START_SIZE = 0.05
+# Floor of a bent start's section half-sizes a1, a2 (normalised units), for the same reason.
+MIN_START_SECTION = 0.02
+# Robust extents of the points: nearest-rank quantiles, so a few stray samples do not count.
+EXTENT_QUANTILES = (0.01, 0.99)
+# The same for an arc's angular extent and its trimmed length (_arc_start, _trim_arc), a
+# little tighter: there the extent is itself the bend or the length being measured.
+ARC_QUANTILES = (0.005, 0.995)
 # Exponents tried for e1 and e2 of the plain starts (_exponent_grid_starts).
 EXPONENT_GRID = np.array([0.2, 0.5, 1.0, 1.5])
 ARC_PROFILE_EXPONENT = 0.3
 # Smallest bend of a bent start (radians): a start at 0 would be a plain fit.
 MIN_START_BEND = 0.1
-REFINE_WEIGHTED = True
+# Mild-bend starts: the bend stays below this fraction of its limits (max_bend and the arc
+# radius limit), inside the box and short of the limit where un-bending turns singular.
+START_BEND_MARGIN = 0.9
+# Strong-bend (arc) starts: sections below this fraction of the arc radius, the bend below this
+# fraction of the arc radius limit (solver.BEND_RADIUS_LIMIT), for the same reason.
+ARC_SECTION_MARGIN = 0.9
+ARC_BEND_MARGIN = 0.95
+# Mild-bend starts read the centre line from slices of the inner +-BEND_SLICE_EXTENT of the
+# length (z scaled by the half-length; the tilted end caps left out), BEND_SLICES of them;
+# a slice with fewer than MIN_SLICE_POINTS points has no mid-range worth fitting.
+BEND_SLICE_EXTENT = 0.7
+BEND_SLICES = 7
+MIN_SLICE_POINTS = 3
+# Coefficients of the centre-line parabola c0 + c1 z + c2 z^2 (so as many slices at least).
+PARABOLA_TERMS = 3
+# Tapered starts: the regression's taper clipped to +-TAPER_START_LIMIT, then scaled by
+# TAPER_START_SHRINK: a cautious start well inside the bounds (max_taper 0.95 by default).
+TAPER_START_LIMIT = 0.8
+TAPER_START_SHRINK = 0.8
+# Floor of the regression's width at z = 0 in the taper start (no division by 0).
+MIN_TAPER_WIDTH = 1e-9
+# Plain starts, one per inertia axis as z; the tapers and mild bends start from each of them.
+AXIS_ORDERINGS = 3
+# Plain fits within this cost ratio of the best are ties (the longest z among them wins).
 TIE = 1.02
 # Tapers and mild bends whose screen residual exceeds this times the best are dropped.
 HOPELESS = 4.0
@@ -95,11 +128,34 @@ COVERAGE_SLACK = 1.1
 # Deformations smaller than this are no deformation (the class says plain): |k| for tapers,
 # radians for bends.
 MIN_DEFORMATION = {Deformation.TAPER: 0.1, Deformation.BEND: 0.1}
-# Section exponents above this get a square-section restart (_switched_section).
+# Section exponents above this get a square-section restart (_switched_section), when the
+# section is near enough square (a1 / a2 within SWITCH_ASPECT) for the switch to be close.
 SWITCH_EXPONENT = 1.4
-PLAIN_FREE = np.array([1] * 11 + [0, 0, 0], dtype=bool)
-TAPER_FREE = np.array([1] * 13 + [0], dtype=bool)
-BEND_FREE = np.array([1] * 11 + [0, 0, 1], dtype=bool)
+SWITCH_ASPECT = (0.7, 1.43)
+# The square-section refinement wins unless its cost exceeds the other's by this ratio: near
+# equal costs are the same solid, and the square section is its canonical description.
+SWITCH_PREFERENCE = 1.05
+# A bent fit whose points cover more than TRIM_COVERED a3 of its arc (length 2 a3) keeps it.
+TRIM_COVERED = 1.9
+# Degenerate boxes: the squarest exponent the fit allows; half-sizes at least BOX_FLATNESS of
+# the largest and BOX_MIN_SIZE, so a flat part still gives a solid; EMPTY_BOX_SIZE for no points.
+BOX_EXPONENT = EXPONENT_BOUNDS[0]
+BOX_FLATNESS = 1e-3
+BOX_MIN_SIZE = 1e-9
+EMPTY_BOX_SIZE = 1e-6
+
+
+def _free_except(*fixed: int | slice) -> np.ndarray:
+    """Mask of the free parameters: all but the `fixed` slots of the parameter vector."""
+    free = np.ones(solver.PARAMETER_COUNT, dtype=bool)
+    for slot in fixed:
+        free[slot] = False
+    return free
+
+
+PLAIN_FREE = _free_except(solver.DEFORMATION)
+TAPER_FREE = _free_except(solver.BEND)
+BEND_FREE = _free_except(solver.TAPER)
 FREE = {Deformation.NONE: PLAIN_FREE, Deformation.TAPER: TAPER_FREE, Deformation.BEND: BEND_FREE}
 
 
@@ -130,7 +186,8 @@ def _switched_section(
     a1 = a2; elsewhere a start that the refinement polishes. None when it does not apply.
     """
     a1, a2 = vector[solver.A1], vector[solver.A2]
-    if deformation == Deformation.BEND or vector[solver.E2] <= SWITCH_EXPONENT or not 0.7 < a1 / a2 < 1.43:
+    if (deformation == Deformation.BEND or vector[solver.E2] <= SWITCH_EXPONENT
+            or not SWITCH_ASPECT[0] < a1 / a2 < SWITCH_ASPECT[1]):
         return None
     switched = vector.copy()
     switched[solver.A1] = switched[solver.A2] = np.sqrt(a1 * a2 / 2.0)
@@ -155,14 +212,18 @@ class FitReport:
 
 
 def _bounds(params: FitParams) -> tuple[np.ndarray, np.ndarray]:
-    lower = np.array(
-        [-CENTRE_BOUND] * 3 + [-ROTATION_STEP] * 3 + [SIZE_BOUNDS[0]] * 3 + [EXPONENT_BOUNDS[0]] * 2
-        + [-params.max_taper] * 2 + [-params.max_bend]
-    )
-    upper = np.array(
-        [CENTRE_BOUND] * 3 + [ROTATION_STEP] * 3 + [SIZE_BOUNDS[1]] * 3 + [EXPONENT_BOUNDS[1]] * 2
-        + [params.max_taper] * 2 + [params.max_bend]
-    )
+    """(lower, upper) bounds of the parameter vector (see the module docstring)."""
+    lower = np.full(solver.PARAMETER_COUNT, np.nan)
+    upper = np.full(solver.PARAMETER_COUNT, np.nan)
+    for slot, (low, high) in (
+        (solver.T, (-CENTRE_BOUND, CENTRE_BOUND)),
+        (solver.R, (-ROTATION_STEP, ROTATION_STEP)),
+        (solver.A, SIZE_BOUNDS),
+        (solver.EXPONENTS, EXPONENT_BOUNDS),
+        (solver.TAPER, (-params.max_taper, params.max_taper)),
+        (solver.BEND, (-params.max_bend, params.max_bend)),
+    ):
+        lower[slot], upper[slot] = low, high
     return lower, upper
 
 
@@ -232,10 +293,10 @@ def _diagonal_frames(axes: np.ndarray, spreads: np.ndarray) -> np.ndarray:
 def _plain_start(points: np.ndarray, frame: np.ndarray) -> np.ndarray:
     """Centre and half-sizes from robust extents of the points in `frame`."""
     local = points @ frame
-    low, high = _rank(local, [0.01, 0.99])
+    low, high = _rank(local, EXTENT_QUANTILES)
     start = np.zeros(solver.PARAMETER_COUNT)
     start[solver.T] = frame @ (0.5 * (low + high))
-    start[solver.A] = np.clip(0.5 * (high - low), 0.05, SIZE_BOUNDS[1])
+    start[solver.A] = np.clip(0.5 * (high - low), MIN_START_SIZE, SIZE_BOUNDS[1])
     start[solver.E1] = start[solver.E2] = START_EXPONENT
     return start
 
@@ -270,7 +331,8 @@ def _taper_start(points: np.ndarray, fitted: np.ndarray, frame: np.ndarray) -> n
     taper = fitted.copy()
     for axis, index in ((0, solver.KX), (1, solver.KY)):
         coef = np.linalg.lstsq(design, np.abs(local[:, axis]), rcond=None)[0]
-        taper[index] = 0.8 * np.clip(coef[1] / max(coef[0], 1e-9), -0.8, 0.8)
+        ratio = coef[1] / max(coef[0], MIN_TAPER_WIDTH)
+        taper[index] = TAPER_START_SHRINK * np.clip(ratio, -TAPER_START_LIMIT, TAPER_START_LIMIT)
     return taper
 
 
@@ -292,19 +354,19 @@ def _bend_starts(
     bending plane and the one normal to it, so these are inertia planes (the frame's).
     """
     local = points @ frame
-    low, high = _rank(local, [0.01, 0.99])
+    low, high = _rank(local, EXTENT_QUANTILES)
     middle = 0.5 * (low + high)
-    half = np.maximum(0.5 * (high - low), 0.05)
+    half = np.maximum(0.5 * (high - low), MIN_START_SIZE)
     z = (local[:, 2] - middle[2]) / half[2]
-    edges = np.linspace(-0.7, 0.7, 8)
+    edges = np.linspace(-BEND_SLICE_EXTENT, BEND_SLICE_EXTENT, BEND_SLICES + 1)
     slice_of = np.digitize(z, edges) - 1
-    mids, counts = _slice_mid_ranges(local[:, :2], slice_of, edges.size - 1)
-    used = counts >= 3
-    inner = (slice_of >= 0) & (slice_of < edges.size - 1)
-    heights = np.bincount(slice_of[inner], z[inner], edges.size - 1)[used] / counts[used]
-    coef = np.zeros((3, 2))
+    mids, counts = _slice_mid_ranges(local[:, :2], slice_of, BEND_SLICES)
+    used = counts >= MIN_SLICE_POINTS
+    inner = (slice_of >= 0) & (slice_of < BEND_SLICES)
+    heights = np.bincount(slice_of[inner], z[inner], BEND_SLICES)[used] / counts[used]
+    coef = np.zeros((PARABOLA_TERMS, 2))
     coef[0] = middle[:2]
-    if heights.size >= 3:
+    if heights.size >= PARABOLA_TERMS:
         design = np.column_stack([np.ones_like(heights), heights, heights**2])
         coef = np.linalg.lstsq(design, mids[used], rcond=None)[0]  # (3, 2)
     full = np.column_stack([np.ones_like(z), z, z * z])
@@ -320,12 +382,15 @@ def _bend_starts(
         turned_local = local[:, :2] @ turn[:2, :2]
         start = np.zeros(solver.PARAMETER_COUNT)
         start[solver.T] = frame @ np.array([coef[0, 0], coef[0, 1], middle[2]])
-        start[solver.A1] = max(_rank(np.abs(turned_local[:, 0] - full @ turned[:, 0]), 0.99), 0.02)
-        start[solver.A2] = max(_rank(np.abs(turned_local[:, 1] - full @ turned[:, 1]), 0.99), 0.02)
+        # Section half-sizes: the spread about the centre line along each section axis.
+        for axis, slot in ((0, solver.A1), (1, solver.A2)):
+            spread = np.abs(turned_local[:, axis] - full @ turned[:, axis])
+            start[slot] = max(_rank(spread, EXTENT_QUANTILES[1]), MIN_START_SECTION)
         start[solver.A3] = half[2]
         start[solver.E1] = start[solver.E2] = START_EXPONENT
+        # bend = 2 a3 * curvature, the parabola's curvature being 2 c2 / h^2 (z in units of h).
         bend = 4.0 * turned[2, 0] / half[2]
-        limit = 0.9 * min(params.max_bend, 2.0 * start[solver.A3] / start[solver.A1])
+        limit = START_BEND_MARGIN * min(params.max_bend, 2.0 * start[solver.A3] / start[solver.A1])
         start[solver.BEND] = float(np.clip(bend, MIN_START_BEND, max(limit, MIN_START_BEND)))
         starts.append((start, frame @ turn))
     return starts
@@ -362,7 +427,7 @@ def _arc_start(
     widest = int(np.argmax(gaps))
     middle = ordered[widest] + 0.5 * gaps[widest] + np.pi  # opposite the widest gap
     relative = np.mod(angle - middle + np.pi, 2.0 * np.pi) - np.pi
-    low, high = _rank(relative, [0.005, 0.995])
+    low, high = _rank(relative, ARC_QUANTILES)
     middle += 0.5 * (low + high)
     bend = float(high - low)
     if bend < MIN_DEFORMATION[Deformation.BEND] or radius > SIZE_BOUNDS[1]:
@@ -370,20 +435,22 @@ def _arc_start(
     outward = np.array([np.cos(middle), np.sin(middle)])
     tangent = np.array([-outward[1], outward[0]])
     across = points @ normal
-    across_mid = 0.5 * np.sum(_rank(across, [0.01, 0.99]))
+    across_mid = 0.5 * np.sum(_rank(across, EXTENT_QUANTILES))
     x_axis = -(in_plane @ outward)
     z_axis = in_plane @ tangent
     frame = np.column_stack([x_axis, np.cross(z_axis, x_axis), z_axis])
     start = np.zeros(solver.PARAMETER_COUNT)
     start[solver.T] = in_plane @ (centre + radius * outward) + across_mid * normal
-    start[solver.A1] = _rank(np.abs(np.linalg.norm(offset, axis=1) - radius), 0.99)
-    start[solver.A2] = _rank(np.abs(across - across_mid), 0.99)
-    start[solver.A1:solver.A3] = np.clip(start[solver.A1:solver.A3], 0.02, 0.9 * radius)
-    start[solver.A3] = np.clip(0.5 * radius * bend, 0.05, SIZE_BOUNDS[1])
+    start[solver.A1] = _rank(np.abs(np.linalg.norm(offset, axis=1) - radius), EXTENT_QUANTILES[1])
+    start[solver.A2] = _rank(np.abs(across - across_mid), EXTENT_QUANTILES[1])
+    start[solver.SECTION] = np.clip(start[solver.SECTION], MIN_START_SECTION, ARC_SECTION_MARGIN * radius)
+    start[solver.A3] = np.clip(0.5 * radius * bend, MIN_START_SIZE, SIZE_BOUNDS[1])
     # A tube is long and straight-ended along its arc: a square profile (small e1) fits it
     # far better than the round one of START_EXPONENT.
     start[solver.E1], start[solver.E2] = ARC_PROFILE_EXPONENT, START_EXPONENT
-    start[solver.BEND] = min(bend, params.max_bend, 0.95 * 2.0 * start[solver.A3] / start[solver.A1])
+    start[solver.BEND] = min(
+        bend, params.max_bend, ARC_BEND_MARGIN * 2.0 * start[solver.A3] / start[solver.A1]
+    )
     return start, frame
 
 
@@ -411,9 +478,9 @@ def _trim_arc(
         return vector, frame
     local = (points - vector[solver.T]) @ frame
     _, _, arc = unbend_points(local[:, 0], local[:, 1], local[:, 2], a3, bend)
-    low, high = _rank(arc, [0.005, 0.995])
+    low, high = _rank(arc, ARC_QUANTILES)
     low, high = max(low, -a3), min(high, a3)
-    if high - low >= 1.9 * a3 or high <= low:
+    if high - low >= TRIM_COVERED * a3 or high <= low:
         return vector, frame
     curvature = bend / (2.0 * a3)
     middle = 0.5 * (low + high)
@@ -444,7 +511,8 @@ def degenerate_box(points: np.ndarray, flat_size: float = 0.0) -> Superquadric:
     points = points[np.isfinite(points).all(axis=1)]
     if points.shape[0] == 0:
         return Superquadric(
-            a1=1e-6, a2=1e-6, a3=1e-6, e1=0.1, e2=0.1, model_class=ModelClass.BOX, degenerate=True
+            a1=EMPTY_BOX_SIZE, a2=EMPTY_BOX_SIZE, a3=EMPTY_BOX_SIZE, e1=BOX_EXPONENT, e2=BOX_EXPONENT,
+            model_class=ModelClass.BOX, degenerate=True,
         )
     centroid = points.mean(axis=0)
     centred = points - centroid
@@ -459,10 +527,10 @@ def degenerate_box(points: np.ndarray, flat_size: float = 0.0) -> Superquadric:
     local = centred @ frame
     low, high = local.min(axis=0), local.max(axis=0)
     half = 0.5 * (high - low)
-    floor = max(1e-3 * float(half.max()), flat_size, 1e-9)
+    floor = max(BOX_FLATNESS * float(half.max()), flat_size, BOX_MIN_SIZE)
     half = np.maximum(half, floor)
     return Superquadric(
-        a1=float(half[0]), a2=float(half[1]), a3=float(half[2]), e1=0.1, e2=0.1,
+        a1=float(half[0]), a2=float(half[1]), a3=float(half[2]), e1=BOX_EXPONENT, e2=BOX_EXPONENT,
         position=centroid + frame @ (0.5 * (low + high)),
         orientation=matrix_to_quaternion(frame),
         model_class=ModelClass.BOX,
@@ -500,7 +568,7 @@ def _candidates(
     family keeps its lowest residual. Near-ties between plain fits (equivalent boxes) go to
     z along the longest size, a stable convention.
     """
-    frames = np.concatenate([np.stack([_frame(axes, z) for z in range(3)]),
+    frames = np.concatenate([np.stack([_frame(axes, z) for z in range(AXIS_ORDERINGS)]),
                              _diagonal_frames(axes, spreads)])
     count = frames.shape[0]
     starts = _exponent_grid_starts(
@@ -510,14 +578,16 @@ def _candidates(
         starts, frames, screen, np.repeat(PLAIN_FREE[None], count, axis=0), lower, upper,
         params.plain_iterations,
     )
-    families = [Deformation.NONE] * count + [Deformation.TAPER] * 3
+    families = [Deformation.NONE] * count + [Deformation.TAPER] * AXIS_ORDERINGS
     rows = [(plain[i], frames[i], PLAIN_FREE) for i in range(count)]
-    rows += [(_taper_start(coarse, plain[i], frames[i]), frames[i], TAPER_FREE) for i in range(3)]
+    rows += [
+        (_taper_start(coarse, plain[i], frames[i]), frames[i], TAPER_FREE) for i in range(AXIS_ORDERINGS)
+    ]
     mild = []
-    for ordering in range(3):
+    for ordering in range(AXIS_ORDERINGS):
         for bent, bent_frame in _bend_starts(coarse, _frame(axes, ordering), params):
             # The plain fit along the same axis already knows the profile and section shapes.
-            bent[solver.E1:solver.E2 + 1] = plain[ordering, solver.E1:solver.E2 + 1]
+            bent[solver.EXPONENTS] = plain[ordering, solver.EXPONENTS]
             mild.append(len(rows))
             rows.append((bent, bent_frame, BEND_FREE))
             families.append(Deformation.BEND)
@@ -536,7 +606,7 @@ def _candidates(
     )
     families_rows = {
         RestartFamily.PLAIN: np.arange(count),
-        RestartFamily.TAPER: np.arange(count, count + 3),
+        RestartFamily.TAPER: np.arange(count, count + AXIS_ORDERINGS),
         RestartFamily.MILD_BEND: np.asarray(mild, dtype=int),
         RestartFamily.STRONG_BEND: np.asarray(strong, dtype=int),
     }
@@ -657,9 +727,9 @@ def fit_report(
         rows.append((switched[0], switched[1], FREE[choice]))
     final, final_frame, final_cost = solver.levenberg_marquardt(
         *_stack(rows)[:2], unit, _stack(rows)[2], lower, upper, params.refine_iterations,
-        weighted=REFINE_WEIGHTED,
+        weighted=True,
     )
-    pick = 1 if len(rows) == 2 and final_cost[1] <= 1.05 * final_cost[0] else 0
+    pick = 1 if len(rows) == 2 and final_cost[1] <= SWITCH_PREFERENCE * final_cost[0] else 0
     vector, rotation, final_cost = final[pick], final_frame[pick], final_cost[pick:pick + 1]
     sq = Superquadric(
         a1=float(vector[solver.A1] * scale), a2=float(vector[solver.A2] * scale),
