@@ -96,3 +96,28 @@ def test_the_readme_service_call_example_is_a_request_the_pipeline_grasps():
     result = run_pipeline(convert.mesh_from_msg(request.mesh), config)
     assert result.status.success, result.status.message
     assert result.grasps[0].hand_name == "franka_hand" and request.mesh.header.frame_id == "world"
+
+
+def test_the_readme_action_example_is_the_service_example_as_a_goal():
+    import re
+
+    import pytest
+    import yaml
+
+    pytest.importorskip("rclpy")
+    from gbc_interfaces.action import PlanGrasp as PlanGraspAction
+    from gbc_interfaces.srv import PlanGrasp
+
+    readme = (ROOT / "README.md").read_text()
+    examples = {}
+    for name, command in (("service", r"ros2 service call /gbc/plan_grasp gbc_interfaces/srv/PlanGrasp"),
+                          ("action", r"ros2 action send_goal --feedback /gbc/plan_grasp "
+                                     r"gbc_interfaces/action/PlanGrasp")):
+        found = re.search(command + r' "(.*?)"\n```', readme, re.S)
+        assert found, f"the README's {name} example is gone"
+        examples[name] = yaml.safe_load(found.group(1))
+    goal, request = PlanGraspAction.Goal(), PlanGrasp.Request()
+    _fill(goal, examples["action"])  # every field name is one of the goal's
+    _fill(request, examples["service"])
+    assert goal.hand_name == request.hand_name and goal.mesh == request.mesh  # which the pipeline grasps
+    assert len(goal.mesh.vertices) == 24 and len(goal.mesh.triangles) == 36
