@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import sys
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -17,37 +18,76 @@ from timing import median_time, peak_python_memory
 from gbc_common.geometry import sample_surface
 from gbc_common.metrics import best_part_iou, rand_error
 from gbc_objects.catalog import catalog, make_object, shared_objects
-from gbc_segmentation import CloudToMeshParams, SegmentationParams, cloud_to_mesh, segment
-from gbc_segmentation.cloud import estimate_outward_normals
+from gbc_segmentation import CloudToMeshParams, SegmentationParams, segment
+from gbc_segmentation.cloud import (
+    OFFSET_MAX_BOUNDARY_SHARE,
+    OFFSET_MIN_OPEN_BOUNDARY,
+    _mesh_cloud,
+    estimate_outward_normals,
+)
 
 TITLE = "Segmentation (gbc_segmentation)"
 SEEDS = (0, 1, 2)
 SPEED_SIZES = (629, 1725, 7613, 30000, 90000, 180000)
 CLOUD_NOISE = 0.005  # Gaussian noise, fraction of the bounding-box diagonal
 DEV_CLOUD_SEED = 1000  # first sampling seed of the development clouds
-# The two normal orientations the cloud tables compare: the default and the old tree one.
-ORIENTATIONS = {"visibility": CloudToMeshParams(), "tree": CloudToMeshParams(visibility_views=0)}
-# Point-cloud variants, each one change from the defaults: key -> (what changes, meshing
-# params, segmentation params). The ablation scores each on the benchmark clouds, the
-# development table on the development clouds.
+
+
+def tree_oriented_normals(cloud, neighbours: int) -> np.ndarray:
+    """Unit normals of an open3d cloud, their signs propagated along a minimum spanning tree
+    of tangent planes (open3d's consistent orientation), most of them turned outwards: the
+    orientation that the visibility one (the default) is compared with."""
+    import open3d as o3d
+
+    cloud.estimate_normals(o3d.geometry.KDTreeSearchParamKNN(neighbours))
+    cloud.orient_normals_consistent_tangent_plane(neighbours)
+    oriented = np.asarray(cloud.normals)
+    points = np.asarray(cloud.points)
+    # The tree fixes relative signs only.
+    if np.einsum("ij,ij->", oriented, points - points.mean(axis=0)) < 0:
+        oriented = -oriented
+    return oriented
+
+
+@dataclass(frozen=True)
+class Meshing:
+    """How a variant meshes a cloud: cloud_to_mesh's parameters, and two choices that are no
+    parameter of it: normals oriented along a tree, and the offset surface wherever it is no
+    more holed than the plain one (tried whatever the plain surface's open boundary)."""
+
+    params: CloudToMeshParams = field(default_factory=CloudToMeshParams)
+    tree_normals: bool = False
+    always_offset: bool = False
+
+    def mesh(self, points: np.ndarray, normals: np.ndarray | None):
+        import open3d as o3d
+
+        if normals is None and self.tree_normals:
+            cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
+            normals = tree_oriented_normals(cloud, self.params.normal_neighbours)
+        rule = (0.0, 1.0) if self.always_offset else (OFFSET_MIN_OPEN_BOUNDARY, OFFSET_MAX_BOUNDARY_SHARE)
+        return _mesh_cloud(points, normals, self.params, None, *rule)
+
+
+# Point-cloud variants, each one change from the defaults: key -> (what changes, meshing,
+# segmentation params). The ablation scores each on the benchmark clouds, the development
+# table on the development clouds.
 CLOUD_VARIANTS = {
-    "tree_oriented": ("normals oriented along a tree", ORIENTATIONS["tree"], SegmentationParams()),
-    "twenty_neighbours": ("normals from 20 neighbours (before)",
-                          CloudToMeshParams(normal_neighbours=20), SegmentationParams()),
-    "no_convex_merge": ("segmented without the convex-union merge", CloudToMeshParams(),
+    "tree_oriented": ("normals oriented along a tree", Meshing(tree_normals=True), SegmentationParams()),
+    "twenty_neighbours": ("normals from 20 neighbours",
+                          Meshing(CloudToMeshParams(normal_neighbours=20)), SegmentationParams()),
+    "no_convex_merge": ("segmented without the convex-union merge", Meshing(),
                         SegmentationParams(convex_merge_depth=0.0)),
-    "no_offset": ("plain surface only, no offset retry where it is holed (before)",
-                  CloudToMeshParams(outward_offset=0.0), SegmentationParams()),
+    "no_offset": ("plain surface only, no offset retry where it is holed",
+                  Meshing(CloudToMeshParams(outward_offset=0.0)), SegmentationParams()),
     "always_offset": ("surface from the offset points wherever it is no more holed",
-                      CloudToMeshParams(offset_min_open_boundary=0.0, offset_max_boundary_share=1.0),
-                      SegmentationParams()),
-    "old_boundary_thresholds": ("boundary thresholds hyperbolic 0.05, concave 0.02 (before)",
-                                CloudToMeshParams(),
-                                SegmentationParams(hyperbolic_threshold=0.05, concave_threshold=0.02)),
+                      Meshing(always_offset=True), SegmentationParams()),
+    "hyperbolic_005_concave_002": ("boundary thresholds hyperbolic 0.05, concave 0.02", Meshing(),
+                                   SegmentationParams(hyperbolic_threshold=0.05, concave_threshold=0.02)),
 }
 # The second development set (other objects and samples) scores the default against these.
 SECOND_DEV_CLOUD_SEED = 1500
-SECOND_DEV_VARIANTS = ("old_boundary_thresholds",)
+SECOND_DEV_VARIANTS = ("hyperbolic_005_concave_002",)
 
 
 def reconstructed_handle_iou(labelled, result) -> float:
@@ -83,17 +123,17 @@ def cloud_results(
     noise_fraction: float,
     true_normals: bool,
     report,
-    params=None,
+    meshing=None,
     first_seed=0,
     segmentation=None,
 ):
-    """Per-object rows and handle IoUs through `cloud_to_mesh` (default or `params`) and
+    """Per-object rows and handle IoUs through `cloud_to_mesh` (default or `meshing`) and
     `segment` (default or `segmentation`); object i's cloud is drawn from seed first_seed + i."""
     rows, ious = [], []
     for index, labelled in enumerate(library):
         points, normals = sampled_cloud(labelled, first_seed + index, noise_fraction)
         start = time.perf_counter()
-        mesh = cloud_to_mesh(points, normals if true_normals else None, params or CloudToMeshParams())
+        mesh = (meshing or Meshing()).mesh(points, normals if true_normals else None)
         seconds = time.perf_counter() - start
         result = segment(mesh, segmentation or SegmentationParams())
         iou = reconstructed_handle_iou(labelled, result)
@@ -112,19 +152,19 @@ def cloud_loss_ablation(library: list, cloud_ious: np.ndarray, mesh_ious: np.nda
     results = {"mesh": rows[0][1]}
     cases = [("headline", "cloud, noise 0.5 %, estimated normals (headline)", CLOUD_NOISE, False,
               None, None)]
-    cases += [(key, f"cloud, noise 0.5 %, {label}", CLOUD_NOISE, False, params, segmentation)
-              for key, (label, params, segmentation) in CLOUD_VARIANTS.items()]
+    cases += [(key, f"cloud, noise 0.5 %, {label}", CLOUD_NOISE, False, meshing, segmentation)
+              for key, (label, meshing, segmentation) in CLOUD_VARIANTS.items()]
     cases.append(("no_noise", "cloud, no noise, estimated normals", 0.0, False, None, None))
     for key in ("tree_oriented", "no_offset", "always_offset"):
-        label, params, _ = CLOUD_VARIANTS[key]
-        cases.append((f"no_noise_{key}", f"cloud, no noise, {label}", 0.0, False, params, None))
+        label, meshing, _ = CLOUD_VARIANTS[key]
+        cases.append((f"no_noise_{key}", f"cloud, no noise, {label}", 0.0, False, meshing, None))
     cases.append(("true_normals", "cloud, noise 0.5 %, true normals", CLOUD_NOISE, True, None, None))
-    for key, label, noise, true_normals, params, segmentation in cases:
+    for key, label, noise, true_normals, meshing, segmentation in cases:
         if key == "headline":
             ious = cloud_ious
         else:
             report.progress(f"cloud ablation: {label}")
-            _, ious = cloud_results(library, noise, true_normals, report, params,
+            _, ious = cloud_results(library, noise, true_normals, report, meshing,
                                     segmentation=segmentation)
         rows.append([label, float(np.mean(ious >= 0.7)), float(np.mean(ious))])
         results[key] = rows[-1][1]
@@ -138,16 +178,19 @@ def normal_orientation(library: list, report) -> None:
     against tree orientation, on the benchmark clouds with and without noise."""
     import open3d as o3d
 
+    neighbours = CloudToMeshParams().normal_neighbours
+    orientations = {"visibility": lambda cloud: estimate_outward_normals(cloud),
+                    "tree": lambda cloud: tree_oriented_normals(cloud, neighbours)}
     rows, results = [], {}
     for noise, noise_label in ((CLOUD_NOISE, "0.5 %"), (0.0, "none")):
         shares = {"visibility": [], "tree": []}
         seconds = {"visibility": [], "tree": []}
         for index, labelled in enumerate(library):
             points, truth = sampled_cloud(labelled, index, noise)
-            for method, params in ORIENTATIONS.items():
+            for method, orient in orientations.items():
                 cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
                 start = time.perf_counter()
-                normals = estimate_outward_normals(cloud, params)
+                normals = orient(cloud)
                 seconds[method].append(time.perf_counter() - start)
                 shares[method].append(float(np.mean(np.einsum("ij,ij->i", normals, truth) > 0)))
         visibility, tree = np.array(shares["visibility"]), np.array(shares["tree"])
@@ -174,7 +217,7 @@ def variants_on_dev(report) -> None:
     where the surface is holed) were chosen. The boundary thresholds were chosen on both
     development sets together (SECOND_DEV_SEEDS too): the middle of the range of
     hyperbolic 0.025-0.035 and concave 0.0225-0.03 that scored best on them."""
-    variants = {"default": ("default", CloudToMeshParams(), SegmentationParams()), **CLOUD_VARIANTS}
+    variants = {"default": ("default", Meshing(), SegmentationParams()), **CLOUD_VARIANTS}
     dev_table(report, "development clouds", DEV_SEEDS, DEV_CLOUD_SEED, variants,
               "dev_cloud_handle_iou_ge_0.7")
     second = {key: variants[key] for key in ("default", *SECOND_DEV_VARIANTS)}
@@ -186,9 +229,9 @@ def dev_table(report, name: str, seeds: tuple, first_seed: int, variants: dict, 
     """One table row (handles found) per variant on the catalogue objects at `seeds`."""
     library = [make_object(object_name, seed) for seed in seeds for object_name in catalog()]
     rows, results = [], {}
-    for key, (label, params, segmentation) in variants.items():
+    for key, (label, meshing, segmentation) in variants.items():
         report.progress(f"{name}, {label}")
-        _, ious = cloud_results(library, CLOUD_NOISE, False, report, params, first_seed,
+        _, ious = cloud_results(library, CLOUD_NOISE, False, report, meshing, first_seed,
                                 segmentation)
         found = int(np.sum(ious >= 0.7))
         rows.append([label, f"{found}/{len(library)}"])

@@ -1,7 +1,7 @@
 # GBC parameters. One `/**` section: every node of the suite and the full-grasp service
 # read the same stage.parameter names, so the topic pipeline and the service compute the
 # same result for the same input. Every parameter, its range and meaning:
-# `ros2 param describe <node> <name>`, or the README's parameter tables.
+# `ros2 param describe <node> <name>`, or the tables of docs/parameters.md.
 /**:
   ros__parameters:
     segmentation:

@@ -1,12 +1,13 @@
 """Scanner front end: a point cloud (optionally with normals) to an object mesh, with open3d.
 
 Normals are estimated from neighbours when missing and oriented outwards by visibility
-(see gbc_segmentation.orientation), or by a minimum spanning tree over tangent planes.
-Screened Poisson reconstruction closes the surface; it also invents surface where there
-were no points ("balloons"), so vertices of low support density and faces far from every
-input point are trimmed off. Where the surface comes out holed (a wall about as thin as
-the noise), it is rebuilt from points moved slightly outwards along their normals, and
-that surface is kept if it closed the holes.
+(see gbc_segmentation.orientation). Screened Poisson reconstruction closes the surface; it
+also invents surface where there were no points ("balloons"), so faces far from every input
+point are trimmed off. Where the surface comes out holed (a wall about as thin as the
+noise), it is rebuilt from points moved slightly outwards along their normals, and that
+surface is kept if it closed the holes. A `deadline` is checked between these steps (each
+viewpoint of the orientation, before and after each Poisson reconstruction, after trimming),
+so a cancelled or timed-out request stops within one Poisson solve.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
+from gbc_common.deadline import Deadline, as_deadline
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.extent import check_extent
 from gbc_common.geometry import bounding_diagonal, unit_rows
@@ -23,6 +25,13 @@ from gbc_segmentation.orientation import orient_by_visibility
 from gbc_segmentation.params import CloudToMeshParams
 
 DEFAULT_PARAMS = CloudToMeshParams()
+STAGE = "cloud_to_mesh"
+# The offset reconstruction is tried only when the plain surface has at least this much open
+# boundary, in bounding-box diagonals (holes, or a container's rim: a closed scan has none).
+OFFSET_MIN_OPEN_BOUNDARY = 1.0
+# It replaces the plain surface only when its open boundary is at most this share of the
+# plain one's: it closed the holes. Elsewhere the offset thickens parts and moves junctions.
+OFFSET_MAX_BOUNDARY_SHARE = 0.5
 
 
 def _check_cloud(points: np.ndarray, normals: np.ndarray | None, params: CloudToMeshParams):
@@ -71,61 +80,80 @@ def _drop_small_components(vertices: np.ndarray, faces: np.ndarray, min_fraction
     return faces[area[component] >= min_fraction * area.sum()]
 
 
-def estimate_outward_normals(cloud, params: CloudToMeshParams = DEFAULT_PARAMS) -> np.ndarray:
-    """Unit normals of an open3d cloud from its neighbours, oriented outwards."""
+def estimate_outward_normals(
+    cloud, params: CloudToMeshParams = DEFAULT_PARAMS, deadline: Deadline | None = None
+) -> np.ndarray:
+    """Unit normals of an open3d cloud from its neighbours, oriented outwards by visibility;
+    GbcError(TIMEOUT or CANCELED, stage cloud_to_mesh) once `deadline` has expired."""
     import open3d as o3d
 
     cloud.estimate_normals(o3d.geometry.KDTreeSearchParamKNN(params.normal_neighbours))
-    if params.visibility_views:
-        return orient_by_visibility(cloud, params.visibility_views, params.normal_neighbours)
-    cloud.orient_normals_consistent_tangent_plane(params.normal_neighbours)
-    oriented = np.asarray(cloud.normals)
-    # The tree fixes relative signs only: make most normals point outwards.
-    points = np.asarray(cloud.points)
-    if np.einsum("ij,ij->", oriented, points - points.mean(axis=0)) < 0:
-        oriented = -oriented
-    return oriented
+    return orient_by_visibility(
+        cloud, params.visibility_views, params.normal_neighbours, deadline, stage=STAGE
+    )
 
 
 def cloud_to_mesh(
     points: np.ndarray,
     normals: np.ndarray | None = None,
     params: CloudToMeshParams = DEFAULT_PARAMS,
+    deadline: Deadline | None = None,
 ) -> ObjectMesh:
     """Mesh the surface the points were sampled from (metres; the mesh is in metres too).
 
     Raises GbcError for too few, collinear or planar clouds, for points outside the sane
-    range of gbc_common.extent (metres), and when nothing survives trimming.
+    range of gbc_common.extent (metres), and when nothing survives trimming;
+    GbcError(TIMEOUT, or CANCELED once cancelled, stage "cloud_to_mesh") once `deadline`
+    has expired (checked between steps: a Poisson solve itself runs to its end).
     """
+    return _mesh_cloud(
+        points, normals, params, deadline, OFFSET_MIN_OPEN_BOUNDARY, OFFSET_MAX_BOUNDARY_SHARE
+    )
+
+
+def _mesh_cloud(
+    points: np.ndarray,
+    normals: np.ndarray | None,
+    params: CloudToMeshParams,
+    deadline: Deadline | None,
+    offset_min_open_boundary: float,
+    offset_max_boundary_share: float,
+) -> ObjectMesh:
+    """cloud_to_mesh with the offset reconstruction's rule (OFFSET_MIN_OPEN_BOUNDARY,
+    OFFSET_MAX_BOUNDARY_SHARE) given: the segmentation benchmark compares others."""
     import open3d as o3d
 
     params.validate()
+    deadline = as_deadline(deadline)
     points, normals = _check_cloud(points, normals, params)
+    deadline.check(STAGE)
     # open3d takes a signed 32-bit seed; the parameter spans uint32 (PlanGrasp.seed).
     o3d.utility.random.seed(params.seed % 2**31)
     cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
     spacing = float(np.mean(cKDTree(points).query(points, k=2)[0][:, 1]))
     if normals is None:
-        normals = estimate_outward_normals(cloud, params)
+        normals = estimate_outward_normals(cloud, params, deadline)
     cloud.normals = o3d.utility.Vector3dVector(normals)
-    plain = _reconstruct_at_best_depth(cloud, points, spacing, params)
+    plain = _reconstruct_at_best_depth(cloud, points, spacing, params, deadline)
     if params.outward_offset <= 0.0:
         return plain
     diagonal = bounding_diagonal(points)
     plain_boundary = open_boundary_length(plain.vertices, plain.faces) / diagonal
-    if plain_boundary < params.offset_min_open_boundary:
+    if plain_boundary < offset_min_open_boundary:
         return plain
     cloud.points = o3d.utility.Vector3dVector(_offset_outwards(points, normals, params))
     try:
-        offset = _reconstruct_at_best_depth(cloud, points, spacing, params)
-    except GbcError:
+        offset = _reconstruct_at_best_depth(cloud, points, spacing, params, deadline)
+    except GbcError as error:
+        if error.code is not ErrorCode.DEGENERATE_GEOMETRY:  # a deadline's stop is no fallback
+            raise
         return plain
     offset_boundary = open_boundary_length(offset.vertices, offset.faces) / diagonal
-    return offset if offset_boundary <= params.offset_max_boundary_share * plain_boundary else plain
+    return offset if offset_boundary <= offset_max_boundary_share * plain_boundary else plain
 
 
 def _reconstruct_at_best_depth(
-    cloud, points: np.ndarray, spacing: float, params: CloudToMeshParams
+    cloud, points: np.ndarray, spacing: float, params: CloudToMeshParams, deadline: Deadline
 ) -> ObjectMesh:
     """The fine-depth surface unless it is too creased, else the coarse one."""
     if params.fine_poisson_depth > params.poisson_depth:
@@ -133,14 +161,16 @@ def _reconstruct_at_best_depth(
         # comparable to a wall's thickness it turns the surface into spurious creases; then
         # the coarse depth is used.
         try:
-            fine = _reconstruct(cloud, points, spacing, params.fine_poisson_depth, params)
-        except GbcError:
+            fine = _reconstruct(cloud, points, spacing, params.fine_poisson_depth, params, deadline)
+        except GbcError as error:
+            if error.code is not ErrorCode.DEGENERATE_GEOMETRY:
+                raise
             fine = None
         if fine is not None and (
             _crease_fraction(fine, params.crease_angle) <= params.max_crease_fraction
         ):
             return fine
-    return _reconstruct(cloud, points, spacing, params.poisson_depth, params)
+    return _reconstruct(cloud, points, spacing, params.poisson_depth, params, deadline)
 
 
 def _offset_outwards(
@@ -191,27 +221,28 @@ def _crease_fraction(mesh: ObjectMesh, angle_degrees: float) -> float:
 
 
 def _reconstruct(
-    cloud, points: np.ndarray, spacing: float, depth: int, params: CloudToMeshParams
+    cloud, points: np.ndarray, spacing: float, depth: int, params: CloudToMeshParams,
+    deadline: Deadline,
 ) -> ObjectMesh:
     """Poisson surface at `depth`, trimmed to the cloud, islands dropped, Taubin-smoothed."""
     import open3d as o3d
 
+    deadline.check(STAGE)
     with o3d.utility.VerbosityContextManager(o3d.utility.VerbosityLevel.Error):
-        poisson, densities = o3d.geometry.TriangleMesh.create_from_point_cloud_poisson(
+        poisson, _ = o3d.geometry.TriangleMesh.create_from_point_cloud_poisson(
             cloud, depth=depth, linear_fit=True, n_threads=1  # deterministic
         )
+    deadline.check(STAGE)
     vertices = np.asarray(poisson.vertices)
     faces = np.asarray(poisson.triangles, dtype=np.int64)
-    densities = np.asarray(densities)
     if faces.shape[0] == 0:
         raise GbcError(ErrorCode.DEGENERATE_GEOMETRY, "Poisson reconstruction produced no surface")
-    keep_vertex = densities >= np.quantile(densities, params.density_quantile)
     distance, _ = cKDTree(points).query(vertices[faces].mean(axis=1))
-    keep_face = keep_vertex[faces].all(axis=1) & (distance <= params.max_distance_factor * spacing)
-    faces = faces[keep_face]
+    faces = faces[distance <= params.max_distance_factor * spacing]
     if faces.shape[0] == 0:
         raise GbcError(ErrorCode.DEGENERATE_GEOMETRY, "no reconstructed surface lies near the cloud")
     faces = _drop_small_components(vertices, faces, params.min_component_fraction)
+    deadline.check(STAGE)
     used, inverse = np.unique(faces.reshape(-1), return_inverse=True)
     trimmed = o3d.geometry.TriangleMesh(
         o3d.utility.Vector3dVector(vertices[used]),

@@ -53,8 +53,7 @@ class CloudToMeshNode(StageNode):
         from gbc_segmentation.cloud import cloud_to_mesh  # open3d: loaded by this node only
 
         points, normals = cloud_to_arrays(msg)
-        mesh = cloud_to_mesh(points, normals, params)
-        deadline.check(self.stage)
+        mesh = cloud_to_mesh(points, normals, params, deadline)
         mesh.object_id, mesh.frame_id = cloud_object_id(msg), msg.header.frame_id
         return convert.mesh_to_msg(mesh, msg.header)
 

@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
+from gbc_common.deadline import Deadline, as_deadline
 from gbc_common.geometry import bounding_diagonal
 
 # Viewpoints sit this many bounding-box diagonals from the centroid.
@@ -37,9 +38,13 @@ def sphere_directions(count: int) -> np.ndarray:
     )
 
 
-def orient_by_visibility(cloud, views: int, neighbours: int) -> np.ndarray:
+def orient_by_visibility(
+    cloud, views: int, neighbours: int, deadline: Deadline | None = None, stage: str = "cloud_to_mesh"
+) -> np.ndarray:
     """Outward unit normals of an open3d cloud that already has (unsigned) normals;
-    `neighbours` oriented neighbours vote on the sign of each point no viewpoint sees."""
+    `neighbours` oriented neighbours vote on the sign of each point no viewpoint sees.
+    `deadline` is checked before each viewpoint (GbcError naming `stage`)."""
+    deadline = as_deadline(deadline)
     points = np.asarray(cloud.points)
     normals = np.asarray(cloud.normals).copy()
     centre = points.mean(axis=0)
@@ -47,6 +52,7 @@ def orient_by_visibility(cloud, views: int, neighbours: int) -> np.ndarray:
     vote = np.zeros(points.shape[0])
     seen = np.zeros(points.shape[0], dtype=bool)
     for direction in sphere_directions(views):
+        deadline.check(stage)
         viewpoint = centre + VIEW_DISTANCE * diagonal * direction
         _, visible = cloud.hidden_point_removal(
             viewpoint, VIEW_DISTANCE * diagonal * FLIP_RADIUS_FACTOR

@@ -117,33 +117,20 @@ class CloudToMeshParams(StageParams):
     visibility_views: int = param(
         32,
         "viewpoints around the cloud; each point's normal turns towards those that see it "
-        "(0: orient along a minimum spanning tree, which flips across thin walls)",
-        0,
+        "(points none sees take the sign of their oriented neighbours): more views see deeper "
+        "into cavities, each costs a hidden-point pass over the cloud",
+        4,
         1000,
     )
     outward_offset: float = param(
         1.0,
-        "a second reconstruction moves the points this many times the estimated scan "
-        "noise outwards along their normals, so that the two sides of a wall about as thin "
-        "as the noise stay apart instead of cancelling (holed pan walls); the surface grows "
-        "by as much. 0: never",
+        "where the surface comes out holed, a second reconstruction moves the points this "
+        "many times the estimated scan noise outwards along their normals, so that the two "
+        "sides of a wall about as thin as the noise stay apart instead of cancelling (holed "
+        "pan walls); it is kept if it closed the holes, and grows the surface by as much. "
+        "0: never",
         0.0,
         10.0,
-    )
-    offset_min_open_boundary: float = param(
-        1.0,
-        "the offset reconstruction is tried only when the plain one has at least this much "
-        "open boundary, in bounding-box diagonals (holes, or a container's rim)",
-        0.0,
-        1000.0,
-    )
-    offset_max_boundary_share: float = param(
-        0.5,
-        "the offset reconstruction replaces the plain one only when its open boundary is at "
-        "most this share of the plain one's: it closed the holes. Elsewhere the offset "
-        "thickens parts and moves junctions, so the plain surface is kept",
-        0.0,
-        1.0,
     )
     poisson_depth: int = param(
         6,
@@ -171,12 +158,6 @@ class CloudToMeshParams(StageParams):
     )
     smoothing_iterations: int = param(
         20, "Taubin smoothing iterations on the reconstructed mesh (0: none)", 0, 500
-    )
-    density_quantile: float = param(
-        0.0,
-        "Poisson vertices whose support density is below this quantile are removed",
-        0.0,
-        0.5,
     )
     max_distance_factor: float = param(
         2.5,

@@ -155,3 +155,114 @@ def test_the_offset_points_move_out_by_about_the_scan_noise():
     moved = _offset_outwards(sphere, normals, params)
     growth = np.linalg.norm(moved, axis=1).mean() - np.linalg.norm(sphere, axis=1).mean()
     assert 0.5 * noise < growth < 1.5 * noise
+
+
+def _counting_poisson(monkeypatch) -> list:
+    """Count open3d's Poisson solves (the step a deadline cannot interrupt)."""
+    import open3d as o3d
+
+    solves: list = []
+    solve = o3d.geometry.TriangleMesh.create_from_point_cloud_poisson
+
+    def counted(*args, **kwargs):
+        solves.append(kwargs.get("depth"))
+        return solve(*args, **kwargs)
+
+    monkeypatch.setattr(o3d.geometry.TriangleMesh, "create_from_point_cloud_poisson", counted)
+    return solves
+
+
+@pytest.mark.parametrize("cancelled", [True, False], ids=["cancelled", "expired"])
+def test_an_ended_deadline_stops_before_any_reconstruction(monkeypatch, cancelled):
+    import time
+
+    from gbc_common.deadline import Deadline
+    from gbc_common.errors import ErrorCode
+
+    solves = _counting_poisson(monkeypatch)
+    deadline = Deadline(1e-6)
+    if cancelled:
+        deadline.cancel()
+    time.sleep(1e-3)
+    with pytest.raises(GbcError) as error:
+        cloud_to_mesh(_sphere_cloud(2000, 0.05, 0), None, CloudToMeshParams(), deadline)
+    assert error.value.code is (ErrorCode.CANCELED if cancelled else ErrorCode.TIMEOUT)
+    assert error.value.stage == "cloud_to_mesh"
+    assert solves == []
+
+
+def test_a_cancel_during_a_reconstruction_stops_before_the_next(monkeypatch):
+    # The fine solve is cancelled while it runs: neither the coarse solve nor the offset
+    # reconstruction follows, and the stop is not taken for a failed depth.
+    import open3d as o3d
+
+    from gbc_common.deadline import Deadline
+    from gbc_common.errors import ErrorCode
+
+    deadline = Deadline.never()
+    solves: list = []
+    solve = o3d.geometry.TriangleMesh.create_from_point_cloud_poisson
+
+    def cancelled_while_solving(*args, **kwargs):
+        solves.append(kwargs.get("depth"))
+        deadline.cancel()
+        return solve(*args, **kwargs)
+
+    monkeypatch.setattr(o3d.geometry.TriangleMesh, "create_from_point_cloud_poisson",
+                        cancelled_while_solving)
+    sphere = _sphere_cloud(2000, 0.05, 0)
+    with pytest.raises(GbcError) as error:
+        cloud_to_mesh(sphere, sphere / 0.05, CloudToMeshParams(), deadline)
+    assert error.value.code is ErrorCode.CANCELED
+    assert solves == [CloudToMeshParams().fine_poisson_depth]
+
+
+def test_a_cancel_stops_the_orientation_between_viewpoints(monkeypatch):
+    import open3d as o3d
+
+    from gbc_common.deadline import Deadline
+    from gbc_common.errors import ErrorCode
+
+    deadline = Deadline.never()
+    passes: list = []
+
+    def hidden_point_removal(self, *args):
+        passes.append(1)
+        deadline.cancel()
+        return solve(self, *args)
+
+    solve = o3d.geometry.PointCloud.hidden_point_removal
+    monkeypatch.setattr(o3d.geometry.PointCloud, "hidden_point_removal", hidden_point_removal)
+    solves = _counting_poisson(monkeypatch)
+    with pytest.raises(GbcError) as error:
+        cloud_to_mesh(_sphere_cloud(2000, 0.05, 0), None, CloudToMeshParams(), deadline)
+    assert error.value.code is ErrorCode.CANCELED
+    assert len(passes) == 1 and solves == []
+
+
+def test_a_cancel_during_the_offset_reconstruction_is_no_fallback_to_the_plain_surface(monkeypatch):
+    # A failed offset reconstruction falls back to the plain surface; a cancelled one stops.
+    import open3d as o3d
+
+    import gbc_segmentation.cloud as cloud
+    from gbc_common.deadline import Deadline
+    from gbc_common.errors import ErrorCode
+
+    deadline = Deadline.never()
+    solves: list = []
+    solve = o3d.geometry.TriangleMesh.create_from_point_cloud_poisson
+
+    def cancelled_in_the_offset_solve(*args, **kwargs):
+        solves.append(kwargs.get("depth"))
+        if len(solves) == 2:  # the plain surface took one solve (the fine depth)
+            deadline.cancel()
+        return solve(*args, **kwargs)
+
+    monkeypatch.setattr(o3d.geometry.TriangleMesh, "create_from_point_cloud_poisson",
+                        cancelled_in_the_offset_solve)
+    monkeypatch.setattr(cloud, "open_boundary_length", lambda *_: 100.0)  # holed: offset tried
+    sphere = _sphere_cloud(2000, 0.05, 0)
+    with pytest.raises(GbcError) as error:
+        cloud_to_mesh(sphere, sphere / 0.05, CloudToMeshParams(), deadline)
+    assert error.value.code is ErrorCode.CANCELED
+    assert len(solves) == 2

@@ -67,7 +67,7 @@ def test_a_cloud_too_large_for_any_object_is_refused():
 def test_every_uint32_seed_is_taken_and_derives_open3d_seed_deterministically():
     directions = np.random.default_rng(2).normal(size=(2000, 3))
     points = 0.05 * directions / np.linalg.norm(directions, axis=1, keepdims=True)
-    fast = CloudToMeshParams(visibility_views=0, outward_offset=0.0, fine_poisson_depth=0)
+    fast = CloudToMeshParams(visibility_views=4, outward_offset=0.0, fine_poisson_depth=0)
     largest = cloud_to_mesh(points, None, fast.replace(seed=SEED_MAX))
     again = cloud_to_mesh(points, None, fast.replace(seed=SEED_MAX))
     assert largest.face_count > 100
