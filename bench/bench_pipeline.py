@@ -122,37 +122,56 @@ def run(report) -> None:
         "service round trip minus the offline pipeline on the same mesh."
     )
     report.table(
-        ["cancelled during", "hand", "goals", "cancel to result, median (ms)", "max (ms)", "status"],
+        ["cancelled during", "hand", "input", "goals", "cancel to result, median (ms)", "max (ms)",
+         "status, in stage"],
         action_rows,
-        caption="The action gbc/plan_grasp: a goal on the 900-vertex mug (time budget 60 s) cancelled as "
-        "soon as its feedback names the stage; from the cancel request to the result at the client "
-        "(target 100 ms)",
+        caption=f"The action gbc/plan_grasp: a goal on the 900-vertex mug (time budget 60 s; as a cloud, "
+        f"{CANCEL_CLOUD_POINTS} points sampled from it) cancelled as soon as its feedback names the "
+        "stage; from the cancel request to the result at the client (target 100 ms)",
     )
 
 
-CANCEL_CASES = (("segmentation", "allegro_right"), ("grasp", "allegro_right"), ("validation", "franka_hand"))
+# (stage cancelled in, hand, input): the 900-vertex mug as a mesh, or a cloud sampled from it.
+CANCEL_CASES = (
+    ("cloud_to_mesh", "allegro_right", "cloud"),
+    ("segmentation", "allegro_right", "mesh"),
+    ("superquadric", "allegro_right", "mesh"),
+    ("handle", "allegro_right", "mesh"),
+    ("grasp", "allegro_right", "mesh"),
+    ("validation", "franka_hand", "mesh"),
+)
+CANCEL_CLOUD_POINTS = 20000  # reconstructed in seconds: the cancel lands inside
 
 
-def _action_cancel_rows(node, report) -> list[list]:
-    """Per stage: how long a cancelled PlanGrasp goal takes to end, at the client."""
+def _action_cancel_rows(node, report, cases: tuple = CANCEL_CASES) -> list[list]:
+    """Per stage: how long a cancelled PlanGrasp goal takes to end, at the client, and the
+    stages the goals stopped in (a short stage may end before the cancel arrives)."""
     from rclpy.action import ActionClient
     from std_msgs.msg import Header
 
+    from gbc_common.geometry import sample_surface
     from gbc_interfaces.action import PlanGrasp
     from gbc_objects import make_object
     from gbc_ros import convert
+    from gbc_ros.pointcloud import arrays_to_cloud
     from gbc_tools.ros_harness import spin_until
 
     client = ActionClient(node, PlanGrasp, "gbc/plan_grasp")
     assert client.wait_for_server(timeout_sec=60.0), "action server did not come up"
     mug = make_object(OBJECT, seed=8, target_vertices=900).mesh
+    header = Header(frame_id="world")
+    inputs = {
+        "mesh": {"mesh": convert.mesh_to_msg(mug, header)},
+        "cloud": {"cloud": arrays_to_cloud(sample_surface(mug, CANCEL_CLOUD_POINTS, seed=1).points, None,
+                                           header), "object_id": mug.object_id},
+    }
     rows = []
-    for stage, hand in CANCEL_CASES:
-        latencies, codes = [], set()
+    for stage, hand, given in cases:
+        latencies, codes, stopped_in = [], set(), set()
         for _ in range(3 if report.quick else 7):
             stages: list[str] = []
-            goal = PlanGrasp.Goal(mesh=convert.mesh_to_msg(mug, Header(frame_id="world")), hand_name=hand,
-                                  time_budget=60.0, validate=stage == "validation", validation_budget=30.0)
+            goal = PlanGrasp.Goal(**inputs[given], hand_name=hand, time_budget=60.0,
+                                  validate=stage == "validation", validation_budget=30.0)
             sent = client.send_goal_async(
                 goal, feedback_callback=lambda message, seen=stages: seen.append(message.feedback.stage))
             spin_until(node, sent.done, 60.0, step=0.001)
@@ -162,10 +181,13 @@ def _action_cancel_rows(node, report) -> list[list]:
             sent.result().cancel_goal_async()
             spin_until(node, result.done, 120.0, step=0.001)
             latencies.append(time.perf_counter() - start)
-            codes.add(result.result().result.status.code)
+            status = result.result().result.status
+            codes.add(status.code)
+            stopped_in.add(status.stage)
         median = statistics.median(latencies)
         report.result(f"action_cancel_ms_{stage}", median * 1e3)
-        rows.append([stage, hand, len(latencies), median * 1e3, max(latencies) * 1e3,
-                     "CANCELED" if codes == {13} else f"codes {sorted(codes)}"])
+        outcome = "CANCELED" if codes == {13} else f"codes {sorted(codes)}"
+        rows.append([stage, hand, given, len(latencies), median * 1e3, max(latencies) * 1e3,
+                     f"{outcome} in {', '.join(sorted(stopped_in))}"])
     client.destroy()
     return rows

@@ -73,8 +73,18 @@ def test_feedback_names_each_stage_and_the_result_holds_the_ranked_grasps(client
     result = goal.result()
     assert result.status.success, f"{result.status.code}: {result.status.message}"
     assert goal.answer.status == GoalStatus.STATUS_SUCCEEDED
-    assert [f.stage for f in goal.feedback] == PIPELINE
+    # Feedback and result travel apart: the last feedback may reach the client after it.
+    spin_until(test_node, lambda: len(goal.feedback) > len(PIPELINE), 10.0)
+    assert [f.stage for f in goal.feedback] == [*PIPELINE, "grasp"]
     assert all(b.elapsed >= a.elapsed for a, b in zip(goal.feedback, goal.feedback[1:], strict=False))
+    # Without validation the grasp stage is the last: its ranked grasps come as one more
+    # feedback, sent before the result (within the goal's time as the result reports it).
+    assert not any(f.grasps for f in goal.feedback[:-1])
+    found = goal.feedback[-1]
+    assert [g.id for g in found.grasps] == [g.id for g in result.grasps]
+    assert found.grasps[0].hand_name == "franka_hand"
+    action_seconds = {t.stage: t.seconds for t in result.status.timings}["action"]
+    assert found.elapsed <= action_seconds
     assert result.grasps and result.grasps[0].hand_name == "franka_hand"
     assert [g.id for g in result.grasps] == [f"{mug.object_id}/{r}" for r in range(len(result.grasps))]
     assert result.grasps[0].grasp_pose.header.frame_id == FRAME
@@ -103,6 +113,24 @@ def test_cancel_stops_the_hand_search_and_the_server_goes_on(client, test_node, 
     assert "cancelled during grasp" in result.status.message and not result.grasps
     served = Goal(client, test_node, mesh_goal(mug, fingers=3))
     assert served.result().status.success
+
+
+def test_cancel_stops_the_cloud_reconstruction(client, test_node, mug):
+    # Reconstructing this cloud takes seconds (normal orientation, then several Poisson
+    # solves); the cancel lands inside it and the goal stops there, before segmentation.
+    samples = sample_surface(mug, 20000, seed=2).points
+    cloud = PlanGrasp.Goal(cloud=arrays_to_cloud(samples, None, Header(frame_id=FRAME)),
+                           object_id="cloud_mug", fingers=3, time_budget=60.0)
+    goal = Goal(client, test_node, cloud)
+    assert goal.accepted()
+    assert spin_until(test_node, lambda: any(f.stage == "cloud_to_mesh" for f in goal.feedback), 60.0)
+    cancelling = goal.handle.cancel_goal_async()
+    assert spin_until(test_node, cancelling.done, 30.0)
+    result = goal.result()
+    assert goal.answer.status == GoalStatus.STATUS_CANCELED
+    assert result.status.code == StatusMsg.CANCELED and result.status.stage == "cloud_to_mesh"
+    assert [f.stage for f in goal.feedback] == ["cloud_to_mesh"]
+    assert not result.grasps
 
 
 def test_concurrent_goals_each_get_their_own_result(client, test_node):

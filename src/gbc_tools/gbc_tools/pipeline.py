@@ -241,12 +241,15 @@ def run_pipeline(
 
 
 def mesh_from_cloud(
-    points: np.ndarray, normals: np.ndarray | None, config: PipelineConfig, timings: dict[str, float]
+    points: np.ndarray, normals: np.ndarray | None, config: PipelineConfig, timings: dict[str, float],
+    deadline: Deadline | None = None,
 ) -> ObjectMesh:
-    """Scanner front end: a point cloud to a mesh (timed as `cloud_to_mesh`)."""
+    """Scanner front end: a point cloud to a mesh (timed as `cloud_to_mesh`), stopped between
+    its steps once `deadline` has expired or been cancelled."""
     from gbc_segmentation import cloud_to_mesh
 
-    return _timed(timings, "cloud_to_mesh", cloud_to_mesh, points, normals, config.seeded(config.cloud))
+    return _timed(timings, "cloud_to_mesh", cloud_to_mesh, points, normals, config.seeded(config.cloud),
+                  deadline)
 
 
 def _timed(timings: dict[str, float], stage: str, function: Any, *args: Any) -> Any:

@@ -2,7 +2,9 @@
 
 For long planning (a large scan, a physics check): the same pipeline as the service, with
 feedback as each stage starts (the stage, the time since the goal was accepted, the
-ranked grasps found so far) and cancel. A cancel request is always accepted; it cancels
+ranked grasps found so far) and cancel. The ranked grasps come as feedback once the grasp
+stage has found them: with the validation feedback, or (no validation) in a last "grasp"
+feedback before the result. A cancel request is always accepted; it cancels
 the goal's Deadline, which every stage checks between units of work (the hand search
 every wrist pose, the physics check every 50 simulation steps), and the goal ends CANCELED
 with what it had. Goals run concurrently, on a pool of their own, so a cancel is served
@@ -142,13 +144,20 @@ class PlanGraspActionServer:
                 request = request_from_goal(goal_handle.request)
                 header, object_id = input_header(request), request.mesh.object_id
 
+                grasps_sent = False
+
                 def on_stage(stage: str, so_far: PipelineResult) -> None:
+                    nonlocal grasps_sent
                     feedback = PlanGraspAction.Feedback(stage=stage, elapsed=time.perf_counter() - start)
                     feedback.grasps = [convert.grasp_to_msg(g, header, so_far.status, object_id)
                                        for g in so_far.grasps]
+                    grasps_sent |= bool(feedback.grasps)
                     goal_handle.publish_feedback(feedback)
 
                 planned = self.plan(self.node, request, cancel, on_stage)
+                if planned.status.success and planned.grasps and not grasps_sent:
+                    # The grasp stage was the last: its grasps, as the feedback promises.
+                    on_stage("grasp", planned)
             except GbcError as error:  # a bad goal
                 planned = PipelineResult(status=Status.failure(error, {}, stage="request"))
             status = planned.status

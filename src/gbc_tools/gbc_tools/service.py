@@ -77,7 +77,7 @@ class PlanGraspService(Node):
             self.get_logger().error(f"{HAND_PARAMETER}: {error}")
         # Every shipped hand is built now (about 1.4 s in all): a request naming one must not
         # spend its time budget building it (0.2-0.6 s each). One that cannot be built is
-        # refused by name when asked for, as before.
+        # logged here and refused by name when a request asks for it.
         for name in hand_names():
             try:
                 check_hand(name)
@@ -271,9 +271,8 @@ def plan_from_request(
                 rotation, translation = pose
                 points = points @ rotation.T + translation
                 normals = None if normals is None else normals @ rotation.T
-            mesh = mesh_from_cloud(points, normals, config, timings)
+            mesh = mesh_from_cloud(points, normals, config, timings, deadline)
             mesh.object_id, mesh.frame_id = request.mesh.object_id, request.cloud.header.frame_id
-            deadline.check(stage)
     except GbcError as error:
         return PipelineResult(status=Status.failure(error, timings, stage=stage))
     except Exception as error:  # a bug in a native library (open3d) or ours
