@@ -17,11 +17,11 @@ from pathlib import Path
 import numpy as np
 
 from gbc_common.errors import ErrorCode, GbcError
-from gbc_common.mesh_headers import check_declared_sizes, refuse
+from gbc_common.mesh_headers import SizeLimits, check_declared_sizes, refuse
 from gbc_common.model import ObjectMesh
 
 UNIT_SCALE = {"m": 1.0, "mm": 1e-3}
-MESH_SUFFIXES = (".ply", ".obj", ".stl", ".off", ".glb")
+MESH_SUFFIXES = (".ply", ".obj", ".stl", ".off", ".glb")  # and .npz, the labelled format
 LABELLED_KEYS = ("vertices", "faces", "face_part", "part_names", "handle_parts")
 
 
@@ -54,17 +54,24 @@ def unit_scale(units: str) -> float:
         ) from None
 
 
-def load_mesh(path: str | Path, object_id: str | None = None) -> ObjectMesh:
+def load_mesh(
+    path: str | Path, object_id: str | None = None, limits: SizeLimits | None = None
+) -> ObjectMesh:
     """Load a PLY/OBJ/STL/OFF/GLB or labelled NPZ file as an ObjectMesh, faces in file order.
 
     GbcError(INVALID_INPUT) names the file and the problem when it cannot be read: missing,
     empty, truncated or malformed, a header that declares more than the file holds, no
     triangles, NaN coordinates or out-of-range indices. Units are the file's own (the
     sane-range check of ObjectMesh.validate comes after converting them to metres).
+
+    `limits` (a caller's segmentation.max_vertices / max_faces) refuses a larger mesh with
+    INVALID_INPUT naming the limit: on the counts the header declares before the body is
+    parsed (PLY, OFF, binary STL, GLB accessors, NPZ array headers), after parsing for OBJ.
     """
     path = Path(path)
+    limits = limits or SizeLimits()
     if path.suffix.lower() == ".npz":
-        return load_labelled(path, object_id).mesh
+        return load_labelled(path, object_id, limits).mesh
     if not path.is_file():
         raise GbcError(ErrorCode.INVALID_INPUT, f"mesh file not found: {path}")
     if path.suffix.lower() not in MESH_SUFFIXES:
@@ -72,7 +79,7 @@ def load_mesh(path: str | Path, object_id: str | None = None) -> ObjectMesh:
             ErrorCode.INVALID_INPUT,
             f"unsupported mesh format {path.suffix!r}; use one of {', '.join(MESH_SUFFIXES)}, .npz",
         )
-    check_declared_sizes(path)
+    check_declared_sizes(path, limits)
     import trimesh
 
     try:
@@ -84,6 +91,7 @@ def load_mesh(path: str | Path, object_id: str | None = None) -> ObjectMesh:
         raise refuse(path, _one_line(error)) from error
     if faces.size == 0 or vertices.size == 0:
         raise refuse(path, "no triangles could be read")
+    limits.check(path, len(vertices), len(faces))
     mesh = ObjectMesh(vertices, faces, object_id=path.stem if object_id is None else object_id)
     try:
         return mesh.validate_structure()
@@ -110,11 +118,12 @@ _ARCHIVE_ERRORS = (
 )
 
 
-def _read_npz(path: Path) -> dict[str, np.ndarray]:
+def _read_npz(path: Path, limits: SizeLimits) -> dict[str, np.ndarray]:
     """The arrays of the labelled keys, read without unpickling anything.
 
     Each member's .npy header is read first and its declared size checked against the
-    member's real size, so no header can make numpy allocate what the file does not hold.
+    member's real size, so no header can make numpy allocate what the file does not hold;
+    the declared vertex and face rows are checked against `limits` before either is read.
     """
     with path.open("rb") as handle:
         single_array = handle.read(len(np.lib.format.MAGIC_PREFIX)) == np.lib.format.MAGIC_PREFIX
@@ -136,6 +145,16 @@ def _read_npz(path: Path) -> dict[str, np.ndarray]:
         missing = [key for key in LABELLED_KEYS if key not in members]
         if missing:
             raise GbcError(ErrorCode.INVALID_INPUT, f"{path}: missing key(s) {missing}")
+        rows = {"vertices": None, "faces": None}
+        for key in rows if limits.max_vertices or limits.max_faces else ():
+            try:
+                shape = _member_header(path, key, archive, members[key])[0]
+            except _ARCHIVE_ERRORS as error:
+                raise GbcError(
+                    ErrorCode.INVALID_INPUT, f"{path}: {key} is corrupt ({_one_line(error)})"
+                ) from None
+            rows[key] = shape[0] if shape else None
+        limits.check(path, rows["vertices"], rows["faces"], "declares")
         arrays = {}
         for key in LABELLED_KEYS:
             try:
@@ -153,26 +172,34 @@ _HEADER_READERS = {
 }
 
 
-def _read_member(path: Path, key: str, archive: zipfile.ZipFile, info: zipfile.ZipInfo) -> np.ndarray:
+def _member_header(
+    path: Path, key: str, archive: zipfile.ZipFile, info: zipfile.ZipInfo
+) -> tuple[tuple[int, ...], np.dtype, int]:
+    """A member's declared shape and dtype, and the bytes of its .npy header."""
     with archive.open(info) as handle:
         version = np.lib.format.read_magic(handle)
         if version not in _HEADER_READERS:
             raise GbcError(ErrorCode.INVALID_INPUT, f"{path}: {key} has unsupported .npy version {version}")
         shape, _, dtype = _HEADER_READERS[version](handle)
-        if dtype.hasobject:
-            raise GbcError(
-                ErrorCode.INVALID_INPUT,
-                f"{path}: {key} holds pickled Python objects, which are never loaded; "
-                "store numbers or strings",
-            )
-        declared = int(np.prod(shape, dtype=object)) * dtype.itemsize
-        stored = info.file_size - handle.tell()
-        if declared != stored:
-            raise GbcError(
-                ErrorCode.INVALID_INPUT,
-                f"{path}: {key} is corrupt: its header declares shape {shape} of {dtype} "
-                f"({declared} bytes) but it holds {stored} bytes",
-            )
+        return shape, dtype, handle.tell()
+
+
+def _read_member(path: Path, key: str, archive: zipfile.ZipFile, info: zipfile.ZipInfo) -> np.ndarray:
+    shape, dtype, header_bytes = _member_header(path, key, archive, info)
+    if dtype.hasobject:
+        raise GbcError(
+            ErrorCode.INVALID_INPUT,
+            f"{path}: {key} holds pickled Python objects, which are never loaded; "
+            "store numbers or strings",
+        )
+    declared = int(np.prod(shape, dtype=object)) * dtype.itemsize
+    stored = info.file_size - header_bytes
+    if declared != stored:
+        raise GbcError(
+            ErrorCode.INVALID_INPUT,
+            f"{path}: {key} is corrupt: its header declares shape {shape} of {dtype} "
+            f"({declared} bytes) but it holds {stored} bytes",
+        )
     with archive.open(info) as handle:
         return np.lib.format.read_array(handle, allow_pickle=False)
 
@@ -207,13 +234,15 @@ def _names(path: Path, key: str, array: np.ndarray) -> list[str]:
         raise GbcError(ErrorCode.INVALID_INPUT, f"{path}: {key} holds bytes that are not UTF-8") from None
 
 
-def load_labelled(path: str | Path, object_id: str | None = None) -> LabelledMesh:
+def load_labelled(
+    path: str | Path, object_id: str | None = None, limits: SizeLimits | None = None
+) -> LabelledMesh:
     """Load a labelled NPZ (the format above); every key's dtype and shape is checked, and
-    GbcError(INVALID_INPUT) names the key and the problem."""
+    GbcError(INVALID_INPUT) names the key and the problem; `limits` as for load_mesh."""
     path = Path(path)
     if not path.is_file():
         raise GbcError(ErrorCode.INVALID_INPUT, f"labelled mesh file not found: {path}")
-    arrays = _read_npz(path)
+    arrays = _read_npz(path, limits or SizeLimits())
     vertices = _checked(path, "vertices", arrays["vertices"], "fiu", (None, 3))
     faces = _checked(path, "faces", arrays["faces"], "iu", (None, 3))
     face_part = _checked(path, "face_part", arrays["face_part"], "iu", (faces.shape[0],))
