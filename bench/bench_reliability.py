@@ -624,7 +624,8 @@ def drills(report, domain: int) -> None:
         + (f"; failing: {'; '.join(run['failed'])}" if run["failed"] else "") + "."
     )
     report.table(["entry point", "cases", "answered OK", "refused (a status naming it)", "crashes",
-                  "hangs", "tracebacks", "unanswered", "median / max s"], table)
+                  "hangs", "tracebacks", "unanswered", "median / max s",
+                  "cases per kind (file suffix; raw goal's shape_mesh)"], table)
     report.result("fuzz", {"table": table, **run})
 
     rows = drill.budgets((domain + 11) % 230, report)

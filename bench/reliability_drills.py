@@ -63,10 +63,17 @@ def fuzz(report, examples: int = FUZZ_EXAMPLES) -> tuple[list[list], dict]:
         table.append([entry, len(cases), outcomes["answered"], refused, crashes,
                       sum(c["hang"] for c in cases), outcomes["traceback"], outcomes["unanswered"],
                       f"{np.median([c['seconds'] for c in cases]):.3f} / "
-                      f"{max(c['seconds'] for c in cases):.2f}"])
+                      f"{max(c['seconds'] for c in cases):.2f}", cases_by_kind(cases)])
     failed = [line for line in done.stdout.splitlines() if line.startswith(("FAILED", "ERROR"))]
     return table, {"pytest_exit": done.returncode, "failed": failed, "seconds": seconds,
                    "tail": done.stdout[-3000:] if done.returncode else ""}
+
+
+def cases_by_kind(cases: list[dict]) -> str:
+    """"kind n, ..." over the cases that recorded a kind (a file's suffix, a raw goal's
+    shape_mesh), most first; "-" when none did."""
+    kinds = Counter(c["kind"] for c in cases if c.get("kind"))
+    return ", ".join(f"{kind} {count}" for kind, count in kinds.most_common()) or "-"
 
 
 # --- A suite of our own ---------------------------------------------------------------------

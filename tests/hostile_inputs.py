@@ -54,10 +54,11 @@ def fuzz_settings(max_examples: int) -> settings:
 
 
 class Case:
-    """One generated input's fate: `outcome` set by the test ("refused: CODE", "answered")."""
+    """One generated input's fate: `outcome` set by the test ("refused: CODE", "answered");
+    `kind` what sort of input it was (a file's suffix, a goal's shape_mesh), counted apart."""
 
     def __init__(self, entry: str) -> None:
-        self.entry, self.outcome, self.seconds = entry, "", 0.0
+        self.entry, self.outcome, self.seconds, self.kind = entry, "", 0.0, ""
 
 
 @contextmanager
@@ -78,7 +79,8 @@ def fuzz_case(entry: str, bound: float) -> Iterator[Case]:
         if report:
             with open(report, "a") as out:
                 out.write(json.dumps({"entry": entry, "outcome": case.outcome or "crash: no outcome",
-                                      "seconds": case.seconds, "hang": case.seconds > bound}) + "\n")
+                                      "seconds": case.seconds, "hang": case.seconds > bound,
+                                      "kind": case.kind}) + "\n")
     assert case.seconds <= bound, f"{entry}: answered after {case.seconds:.1f} s (bound {bound:g} s)"
 
 # --- Strategies: numbers ------------------------------------------------------------------
@@ -461,13 +463,73 @@ HUGE_COUNT_FILES = (
     (".stl", bytes(80) + (2**31).to_bytes(4, "little") + bytes(100)),
     (".off", b"OFF\n2147483648 2147483648 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"),
 )
-huge_count_files = st.sampled_from(HUGE_COUNT_FILES)
-FILE_FORMATS = ("ply", "obj", "stl", "off", "glb")
+GLB_JSON_CHUNK, GLB_BIN_CHUNK = 0x4E4F534A, 0x004E4942
+HUGE_GLB_KINDS = ("positions accessor count", "indices accessor count", "accessor with no buffer view",
+                  "buffer view length", "JSON chunk length", "BIN chunk length", "total length")
+
+
+def glb_parts(data: bytes) -> tuple[dict, bytes]:
+    """A GLB's JSON document and BIN chunk."""
+    json_length = int.from_bytes(data[12:16], "little")
+    document = json.loads(data[20 : 20 + json_length])
+    bin_start = 20 + json_length
+    bin_length = int.from_bytes(data[bin_start : bin_start + 4], "little")
+    return document, data[bin_start + 8 : bin_start + 8 + bin_length]
+
+
+def glb_bytes(document: dict, binary: bytes, json_length: int | None = None,
+              bin_length: int | None = None, total: int | None = None) -> bytes:
+    """A GLB of `document` and `binary`; the lengths, when given, written in place of the
+    true ones."""
+    text = json.dumps(document).encode()
+    text += b" " * (-len(text) % 4)
+    binary += bytes(-len(binary) % 4)
+    body = (len(text) if json_length is None else json_length).to_bytes(4, "little")
+    body += GLB_JSON_CHUNK.to_bytes(4, "little") + text
+    body += (len(binary) if bin_length is None else bin_length).to_bytes(4, "little")
+    body += GLB_BIN_CHUNK.to_bytes(4, "little") + binary
+    length = 12 + len(body) if total is None else total
+    return b"glTF" + (2).to_bytes(4, "little") + length.to_bytes(4, "little") + body
+
+
+def huge_glb(kind: str) -> tuple[str, bytes]:
+    """The sound sphere GLB with one count or length claiming 2^31 (see HUGE_GLB_KINDS)."""
+    document, binary = glb_parts(valid_file(".glb"))
+    primitive = document["meshes"][0]["primitives"][0]
+    positions = document["accessors"][primitive["attributes"]["POSITION"]]
+    lengths = {}
+    if kind == "positions accessor count":
+        positions["count"] = 2**31
+    elif kind == "indices accessor count":
+        document["accessors"][primitive["indices"]]["count"] = 2**31
+    elif kind == "accessor with no buffer view":  # a parser fills 2^31 zero vertices
+        del positions["bufferView"]
+        positions["count"] = 2**31
+    elif kind == "buffer view length":
+        document["bufferViews"][positions["bufferView"]]["byteLength"] = 2**31
+    else:
+        lengths = {"JSON chunk length": {"json_length": 2**31}, "BIN chunk length": {"bin_length": 2**31},
+                   "total length": {"total": 2**31}}[kind]
+    return ".glb", glb_bytes(document, binary, **lengths)
+
+
+huge_count_files = st.one_of(st.sampled_from(HUGE_COUNT_FILES), st.sampled_from(HUGE_GLB_KINDS).map(huge_glb))
+FILE_FORMATS = ("ply", "obj", "stl", "off", "glb", "npz")
+
+
+def labelled_npz_bytes(vertices: np.ndarray, faces: np.ndarray) -> bytes:
+    """A labelled NPZ of one part, written by GBC's own writer (no validation on the way)."""
+    from gbc_common.model import ObjectMesh
+
+    mesh = ObjectMesh(vertices, faces, object_id="degenerate")
+    labelled = LabelledMesh(mesh, np.zeros(len(faces), dtype=np.int64), ["body"], ["body"])
+    with tempfile.TemporaryDirectory() as directory:
+        return save_labelled(labelled, Path(directory) / "degenerate.npz").read_bytes()
 
 
 @st.composite
 def degenerate_mesh_files(draw) -> tuple[str, bytes]:
-    """Sound files (every format GBC writes or reads) of unsound meshes: NaN or inf
+    """Sound files (every format GBC reads, the labelled NPZ too) of unsound meshes: NaN or inf
     coordinates, zero-area and duplicate faces, a non-manifold fin, a single triangle."""
     import trimesh
 
@@ -487,6 +549,8 @@ def degenerate_mesh_files(draw) -> tuple[str, bytes]:
     else:
         faces = faces[:1]
     suffix = draw(st.sampled_from(FILE_FORMATS))
+    if suffix == "npz":
+        return ".npz", labelled_npz_bytes(vertices, faces)
     surface = trimesh.Trimesh(vertices, faces, process=False, validate=False)
     with np.errstate(all="ignore"):
         data = surface.export(file_type=suffix)
@@ -610,3 +674,88 @@ def request_msg(msgs, spec: dict, object_id: str):
                  "validation_budget"):
         setattr(request, name, spec[name])
     return request
+
+
+# --- PlanGrasp action goals as sent: the goal-only inputs ----------------------------------
+
+SHAPE_KINDS = ("tetrahedron", "hostile arrays", "fewer vertices than indexed", "index out of range",
+               "NaN or inf vertex", "small mug", "over the size limit")  # fmt: skip
+GOAL_INPUTS = ("shape_mesh", "shape_mesh", "shape_mesh", "shape_mesh and mesh", "shape_mesh and cloud",
+               "no input")  # fmt: skip
+object_ids = st.one_of(st.just("fuzz_goal"), st.text(max_size=40),
+                       st.sampled_from(["", "../../etc/passwd", "x" * 5000, "id\x00nul", "a/b c"]))
+
+
+@st.composite
+def shape_meshes(draw) -> tuple[str, np.ndarray, np.ndarray]:
+    """(kind, vertices (n, 3) float64, triangles (m, 3) of uint32 range) for a shape_msgs/Mesh."""
+    kind = draw(st.sampled_from(SHAPE_KINDS))
+    vertices, triangles = TETRA_VERTICES.copy(), TETRA_FACES.copy()
+    if kind == "hostile arrays":
+        count = draw(st.integers(0, 12))
+        vertices = draw(npst.arrays(np.float64, (count, 3), elements=coordinates))
+        index = st.one_of(st.integers(0, max(count - 1, 0)), st.integers(0, count + 1), uint32s)
+        triangles = draw(npst.arrays(np.int64, (draw(st.integers(0, 8)), 3), elements=index))
+    elif kind == "fewer vertices than indexed":
+        vertices = vertices[: draw(st.integers(0, 3))]
+    elif kind == "index out of range":
+        triangles[draw(st.integers(0, 3)), draw(st.integers(0, 2))] = draw(
+            st.sampled_from([4, 5, 2**31 - 1, 2**31, 2**32 - 1]))
+    elif kind == "NaN or inf vertex":
+        vertices[draw(st.integers(0, 3)), draw(st.integers(0, 2))] = draw(
+            st.sampled_from([math.nan, math.inf, -math.inf, 1e200]))
+    elif kind == "small mug":
+        flat_vertices, flat_triangles = small_mug_arrays()
+        vertices, triangles = flat_vertices.reshape(-1, 3).astype(np.float64), flat_triangles.reshape(-1, 3)
+    elif kind == "over the size limit":
+        vertices = None  # huge_shape_points(), built once
+    return kind, vertices, triangles
+
+
+@st.composite
+def goal_specs(draw) -> dict:
+    """A PlanGrasp action goal as sent by any action client, not one converted from a service
+    request: a hostile shape_msgs/Mesh framed by shape_header, a hostile object_id,
+    sometimes a mesh or cloud as well (more than one input) or no input at all, and the
+    planning fields of `request_specs`."""
+    spec = draw(request_specs())
+    shape_kind, shape_vertices, shape_triangles = draw(shape_meshes())
+    inputs = draw(st.sampled_from(GOAL_INPUTS))
+    if inputs != "shape_mesh and mesh":
+        spec["vertices"], spec["triangles"] = np.zeros(0, np.float32), np.zeros(0, np.uint32)
+    if inputs != "shape_mesh and cloud":
+        spec["cloud"] = None
+    elif spec["cloud"] is None:
+        spec["cloud"] = packed(SPHERE)
+    if inputs == "no input":
+        shape_triangles = np.zeros((0, 3), np.int64)
+    return {**spec, "shape_kind": shape_kind, "inputs": inputs, "shape_vertices": shape_vertices,
+            "shape_triangles": shape_triangles, "shape_frame": _mostly(draw, st.just("world"), frame_ids),
+            "object_id": draw(object_ids)}  # fmt: skip
+
+
+@functools.cache
+def huge_shape_points(Point) -> tuple:
+    """HUGE_VERTEX_COUNT geometry_msgs/Points (the tetrahedron's first): one over the limit."""
+    corners = [Point(x=float(x), y=float(y), z=float(z)) for x, y, z in TETRA_VERTICES]
+    return tuple(corners + [Point() for _ in range(HUGE_VERTEX_COUNT - len(corners))])
+
+
+def goal_msg(msgs, spec: dict):
+    """The PlanGrasp action goal of a `goal_specs` spec (msgs.action: gbc_interfaces.action,
+    msgs.shape: shape_msgs.msg, msgs.geometry: geometry_msgs.msg)."""
+    request = request_msg(msgs, spec, spec["object_id"])
+    goal = msgs.action.PlanGrasp.Goal(mesh=request.mesh, cloud=request.cloud, object_id=spec["object_id"])
+    for name in ("object_pose", "fingers", "friction_coefficient", "hand_name", "time_budget", "seed",
+                 "validate", "validation_budget"):
+        setattr(goal, name, getattr(request, name))
+    Point, MeshTriangle = msgs.geometry.Point, msgs.shape.MeshTriangle
+    if spec["shape_vertices"] is None:
+        goal.shape_mesh.vertices = list(huge_shape_points(Point))
+    else:
+        goal.shape_mesh.vertices = [Point(x=float(x), y=float(y), z=float(z))
+                                    for x, y, z in spec["shape_vertices"]]
+    goal.shape_mesh.triangles = [MeshTriangle(vertex_indices=np.asarray(t, dtype=np.uint32))
+                                 for t in spec["shape_triangles"]]
+    goal.shape_header.frame_id = spec["shape_frame"]
+    return goal

@@ -33,7 +33,9 @@ from hostile_inputs import (
     archive_spec,
     cloud_msg,
     cloud_spec,
+    degenerate_mesh_files,
     fuzz_settings,
+    huge_count_files,
     mesh_arrays,
     mesh_msg,
     mutated_files,
@@ -186,6 +188,18 @@ def test_load_labelled_gives_a_valid_labelled_mesh_or_refuses(workdir, archive):
 def test_load_mesh_gives_a_sound_mesh_or_refuses(workdir, file):
     suffix, data = file
     path = workdir / f"mesh{suffix}"
+    path.write_bytes(data)
+    mesh = _outcome(lambda: load_mesh(path), one_line=True)
+    if mesh is not None:
+        _assert_sound_mesh(mesh)
+
+
+@fuzz_settings(max_examples=40)
+@given(file=st.one_of(huge_count_files, degenerate_mesh_files()))
+def test_huge_counts_and_degenerate_meshes_of_every_format_give_a_sound_mesh_or_refuse(workdir, file):
+    suffix, data = file
+    event(f"suffix {suffix}")
+    path = workdir / f"unsound{suffix}"
     path.write_bytes(data)
     mesh = _outcome(lambda: load_mesh(path), one_line=True)
     if mesh is not None:
