@@ -65,6 +65,7 @@ class CameraIntrinsics:
 
 def depth_in_metres(depth: np.ndarray, encoding: str) -> np.ndarray:
     """A depth image (H, W) as float64 metres, NaN where there is no reading."""
+    _check_two_dimensional(depth)
     if encoding == "16UC1":
         metres = np.asarray(depth, dtype=np.float64) / 1000.0
         metres[np.asarray(depth) == 0] = np.nan
@@ -80,11 +81,18 @@ def depth_in_metres(depth: np.ndarray, encoding: str) -> np.ndarray:
 def depth_to_points(depth_m: np.ndarray, intrinsics: CameraIntrinsics) -> np.ndarray:
     """(H, W, 3) points in the optical frame, NaN where the depth is (an organized cloud)."""
     depth_m = np.asarray(depth_m, dtype=np.float64)
+    _check_two_dimensional(depth_m)
     if depth_m.shape != (intrinsics.height, intrinsics.width):
         raise GbcError(ErrorCode.INVALID_INPUT,
                        f"the depth image is {depth_m.shape[1] if depth_m.ndim == 2 else '?'}x"
                        f"{depth_m.shape[0]}, the camera {intrinsics.width}x{intrinsics.height}")
     return intrinsics.rays() * depth_m[..., None]
+
+
+def _check_two_dimensional(depth: np.ndarray) -> None:
+    if np.ndim(depth) != 2:
+        raise GbcError(ErrorCode.INVALID_INPUT,
+                       f"a depth image is (height, width), got shape {np.shape(depth)}")
 
 
 def depth_image_points(image: np.ndarray, encoding: str, intrinsics: CameraIntrinsics) -> np.ndarray:
