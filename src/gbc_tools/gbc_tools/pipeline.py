@@ -22,6 +22,7 @@ import numpy as np
 from gbc_common.deadline import Deadline
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.geometry import outward_oriented
+from gbc_common.mesh_headers import SizeLimits
 from gbc_common.model import Grasp, ObjectMesh, SegmentedObject, Status
 
 # Stage names as they appear in Status timings, JSON `timings` and the docs.
@@ -53,6 +54,11 @@ class PipelineConfig:
         if any(f.name == "seed" for f in dataclasses.fields(params)):
             return dataclasses.replace(params, seed=self.seed)
         return params
+
+    def size_limits(self) -> SizeLimits:
+        """The segmentation's size limits, for refusing a mesh file on its header before
+        it is parsed, as the segmentation would refuse the parsed mesh."""
+        return SizeLimits(self.segmentation.max_vertices, self.segmentation.max_faces)
 
     def validate(self) -> PipelineConfig:
         for params in (self.segmentation, self.cloud, self.scene, self.fit, self.handle, self.grasp,
@@ -104,6 +110,7 @@ class PipelineResult:
     mesh: ObjectMesh | None = None
     grasps: list[Grasp] = field(default_factory=list)
     validation: Any = None  # gbc_grasp.validation.Checked when the grasps were simulated
+    bug: Exception | None = None  # the exception behind an INTERNAL_ERROR, for callers to classify
 
     def __post_init__(self) -> None:
         if self.grasp is not None and not self.grasps:
@@ -232,6 +239,7 @@ def run_pipeline(
     except Exception as error:  # a bug in a stage: an answer, never a raise
         bug = GbcError(ErrorCode.INTERNAL_ERROR, f"{type(error).__name__}: {error}")
         result.status = Status.failure(bug, timings, stage=stage)
+        result.bug = error
     if deadline is not None and deadline.cancelled:  # whatever the stage made of its stop
         cancelled = GbcError(ErrorCode.CANCELED, f"cancelled during {stage}")
         result.status = Status.failure(cancelled, timings, stage=stage)

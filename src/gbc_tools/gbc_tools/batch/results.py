@@ -9,7 +9,9 @@ there.
 
 from __future__ import annotations
 
+import json
 import os
+import re
 import time
 from pathlib import Path
 from typing import Any
@@ -80,3 +82,23 @@ class ResultsTable:
         temporary = self.folder / f".{name}.tmp"
         pq.write_table(pa.Table.from_pylist(rows, schema=SCHEMA), temporary)
         temporary.rename(self.folder / name)
+
+    def write_object_json(self) -> int:
+        """`DIR/objects/<object_id>/<hand>.json` per row, the newest row of each (object,
+        hand) where the table holds several, the binary message column left out; ids are
+        made safe file names (characters other than letters, digits, `.`, `_`, `-` become
+        `_`). Returns how many files were written."""
+        newest: dict[tuple[str, str], dict[str, Any]] = {}
+        for row in self.read().to_pylist():  # parts in write order: later rows win
+            row.pop("grasp_list_cdr")
+            newest[row["object_id"], row["hand"]] = row
+        for (object_id, hand), row in newest.items():
+            folder = self.folder.parent / "objects" / _file_name(object_id)
+            folder.mkdir(parents=True, exist_ok=True)
+            (folder / f"{_file_name(hand)}.json").write_text(json.dumps(row, indent=1) + "\n")
+        return len(newest)
+
+
+def _file_name(text: str) -> str:
+    safe = re.sub(r"[^A-Za-z0-9._-]", "_", text)
+    return "_" + safe if safe.strip(".") == "" else safe

@@ -1,10 +1,12 @@
 """A batch on Ray: one task per object, the same code on a laptop and on a cluster.
 
 Without an address a local Ray starts with the machine's cores (or `workers`); with one
-(`ray://HOST:PORT` or `auto`) the batch joins that cluster. Each input file is read once
-by the driver and put in Ray's object store, so workers need no shared disk. A task lost
-with its worker is retried (`retries`); one past `task_time_limit` is cancelled and
-recorded TIMEOUT; every other failure is recorded with its status. Rows reach the table
+(`HOST:PORT`, `ray://HOST:PORT` or `auto`) the batch joins that cluster. Each input file
+is read once by the driver and put in Ray's object store, so workers need no shared disk.
+A task lost with its worker is retried (`retries`); one past `task_time_limit` is
+cancelled and recorded TIMEOUT; one that needs more than `task_memory_mib` is stopped by
+the kernel (`memory_cap`) and recorded INVALID_INPUT; every other failure is recorded
+with its status. Rows reach the table
 in whole parts as objects finish, so Ctrl-C leaves a consistent table and a re-run
 resumes where it stopped.
 """
@@ -12,6 +14,7 @@ resumes where it stopped.
 from __future__ import annotations
 
 import dataclasses
+import socket
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -27,6 +30,7 @@ FLUSH_SECONDS = 10.0  # and at least this often while objects finish
 # Tasks are submitted as workers free up, so a task's time limit, counted from its
 # submission, is (nearly) its running time.
 IN_FLIGHT_PER_CPU = 1
+JOIN_TIMEOUT = 10.0  # s to reach a cluster's head before giving up
 
 
 @dataclass
@@ -84,7 +88,7 @@ def _unreadable(item: BatchItem, content: str, missing: BatchSettings) -> list:
 
 
 def run_sequential(items: list[BatchItem], settings: BatchSettings, out: str,
-                   progress: Progress | None = None) -> BatchRun:
+                   progress: Progress | None = None, task_memory_mib: float | None = None) -> BatchRun:
     """The same batch as a plain loop in this process (the benchmark's baseline)."""
     start = time.perf_counter()
     table = ResultsTable(out)
@@ -92,7 +96,7 @@ def run_sequential(items: list[BatchItem], settings: BatchSettings, out: str,
     failed, buffer = 0, []
     for done, (item, content, missing) in enumerate(todo, start=1):
         work = _work(item)
-        rows = plan_object(work, missing) if work else _unreadable(item, content, missing)
+        rows = plan_object(work, missing, task_memory_mib) if work else _unreadable(item, content, missing)
         failed += sum(not row["success"] for row in rows)
         buffer += rows
         if done % FLUSH_OBJECTS == 0:
@@ -102,6 +106,26 @@ def run_sequential(items: list[BatchItem], settings: BatchSettings, out: str,
             progress(done, len(todo), time.perf_counter() - start)
     table.append(buffer)
     return BatchRun(len(items), len(items) - len(todo), len(todo), failed, time.perf_counter() - start)
+
+
+def join_cluster(address: str) -> None:
+    """ray.init on an existing cluster: `ray://HOST:PORT` (Ray Client), `HOST:PORT` (its
+    GCS) or `auto`; GbcError(INVALID_PARAMETER) naming the address when it cannot be
+    joined. A GCS address is probed first, since Ray retries an absent one for minutes."""
+    import ray
+
+    if not address.startswith("ray://") and address != "auto":
+        host, _, port = address.rpartition(":")
+        try:
+            socket.create_connection((host or "127.0.0.1", int(port)), timeout=JOIN_TIMEOUT).close()
+        except (OSError, ValueError) as error:
+            raise GbcError(ErrorCode.INVALID_PARAMETER, f"--address {address}: no Ray cluster answers "
+                           f"there ({error}); give HOST:PORT of its head, ray://HOST:PORT or auto") from None
+    try:
+        ray.init(address=address, log_to_driver=False)
+    except (ConnectionError, RuntimeError, ValueError) as error:
+        raise GbcError(ErrorCode.INVALID_PARAMETER, f"--address {address}: cannot join the Ray cluster: "
+                       f"{error}") from None
 
 
 def run_batch(items: list[BatchItem], settings: BatchSettings, out: str, address: str | None = None,
@@ -118,9 +142,10 @@ def run_batch(items: list[BatchItem], settings: BatchSettings, out: str, address
     started_here = not ray.is_initialized()
     if started_here:
         if address:
-            ray.init(address=address, log_to_driver=False)
+            join_cluster(address)
         else:
-            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+            # "local": a Ray of its own, never a cluster another run left running here.
+            ray.init(address="local", num_cpus=workers, include_dashboard=False, log_to_driver=False)
     options = {"num_cpus": 1, "max_retries": retries}
     if task_memory_mib:
         options["memory"] = int(task_memory_mib * 2**20)  # Ray schedules by this reservation
@@ -153,8 +178,8 @@ def run_batch(items: list[BatchItem], settings: BatchSettings, out: str, address
                 if work is None:
                     record(_unreadable(item, content, missing))
                     continue
-                pending[remote.remote(ray.put(work), missing)] = (item, work.content_hash, missing,
-                                                                  time.monotonic())
+                submitted = remote.remote(ray.put(work), missing, task_memory_mib)
+                pending[submitted] = (item, work.content_hash, missing, time.monotonic())
             ready, _ = ray.wait(list(pending), num_returns=1, timeout=0.5)
             for ref in ready:
                 item, content, missing, _ = pending.pop(ref)

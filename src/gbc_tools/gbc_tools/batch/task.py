@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import importlib
 import json
 import os
 import tempfile
@@ -21,7 +22,11 @@ from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.memory import peak_rss_mib
 from gbc_common.model import Grasp, Status
 from gbc_tools.batch.manifest import BatchItem
+from gbc_tools.batch.memory_cap import memory_cap, out_of_memory
 
+# What the pipeline imports lazily, loaded before a task's memory cap (`_preload`).
+PRELOADED = ("scipy.linalg", "scipy.sparse.linalg", "scipy.spatial", "trimesh", "gbc_segmentation",
+             "gbc_superquadric", "gbc_handle", "gbc_grasp.hand_planner")
 RECORD_FRAME = "object"  # frame_id of the stored grasps: the mesh's own (posed) frame
 
 
@@ -51,19 +56,30 @@ class ObjectInput:
     content_hash: str = field(default="")
 
 
-def plan_object(work: ObjectInput, settings: BatchSettings) -> list[dict[str, Any]]:
-    """The rows of one object: one per hand of `settings`, in order."""
+def plan_object(work: ObjectInput, settings: BatchSettings, memory_mib: float | None = None
+                ) -> list[dict[str, Any]]:
+    """The rows of one object: one per hand of `settings`, in order; with `memory_mib`, its
+    pipeline may allocate at most that much (`memory_cap`), else its rows say so."""
     start = time.perf_counter()
     item = work.item
     rows = []
     try:
-        mesh = _load(work)
+        mesh = _load(work)  # within the segmentation's size limits, checked on the file's header
         digest = _mesh_digest(mesh)
-        handled = _handled(mesh, settings)
-        for hand in settings.hands:
-            rows.append({**_hand_row(work, settings, hand, mesh, handled), "mesh_digest": digest})
+        if memory_mib:
+            _preload(settings)
+        with memory_cap(memory_mib):
+            handled = _handled(mesh, settings)
+            for hand in settings.hands:
+                rows.append({**_hand_row(work, settings, hand, mesh, handled), "mesh_digest": digest})
     except Exception as error:  # the file, or the stages before the grasp: every hand fails alike
-        rows = [_failure_row(work, settings, hand, error) for hand in settings.hands]
+        # Rows for the memory cap are built outside it, once the memory is back.
+        capped = memory_mib and out_of_memory(error)
+        rows = None if capped else [_failure_row(work, settings, hand, error) for hand in settings.hands]
+    if rows is None:
+        over = GbcError(ErrorCode.INVALID_INPUT, f"the object needs more than the task memory limit "
+                        f"of {memory_mib:g} MiB", stage="batch")
+        rows = [_failure_row(work, settings, hand, over) for hand in settings.hands]
     peak = peak_rss_mib()
     for row in rows:
         row.update(object_seconds=time.perf_counter() - start, worker_pid=os.getpid(),
@@ -71,16 +87,30 @@ def plan_object(work: ObjectInput, settings: BatchSettings) -> list[dict[str, An
     return rows
 
 
+def _preload(settings: BatchSettings) -> None:
+    """Load the native libraries and the hands before the memory cap: a shared library
+    mapped, or OpenBLAS starting, under the cap can fail or spin rather than raise."""
+    from gbc_hands import NO_HAND, load_hand
+
+    for module in PRELOADED + (("gbc_grasp.validation",) if settings.simulate else ()):
+        importlib.import_module(module)
+    for hand in settings.hands:
+        if hand != NO_HAND:
+            load_hand(hand)
+    _grasp_list_cdr([], Status(), "")  # the message type support, a native library
+
+
 def _load(work: ObjectInput):
     from gbc_common.geometry import placed, placement
     from gbc_common.meshio import load_mesh, scaled, unit_scale
+    from gbc_tools.pipeline import PipelineConfig
 
     item = work.item
     # From the bytes the driver sent, so that workers on other machines need no shared disk.
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / item.path.name
         path.write_bytes(work.data)
-        mesh = load_mesh(path, item.object_id)
+        mesh = load_mesh(path, item.object_id, limits=PipelineConfig().size_limits())
     mesh = scaled(mesh, unit_scale(item.units))
     mesh.object_id, mesh.frame_id = item.object_id, RECORD_FRAME
     if item.pose is not None:
@@ -114,6 +144,8 @@ def _handled(mesh, settings: BatchSettings):
     from gbc_tools.pipeline import run_pipeline
 
     result = run_pipeline(mesh, _config(settings, "none"), until="handle")
+    if result.bug is not None and out_of_memory(result.bug):
+        raise result.bug  # the memory cap's, recorded as such by plan_object
     if not result.status.success:
         raise GbcError(result.status.code, result.status.message, stage=result.status.stage)
     return result
@@ -123,6 +155,8 @@ def _hand_row(work: ObjectInput, settings: BatchSettings, hand: str, mesh, handl
     from gbc_tools.pipeline import run_pipeline
 
     result = run_pipeline(mesh, _config(settings, hand), handled=handled.segmented)
+    if result.bug is not None and out_of_memory(result.bug):
+        raise result.bug
     timings = {**handled.status.timings, **result.status.timings}
     timings["total"] = handled.status.timings.get("total", 0.0) + result.status.timings.get("total", 0.0)
     status = result.status

@@ -29,14 +29,17 @@ def register(subparsers) -> argparse.ArgumentParser:
                         help="seconds of grasp search per object and hand (default 2)")
     parser.add_argument("--fingers", type=int, default=4, help="point contacts for hand none (default 4)")
     parser.add_argument("--seed", type=int, default=0, help="seed of every random choice")
-    parser.add_argument("--address", help="join this Ray cluster (ray://HOST:PORT or auto); "
-                        "default: start a local Ray")
+    parser.add_argument("--address", help="join this Ray cluster (HOST:PORT of its head, ray://HOST:PORT "
+                        "or auto); default: start a local Ray")
     parser.add_argument("--workers", type=int, help="local Ray's worker processes (default: the cores)")
     parser.add_argument("--retries", type=int, default=3, help="retries of a task lost with its worker")
     parser.add_argument("--task-time-limit", type=float, default=600.0, metavar="S",
                         help="an object's task past this is cancelled and recorded TIMEOUT")
     parser.add_argument("--task-memory", type=float, metavar="MIB",
-                        help="memory Ray reserves per task when scheduling")
+                        help="memory an object's task may allocate (Ray also reserves it when scheduling); "
+                        "an object needing more is recorded INVALID_INPUT")
+    parser.add_argument("--json", action="store_true",
+                        help="also write DIR/objects/<object_id>/<hand>.json for every row")
     parser.add_argument("--sequential", action="store_true",
                         help="a plain loop in this process instead of Ray (for comparison)")
     parser.set_defaults(func=run, keyboard_interrupt=True)
@@ -58,11 +61,19 @@ def run(args: argparse.Namespace) -> int:
     items = read_items(args.input)
     settings = BatchSettings(tuple(args.hands), args.simulate, args.validation_budget, args.seed,
                              args.time_budget, args.fingers)
+    if args.task_memory is not None and args.task_memory <= 0:
+        raise GbcError(ErrorCode.INVALID_PARAMETER,
+                       f"--task-memory must be a positive number of MiB, got {args.task_memory:g}")
     if args.sequential:
-        done = run_sequential(items, settings, args.out, progress=_progress)
+        done = run_sequential(items, settings, args.out, progress=_progress, task_memory_mib=args.task_memory)
     else:
         done = run_batch(items, settings, args.out, args.address, args.workers, args.retries,
                          args.task_time_limit, args.task_memory, progress=_progress)
+    if args.json:
+        from gbc_tools.batch.results import ResultsTable
+
+        written = ResultsTable(args.out).write_object_json()
+        print(f"[gbc batch] wrote {written} JSON files under {args.out / 'objects'}", file=sys.stderr)
     print(f"[gbc batch] {done.planned} objects planned in {done.seconds:.1f} s "
           f"({done.objects_per_second:.2f} objects/s), {done.skipped} already in {args.out}, "
           f"{done.failed_rows} rows without a grasp", file=sys.stderr)

@@ -60,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
     from gbc_tools.client import ActionGraspClient, GraspClient, GraspRequest, build_request
     from gbc_tools.report import grasp_payload, grasp_summary, render_result
 
-    mesh, to_units = load_input_mesh(args)
+    mesh, to_units = load_input_mesh(args, limited=False)
     request = GraspRequest(args.fingers, args.mu, args.time_budget, args.seed, hand_name=args.hand,
                            validate=args.validate, validation_budget=args.validation_budget)
     from rclpy.signals import SignalHandlerOptions

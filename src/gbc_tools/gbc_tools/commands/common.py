@@ -45,14 +45,18 @@ def add_mesh_options(parser: argparse.ArgumentParser, png: bool = True) -> None:
         parser.add_argument("--png", metavar="OUT", type=Path, help="write a picture of the result")
 
 
-def load_input_mesh(args: argparse.Namespace) -> tuple[ObjectMesh, float]:
-    """The input mesh in metres, and the factor that turns metres back into input units.
+def load_input_mesh(args: argparse.Namespace, limited: bool = True) -> tuple[ObjectMesh, float]:
+    """The input mesh in metres, and the factor that turns metres back into input units;
+    `limited` False for a mesh sent to a service, which applies its own limits.
 
-    GbcError(INVALID_INPUT) for a file that cannot be read or whose coordinates, in
-    metres, lie outside the sane range (gbc_common.extent): an input error, exit 2.
+    GbcError(INVALID_INPUT) for a file that cannot be read, is over the size limits or
+    whose coordinates, in metres, lie outside the sane range (gbc_common.extent): an
+    input error, exit 2.
     """
+    from gbc_tools.pipeline import PipelineConfig
+
     to_metres = unit_scale(args.units)
-    mesh = load_mesh(args.mesh)
+    mesh = load_mesh(args.mesh, limits=PipelineConfig().size_limits() if limited else None)
     return scaled(mesh, to_metres).validate(), 1.0 / to_metres
 
 
