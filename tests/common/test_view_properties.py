@@ -6,8 +6,7 @@ reading of its files (.npy, .png, a camera YAML or --intrinsics).
 The invariant: for ANY image, encoding and camera the conversion returns an organized
 cloud (H, W, 3) of float64 whose z is the image's depth in metres where there is a
 reading and NaN elsewhere, or raises GbcError(INVALID_INPUT / INVALID_PARAMETER) with a
-message (one line, but for PyYAML's own); never another exception (one known exception
-of read_depth is listed in KNOWN_READ_DEPTH_BUGS, with its strict-xfail regression test).
+message (one line, but for PyYAML's own); never another exception.
 Runs are derandomized, as the other property tests.
 """
 
@@ -136,19 +135,11 @@ def workdir(tmp_path_factory) -> Path:
     return tmp_path_factory.mktemp("view_files")
 
 
-# Exceptions `gbc view` lets out of read_depth today, each with a regression test below
-# (strict xfail) that passes once read_depth turns it into a GbcError.
-KNOWN_READ_DEPTH_BUGS = (EOFError,)
-
-
 def _view_points(path: Path, camera: argparse.Namespace):
-    """What `gbc view DEPTH` does with its files before the pipeline (None: a known bug)."""
+    """What `gbc view DEPTH` does with its files before the pipeline."""
     from gbc_tools.commands.view import read_camera, read_depth
 
-    try:
-        image, encoding = read_depth(path)
-    except KNOWN_READ_DEPTH_BUGS:
-        return None
+    image, encoding = read_depth(path)
     points = depth_image_points(image, encoding, read_camera(camera, image.shape[1], image.shape[0]))
     return image, encoding, points
 
@@ -180,7 +171,7 @@ def test_gbc_view_files_give_points_or_refuse(workdir, file, data):
         yaml_path.write_text(data.draw(st.sampled_from(CAMERA_YAMLS)).format(w=4, h=4, canary=canary))
         camera = argparse.Namespace(camera_info=yaml_path, intrinsics=None)
     # A YAML parser error keeps PyYAML's several lines (where in the file): not one_line.
-    result = _outcome(lambda: _view_points(path, camera), one_line=False)  # None: refused, or a known bug
+    result = _outcome(lambda: _view_points(path, camera), one_line=False)  # None: refused
     assert not canary.exists(), "the camera YAML ran code"
     if result is not None:
         image, encoding, points = result
@@ -188,9 +179,6 @@ def test_gbc_view_files_give_points_or_refuse(workdir, file, data):
         _assert_organized_cloud(points, image, encoding)
 
 
-@pytest.mark.xfail(strict=True, raises=EOFError,
-                   reason="gbc_tools.commands.view.read_depth catches OSError and ValueError, not the "
-                          "EOFError np.load raises for an empty .npy: a traceback instead of exit 2")
 def test_gbc_view_refuses_an_empty_npy(workdir):
     from gbc_tools.commands.view import read_depth
 

@@ -19,6 +19,7 @@ import time
 import traceback
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
 
 from rclpy._rclpy_pybind11 import RCLError
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
@@ -28,6 +29,7 @@ from rclpy.task import Future as RclpyFuture
 
 from gbc_common.deadline import Deadline
 from gbc_common.errors import ErrorCode, GbcError
+from gbc_common.mesh_headers import SizeLimits
 from gbc_common.model import Status
 from gbc_interfaces.action import PlanGrasp as PlanGraspAction
 from gbc_interfaces.srv import PlanGrasp
@@ -40,10 +42,11 @@ REQUEST_FIELDS = ("object_pose", "hand_name", "fingers", "friction_coefficient",
                   "seed", "validate", "validation_budget")
 
 
-def request_from_goal(goal: PlanGraspAction.Goal) -> PlanGrasp.Request:
+def request_from_goal(goal: PlanGraspAction.Goal, limits: SizeLimits | None = None) -> PlanGrasp.Request:
     """The service request a goal stands for: its one input (a shape_mesh becomes the
     request's mesh) and the same planning fields. GbcError(INVALID_INPUT) when the goal
-    holds more than one input."""
+    holds more than one input, or a shape_mesh over `limits` (checked on its lengths,
+    before its points are converted one by one)."""
     given = [name for name, present in (
         ("mesh", len(goal.mesh.triangles) > 0),
         ("cloud", goal.cloud.width * goal.cloud.height > 0),
@@ -55,6 +58,8 @@ def request_from_goal(goal: PlanGraspAction.Goal) -> PlanGrasp.Request:
     for name in REQUEST_FIELDS:
         setattr(request, name, getattr(goal, name))
     if given == ["shape_mesh"]:
+        if limits is not None:
+            limits.check(Path("shape_mesh"), len(goal.shape_mesh.vertices), len(goal.shape_mesh.triangles))
         mesh = convert.mesh_from_shape_msg(goal.shape_mesh, goal.object_id, goal.shape_header.frame_id)
         request.mesh = convert.mesh_to_msg(mesh, goal.shape_header)
     elif given == ["cloud"]:
@@ -74,8 +79,9 @@ class PlanGraspActionServer:
     run (at most GOAL_WORKERS plan at once; the others wait their turn, cancellable).
     """
 
-    def __init__(self, node: Node, plan: Callable[..., PipelineResult]) -> None:
-        self.node, self.plan = node, plan
+    def __init__(self, node: Node, plan: Callable[..., PipelineResult],
+                 limits: Callable[[], SizeLimits] | None = None) -> None:
+        self.node, self.plan, self.limits = node, plan, limits
         self._cancels: dict[bytes, Deadline] = {}
         self._lock = threading.Lock()
         self._pool = ThreadPoolExecutor(max_workers=GOAL_WORKERS, thread_name_prefix="plan_goal")
@@ -141,7 +147,7 @@ class PlanGraspActionServer:
         try:
             header, object_id = None, ""
             try:
-                request = request_from_goal(goal_handle.request)
+                request = request_from_goal(goal_handle.request, self.limits() if self.limits else None)
                 header, object_id = input_header(request), request.mesh.object_id
 
                 grasps_sent = False

@@ -86,7 +86,8 @@ class PlanGraspService(Node):
         self.service = self.create_service(
             PlanGrasp, "gbc/plan_grasp", self.handle_request, callback_group=ReentrantCallbackGroup()
         )
-        self.action = PlanGraspActionServer(self, plan_from_request)
+        self.action = PlanGraspActionServer(self, plan_from_request,
+                                            lambda: self.base_config(0).size_limits())
         self.view_service = self.create_service(
             PlanViewGrasps, "gbc/plan_view_grasps", self.handle_view_request,
             callback_group=ReentrantCallbackGroup(),

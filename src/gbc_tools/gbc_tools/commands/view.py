@@ -47,8 +47,9 @@ def read_depth(path: Path) -> tuple[np.ndarray, str]:
                 image = np.array(png)
         else:
             raise GbcError(ErrorCode.INVALID_INPUT, f"{path}: depth images are .npy or .png")
-    except (OSError, ValueError) as error:
-        raise GbcError(ErrorCode.INVALID_INPUT, f"{path}: cannot read a depth image: {error}") from None
+    except (OSError, ValueError, EOFError) as error:  # np.load of an empty file: EOFError
+        raise GbcError(ErrorCode.INVALID_INPUT, f"{path}: cannot read a depth image: "
+                       f"{error or type(error).__name__}") from None
     if image.ndim != 2:
         raise GbcError(ErrorCode.INVALID_INPUT,
                        f"{path}: a depth image has one channel, got shape {image.shape}")
