@@ -187,3 +187,19 @@ def test_gbc_view_refuses_an_empty_npy(workdir):
     with pytest.raises(GbcError) as error:
         read_depth(path)
     assert error.value.code is ErrorCode.INVALID_INPUT
+
+
+def test_gbc_view_refuses_a_depth_image_larger_than_any_camera_before_reading_it(workdir):
+    from gbc_tools.commands.view import MAX_DEPTH_PIXELS, read_depth
+
+    side = int(np.sqrt(MAX_DEPTH_PIXELS)) + 1
+    header = workdir / "header_only.npy"
+    with open(header, "wb") as file:  # a header claiming side x side floats, and no data
+        np.lib.format.write_array_header_1_0(file, {"descr": "<f4", "fortran_order": False,
+                                                    "shape": (side, side)})
+    big = workdir / "big.npy"
+    np.save(big, np.zeros((side, side), dtype=np.uint16))
+    for path in (header, big):
+        with pytest.raises(GbcError) as refused:
+            read_depth(path)
+        assert refused.value.code is ErrorCode.INVALID_INPUT and str(path) in str(refused.value)

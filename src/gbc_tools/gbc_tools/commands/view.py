@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+MAX_DEPTH_PIXELS = 4096 * 4096  # far above any depth camera's resolution
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     parser = subparsers.add_parser(
@@ -35,19 +36,26 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 def read_depth(path: Path) -> tuple[np.ndarray, str]:
     """The image and its REP 118 encoding (16UC1 millimetres or 32FC1 metres)."""
+    from PIL import Image
+
     from gbc_common.errors import ErrorCode, GbcError
 
     try:
         if path.suffix.lower() == ".npy":
-            image = np.load(path, allow_pickle=False)
+            mapped = np.load(path, mmap_mode="r", allow_pickle=False)  # its size, before reading it
+            if mapped.size > MAX_DEPTH_PIXELS:
+                raise GbcError(ErrorCode.INVALID_INPUT, f"{path}: a depth image of shape {mapped.shape}, "
+                               f"more than {MAX_DEPTH_PIXELS} pixels")
+            image = np.array(mapped)
         elif path.suffix.lower() == ".png":
-            from PIL import Image
-
             with Image.open(path) as png:
+                if png.width * png.height > MAX_DEPTH_PIXELS:  # refused before it is decoded
+                    raise GbcError(ErrorCode.INVALID_INPUT, f"{path}: a depth image of {png.width} x "
+                                   f"{png.height} pixels, more than {MAX_DEPTH_PIXELS}")
                 image = np.array(png)
         else:
             raise GbcError(ErrorCode.INVALID_INPUT, f"{path}: depth images are .npy or .png")
-    except (OSError, ValueError, EOFError) as error:  # np.load of an empty file: EOFError
+    except (OSError, ValueError, EOFError, Image.DecompressionBombError) as error:  # EOFError: an empty .npy
         raise GbcError(ErrorCode.INVALID_INPUT, f"{path}: cannot read a depth image: "
                        f"{error or type(error).__name__}") from None
     if image.ndim != 2:
