@@ -7,7 +7,9 @@ stage has found them: with the validation feedback, or (no validation) in a last
 feedback before the result. A cancel request is always accepted; it cancels
 the goal's Deadline, which every stage checks between units of work (the hand search
 every wrist pose, the physics check every 50 simulation steps), and the goal ends CANCELED
-with what it had. Goals run concurrently, on a pool of their own, so a cancel is served
+at once, naming the stage it was in: a unit of work that cannot be interrupted (one
+Poisson solve of a cloud, up to about 2 s) finishes in the background and its result is
+dropped. Goals run concurrently, on a pool of their own, so a cancel is served
 however many goals run. Every goal ends with a result: succeeded (status OK), canceled,
 or aborted with the failure's status.
 """
@@ -83,6 +85,7 @@ class PlanGraspActionServer:
                  limits: Callable[[], SizeLimits] | None = None) -> None:
         self.node, self.plan, self.limits = node, plan, limits
         self._cancels: dict[bytes, Deadline] = {}
+        self._results: dict[bytes, tuple[RclpyFuture, list[str]]] = {}  # what execute awaits, the stage
         self._lock = threading.Lock()
         self._pool = ThreadPoolExecutor(max_workers=GOAL_WORKERS, thread_name_prefix="plan_goal")
         self.server = ActionServer(
@@ -108,14 +111,28 @@ class PlanGraspActionServer:
     def on_cancel(self, goal_handle) -> CancelResponse:
         if goal_handle.is_active:  # a finished goal keeps no entry
             self._cancel_of(goal_handle).cancel()
+            key = bytes(goal_handle.goal_id.uuid)
+            with self._lock:
+                done, stage = self._results.get(key, (None, [""]))
+            if done is not None:
+                failed = Status.failure(GbcError(ErrorCode.CANCELED, f"cancelled during {stage[0]}"), {},
+                                        stage=stage[0])
+                self._answer(done, (PlanGraspAction.Result(status=convert.status_to_msg(failed)),
+                                    ErrorCode.CANCELED))
         return CancelResponse.ACCEPT
 
     async def execute(self, goal_handle) -> PlanGraspAction.Result:
         """Every goal ends with a result; nothing it holds may raise out of here."""
-        done = RclpyFuture()
+        done, key = RclpyFuture(), bytes(goal_handle.goal_id.uuid)
+        with self._lock:
+            self._results[key] = (done, ["request"])
         work = self._pool.submit(self._work, goal_handle)
-        work.add_done_callback(lambda finished: self._finish(done, finished))
-        result, code = await done
+        work.add_done_callback(lambda finished: self._answer(done, finished.result()))
+        try:
+            result, code = await done
+        finally:
+            with self._lock:
+                self._results.pop(key, None)
         try:
             if code == ErrorCode.CANCELED:
                 _await_cancel_state(goal_handle)
@@ -131,10 +148,14 @@ class PlanGraspActionServer:
             self.node.get_logger().warning(f"{ACTION_NAME}: goal state: {error}")
         return result
 
-    def _finish(self, done: RclpyFuture, finished) -> None:
-        """Hand the pool's result to the awaiting goal, and wake the executor: it would
-        otherwise resume the goal only at its next wake-up (up to 0.1 s later)."""
-        done.set_result(finished.result())
+    def _answer(self, done: RclpyFuture, answer: tuple) -> None:
+        """Hand the goal its result (the first of the work's and a cancel's), and wake the
+        executor: it would otherwise resume the goal only at its next wake-up (up to 0.1 s
+        later)."""
+        with self._lock:
+            if done.done():
+                return
+            done.set_result(answer)
         executor = self.node.executor
         if executor is not None:
             executor.wake()
@@ -154,6 +175,10 @@ class PlanGraspActionServer:
 
                 def on_stage(stage: str, so_far: PipelineResult) -> None:
                     nonlocal grasps_sent
+                    with self._lock:
+                        self._results.get(bytes(goal_handle.goal_id.uuid), (None, [""]))[1][0] = stage
+                    if cancel.cancelled:
+                        return  # the goal has its result: no more feedback
                     feedback = PlanGraspAction.Feedback(stage=stage, elapsed=time.perf_counter() - start)
                     feedback.grasps = [convert.grasp_to_msg(g, header, so_far.status, object_id)
                                        for g in so_far.grasps]
