@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import open3d as o3d
 
-from gbc_common.camera import CameraIntrinsics, depth_to_points, look_at
+from gbc_common.camera import CameraIntrinsics, look_at
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.model import ObjectMesh
 
@@ -250,9 +250,3 @@ def render_view(placed: list[tuple[np.ndarray, np.ndarray]], camera_pose: np.nda
     face_index = face_index.reshape(shape)
     face_index[object_index < 0] = -1
     return DepthView(depth.astype(np.float32), object_index, face_index, camera_pose, intrinsics)
-
-
-def points_of(view: DepthView) -> tuple[np.ndarray, np.ndarray]:
-    """The (N, 3) optical-frame points of the pixels that read a depth, and their object indices."""
-    valid = np.isfinite(view.depth)
-    return depth_to_points(view.depth, view.intrinsics)[valid], view.object_index[valid]

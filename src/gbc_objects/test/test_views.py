@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import trimesh
 
-from gbc_common.camera import CameraIntrinsics, look_at
+from gbc_common.camera import CameraIntrinsics, depth_to_points, look_at
 from gbc_objects import make_object
 from gbc_objects.views import (
     NOTHING,
@@ -13,7 +13,6 @@ from gbc_objects.views import (
     DepthNoise,
     camera_poses_around,
     place_on_table,
-    points_of,
     render_view,
     scene_layout,
 )
@@ -21,6 +20,12 @@ from gbc_objects.views import (
 SMALL = CameraIntrinsics.from_fov(160, 120, 60.0)
 ABOVE = look_at(np.array([0.0, 0.0, 1.0]), np.zeros(3), np.array([0.0, 1.0, 0.0]))
 BOX = trimesh.creation.box((0.1, 0.1, 0.1))
+
+
+def points_of(view) -> tuple[np.ndarray, np.ndarray]:
+    """The (N, 3) optical-frame points of the pixels that read a depth, and their object indices."""
+    valid = np.isfinite(view.depth)
+    return depth_to_points(view.depth, view.intrinsics)[valid], view.object_index[valid]
 
 
 def placed_box(yaw: float = 0.0) -> np.ndarray:
