@@ -54,6 +54,11 @@ class Deadline:
         child._cancel = self._cancel
         return child
 
+    def keep_back(self, seconds: float) -> None:
+        """Bring the end `seconds` earlier (time the caller needs after the work, such as
+        sending the answer); sub-deadlines made before keep their end."""
+        self._end -= max(seconds, 0.0)
+
     def check(self, stage: str) -> None:
         """Raise GbcError naming `stage` once cancelled (CANCELED) or past (TIMEOUT)."""
         if self._cancel.is_set():

@@ -54,6 +54,15 @@ from gbc_tools.plan_action import PlanGraspActionServer
 from gbc_tools.view_service import answer_view
 
 EMPTY_FRAME = "frame_id is empty: every pose of the answer is in the input's frame"
+# s of the time budget kept back for each part of the segmented object, to build and send
+# the answer: the part messages' conversion here and in the client, about 45-60 us a part
+# measured (a triangle soup of 3,922 parts: 0.2 s), plus the middleware's copy.
+ANSWER_S_PER_PART = 80e-6
+
+
+def answer_seconds(parts: int) -> float:
+    """The time an answer carrying `parts` parts is allowed for building and delivery."""
+    return ANSWER_S_PER_PART * parts
 
 
 class PlanGraspService(Node):
@@ -139,14 +148,14 @@ class PlanGraspService(Node):
     def handle_request(self, request: PlanGrasp.Request, response: PlanGrasp.Response) -> PlanGrasp.Response:
         """Every request gets a response: nothing a request holds may raise out of here (a
         callback's exception would end the executor's next dispatch, and the node)."""
-        start = time.perf_counter()
+        start, started = time.perf_counter(), time.monotonic()
         try:
             header = request.mesh.header if len(request.mesh.triangles) else request.cloud.header
             object_id = request.mesh.object_id
             stored = self.stored_grasps(request)
             if stored is not None:
                 return self._fill_stored(response, stored, header, object_id, start)
-            result = plan_from_request(self, request)
+            result = plan_from_request(self, request, started=started)
             result.status.timings["service"] = time.perf_counter() - start
             self._fill(response, result, header, object_id)
         except Exception as error:
@@ -243,16 +252,24 @@ class PlanGraspService(Node):
 
 def plan_from_request(
     node: PlanGraspService, request: PlanGrasp.Request, cancel: Deadline | None = None,
-    on_stage: Callable[[str, PipelineResult], None] | None = None,
+    on_stage: Callable[[str, PipelineResult], None] | None = None, started: float | None = None,
 ) -> PipelineResult:
     """The request's mesh (or cloud) through the pipeline; never raises. Cancelling
-    `cancel` stops it (CANCELED); `on_stage` hears each stage start (run_pipeline)."""
+    `cancel` stops it (CANCELED); `on_stage` hears each stage start (run_pipeline).
+
+    The time budget runs from `started` (time.monotonic() when the request came in; None:
+    now) to the answer sent: once the segmentation's parts are known, answer_seconds of
+    them are kept back from the stages' deadline, and a failure whose parts could no longer
+    be sent within the budget (validation's included) is answered without them."""
+    started = time.monotonic() if started is None else started
     timings: dict[str, float] = {}
     stage = "request"
     try:
         config = node.config(request)
         budget = config.grasp.time_budget
         deadline = Deadline(budget) if cancel is None else cancel.within(budget)
+        deadline.keep_back(time.monotonic() - started)  # the request's checks and conversions count
+        end = started + budget + (config.validation.budget if config.validation.enabled else 0.0)
         is_mesh = len(request.mesh.triangles) > 0
         if not is_mesh and not request.cloud.width * request.cloud.height:
             raise GbcError(ErrorCode.INVALID_INPUT, "request has neither mesh triangles nor cloud points")
@@ -280,10 +297,21 @@ def plan_from_request(
         node.get_logger().error(f"{stage} crashed:\n{traceback.format_exc()}")
         failure = GbcError(ErrorCode.INTERNAL_ERROR, f"{type(error).__name__}: {error}")
         return PipelineResult(status=Status.failure(failure, timings, stage=stage))
-    result = run_pipeline(mesh, config, "grasp", deadline=deadline, on_stage=on_stage)
+
+    def staged(name: str, so_far: PipelineResult) -> None:
+        if name == "superquadric" and so_far.segmented is not None:
+            deadline.keep_back(answer_seconds(len(so_far.segmented.parts)))
+        if on_stage is not None:
+            on_stage(name, so_far)
+
+    result = run_pipeline(mesh, config, "grasp", deadline=deadline, on_stage=staged)
     result.status.timings = {**timings, **result.status.timings}
     if "cloud_to_mesh" in timings:
         result.status.timings["total"] += timings["cloud_to_mesh"]
+    parts = len(result.segmented.parts) if result.segmented is not None else 0
+    if not result.status.success and parts and answer_seconds(parts) > end - time.monotonic():
+        result.segmented = None
+        result.status.message += f" (its {parts} parts left out of the answer: no time left in the budget)"
     return result
 
 
