@@ -1,5 +1,6 @@
 """A stage process killed (SIGKILL) while a burst of objects flows through the topic
-pipeline: does every input still get exactly one answer on gbc/grasp?
+pipeline: does every input still get exactly one answer on gbc/grasp? A burst is meshes
+(on gbc/mesh) or clouds (on gbc/cloud, through cloud_to_mesh).
 
 Used by the fault test and the reliability benchmark. The suite (a `gbc_tools.suite.Suite`
 run by the caller, with the watchdog among its nodes) restarts the stage; the watchdog
@@ -15,8 +16,10 @@ from collections import Counter
 from dataclasses import dataclass, field
 
 from rclpy.node import Node
+from sensor_msgs.msg import PointCloud2
 
 from gbc_interfaces.msg import Grasp, ObjectMesh, Status
+from gbc_ros.pointcloud import cloud_object_id
 from gbc_ros.stage_node import PIPELINE_QOS
 from gbc_tools.ros_harness import Collector, is_probe, probe_mesh, spin_until, wait_for_link
 from gbc_tools.suite import Suite
@@ -51,36 +54,87 @@ def burst_objects(tag: str, count: int, vertices: int = 400) -> list[ObjectMesh]
     return objects
 
 
+def burst_clouds(first_second: int, count: int, points: int = 1500) -> list[PointCloud2]:
+    """`count` clouds of `points` surface samples with their normals (hammers of seeds 0,
+    1, ...: about 0.4 s each through cloud_to_mesh), in frame "world", stamped
+    `first_second` + n s: a cloud's id is its stamp's (`cloud_<sec>_<nanosec>`)."""
+    from std_msgs.msg import Header
+
+    from gbc_common.geometry import sample_surface
+    from gbc_objects import make_object
+    from gbc_ros.pointcloud import arrays_to_cloud
+
+    clouds = []
+    for n in range(count):
+        samples = sample_surface(make_object("hammer", n, 400).mesh, points, seed=n)
+        header = Header(frame_id="world")
+        header.stamp.sec = first_second + n
+        clouds.append(arrays_to_cloud(samples.points, samples.normals, header))
+    return clouds
+
+
+PROBE_CLOUD_SECOND = 2_000_000_000  # stamps of the empty clouds that ready_clouds sends
+
+
+def input_id(msg: ObjectMesh | PointCloud2) -> str:
+    """The object id the answer on gbc/grasp carries for a mesh or cloud input."""
+    return cloud_object_id(msg) if isinstance(msg, PointCloud2) else msg.object_id
+
+
 class FaultDrill:
-    """One node on the test's side: a publisher on gbc/mesh and a collector on gbc/grasp,
-    in `namespace`, against a running Suite."""
+    """One node on the test's side: publishers on gbc/mesh and gbc/cloud and a collector
+    on gbc/grasp, in `namespace`, against a running Suite."""
 
     def __init__(self, node: Node, suite: Suite, namespace: str) -> None:
         self.node, self.suite, self.namespace = node, suite, namespace.rstrip("/")
         self.publisher = node.create_publisher(ObjectMesh, f"{self.namespace}/gbc/mesh", PIPELINE_QOS)
+        self.cloud_publisher = node.create_publisher(PointCloud2, f"{self.namespace}/gbc/cloud",
+                                                     PIPELINE_QOS)
         self.answers = Collector(node, Grasp, f"{self.namespace}/gbc/grasp")
+        self._cloud_probes = 0
 
     def ready(self, timeout: float = 180.0) -> None:
         """Until a probe has travelled the whole pipeline (every hop matched)."""
         wait_for_link(self.node, self.publisher, self.answers, probe_mesh, timeout, self.suite.poll)
 
-    def burst(self, objects: list[ObjectMesh], kill: str = "", kill_after: int = 1,
+    def ready_clouds(self, timeout: float = 180.0) -> None:
+        """Until an empty cloud on gbc/cloud has come back on gbc/grasp answered by the
+        stages (its INVALID_INPUT carried along), not by the watchdog."""
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            self.suite.poll()
+            probe = PointCloud2()
+            probe.header.frame_id = "world"
+            probe.header.stamp.sec = PROBE_CLOUD_SECOND + self._cloud_probes
+            self._cloud_probes += 1
+            wanted = cloud_object_id(probe)
+            self.cloud_publisher.publish(probe)
+
+            def through(wanted: str = wanted) -> bool:
+                return any(m.object_id == wanted and m.status.code != Status.NODE_DIED
+                           for m in self.answers.messages)
+
+            if spin_until(self.node, through, timeout=2.0):
+                return
+        raise TimeoutError(f"no cloud came through within {timeout:g} s")
+
+    def burst(self, objects: list[ObjectMesh | PointCloud2], kill: str = "", kill_after: int = 1,
               kill_delay: float = 0.1, timeout: float = 180.0, settle: float = 3.0) -> DrillResult:
-        """Publish `objects` at once; SIGKILL stage `kill` `kill_delay` s after `kill_after`
-        answers came back (so that it holds the rest); collect until each has an answer or
-        `timeout`, then `settle` seconds more for duplicates.
+        """Publish `objects` (meshes or clouds) at once; SIGKILL stage `kill` `kill_delay` s
+        after `kill_after` answers came back (so that it holds the rest); collect until each
+        has an answer or `timeout`, then `settle` seconds more for duplicates.
 
         The delay keeps the kill out of the instant the stage publishes: a process killed
         between its answer reaching one reader and the next (the watchdog) is answered
         twice, and a kill triggered by that very answer would land there far more often
         than a crash does (docs/reliability.md)."""
-        ids = [msg.object_id for msg in objects]
+        ids = [input_id(msg) for msg in objects]
         if len(set(ids)) != len(ids):
-            raise ValueError("burst objects need distinct object ids")
+            raise ValueError("burst objects need distinct object ids (clouds: distinct stamps)")
         first = len(self.answers.messages)
         start = time.monotonic()
         for msg in objects:
-            self.publisher.publish(msg)
+            (self.cloud_publisher if isinstance(msg, PointCloud2) else self.publisher).publish(msg)
         killed_pid, triggered = None, None
 
         def answers() -> list[Grasp]:
@@ -99,8 +153,8 @@ class FaultDrill:
         spin_until(self.node, step, timeout=timeout)
         elapsed = time.monotonic() - start
         spin_until(self.node, lambda: (self.suite.poll(), False)[1], timeout=settle)
-        got = answers()
-        counts = Counter(m.object_id for m in got if m.object_id in set(ids))
+        got = [m for m in answers() if m.object_id in set(ids)]
+        counts = Counter(m.object_id for m in got)
         restarted = bool(kill) and killed_pid is not None and self._restarted(kill, killed_pid)
         return DrillResult(
             stage=kill, sent=len(ids),
@@ -124,6 +178,7 @@ class FaultDrill:
 
     def close(self) -> None:
         self.node.destroy_publisher(self.publisher)
+        self.node.destroy_publisher(self.cloud_publisher)
         self.node.destroy_subscription(self.answers.subscription)
 
 
