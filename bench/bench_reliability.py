@@ -152,6 +152,60 @@ def limit_cases(work: Path) -> list[Outcome]:
         19, f"limit: a mug of {below.vertex_count:,} vertices, {below.face_count:,} faces",
         "segmented; peak memory stated", f"exit {done.returncode}, peak {peak:.0f} MiB",
         done.returncode == 0, seconds))
+    outcomes += cloud_limit_cases()
+    return outcomes
+
+
+# A PointCloud2 of N surface points with normals (a hammer) through what gbc/cloud and the
+# service's cloud field run: cloud_to_arrays, then cloud_to_mesh with the default parameters.
+CLOUD_AT_SIZE = """
+import sys, time
+from std_msgs.msg import Header
+from gbc_common.errors import GbcError
+from gbc_common.geometry import sample_surface
+from gbc_common.memory import peak_rss_mib
+from gbc_objects import make_object
+from gbc_ros.pointcloud import arrays_to_cloud, cloud_to_arrays
+from gbc_segmentation import CloudToMeshParams, cloud_to_mesh
+samples = sample_surface(make_object("hammer", 0, 2000).mesh, int(sys.argv[1]), seed=0)
+msg = arrays_to_cloud(samples.points, samples.normals, Header(frame_id="world"))
+del samples
+before = peak_rss_mib()
+start = time.perf_counter()
+try:
+    mesh = cloud_to_mesh(*cloud_to_arrays(msg), CloudToMeshParams())
+    print("OK", f"a mesh of {mesh.vertex_count:,} vertices")
+except GbcError as error:
+    print(error.code.name, error)
+print("RESULT", time.perf_counter() - start, before, peak_rss_mib())
+"""
+
+
+def cloud_limit_cases() -> list[Outcome]:
+    """Issue 19, limits: a cloud one point over cloud_to_mesh.max_points is refused naming
+    the limit, one at the limit is reconstructed; each in its own process, peak memory
+    (the cloud message built first: the peak before is that of holding it)."""
+    from gbc_segmentation import CloudToMeshParams
+
+    limit = CloudToMeshParams().max_points
+    outcomes = []
+    for count, expected in ((limit + 1, "INVALID_INPUT naming the limit, before any work"),
+                            (limit, "reconstructed; peak memory stated")):
+        start = time.perf_counter()
+        done = subprocess.run([sys.executable, "-c", CLOUD_AT_SIZE, str(count)], capture_output=True,
+                              text=True, timeout=600)
+        result = [line.split()[1:] for line in done.stdout.splitlines() if line.startswith("RESULT")]
+        seconds, before, peak = (float(v) for v in result[0]) if result else (float("nan"),) * 3
+        said = next((line for line in done.stdout.splitlines() if not line.startswith("RESULT")), "")
+        if count > limit:
+            ok = said.startswith("INVALID_INPUT") and "cloud_to_mesh.max_points" in said
+        else:
+            ok = said.startswith("OK")
+        outcomes.append(Outcome(
+            19, f"limit: a cloud of {count:,} points (cloud_to_mesh.max_points {limit:,})", expected,
+            f"{said[:100]}; after {seconds:.1f} s, peak {peak:.0f} MiB "
+            f"({before:.0f} MiB holding the message)",
+            ok and done.returncode == 0 and "Traceback" not in done.stderr, time.perf_counter() - start))
     return outcomes
 
 
@@ -383,8 +437,8 @@ def ros_cases(domain: int, report) -> list[Outcome]:
             ("mug with 500 floating fragments", hostile.fragmented_mug(500)),
             ("3,922 random triangles", hostile.triangle_soup(3922)),
         ):
-            start = time.perf_counter()
             request = build_request(GraspRequest(time_budget=BUDGET), mesh, header=stamped(730))
+            start = time.perf_counter()
             result = client.call(request, 300)
             seconds = time.perf_counter() - start
             served = result.status.timings.get("service", float("nan"))
@@ -392,9 +446,9 @@ def ros_cases(domain: int, report) -> list[Outcome]:
                 Outcome(
                     7,
                     f"service, {BUDGET:g} s budget: {name}",
-                    f"answered within {1.1 * BUDGET:g} s",
-                    f"{result.status.code.name} after {served:.2f} s in the service",
-                    served <= 1.1 * BUDGET,
+                    f"answered within {1.1 * BUDGET:g} s (round trip)",
+                    f"{result.status.code.name} after {seconds:.2f} s ({served:.2f} s in the service)",
+                    seconds <= 1.1 * BUDGET,
                     seconds,
                 )
             )
@@ -630,9 +684,11 @@ def drills(report, domain: int) -> None:
 
     rows = drill.budgets((domain + 11) % 230, report)
     report.table(["budget (s): planning + validation", "request", "status", "in the service (s)",
-                  "round trip (s)", "service / budget", "within budget + 10 %"], rows,
-                 caption="Time budgets: the service's time on heavy requests against budget + 10 % "
-                         "(time_budget, plus validation_budget when the request validates)")
+                  "round trip (s)", "round trip / budget", "round trip within budget + 10 %"], rows,
+                 caption="Time budgets: the client's round trip on heavy requests (from the call to "
+                         "the answer in hand, the answer's conversion on both sides included) against "
+                         "budget + 10 % (time_budget, plus validation_budget when the request "
+                         "validates); the service's own time beside it")
     report.result("budgets", rows)
 
     clients, requests = (drill.LOAD_CLIENTS, 25) if quick else (drill.LOAD_CLIENTS, drill.LOAD_REQUESTS)
@@ -641,19 +697,27 @@ def drills(report, domain: int) -> None:
         ["requests", "sent", "answered", "wrong", "identical to a lone client's answer", "p50 (s)",
          "p95 (s)", "p99 (s)"], rows,
         caption=f"Load: {clients} concurrent service clients x {requests} requests (valid objects of "
-                f"{', '.join(map(str, drill.LOAD_SIZES))} vertices, {drill.BAD_SHARE:.0%} bad), "
+                f"{', '.join(map(str, drill.LOAD_SIZES))} vertices; exactly "
+                f"{round(drill.BAD_SHARE * requests)} bad of each client's {requests}, "
+                f"{', '.join(drill.BAD_KINDS)} in turn, placed by the "
+                f"client's seed), "
                 f"{summary['requests_per_s']:.1f} requests/s over {summary['wall_s']:.0f} s")
     report.result("load", summary)
 
-    seconds = 60.0 if quick else drill.SOAK_SECONDS
-    rows, summary = drill.soak((domain + 17) % 230, report, seconds)
+    seconds, warmup = (60.0, 30.0) if quick else (drill.SOAK_SECONDS, drill.SOAK_WARMUP_S)
+    rows, summary = drill.soak((domain + 17) % 230, report, seconds, warmup)
     report.table(
-        ["node", "RSS at start (MiB)", f"after {drill.SOAK_WARMUP_S:g} s", "at the end", "peak",
-         "growth from start", f"growth after {drill.SOAK_WARMUP_S:g} s (target < 20 MB)", "restarts"], rows,
-        caption=f"Soak: {seconds / 60:g} min of mixed traffic, one mesh on gbc/mesh and one service "
-                f"request at a time: {summary['topic_answered']} of {summary['topic_inputs']} topic "
-                f"inputs answered, {summary['requests_succeeded']} of {summary['requests']} requests "
-                f"planned (the bad share refused); RSS sampled every {drill.SOAK_SAMPLE_S:g} s")
+        ["node", "RSS before the warm-up (MiB)", "at the soak's first sample", "at the end", "peak",
+         "growth: end - first (target < 20 MB)", "growth: peak - first", "restarts"], rows,
+        caption=f"Soak: a warm-up of {summary['warmup_s']:.0f} s ({summary['warmup_steps']} steps, every "
+                f"kind below sent at least once) of the same traffic, then {seconds / 60:g} min whose "
+                f"growth is judged from the soak's first sample. Each step one input on the topic "
+                f"pipeline and one service request, in turn: meshes ({len(drill.SOAK_MESHES)} objects) "
+                f"on gbc/mesh and clouds ({len(drill.SOAK_CLOUD_SEEDS)} hammers, "
+                f"{drill.CLOUD_POINTS} points) on gbc/cloud; requests "
+                f"{', '.join(name for name, _ in drill.SOAK_REQUESTS)}; 20 % of the inputs and of the "
+                f"requests bad. Soak counts (answered / as expected): {_soak_counts(summary['counts'])}; "
+                f"RSS sampled every {drill.SOAK_SAMPLE_S:g} s")
     report.result("soak", {k: v for k, v in summary.items() if k != "samples"})
     _soak_plot(report, summary["samples"])
 
@@ -663,9 +727,21 @@ def drills(report, domain: int) -> None:
         ["killed (SIGKILL)", "inputs sent", "answered once", "lost", "duplicated", "grasps",
          "NODE_DIED (watchdog)", "restarted", "next burst", "s / when"], rows,
         caption=f"Faults: each stage killed while a burst of {burst} objects flows (5 answered before "
-                "the kill); the watchdog answers NODE_DIED for what the dead process held "
+                f"the kill): clouds of {drill.CLOUD_POINTS} points with normals on gbc/cloud for "
+                "cloud_to_mesh, meshes of 400 vertices on gbc/mesh for the others; the watchdog "
+                "answers NODE_DIED for what the dead process held "
                 "(watchdog.lease 3 s, watchdog.take_timeout 5 s) and the suite restarts it")
     report.result("faults", rows)
+
+
+def _soak_counts(counts: dict) -> str:
+    """"kind answered/sent" per topic input and "kind as expected/sent" per request."""
+    parts = []
+    for key in sorted(counts):
+        if key.count(" ") and not key.endswith(("answered", "as expected", "other")):
+            good = counts.get(f"{key} answered", counts.get(f"{key} as expected", 0))
+            parts.append(f"{key} {good}/{counts[key]}")
+    return "; ".join(parts)
 
 
 def _soak_plot(report, samples: dict) -> None:
@@ -678,7 +754,8 @@ def _soak_plot(report, samples: dict) -> None:
     for name, series in samples.items():
         times, values = np.array(series).T
         axes.plot(times / 60.0, values, label=name)
-    axes.set_xlabel("minutes")
+    axes.axvline(0.0, color="grey", linewidth=0.8, linestyle="--")  # the warm-up's end
+    axes.set_xlabel("minutes from the soak's first sample (warm-up before 0)")
     axes.set_ylabel("RSS (MiB)")
     axes.set_title("Soak: resident memory per node")
     axes.legend(fontsize=7, ncol=2)

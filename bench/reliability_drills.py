@@ -30,9 +30,10 @@ LOAD_SIZES = (400, 1500, 7613)  # vertices of the valid objects
 BAD_SHARE = 0.2
 SOAK_SECONDS = 600.0
 SOAK_SAMPLE_S = 10.0
-SOAK_WARMUP_S = 60.0  # growth is stated from here (imports, caches and pools filled) and from the start
+SOAK_WARMUP_S = 90.0  # of the soak's own traffic before its first sample (imports, caches, pools filled)
 BURST = 100
-KILLED_STAGES = ("segmentation", "superquadric", "handle", "grasp")
+CLOUD_POINTS = 1500  # points of each cloud in the cloud_to_mesh burst (hammers, with normals)
+KILLED_STAGES = ("cloud_to_mesh", "segmentation", "superquadric", "handle", "grasp")
 
 
 # --- Fuzzing ---------------------------------------------------------------------------------
@@ -148,8 +149,8 @@ def _bad_request(kind: str, mesh, object_id: str):
 
 
 def budgets(domain: int, report) -> list[list]:
-    """Requests with a time budget on heavy inputs: the service's time and the round trip
-    against budget + 10 %."""
+    """Requests with a time budget on heavy inputs: the client's round trip (from the call
+    to the answer in hand) against budget + 10 %, and the service's own time beside it."""
     from gbc_objects import hostile, make_object
     from gbc_tools.client import GraspClient
 
@@ -176,8 +177,8 @@ def budgets(domain: int, report) -> list[list]:
                 round_trip = time.perf_counter() - start
                 served = result.status.timings.get("service", float("nan"))
                 rows.append([f"{budget:g}" + (f" + {allowed - budget:g}" if allowed > budget else ""), name,
-                             result.status.code.name, served, round_trip, served / allowed,
-                             "yes" if served <= 1.1 * allowed else "NO"])
+                             result.status.code.name, served, round_trip, round_trip / allowed,
+                             "yes" if round_trip <= 1.1 * allowed else "NO"])
     return rows
 
 
@@ -201,10 +202,23 @@ def _grasp_signature(response) -> tuple:
     return (round(grasp.epsilon, 9), tuple(round(c.position.x, 7) for c in grasp.contacts))
 
 
+def load_plan(seed: int, requests: int) -> list[tuple[int, str | None]]:
+    """One client's requests in order: (object size, bad kind or None for a valid one).
+    Exactly round(BAD_SHARE * requests) are bad, the BAD_KINDS in turn, at positions and
+    with sizes drawn from `seed`."""
+    rng = np.random.default_rng(seed)
+    bad = round(BAD_SHARE * requests)
+    kinds: list[str | None] = [BAD_KINDS[i % len(BAD_KINDS)] for i in range(bad)] + [None] * (requests - bad)
+    order = rng.permutation(requests)
+    sizes = rng.integers(len(LOAD_SIZES), size=requests)
+    return [(LOAD_SIZES[int(sizes[n])], kinds[int(order[n])]) for n in range(requests)]
+
+
 def load(domain: int, report, clients: int = LOAD_CLIENTS, requests: int = LOAD_REQUESTS
          ) -> tuple[list, dict]:
     """`clients` concurrent service clients, `requests` each: valid objects of three sizes
-    and BAD_SHARE bad requests, in a seeded random order."""
+    and exactly BAD_SHARE bad requests per client, in an order seeded by the client's
+    index (load_plan)."""
     import rclpy
 
     from gbc_common.errors import ErrorCode
@@ -227,13 +241,11 @@ def load(domain: int, report, clients: int = LOAD_CLIENTS, requests: int = LOAD_
             own = rclpy.create_node(f"gbc_load_client_{index}")
             client = GraspClient(own)
             client.wait(60.0)
-            rng = np.random.default_rng(index)
+            plan = load_plan(index, requests)
             try:
-                for n in range(requests):
-                    size = LOAD_SIZES[int(rng.integers(len(LOAD_SIZES)))]
+                for n, (size, kind) in enumerate(plan):
                     object_id = f"load_{index}_{n}"
-                    if rng.random() < BAD_SHARE:
-                        kind = BAD_KINDS[int(rng.integers(len(BAD_KINDS)))]
+                    if kind is not None:
                         request, expected = _bad_request(kind, objects[size], object_id)
                     else:
                         kind, expected = f"valid {size}", ErrorCode.OK
@@ -281,89 +293,169 @@ def load(domain: int, report, clients: int = LOAD_CLIENTS, requests: int = LOAD_
 # --- Soak -------------------------------------------------------------------------------------
 
 
-def soak(domain: int, report, seconds: float = SOAK_SECONDS) -> tuple[list, dict]:
-    """Mixed traffic for `seconds`: meshes (three sizes, 20 % bad) through the topic
-    pipeline and requests to the service, one at a time each; every node's RSS sampled."""
-    from gbc_interfaces.msg import Grasp as GraspMsg
-    from gbc_interfaces.msg import ObjectMesh as ObjectMeshMsg
+SOAK_MESHES = (("mug", 0, 400), ("hammer", 1, 1500), ("pan", 2, 7613), ("jug", 3, 900),
+               ("saucepan", 4, 2000), ("kettle", 5, 1200))  # kind, seed, vertices
+SOAK_CLOUD_SEEDS = (10, 11, 12)  # hammers sampled as clouds of CLOUD_POINTS points with normals
+SOAK_REQUESTS = (("4 point contacts", {"fingers": 4}), ("franka_hand", {"hand_name": "franka_hand"}),
+                 ("barrett_bh282", {"hand_name": "barrett_bh282"}),
+                 ("franka_hand + validation", {"hand_name": "franka_hand", "validate": True,
+                                               "validation_budget": 0.5}))
+SOAK_CYCLE = 25  # steps after which every kind of input and request (each BAD_KINDS entry) has been sent
+
+
+def soak_step(step: int) -> tuple[str, str]:
+    """What step `step` of the soak sends: (topic input, service request). Topic inputs:
+    "bad mesh" / "bad cloud" every 5th (in turn), else every 3rd "cloud", else "mesh";
+    requests: a BAD_KINDS entry every 5th, else the SOAK_REQUESTS in turn."""
+    if step % 5 == 4:
+        topic = "bad cloud" if (step // 5) % 2 else "bad mesh"
+    else:
+        topic = "cloud" if step % 3 == 2 else "mesh"
+    if step % 5 == 2:
+        request = BAD_KINDS[(step // 5) % len(BAD_KINDS)]
+    else:
+        request = SOAK_REQUESTS[(step - (step + 2) // 5) % len(SOAK_REQUESTS)][0]  # the valid ones in turn
+    return topic, request
+
+
+def soak(domain: int, report, seconds: float = SOAK_SECONDS, warmup: float = SOAK_WARMUP_S
+         ) -> tuple[list, dict]:
+    """Mixed traffic: meshes on gbc/mesh and clouds on gbc/cloud through the topic pipeline,
+    requests (point contacts, two hands, validation) to the service, 20 % of each bad, one
+    at a time each (soak_step). A warm-up of `warmup` s (at least one SOAK_CYCLE) of the
+    same traffic fills imports, caches and pools; then `seconds` of it, with every node's
+    RSS sampled from the warm-up's end: growth is judged from that first sample."""
+    from std_msgs.msg import Header
+
+    from gbc_common.errors import ErrorCode
+    from gbc_common.geometry import sample_surface
     from gbc_objects import make_object
     from gbc_ros import convert
-    from gbc_ros.stage_node import PIPELINE_QOS
+    from gbc_ros.pointcloud import arrays_to_cloud
     from gbc_tools.client import GraspClient
+    from gbc_tools.fault_drill import FaultDrill, input_id
     from gbc_tools.node_table import NODES
-    from gbc_tools.ros_harness import Collector, probe_mesh, spin_until, wait_for_link
+    from gbc_tools.ros_harness import spin_until
 
-    objects = [make_object(kind, seed, size).mesh
-               for kind, seed, size in (("mug", 0, 400), ("hammer", 1, 1500), ("pan", 2, 7613))]
+    meshes = [make_object(kind, seed, size).mesh for kind, seed, size in SOAK_MESHES]
+    clouds = [sample_surface(make_object("hammer", seed, 400).mesh, CLOUD_POINTS, seed=seed)
+              for seed in SOAK_CLOUD_SEEDS]
+    requests = dict(SOAK_REQUESTS)
     samples: dict[str, list[tuple[float, float]]] = defaultdict(list)
-    sent = answered = requests = served = 0
+    counts: Counter = Counter()
     with running_suite(domain, list(NODES), report) as (suite, node):
-        publisher = node.create_publisher(ObjectMeshMsg, "gbc/mesh", PIPELINE_QOS)
-        grasps = Collector(node, GraspMsg, "gbc/grasp")
-        wait_for_link(node, publisher, grasps, probe_mesh, 240.0, suite.poll)
+        drill = FaultDrill(node, suite, "/")
+        drill.ready()
+        drill.ready_clouds()
         client = GraspClient(node)
         client.wait(120.0)
         rng = np.random.default_rng(0)
+
+        def sample(now: float) -> None:
+            for name, process in suite.processes.items():
+                samples[name].append((now, rss_mib(process.pid)))
+
+        def topic_input(kind: str, step: int):
+            if "cloud" in kind:
+                header = Header(frame_id="world")
+                header.stamp.sec = 500_000 + step  # a cloud's id is its stamp's
+                if kind == "bad cloud":  # not one finite point: refused
+                    return arrays_to_cloud(np.full((50, 3), np.nan), None, header)
+                points = clouds[int(rng.integers(len(clouds)))]
+                return arrays_to_cloud(points.points, points.normals, header)
+            msg = convert.mesh_to_msg(meshes[int(rng.integers(len(meshes)))])
+            msg.object_id, msg.header.frame_id = f"soak_{step}", "world"
+            if kind == "bad mesh":
+                msg.vertices = msg.vertices[:-1]  # not whole triples: refused
+            return msg
+
+        def one_step(step: int) -> None:
+            topic, kind = soak_step(step)
+            msg = topic_input(topic, step)
+            wanted = input_id(msg)
+            drill.answers.messages.clear()
+            (drill.cloud_publisher if "cloud" in topic else drill.publisher).publish(msg)
+            counts[f"topic {topic}"] += 1
+            answered = spin_until(node, lambda: any(m.object_id == wanted for m in drill.answers.messages),
+                                  120.0)
+            counts[f"topic {topic} answered"] += answered
+            mesh = meshes[int(rng.integers(len(meshes)))]
+            if kind in requests:
+                fields = dict(requests[kind])
+                validation = fields.pop("validation_budget", 0.0)
+                request = _request(mesh, f"soak_request_{step}", time_budget=5.0, **fields)
+                request.validation_budget = validation
+                expected = ErrorCode.OK
+            else:
+                request, expected = _bad_request(kind, mesh, f"soak_request_{step}")
+            result = client.call(request, 120.0)
+            counts[f"request {kind}"] += 1
+            counts[f"request {kind} " + ("as expected" if result.status.code == expected else "other")] += 1
+            suite.poll()
+
+        report.progress(f"soak: {warmup:g} s of warm-up, then {seconds:g} s of mixed traffic")
+        step = 0
+        begun = time.monotonic()
+        sample(-(warmup))
+        while time.monotonic() - begun < warmup or step < SOAK_CYCLE:
+            one_step(step)
+            step += 1
+        warmup_steps, warmup_s = step, time.monotonic() - begun
         start = next_sample = time.monotonic()
-        report.progress(f"soak: {seconds:g} s of mixed traffic")
+        soak_counts = Counter()
         while time.monotonic() - start < seconds:
             now = time.monotonic()
             if now >= next_sample:
-                for name, process in suite.processes.items():
-                    samples[name].append((now - start, rss_mib(process.pid)))
+                sample(now - start)
                 next_sample += SOAK_SAMPLE_S
-            mesh = objects[int(rng.integers(len(objects)))]
-            msg = convert.mesh_to_msg(mesh)
-            msg.object_id, msg.header.frame_id = f"soak_{sent}", "world"
-            if rng.random() < BAD_SHARE:
-                msg.vertices = msg.vertices[:-1]  # not whole triples: refused
-            grasps.messages.clear()
-            publisher.publish(msg)
-            sent += 1
-            object_id = msg.object_id
-            if spin_until(node, lambda wanted=object_id: any(m.object_id == wanted for m in grasps.messages),
-                          120.0):
-                answered += 1
-            requests += 1
-            request = _request(mesh, f"soak_request_{requests}", fingers=4, time_budget=5.0)
-            result = client.call(request, 120.0)
-            served += bool(result.status.success)
-            suite.poll()
-        for name, process in suite.processes.items():
-            samples[name].append((time.monotonic() - start, rss_mib(process.pid)))
+            before = Counter(counts)
+            one_step(step)
+            soak_counts += counts - before
+            step += 1
+        sample(time.monotonic() - start)
         restarts = dict(suite.restarts)
+        drill.close()
     rows = []
     for name, series in samples.items():
         times, values = np.array(series).T
-        warm = values[times >= SOAK_WARMUP_S]
-        rows.append([name, values[0], warm[0] if len(warm) else float("nan"), values[-1], values.max(),
-                     values[-1] - values[0], (values[-1] - warm[0]) if len(warm) else float("nan"),
-                     restarts.get(name, 0)])
-    return rows, {"seconds": seconds, "topic_inputs": sent, "topic_answered": answered,
-                  "requests": requests, "requests_succeeded": served, "samples": dict(samples)}
+        soaking = values[times >= 0.0]
+        first = soaking[0]
+        rows.append([name, values[0], first, soaking[-1], soaking.max(), soaking[-1] - first,
+                     soaking.max() - first, restarts.get(name, 0)])
+    return rows, {"seconds": seconds, "warmup_s": warmup_s, "warmup_steps": warmup_steps,
+                  "soak_steps": step - warmup_steps, "counts": dict(soak_counts),
+                  "samples": dict(samples)}
 
 
 # --- Faults -----------------------------------------------------------------------------------
 
 
 def faults(domain: int, report, burst: int = BURST) -> list[list]:
-    """Each stage SIGKILLed in turn during a burst of `burst` objects; then a burst served
-    whole. Last, the service server SIGKILLed with a request pending, then served again."""
-    from gbc_tools.fault_drill import FaultDrill, burst_objects
+    """Each stage SIGKILLed in turn during a burst of `burst` objects (clouds on gbc/cloud
+    for cloud_to_mesh, meshes on gbc/mesh for the others); then a burst served whole. Last,
+    the service server SIGKILLed with a request pending, then served again."""
+    from gbc_tools.fault_drill import FaultDrill, burst_clouds, burst_objects
 
-    def objects(tag: str) -> list:
-        return burst_objects(tag, burst)
+    def objects(stage: str, tag: str) -> list:
+        if stage == "cloud_to_mesh":  # a cloud's id is its stamp's: each burst its own seconds
+            return burst_clouds(1_000_000 if tag == "killed" else 1_100_000, burst, CLOUD_POINTS)
+        return burst_objects(f"{stage}_{tag}", burst)
 
     rows = []
-    nodes = ["segmentation", "superquadric", "handle", "grasp", "watchdog"]
+    nodes = ["cloud_to_mesh", "segmentation", "superquadric", "handle", "grasp", "watchdog"]
     with running_suite(domain, nodes, report) as (suite, node):
         drill = FaultDrill(node, suite, "/")
         drill.ready()
         for stage in KILLED_STAGES:
             report.progress(f"faults: SIGKILL {stage} mid-burst")
-            killed = drill.burst(objects(f"{stage}_killed"), kill=stage, kill_after=5)
+            wait = 600.0 if stage == "cloud_to_mesh" else 180.0
+            if stage == "cloud_to_mesh":
+                drill.ready_clouds()
+            killed = drill.burst(objects(stage, "killed"), kill=stage, kill_after=5, timeout=wait)
             drill.ready()
-            after = drill.burst(objects(f"{stage}_after"))
+            if stage == "cloud_to_mesh":
+                drill.ready_clouds()
+            after = drill.burst(objects(stage, "after"), timeout=wait)
             rows.append([stage, killed.sent, killed.answered_once, killed.lost, killed.duplicated,
                          killed.succeeded, killed.node_died, "yes" if killed.restarted else "NO",
                          f"{after.answered_once}/{after.sent} ({after.succeeded} grasps)", killed.seconds])
