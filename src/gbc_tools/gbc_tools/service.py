@@ -55,9 +55,9 @@ from gbc_tools.view_service import answer_view
 
 EMPTY_FRAME = "frame_id is empty: every pose of the answer is in the input's frame"
 # s of the time budget kept back for each part of the segmented object, to build and send
-# the answer: the part messages' conversion here and in the client, about 45-60 us a part
-# measured (a triangle soup of 3,922 parts: 0.2 s), plus the middleware's copy.
-ANSWER_S_PER_PART = 80e-6
+# the answer: the part messages' conversion here and in the client, 45-60 us a part in one
+# process, 50-125 us end to end measured on a busy 2-core machine (3,922 parts: 0.2-0.5 s).
+ANSWER_S_PER_PART = 100e-6
 
 
 def answer_seconds(parts: int) -> float:
