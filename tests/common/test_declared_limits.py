@@ -54,30 +54,37 @@ def _ply_header(vertices: int, faces: int) -> bytes:
             f"element face {faces}\nproperty list uchar int vertex_indices\nend_header\n").encode()
 
 
+def _with_body(path, header: bytes, body_bytes: int):
+    """`header` then `body_bytes` zero bytes (a sparse file: nothing is written for them),
+    so the declared counts fit the file and only the limits can refuse it."""
+    with open(path, "wb") as file:
+        file.write(header)
+        file.truncate(len(header) + body_bytes)
+    return path
+
+
 def test_a_ply_header_over_max_vertices_is_refused_naming_the_limit_unread(tmp_path, no_parsing):
-    path = tmp_path / "over.ply"
-    path.write_bytes(_ply_header(LIMIT + 1, 1))  # no body at all
+    path = _with_body(tmp_path / "over.ply", _ply_header(LIMIT + 1, 1), 12 * (LIMIT + 1) + 13)
     message = _refusal(path)
     assert f"declares {LIMIT + 1} vertices" in message
     assert f"segmentation.max_vertices = {LIMIT}" in message
 
 
 def test_a_ply_header_over_max_faces_is_refused_naming_it(tmp_path, no_parsing):
-    path = tmp_path / "faces.ply"
-    path.write_bytes(_ply_header(3, LIMITS.max_faces + 1))
+    path = _with_body(tmp_path / "faces.ply", _ply_header(3, LIMITS.max_faces + 1),
+                      36 + 13 * (LIMITS.max_faces + 1))
     assert f"segmentation.max_faces = {LIMITS.max_faces}" in _refusal(path)
 
 
 def test_an_off_count_line_over_the_limit_is_refused_unread(tmp_path, no_parsing):
-    path = tmp_path / "over.off"
-    path.write_bytes(f"# a comment\nOFF\n{LIMIT + 1} 4 0\n".encode())
+    path = _with_body(tmp_path / "over.off", f"# a comment\nOFF\n{LIMIT + 1} 4 0\n".encode(),
+                      8 * (LIMIT + 1) + 64)
     assert "segmentation.max_vertices" in _refusal(path)
 
 
 def test_a_binary_stl_count_over_the_limit_is_refused_unread(tmp_path, no_parsing):
-    path = tmp_path / "over.stl"
     triangles = LIMIT // 3 + 1  # each triangle keeps its own 3 vertices
-    path.write_bytes(bytes(80) + triangles.to_bytes(4, "little"))
+    path = _with_body(tmp_path / "over.stl", bytes(80) + triangles.to_bytes(4, "little"), 50 * triangles)
     assert f"declares {3 * triangles} vertices" in _refusal(path)
 
 
@@ -167,3 +174,10 @@ def test_a_tetrahedron_glb_written_by_hand_loads(tmp_path):
     path.write_bytes(glb_bytes(document, binary))
     mesh = load_mesh(path, limits=SizeLimits(4, 4))
     np.testing.assert_array_equal(mesh.faces, TETRA_FACES)
+
+
+def test_a_header_that_lies_about_its_file_is_malformed_whatever_the_limits(tmp_path, no_parsing):
+    path = tmp_path / "lying.ply"
+    path.write_bytes(_ply_header(LIMIT + 1, 1))  # no body at all
+    message = _refusal(path)
+    assert "bytes follow the header" in message and "max_vertices" not in message

@@ -70,7 +70,8 @@ def refuse(path: Path, problem: str) -> GbcError:
 def check_declared_sizes(path: Path, limits: SizeLimits | None = None) -> None:
     """Raise GbcError(INVALID_INPUT) when the file is empty, when its PLY header, OFF count
     line, binary STL triangle count or GLB accessors declare more elements than its size can
-    hold, or more vertices or faces than `limits` allow (checked first, naming the limit)."""
+    hold, or more vertices or faces than `limits` allow (naming the limit), in that order: a
+    header that lies about its file is malformed whatever the limits."""
     size = path.stat().st_size
     if size == 0:
         raise GbcError(ErrorCode.INVALID_INPUT, f"cannot read mesh {path}: the file is empty")
@@ -90,8 +91,6 @@ def _check_stl(path: Path, size: int, limits: SizeLimits) -> None:
     if size < STL_HEADER_BYTES:
         raise refuse(path, f"{size} bytes is shorter than a binary STL header ({STL_HEADER_BYTES})")
     count = int.from_bytes(head[80:84], "little")
-    # Read with process=False, an STL's triangles keep their own 3 vertices each.
-    limits.check(path, 3 * count, count, "declares")
     needed = STL_HEADER_BYTES + STL_TRIANGLE_BYTES * count
     if needed > size:
         raise refuse(
@@ -99,6 +98,8 @@ def _check_stl(path: Path, size: int, limits: SizeLimits) -> None:
             f"the binary STL header declares {count} triangles ({needed} bytes) but the file "
             f"has {size} bytes",
         )
+    # Read with process=False, an STL's triangles keep their own 3 vertices each.
+    limits.check(path, 3 * count, count, "declares")
 
 
 def _check_ply(path: Path, size: int, limits: SizeLimits) -> None:
@@ -126,17 +127,17 @@ def _check_ply(path: Path, size: int, limits: SizeLimits) -> None:
             least_bytes.append(0)
         elif words and words[0] == "property" and names:
             least_bytes[-1] += _property_bytes(path, words, binary)
-    declared = dict(zip(names, counts, strict=True))
-    limits.check(path, declared.get("vertex"), declared.get("face"), "declares")
     needed = sum(count * least for count, least in zip(counts, least_bytes, strict=True))
     slack = 0 if binary else 1  # the last ASCII line may lack its newline
     if needed > body + slack:
-        declared = ", ".join(f"{name} {count}" for name, count in zip(names, counts, strict=True))
+        listed = ", ".join(f"{name} {count}" for name, count in zip(names, counts, strict=True))
         raise refuse(
             path,
-            f"its PLY header declares elements {declared} (at least {needed} bytes) but "
+            f"its PLY header declares elements {listed} (at least {needed} bytes) but "
             f"{body} bytes follow the header",
         )
+    declared = dict(zip(names, counts, strict=True))
+    limits.check(path, declared.get("vertex"), declared.get("face"), "declares")
 
 
 def _property_bytes(path: Path, words: list[str], binary: bool) -> int:
@@ -168,7 +169,6 @@ def _check_off(path: Path, size: int, limits: SizeLimits) -> None:
         if len(words) < 2 or not (words[0].isdigit() and words[1].isdigit()):
             return
         vertices, faces = int(words[0]), int(words[1])
-        limits.check(path, vertices, faces, "declares")
         # A vertex line holds at least 3 values, a face line at least its vertex count.
         # `body` still counts the comments taken out before it: never less than what follows.
         needed = 3 * _ASCII_VALUE_BYTES * vertices + _ASCII_VALUE_BYTES * faces
@@ -179,6 +179,7 @@ def _check_off(path: Path, size: int, limits: SizeLimits) -> None:
                 f"its OFF header declares {vertices} vertices and {faces} faces (at least "
                 f"{needed} bytes) but {body} bytes follow it",
             )
+        limits.check(path, vertices, faces, "declares")
         return
 
 
