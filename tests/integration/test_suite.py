@@ -218,8 +218,11 @@ def test_gbc_call_and_bag_record_play_through_the_running_suite(suite, test_node
                            timeout=300)
     assert acted.returncode == 0, acted.stderr
     assert json.loads(acted.stdout)["contacts"] == answer["contacts"]
-    stages = [line.split()[2] for line in acted.stderr.splitlines() if line.startswith("[gbc call] ")]
-    assert stages == ["segmentation", "superquadric", "handle", "grasp"], acted.stderr
+    lines = [line for line in acted.stderr.splitlines() if line.startswith("[gbc call] ")]
+    stages = [line.split()[2] for line in lines]
+    # A line as each stage starts, then the grasp stage's ranked grasps (the last feedback).
+    assert stages == ["segmentation", "superquadric", "handle", "grasp", "grasp"], acted.stderr
+    assert "1 grasp(s) so far" in lines[-1], acted.stderr
 
     source = tmp_path / "source_bag"
     from rclpy.serialization import serialize_message

@@ -73,6 +73,9 @@ def burst_clouds(first_second: int, count: int, points: int = 1500) -> list[Poin
     return clouds
 
 
+# The kill waits half the interval between the stage's last two answers, within these (s).
+KILL_GAP_MIN = 0.02
+KILL_GAP_MAX = 0.5
 PROBE_CLOUD_SECOND = 2_000_000_000  # stamps of the empty clouds that ready_clouds sends
 
 
@@ -118,16 +121,19 @@ class FaultDrill:
                 return
         raise TimeoutError(f"no cloud came through within {timeout:g} s")
 
-    def burst(self, objects: list[ObjectMesh | PointCloud2], kill: str = "", kill_after: int = 1,
-              kill_delay: float = 0.1, timeout: float = 180.0, settle: float = 3.0) -> DrillResult:
-        """Publish `objects` (meshes or clouds) at once; SIGKILL stage `kill` `kill_delay` s
-        after `kill_after` answers came back (so that it holds the rest); collect until each
-        has an answer or `timeout`, then `settle` seconds more for duplicates.
+    def burst(self, objects: list[ObjectMesh | PointCloud2], kill: str = "", kill_after: int = 2,
+              timeout: float = 180.0, settle: float = 3.0) -> DrillResult:
+        """Publish `objects` (meshes or clouds) at once; SIGKILL stage `kill` once
+        `kill_after` answers came back (so that it holds the rest), half the interval
+        between the last two answers after the last; collect until each has an answer or
+        `timeout`, then `settle` seconds more for duplicates.
 
-        The delay keeps the kill out of the instant the stage publishes: a process killed
-        between its answer reaching one reader and the next (the watchdog) is answered
-        twice, and a kill triggered by that very answer would land there far more often
-        than a crash does (docs/reliability.md)."""
+        Halfway between answers keeps the kill out of the instants the stage publishes: a
+        process killed between its answer reaching one reader and the next (the watchdog)
+        is answered twice, and a kill on (or one answer interval after) an answer would
+        land there far more often than a crash does (docs/reliability.md)."""
+        if kill and kill_after < 2:
+            raise ValueError("kill_after must be at least 2: the kill is timed by the answers' interval")
         ids = [input_id(msg) for msg in objects]
         if len(set(ids)) != len(ids):
             raise ValueError("burst objects need distinct object ids (clouds: distinct stamps)")
@@ -135,17 +141,21 @@ class FaultDrill:
         start = time.monotonic()
         for msg in objects:
             (self.cloud_publisher if isinstance(msg, PointCloud2) else self.publisher).publish(msg)
-        killed_pid, triggered = None, None
+        killed_pid, kill_at = None, None
+        arrivals: list[float] = []  # when each answer was first seen
 
         def answers() -> list[Grasp]:
             return [m for m in self.answers.messages[first:] if not is_probe(m)]
 
         def step() -> bool:
-            nonlocal killed_pid, triggered
+            nonlocal killed_pid, kill_at
             self.suite.poll()
-            if kill and triggered is None and len(answers()) >= kill_after:
-                triggered = time.monotonic()
-            if triggered is not None and killed_pid is None and time.monotonic() >= triggered + kill_delay:
+            now = time.monotonic()
+            arrivals.extend([now] * (len(answers()) - len(arrivals)))
+            if kill and kill_at is None and len(arrivals) >= kill_after:
+                interval = arrivals[kill_after - 1] - arrivals[kill_after - 2]
+                kill_at = arrivals[kill_after - 1] + min(max(interval / 2, KILL_GAP_MIN), KILL_GAP_MAX)
+            if kill_at is not None and killed_pid is None and now >= kill_at:
                 killed_pid = self.suite.processes[kill].pid
                 os.kill(killed_pid, signal.SIGKILL)
             return {m.object_id for m in answers()} >= set(ids)
