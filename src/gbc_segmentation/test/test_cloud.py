@@ -157,8 +157,9 @@ def test_the_offset_points_move_out_by_about_the_scan_noise():
     assert 0.5 * noise < growth < 1.5 * noise
 
 
-def _counting_poisson(monkeypatch) -> list:
-    """Count open3d's Poisson solves (the step a deadline cannot interrupt)."""
+def _counting_poisson(monkeypatch, deadline=None, cancel_at: int = 0) -> list:
+    """Count open3d's Poisson solves (the step a deadline cannot interrupt), the depth of
+    each; with `deadline`, cancel it while solve number `cancel_at` (from 1) runs."""
     import open3d as o3d
 
     solves: list = []
@@ -166,6 +167,8 @@ def _counting_poisson(monkeypatch) -> list:
 
     def counted(*args, **kwargs):
         solves.append(kwargs.get("depth"))
+        if deadline is not None and len(solves) == cancel_at:
+            deadline.cancel()
         return solve(*args, **kwargs)
 
     monkeypatch.setattr(o3d.geometry.TriangleMesh, "create_from_point_cloud_poisson", counted)
@@ -194,22 +197,11 @@ def test_an_ended_deadline_stops_before_any_reconstruction(monkeypatch, cancelle
 def test_a_cancel_during_a_reconstruction_stops_before_the_next(monkeypatch):
     # The fine solve is cancelled while it runs: neither the coarse solve nor the offset
     # reconstruction follows, and the stop is not taken for a failed depth.
-    import open3d as o3d
-
     from gbc_common.deadline import Deadline
     from gbc_common.errors import ErrorCode
 
     deadline = Deadline.never()
-    solves: list = []
-    solve = o3d.geometry.TriangleMesh.create_from_point_cloud_poisson
-
-    def cancelled_while_solving(*args, **kwargs):
-        solves.append(kwargs.get("depth"))
-        deadline.cancel()
-        return solve(*args, **kwargs)
-
-    monkeypatch.setattr(o3d.geometry.TriangleMesh, "create_from_point_cloud_poisson",
-                        cancelled_while_solving)
+    solves = _counting_poisson(monkeypatch, deadline, cancel_at=1)
     sphere = _sphere_cloud(2000, 0.05, 0)
     with pytest.raises(GbcError) as error:
         cloud_to_mesh(sphere, sphere / 0.05, CloudToMeshParams(), deadline)
@@ -242,24 +234,13 @@ def test_a_cancel_stops_the_orientation_between_viewpoints(monkeypatch):
 
 def test_a_cancel_during_the_offset_reconstruction_is_no_fallback_to_the_plain_surface(monkeypatch):
     # A failed offset reconstruction falls back to the plain surface; a cancelled one stops.
-    import open3d as o3d
-
     import gbc_segmentation.cloud as cloud
     from gbc_common.deadline import Deadline
     from gbc_common.errors import ErrorCode
 
     deadline = Deadline.never()
-    solves: list = []
-    solve = o3d.geometry.TriangleMesh.create_from_point_cloud_poisson
-
-    def cancelled_in_the_offset_solve(*args, **kwargs):
-        solves.append(kwargs.get("depth"))
-        if len(solves) == 2:  # the plain surface took one solve (the fine depth)
-            deadline.cancel()
-        return solve(*args, **kwargs)
-
-    monkeypatch.setattr(o3d.geometry.TriangleMesh, "create_from_point_cloud_poisson",
-                        cancelled_in_the_offset_solve)
+    # The plain surface takes one solve (the fine depth); the offset one is the second.
+    solves = _counting_poisson(monkeypatch, deadline, cancel_at=2)
     monkeypatch.setattr(cloud, "open_boundary_length", lambda *_: 100.0)  # holed: offset tried
     sphere = _sphere_cloud(2000, 0.05, 0)
     with pytest.raises(GbcError) as error:
