@@ -47,6 +47,13 @@ PIPELINE_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, his
 # is delivered in full (the node then queues it, or answers OVERLOADED past its limit).
 INPUT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_ALL)
 _BIG = 1e300
+# A node's first answer waits until its output has a reader, then this long more: a
+# publisher created moments ago has not yet matched every reader of its topic (the next
+# stage, the watchdog, a client), and an answer published before they match reaches none of
+# them, while the node's own ANSWERED tells the watchdog it was delivered (a restarted stage
+# lost its first answers so). Bounded by FIRST_ANSWER_WAIT_MAX from the node's start.
+DISCOVERY_SETTLE = 0.5  # s
+FIRST_ANSWER_WAIT_MAX = 3.0  # s
 
 
 class DeclaredParams:
@@ -224,8 +231,23 @@ class StageNode(Node):
         )
         return True
 
+    def _await_readers(self, started: float) -> None:
+        """Until the output has a reader and DISCOVERY_SETTLE has passed since, or
+        FIRST_ANSWER_WAIT_MAX since `started` (see DISCOVERY_SETTLE)."""
+        matched = None
+        while not self._stopping.is_set():
+            now = time.monotonic()
+            if matched is None and self.publisher.get_subscription_count() > 0:
+                matched = now
+            settled = matched is not None and now - matched >= DISCOVERY_SETTLE
+            if settled or now - started >= FIRST_ANSWER_WAIT_MAX:
+                return
+            time.sleep(0.02)
+
     def _work(self) -> None:
-        """Worker thread: one input at a time, in arrival order."""
+        """Worker thread: one input at a time, in arrival order, once the output has its
+        readers (`_await_readers`)."""
+        self._await_readers(time.monotonic())
         while not self._stopping.is_set():
             try:
                 msg, received = self._inputs.get(timeout=0.1)
