@@ -725,7 +725,7 @@ def drills(report, domain: int) -> None:
     rows = drill.faults((domain + 19) % 230, report, burst)
     report.table(
         ["killed (SIGKILL)", "inputs sent", "answered once", "lost", "duplicated", "grasps",
-         "NODE_DIED (watchdog)", "restarted", "next burst", "s / when"], rows,
+         "NODE_DIED (watchdog)", "restarted", "next burst", "s / when", "ids never answered"], rows,
         caption=f"Faults: each stage killed while a burst of {burst} objects flows (5 answered before "
                 f"the kill): clouds of {drill.CLOUD_POINTS} points with normals on gbc/cloud for "
                 "cloud_to_mesh, meshes of 400 vertices on gbc/mesh for the others; the watchdog "

@@ -458,7 +458,8 @@ def faults(domain: int, report, burst: int = BURST) -> list[list]:
             after = drill.burst(objects(stage, "after"), timeout=wait)
             rows.append([stage, killed.sent, killed.answered_once, killed.lost, killed.duplicated,
                          killed.succeeded, killed.node_died, "yes" if killed.restarted else "NO",
-                         f"{after.answered_once}/{after.sent} ({after.succeeded} grasps)", killed.seconds])
+                         f"{after.answered_once}/{after.sent} ({after.succeeded} grasps)", killed.seconds,
+                         ", ".join(killed.missing + after.missing) or "-"])
         drill.close()
     rows.append(service_kill(domain + 1, report))
     return rows
@@ -481,4 +482,4 @@ def service_kill(domain: int, report) -> list:
         got = kill_server_mid_request(node, suite, pending, _request(mug, "after", fingers=4))
     return ["plan_grasp_service (a client waiting)", 1, 1, 0, 0, 0, int(got.code == "NODE_DIED"),
             "yes" if got.restarted else "NO", f"next request: {got.next_code}",
-            f"{got.code} {got.answered_after:.1f} s after the kill"]
+            f"{got.code} {got.answered_after:.1f} s after the kill", "-"]

@@ -38,6 +38,7 @@ class DrillResult:
     seconds: float  # from the first input to the last answer
     codes: Counter = field(default_factory=Counter)
     repeated: dict[str, list[int]] = field(default_factory=dict)  # id answered twice -> its codes
+    missing: list[str] = field(default_factory=list)  # ids never answered, in sending order
 
 
 def burst_objects(tag: str, count: int, vertices: int = 400) -> list[ObjectMesh]:
@@ -176,6 +177,7 @@ class FaultDrill:
             restarted=restarted, seconds=elapsed,
             codes=Counter(int(m.status.code) for m in got),
             repeated={i: [int(m.status.code) for m in got if m.object_id == i] for i in ids if counts[i] > 1},
+            missing=[i for i in ids if counts[i] == 0],
         )
 
     def _restarted(self, stage: str, killed_pid: int, timeout: float = 60.0) -> bool:

@@ -28,12 +28,15 @@ from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
 from rclpy.task import Future as RclpyFuture
+from sensor_msgs.msg import PointCloud2
+from shape_msgs.msg import Mesh as ShapeMesh
 
 from gbc_common.deadline import Deadline
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.mesh_headers import SizeLimits
 from gbc_common.model import Status
 from gbc_interfaces.action import PlanGrasp as PlanGraspAction
+from gbc_interfaces.msg import ObjectMesh
 from gbc_interfaces.srv import PlanGrasp
 from gbc_ros import convert
 from gbc_tools.pipeline import PipelineResult
@@ -67,6 +70,13 @@ def request_from_goal(goal: PlanGraspAction.Goal, limits: SizeLimits | None = No
     elif given == ["cloud"]:
         request.mesh.object_id = goal.object_id  # a cloud has no id of its own
     return request
+
+
+def release_inputs(goal: PlanGraspAction.Goal) -> None:
+    """Drop the goal's bulk inputs once its request is made: rclpy keeps every goal, with
+    its request, until the result expires (15 min), and a shape_mesh at the size limit is
+    about 160 MB of Python Points."""
+    goal.mesh, goal.cloud, goal.shape_mesh = ObjectMesh(), PointCloud2(), ShapeMesh()
 
 
 def input_header(request: PlanGrasp.Request):
@@ -168,7 +178,10 @@ class PlanGraspActionServer:
         try:
             header, object_id = None, ""
             try:
-                request = request_from_goal(goal_handle.request, self.limits() if self.limits else None)
+                try:
+                    request = request_from_goal(goal_handle.request, self.limits() if self.limits else None)
+                finally:
+                    release_inputs(goal_handle.request)
                 header, object_id = input_header(request), request.mesh.object_id
 
                 grasps_sent = False
