@@ -29,9 +29,10 @@ from gbc_common.deadline import Deadline
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.model import Grasp, ObjectMesh, Part, SegmentedObject
 from gbc_grasp.closure import ferrari_canny_epsilon
+from gbc_grasp.contact_force import required_normal_force
 from gbc_grasp.finger_search import curl_axis, squeeze_centre
 from gbc_grasp.hand_placement import any_perpendicular, check_placement, frame_from_axes
-from gbc_grasp.hand_planner import _to_grasp, plan_grasps
+from gbc_grasp.hand_planner import _to_grasp, payload_of, plan_grasps
 from gbc_grasp.hand_result import HandGraspCandidate
 from gbc_grasp.jaw_search import ROLLS, antipodal_pairs, close_jaw, pad_torsion, pair_widths
 from gbc_grasp.params import GraspParams
@@ -51,9 +52,9 @@ def whole_object(mesh: ObjectMesh) -> SegmentedObject:
 
 def _assemble(found: HandGraspCandidate, hand: Hand, segmented: SegmentedObject, part: int,
               params: GraspParams, candidates: ContactCandidates) -> Grasp:
-    centroid = part_center_and_length(segmented.mesh, np.arange(segmented.mesh.face_count))[0]
-    return _to_grasp(found, 0, hand, segmented, part, params, centroid, candidates.center,
-                     candidates.length)
+    force = required_normal_force(found.wrenches, payload_of(segmented, params), candidates.center,
+                                  candidates.length)
+    return _to_grasp(found, 0, hand, segmented, part, params, force)
 
 
 def _ranked_pairs(hand: Hand, target: ObjectCollider, candidates: ContactCandidates,

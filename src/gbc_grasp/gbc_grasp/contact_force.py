@@ -1,41 +1,104 @@
-"""The finger force a grasp needs: the LP's force solution against the payload's weight.
+"""The finger force a grasp needs: the LP's force solution against the object's weight.
 
 Every primitive wrench has unit normal force (`gbc_grasp.wrench`), so weights lambda of
 contact i's primitives sum to that contact's normal force. The LP finds the smallest
-largest normal force that balances the weight m g (along -z of the frame, at the
-object's centroid): minimise s subject to sum lambda w = -w_ext, sum_{k in i} lambda_k
-<= s, lambda >= 0 (HiGHS). A force-closure grasp balances every wrench, so the LP is
-feasible for it.
+largest normal force that balances the weight m g at the object's centre of mass along
+each of the six axis directions of its frame at once (the planner does not know how the
+arm will turn the object): minimise s subject to sum lambda_d w = -w_d for every
+direction d, sum_{k in i} lambda_{d,k} <= s, lambda >= 0 (HiGHS). A force-closure grasp
+balances every wrench, so the LP is feasible for it.
+
+The weight is the grasp's payload: `grasp.payload_mass` when set, else the object's
+volume times `grasp.payload_density` (a closed mesh's enclosed volume; an open one's
+convex hull, which bounds it from above).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from scipy.optimize import linprog
+from scipy.spatial import ConvexHull, QhullError
 
-GRAVITY = np.array([0.0, 0.0, -9.81])  # m/s^2, -z of the frame
+from gbc_common.model import ObjectMesh
+
+GRAVITY = 9.81  # m/s^2
+GRAVITY_DIRECTIONS = np.vstack([np.eye(3), -np.eye(3)])  # the physics check's six
+
+
+@dataclass(frozen=True)
+class Payload:
+    mass: float  # kg
+    center_of_mass: np.ndarray  # (3,) in the mesh's frame
+
+
+def is_closed(mesh: ObjectMesh) -> bool:
+    """Every edge shared by exactly two faces (a closed surface bounds a volume)."""
+    edges = np.sort(mesh.faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
+    _, counts = np.unique(edges, axis=0, return_counts=True)
+    return bool(len(counts) and np.all(counts == 2))
+
+
+def _solid(vertices: np.ndarray, faces: np.ndarray, origin: np.ndarray,
+           unoriented: bool = False) -> tuple[float, np.ndarray]:
+    """Volume and centroid of the tetrahedra (origin, face): signed for faces wound
+    consistently, or (`unoriented`, qhull's facets about an inside point) each counted
+    positive."""
+    v = vertices[faces] - origin
+    volumes = np.einsum("ij,ij->i", v[:, 0], np.cross(v[:, 1], v[:, 2])) / 6.0
+    if unoriented:
+        volumes = np.abs(volumes)
+    total = float(volumes.sum())
+    if not total:
+        return 0.0, origin
+    return total, origin + (volumes[:, None] * v.sum(axis=1) / 4.0).sum(axis=0) / total
+
+
+def object_payload(mesh: ObjectMesh, density: float) -> Payload:
+    """The object's mass at `density` and its centre of mass (see the module's doc)."""
+    origin = mesh.vertices.mean(axis=0)
+    if is_closed(mesh):
+        volume, center = _solid(mesh.vertices, mesh.faces, origin)
+        if volume and np.all(np.isfinite(center)):  # negative: wound inwards, the same solid
+            return Payload(density * abs(volume), center)
+    try:
+        hull = ConvexHull(mesh.vertices)
+    except (QhullError, ValueError):  # flat or degenerate: no volume to weigh
+        return Payload(0.0, origin)
+    inside = hull.points[hull.vertices].mean(axis=0)
+    volume, center = _solid(hull.points, hull.simplices, inside, unoriented=True)
+    return Payload(density * volume, center)
 
 
 def required_normal_force(
-    wrenches: np.ndarray, mass: float, centroid: np.ndarray, center: np.ndarray, length: float
+    wrenches: np.ndarray, payload: Payload, center: np.ndarray, length: float
 ) -> float:
-    """Smallest max normal force (N) over contacts that holds `mass` kg; inf if none does.
+    """Smallest max normal force (N) over contacts that holds the payload against gravity
+    along any of the six axis directions; inf if none does.
 
     `wrenches` (n, k, 6): per contact its primitive wrenches (torques about `center`,
     divided by `length`, as `primitive_wrenches` builds them).
     """
     contacts, per_contact, _ = wrenches.shape
-    force = mass * GRAVITY
-    external = np.concatenate([force, np.cross((centroid - center) / length, force)])
     count = contacts * per_contact
-    cost = np.zeros(count + 1)
+    directions = len(GRAVITY_DIRECTIONS)
+    lever = (payload.center_of_mass - center) / length
+    # Variables: lambda for each direction (count each), then s.
+    size = directions * count + 1
+    cost = np.zeros(size)
     cost[-1] = 1.0
-    a_eq = np.zeros((6, count + 1))
-    a_eq[:, :count] = wrenches.reshape(count, 6).T
-    a_ub = np.zeros((contacts, count + 1))
-    for i in range(contacts):
-        a_ub[i, i * per_contact:(i + 1) * per_contact] = 1.0
+    a_eq = np.zeros((6 * directions, size))
+    b_eq = np.zeros(6 * directions)
+    a_ub = np.zeros((contacts * directions, size))
+    basis = wrenches.reshape(count, 6).T
+    for d, direction in enumerate(GRAVITY_DIRECTIONS):
+        force = payload.mass * GRAVITY * direction
+        a_eq[6 * d:6 * d + 6, d * count:(d + 1) * count] = basis
+        b_eq[6 * d:6 * d + 6] = -np.concatenate([force, np.cross(lever, force)])
+        for i in range(contacts):
+            a_ub[d * contacts + i, d * count + i * per_contact:d * count + (i + 1) * per_contact] = 1.0
     a_ub[:, -1] = -1.0
-    result = linprog(cost, A_ub=a_ub, b_ub=np.zeros(contacts), A_eq=a_eq, b_eq=-external,
-                     bounds=[(0.0, None)] * (count + 1), method="highs")
+    result = linprog(cost, A_ub=a_ub, b_ub=np.zeros(len(a_ub)), A_eq=a_eq, b_eq=b_eq,
+                     bounds=[(0.0, None)] * size, method="highs")
     return float(result.x[-1]) if result.status == 0 else float("inf")

@@ -6,6 +6,12 @@ fails with the status naming why the last tried part gave no grasp when none did
 HAND_APERTURE (no antipodal pair fits the jaw), HAND_UNREACHABLE (no wrist pose let
 every finger reach a contact), HAND_COLLISION (every reaching pose put a link into the
 object or the hand into itself), NO_FORCE_CLOSURE, or TIMEOUT.
+
+Hand grasps are ranked by grasp_quality: epsilon, times the share of the payload's
+weight the hand's finger force limit can hold (1 when the LP force against the weight,
+`gbc_grasp.contact_force`, is within the limit). Each grasp's max_contact_force is
+FORCE_SAFETY times that LP force, capped by the hand: the squeeze a robot stack should
+command.
 """
 
 from __future__ import annotations
@@ -26,16 +32,17 @@ from gbc_common.model import (
     SegmentedObject,
 )
 from gbc_grasp.closure import lp_force_closure
-from gbc_grasp.contact_force import required_normal_force
+from gbc_grasp.contact_force import Payload, object_payload, required_normal_force
 from gbc_grasp.finger_search import search_finger_grasps
 from gbc_grasp.hand_result import REASON_CODES, HandGraspCandidate, HandSearchResult
 from gbc_grasp.jaw_search import search_jaw_grasps
 from gbc_grasp.params import GraspParams
 from gbc_grasp.planner import STAGE, part_order, plan_grasp
-from gbc_grasp.sampler import part_center_and_length, sample_candidates
+from gbc_grasp.sampler import sample_candidates
 from gbc_hands import NO_HAND, Hand, ObjectCollider, load_hand
 
 FORCE_SAFETY = 2.0  # max_contact_force = this x the LP's force for the payload
+MIN_CONTACT_FORCE = 1.0  # N: a payload too light to weigh is still squeezed, not touched
 
 
 @dataclass
@@ -71,6 +78,7 @@ def plan_hand_grasps(
     deadline = as_deadline(deadline)
     search_deadline = deadline.within(params.time_budget)
     target = ObjectCollider(segmented.mesh.vertices, segmented.mesh.faces)
+    payload = payload_of(segmented, params)
     failures = []
     for part in part_order(segmented, params):
         if search_deadline.expired():
@@ -95,13 +103,13 @@ def plan_hand_grasps(
         search.verification_failures = len(search.grasps) - len(verified)
         search.grasps = verified
         if search.grasps:
-            ranked = search.ranked()
-            centroid = part_center_and_length(segmented.mesh, np.arange(segmented.mesh.face_count))[0]
-            grasps = [
-                _to_grasp(found, rank, hand, segmented, part, params, centroid, candidates.center,
-                          candidates.length)
-                for rank, found in enumerate(ranked)
-            ]
+            forces = [required_normal_force(g.wrenches, payload, candidates.center, candidates.length)
+                      for g in search.grasps]
+            qualities = [g.epsilon * held_share(hand, f) for g, f in zip(search.grasps, forces, strict=True)]
+            order = sorted(range(len(forces)), key=lambda i: -qualities[i])
+            ranked = [search.grasps[i] for i in order]
+            grasps = [_to_grasp(search.grasps[i], rank, hand, segmented, part, params, forces[i])
+                      for rank, i in enumerate(order)]
             return HandPlan(grasps, part, search, ranked)
         reason = search.failure_reason()
         failures.append((part, REASON_CODES[reason], _explain(hand, part, reason, search)))
@@ -130,11 +138,25 @@ def _explain(hand: Hand, part: int, reason: str, search: HandSearchResult) -> st
     return f"{what} ({search.poses_tried} wrist poses; rejections {counts or 'none'})"
 
 
+def payload_of(segmented: SegmentedObject, params: GraspParams) -> Payload:
+    """What a hand grasp must hold: `payload_mass` at the object's centre of mass, or
+    (0) the object weighed at `payload_density`."""
+    weighed = object_payload(segmented.mesh, params.payload_density)
+    if params.payload_mass > 0:
+        return Payload(params.payload_mass, weighed.center_of_mass)
+    return weighed
+
+
+def held_share(hand: Hand, force: float) -> float:
+    """The share of the payload's weight the hand's force limit holds, given the LP force
+    `force` (N) that holds all of it."""
+    return 1.0 if force <= hand.spec.max_finger_force else hand.spec.max_finger_force / force
+
+
 def _to_grasp(found: HandGraspCandidate, rank: int, hand: Hand, segmented: SegmentedObject,
-              part: int, params: GraspParams, centroid: np.ndarray, center: np.ndarray,
-              length: float) -> Grasp:
+              part: int, params: GraspParams, force: float) -> Grasp:
+    """The grasp message of a candidate; `force` (N) is its LP force for the payload."""
     spec = hand.spec
-    force = required_normal_force(found.wrenches, params.payload_mass, centroid, center, length)
     names = list(spec.actuated_joints)
     return Grasp(
         contacts=[Contact(p, n, finger=int(i), face=int(f)) for i, p, n, f in zip(
@@ -143,7 +165,7 @@ def _to_grasp(found: HandGraspCandidate, rank: int, hand: Hand, segmented: Segme
         cone_edges=params.cone_edges,
         force_closure=True,
         epsilon=found.epsilon,
-        grasp_quality=found.epsilon,
+        grasp_quality=found.epsilon * held_share(hand, force),
         handle_part=part,
         object_id=segmented.object_id,
         hand_name=spec.name,
@@ -155,7 +177,7 @@ def _to_grasp(found: HandGraspCandidate, rank: int, hand: Hand, segmented: Segme
                                               spec.pre_grasp_approach.min),
         post_grasp_retreat=GripperTranslation(-found.approach, spec.post_grasp_retreat.desired,
                                               spec.post_grasp_retreat.min),
-        max_contact_force=float(min(spec.max_finger_force, FORCE_SAFETY * force)),
+        max_contact_force=float(min(spec.max_finger_force, max(FORCE_SAFETY * force, MIN_CONTACT_FORCE))),
         contact_model="soft" if spec.parallel_jaw else "hard",
     )
 

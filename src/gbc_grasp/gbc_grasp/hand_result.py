@@ -51,6 +51,3 @@ class HandSearchResult:
         if not self.rejections:
             return "unreachable"
         return self.rejections.most_common(1)[0][0]
-
-    def ranked(self) -> list[HandGraspCandidate]:
-        return sorted(self.grasps, key=lambda g: -g.epsilon)

@@ -81,10 +81,18 @@ class GraspParams(StageParams):
         0.0, 1.57,
     )
     payload_mass: float = param(
-        0.5,
-        "mass (kg) the grasp must hold against gravity (-z of the frame), with a safety "
-        "factor of 2: sets each hand grasp's max_contact_force (capped by the hand)",
+        0.0,
+        "mass (kg) a hand grasp must hold against gravity along any of the object frame's six "
+        "axis directions, with a safety factor of 2: sets each hand grasp's max_contact_force "
+        "(capped by the hand), and grasps whose hand cannot hold it rank last; 0: the "
+        "object's volume times payload_density",
         0.0, 1000.0,
+    )
+    payload_density: float = param(
+        1000.0,
+        "density (kg/m^3) that weighs the object when payload_mass is 0 (a closed mesh's "
+        "volume, an open one's convex hull); water by default, like the physics check",
+        1.0, 100000.0,
     )
     seed: int = param(
         0, "seed of every random choice (contact sampling and search)", 0, SEED_MAX

@@ -15,7 +15,7 @@ uint32 cone_edges              # edges of the linearised friction cone
 bool force_closure             # verified with the exact LP test
 float64 basis_quality          # the paper's Q (eq. 7) of the certifying wrench basis
 float64 epsilon                # Ferrari-Canny L1 quality; -1 when not force-closure
-float64 grasp_quality          # what to rank by, as moveit_msgs/Grasp: epsilon, or with validation the simulated held share in [0, 1]
+float64 grasp_quality          # what to rank by, as moveit_msgs/Grasp: epsilon times the share of the object's weight the hand's force holds, or with validation the simulated held share in [0, 1]
 # With a hand: the wrist (the hand's wrist_link, MoveIt's end-effector parent link) pose in
 # header.frame_id. With hand "none": the contact centroid, identity orientation.
 geometry_msgs/PoseStamped grasp_pose   # wrist pose (hand) or contact centroid (hand "none"), in header.frame_id
@@ -23,4 +23,4 @@ trajectory_msgs/JointTrajectory pre_grasp_posture   # open hand: the actuated jo
 trajectory_msgs/JointTrajectory grasp_posture       # closed on the contacts (pads on them), one point at 1 s
 GripperTranslation pre_grasp_approach    # direction the wrist moves to reach grasp_pose
 GripperTranslation post_grasp_retreat    # direction it moves away after closing
-float32 max_contact_force      # N: largest finger force the LP's force solution needs (capped by the hand); 0 with no hand
+float32 max_contact_force      # N: the squeeze to command: twice the largest finger force the LP's force solution needs to hold the object's weight in any of six directions (capped by the hand, at least 1 N); 0 with no hand

@@ -6,7 +6,8 @@ the tests:
    approach to the grasp pose (`approach_time`);
 2. the fingers move to the grasp posture (`close_time`), then their targets are pushed
    `squeeze_depth` past the contacts along the surface normals (`squeeze_time`), each
-   actuator's force capped so no pad pushes harder than the hand's `max_finger_force`;
+   actuator's force capped so no pad pushes harder than the grasp's `max_contact_force`
+   (the squeeze the planner asks of a robot stack; at most the hand's `max_finger_force`);
 3. reference: the object's pose in the wrist frame, and the fingers touching it;
 4. test "lift_shake": gravity -z, the wrist lifts `lift_height` and shakes along a seeded
    direction (`shake_amplitude`, `shake_frequency`, `shake_time`), then settles;
@@ -21,6 +22,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import mujoco
@@ -51,6 +53,7 @@ class GraspToSimulate:
     contact_points: np.ndarray  # (n, 3)
     contact_normals: np.ndarray  # (n, 3) outward object normals
     contact_fingers: np.ndarray  # (n,) finger index of each contact
+    finger_force: float = float("inf")  # N a pad may push at most (the grasp's max_contact_force)
 
 
 @dataclass
@@ -195,10 +198,32 @@ def _judge(scene: Scene, name: str, wrist: np.ndarray,
                        turned if finite else 180.0, fingers)
 
 
+@contextmanager
+def _finger_force(scene: Scene, force: float):
+    """The scene's actuators, built for the hand's force limit, scaled to `force` (N per
+    pad) while the trial runs: forces and gains alike, so the same pad error still
+    reaches the cap. The scene is shared by a ranked list's trials: put back after."""
+    model = scene.model
+    scale = min(force / scene.hand.spec.max_finger_force, 1.0)
+    kept = model.actuator_forcerange.copy(), model.actuator_gainprm.copy(), model.actuator_biasprm.copy()
+    model.actuator_forcerange[:] *= scale
+    model.actuator_gainprm[:, 0] *= scale
+    model.actuator_biasprm[:, 1:3] *= scale
+    try:
+        yield
+    finally:
+        model.actuator_forcerange[:], model.actuator_gainprm[:], model.actuator_biasprm[:] = kept
+
+
 def simulate_grasp(scene: Scene, grasp: GraspToSimulate, stop: Callable[[], bool] | None = None
                    ) -> TrialResult:
     """Run the protocol of this module's doc on `scene`; deterministic for the params' seed.
     `stop` is looked at every STOP_CHECK_STEPS steps: TrialStoppedError once it says so."""
+    with _finger_force(scene, grasp.finger_force):
+        return _simulate(scene, grasp, stop)
+
+
+def _simulate(scene: Scene, grasp: GraspToSimulate, stop: Callable[[], bool] | None) -> TrialResult:
     started = time.perf_counter()
     params, model, data = scene.params, scene.model, scene.data
     mujoco.mj_resetData(model, data)

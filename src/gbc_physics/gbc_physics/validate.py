@@ -72,6 +72,8 @@ def grasp_to_simulate(grasp: Grasp, hand: Hand) -> GraspToSimulate:
         contact_points=np.array([c.position for c in contacts]),
         contact_normals=np.array([c.normal for c in contacts]),
         contact_fingers=np.array([c.finger for c in contacts], dtype=np.int64),
+        # A grasp without a force of its own (0) is squeezed as hard as the hand can.
+        finger_force=grasp.max_contact_force if grasp.max_contact_force > 0 else hand.spec.max_finger_force,
     )
 
 

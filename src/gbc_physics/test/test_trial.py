@@ -56,20 +56,17 @@ def test_an_object_heavier_than_the_grip_slips(box, simulator, pinch, half):
     assert lift.name == "lift_shake" and not lift.held and lift.displacement > 0.02
 
 
-def test_the_squeeze_is_capped_by_the_hands_force_limit(box, pinch):
-    hand = load_hand("franka_hand")
-    params = SimulationParams()
-    simulator = Simulator()
-    scene = simulator.scene(box, hand, params)
-    to_run = grasp_to_simulate(pinch(), hand)
-    simulate_grasp(scene, dataclasses.replace(to_run))
-    # Back to the squeezed state: re-run approach, close and squeeze only.
-    short = dataclasses.replace(params, lift_time=params.timestep, shake_time=params.timestep,
-                                settle_time=params.timestep, gravity_time=params.timestep)
-    scene.params = short
-    simulate_grasp(scene, to_run)
-    model, data = scene.model, scene.data
-    mujoco.mj_forward(model, data)
+def _squeezed_finger_forces(scene, grasp) -> list[float]:
+    """Each finger's summed normal force on the object after approach, close and squeeze
+    (the tests after them cut to one step each)."""
+    params = scene.params
+    scene.params = dataclasses.replace(params, lift_time=params.timestep, shake_time=params.timestep,
+                                       settle_time=params.timestep, gravity_time=params.timestep)
+    try:
+        simulate_grasp(scene, grasp)
+    finally:
+        scene.params = params
+    model, data = scene.model, scene.data  # the last step's contacts and forces, as simulated
     per_body: dict[int, float] = {}
     force = np.zeros(6)
     for index in range(data.ncon):
@@ -79,10 +76,36 @@ def test_the_squeeze_is_capped_by_the_hands_force_limit(box, pinch):
             mujoco.mj_contactForce(model, data, index, force)
             other = (bodies - {scene.object_body}).pop()
             per_body[other] = per_body.get(other, 0.0) + force[0]
-    finger_forces = [f for body, f in per_body.items() if body in scene.finger_of_body]
+    return [f for body, f in per_body.items() if body in scene.finger_of_body]
+
+
+def test_the_squeeze_is_capped_by_the_hands_force_limit(box, pinch):
+    hand = load_hand("franka_hand")
+    scene = Simulator().scene(box, hand, SimulationParams())
+    finger_forces = _squeezed_finger_forces(scene, grasp_to_simulate(pinch(), hand))
     assert len(finger_forces) == 2
     limit = hand.spec.max_finger_force
     assert all(0.5 * limit < f < 1.1 * limit for f in finger_forces), finger_forces
+
+
+def test_the_squeeze_is_the_grasps_max_contact_force_and_the_scene_keeps_the_hands(box, pinch):
+    hand = load_hand("franka_hand")
+    scene = Simulator().scene(box, hand, SimulationParams())
+    asked = dataclasses.replace(pinch(), max_contact_force=20.0)
+    gentle = _squeezed_finger_forces(scene, grasp_to_simulate(asked, hand))
+    assert len(gentle) == 2 and all(10.0 < f < 22.0 for f in gentle), gentle
+    # A trial scales the shared scene's actuators only while it runs.
+    full = _squeezed_finger_forces(scene, grasp_to_simulate(pinch(), hand))
+    assert all(0.5 * hand.spec.max_finger_force < f for f in full), full
+
+
+def test_a_grasp_asking_too_little_force_for_the_weight_slips(box, simulator, pinch, half):
+    weight = float(np.prod(2 * half)) * SimulationParams().density * GRAVITY
+    # Friction carries at most 2 mu F = F at mu 0.5: ask for half the weight.
+    weak = simulator.simulate(box, dataclasses.replace(pinch(), max_contact_force=0.5 * weight),
+                              SimulationParams())
+    assert not weak.held and not weak.tests[0].held
+    assert simulator.simulate(box, pinch(), SimulationParams()).held
 
 
 def test_the_check_is_deterministic_for_a_seed(box, simulator, pinch, half):
