@@ -479,8 +479,8 @@ ROBOTIQ_PROVENANCE = """\
   from z = 0.1303 (open) to 0.1443 (closed) along the approach axis as the gripper closes.
 - aperture: pad-to-pad distance by FK, 1.5 mm at `finger_joint` = 0.8 (the URDF limit) to
   86.0 mm at 0 (the 2F-85's 85 mm stroke).
-- max_finger_force 235 N: Robotiq 2F-85 specifications (instruction manual, section 6):
-  grip force 20 to 235 N.
+- max_finger_force 235 N, min_finger_force 20 N: Robotiq 2F-85 specifications (instruction
+  manual, section 6): grip force 20 to 235 N.
 """
 
 BARRETT_PROVENANCE = """\
@@ -696,6 +696,7 @@ HANDS: list[Hand] = [
             "postures": {"open": {"finger_joint": 0.0}, "closed": {"finger_joint": 0.8}},
             "aperture": [0.0015, 0.086],
             "max_finger_force": 235.0,
+            "min_finger_force": 20.0,
             **TRANSLATIONS,
         },
     ),

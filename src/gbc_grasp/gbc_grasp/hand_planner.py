@@ -10,8 +10,8 @@ object or the hand into itself), NO_FORCE_CLOSURE, or TIMEOUT.
 Hand grasps are ranked by grasp_quality: epsilon, times the share of the payload's
 weight the hand's finger force limit can hold (1 when the LP force against the weight,
 `gbc_grasp.contact_force`, is within the limit). Each grasp's max_contact_force is
-FORCE_SAFETY times that LP force, capped by the hand: the squeeze a robot stack should
-command.
+FORCE_SAFETY times that LP force, within the hand's force range (and at least
+MIN_CONTACT_FORCE): the squeeze a robot stack should command.
 """
 
 from __future__ import annotations
@@ -177,7 +177,8 @@ def _to_grasp(found: HandGraspCandidate, rank: int, hand: Hand, segmented: Segme
                                               spec.pre_grasp_approach.min),
         post_grasp_retreat=GripperTranslation(-found.approach, spec.post_grasp_retreat.desired,
                                               spec.post_grasp_retreat.min),
-        max_contact_force=float(min(spec.max_finger_force, max(FORCE_SAFETY * force, MIN_CONTACT_FORCE))),
+        max_contact_force=float(min(spec.max_finger_force,
+                                    max(FORCE_SAFETY * force, MIN_CONTACT_FORCE, spec.min_finger_force))),
         contact_model="soft" if spec.parallel_jaw else "hard",
     )
 

@@ -141,7 +141,7 @@ def test_hand_grasps_are_ranked_by_epsilon_times_the_weight_held(payload_mass):
     for grasp, found in zip(plan.grasps, plan.candidates, strict=True):
         force = required_normal_force(found.wrenches, payload, center, length)
         assert grasp.grasp_quality == pytest.approx(found.epsilon * held_share(hand, force))
-        squeeze = min(limit, max(FORCE_SAFETY * force, MIN_CONTACT_FORCE))
+        squeeze = min(limit, max(FORCE_SAFETY * force, MIN_CONTACT_FORCE, hand.spec.min_finger_force))
         assert grasp.max_contact_force == pytest.approx(squeeze, rel=1e-5)
         if payload_mass:
             assert force > limit and grasp.grasp_quality < grasp.epsilon
@@ -158,3 +158,11 @@ def test_a_set_payload_mass_replaces_the_weighed_one():
     for a, b in zip(light.grasps, heavy.grasps, strict=True):
         assert a.max_contact_force <= b.max_contact_force
     assert dataclasses.replace(GraspParams(), payload_mass=0.0).payload_density == 1000.0
+
+
+def test_no_grasp_asks_less_than_the_hands_least_grip():
+    hand = load_hand("robotiq_2f85")
+    assert hand.spec.min_finger_force == 20.0  # the 2F-85's data sheet: 20 to 235 N
+    params = GraspParams(hand="robotiq_2f85", time_budget=30.0, seed=101, hand_grasps=2, payload_mass=0.01)
+    plan = plan_hand_grasps(_labelled("hammer"), params)
+    assert all(g.max_contact_force == pytest.approx(20.0) for g in plan.grasps)

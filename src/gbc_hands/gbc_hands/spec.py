@@ -23,7 +23,7 @@ REQUIRED_KEYS = (
 )
 OPTIONAL_KEYS = (
     "description", "licence", "provenance", "closing_axis", "couplings", "aperture",
-    "pre_grasp_approach", "post_grasp_retreat",
+    "pre_grasp_approach", "post_grasp_retreat", "min_finger_force",
 )
 DEFAULT_TRANSLATION = {"desired": 0.10, "min": 0.05}
 TORSION_FACTOR = 2.0 / 3.0  # a uniformly pressed disc's torsional friction, per mu r
@@ -80,6 +80,7 @@ class HandSpec:
     postures: dict[str, dict[str, float]]
     max_finger_force: float
     directory: Path
+    min_finger_force: float = 0.0  # N: the least grip force the hand can hold (its controller's floor)
     description: str = ""
     licence: str = ""
     provenance: str = ""
@@ -230,6 +231,8 @@ def load_hand_spec(path: str | Path) -> HandSpec:
         fingers=fingers,
         postures=_postures(path, data["postures"], actuated),
         max_finger_force=_number(path, "max_finger_force", data["max_finger_force"], 1e-3, 1e4),
+        min_finger_force=_number(path, "min_finger_force", data.get("min_finger_force", 0.0), 0.0,
+                                 float(data["max_finger_force"])),
         directory=path.parent,
         description=str(data.get("description", "")),
         licence=str(data.get("licence", "")),

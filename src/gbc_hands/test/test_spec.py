@@ -68,3 +68,9 @@ def test_an_unknown_hand_name_lists_the_known_ones() -> None:
         load_hand("no_such_hand")
     assert raised.value.code == ErrorCode.INVALID_PARAMETER
     assert "franka_hand" in str(raised.value) and "none" in str(raised.value)
+
+
+def test_a_least_grip_above_the_force_limit_is_refused(tmp_path: Path) -> None:
+    path, data = _copy(tmp_path, "robotiq_2f85")
+    data["min_finger_force"] = data["max_finger_force"] + 1.0
+    assert "min_finger_force" in _refused(path, data)

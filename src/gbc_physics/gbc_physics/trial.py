@@ -6,8 +6,9 @@ the tests:
    approach to the grasp pose (`approach_time`);
 2. the fingers move to the grasp posture (`close_time`), then their targets are pushed
    `squeeze_depth` past the contacts along the surface normals (`squeeze_time`), each
-   actuator's force capped so no pad pushes harder than the grasp's `max_contact_force`
-   (the squeeze the planner asks of a robot stack; at most the hand's `max_finger_force`);
+   actuator's force capped so no pad pushes harder than `finger_force` (for a parallel
+   jaw the grasp's `max_contact_force`, else the hand's `max_finger_force`:
+   `gbc_physics.validate.squeeze_force`);
 3. reference: the object's pose in the wrist frame, and the fingers touching it;
 4. test "lift_shake": gravity -z, the wrist lifts `lift_height` and shakes along a seeded
    direction (`shake_amplitude`, `shake_frequency`, `shake_time`), then settles;
@@ -53,7 +54,7 @@ class GraspToSimulate:
     contact_points: np.ndarray  # (n, 3)
     contact_normals: np.ndarray  # (n, 3) outward object normals
     contact_fingers: np.ndarray  # (n,) finger index of each contact
-    finger_force: float = float("inf")  # N a pad may push at most (the grasp's max_contact_force)
+    finger_force: float = float("inf")  # N a pad may push at most (capped by the hand's limit)
 
 
 @dataclass

@@ -72,9 +72,20 @@ def grasp_to_simulate(grasp: Grasp, hand: Hand) -> GraspToSimulate:
         contact_points=np.array([c.position for c in contacts]),
         contact_normals=np.array([c.normal for c in contacts]),
         contact_fingers=np.array([c.finger for c in contacts], dtype=np.int64),
-        # A grasp without a force of its own (0) is squeezed as hard as the hand can.
-        finger_force=grasp.max_contact_force if grasp.max_contact_force > 0 else hand.spec.max_finger_force,
+        finger_force=squeeze_force(grasp, hand),
     )
+
+
+def squeeze_force(grasp: Grasp, hand: Hand) -> float:
+    """N a pad may push in the trial. A parallel jaw squeezes with the grasp's
+    max_contact_force: its one closing force is the pads' force. A multi-finger hand's
+    fingers close at the hand's limit: the LP's point-contact forces are not what its
+    position-controlled fingers, touching with whole links, need to get there (capped at
+    them, the Barrett held none of the development objects it held at its limit). So does
+    a grasp that names no force (0)."""
+    if hand.spec.parallel_jaw and grasp.max_contact_force > 0:
+        return float(grasp.max_contact_force)
+    return float(hand.spec.max_finger_force)
 
 
 class Simulator:

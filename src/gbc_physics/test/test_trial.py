@@ -167,3 +167,14 @@ def test_bad_simulation_parameters_are_refused_by_name(field, value):
         SimulationParams(**{field: value})
     assert error.value.code == ErrorCode.INVALID_PARAMETER
     assert field in str(error.value)
+
+
+def test_only_a_parallel_jaw_squeezes_with_the_grasps_force(pinch):
+    from gbc_physics.validate import squeeze_force
+
+    jaw, fingers = load_hand("franka_hand"), load_hand("barrett_bh282")
+    asked = dataclasses.replace(pinch(), max_contact_force=12.0)
+    assert squeeze_force(asked, jaw) == 12.0
+    assert squeeze_force(pinch(), jaw) == jaw.spec.max_finger_force  # no force given
+    assert squeeze_force(dataclasses.replace(asked, hand_name="barrett_bh282"), fingers) == \
+        fingers.spec.max_finger_force

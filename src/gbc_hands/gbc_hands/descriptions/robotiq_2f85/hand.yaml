@@ -36,5 +36,6 @@ postures:
   closed: {finger_joint: 0.8}
 aperture: [0.0015, 0.086]
 max_finger_force: 235.0
+min_finger_force: 20.0
 pre_grasp_approach: {desired: 0.1, min: 0.05}
 post_grasp_retreat: {desired: 0.1, min: 0.05}
