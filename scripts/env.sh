@@ -21,6 +21,9 @@ if [ ! -f /opt/ros/jazzy/setup.bash ]; then
   unset _gbc_libs
 fi
 export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
+# A Ray head's Ray Client proxy forks a server per client while gRPC threads run; with
+# grpcio's fork support on, those children died before they started (ray://HOST:PORT).
+export GRPC_ENABLE_FORK_SUPPORT="${GRPC_ENABLE_FORK_SUPPORT:-0}"
 if [ "${1:-}" != "--no-install" ] && [ -f "$_gbc_root/install/setup.bash" ]; then
   COLCON_CURRENT_PREFIX="$_gbc_root/install" source "$_gbc_root/install/setup.bash"
 fi

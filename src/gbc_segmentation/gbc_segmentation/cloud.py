@@ -19,6 +19,7 @@ from gbc_common.deadline import Deadline, as_deadline
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.extent import check_extent
 from gbc_common.geometry import bounding_diagonal, unit_rows
+from gbc_common.memory import release_freed_memory
 from gbc_common.model import ObjectMesh
 from gbc_segmentation.cleanup import open_boundary_length
 from gbc_segmentation.orientation import orient_by_visibility
@@ -106,9 +107,14 @@ def cloud_to_mesh(
     GbcError(TIMEOUT, or CANCELED once cancelled, stage "cloud_to_mesh") once `deadline`
     has expired (checked between steps: a Poisson solve itself runs to its end).
     """
-    return _mesh_cloud(
-        points, normals, params, deadline, OFFSET_MIN_OPEN_BOUNDARY, OFFSET_MAX_BOUNDARY_SHARE
-    )
+    try:
+        return _mesh_cloud(
+            points, normals, params, deadline, OFFSET_MIN_OPEN_BOUNDARY, OFFSET_MAX_BOUNDARY_SHARE
+        )
+    finally:
+        # Poisson's octrees are freed in many blocks that glibc keeps: a long-running node
+        # grew by about 50 MB over 40 clouds without this, and not at all with it.
+        release_freed_memory()
 
 
 def _mesh_cloud(

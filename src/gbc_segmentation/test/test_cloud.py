@@ -57,6 +57,18 @@ def test_planar_cloud_raises():
         cloud_to_mesh(points)
 
 
+def test_the_reconstructions_heap_goes_back_to_the_system_whatever_the_outcome(monkeypatch):
+    import gbc_segmentation.cloud as cloud
+
+    released = []
+    monkeypatch.setattr(cloud, "release_freed_memory", lambda: released.append(True))
+    cloud_to_mesh(_sphere_cloud(2000, 0.05, 2))
+    assert released == [True]
+    with pytest.raises(GbcError):
+        cloud_to_mesh(np.eye(3))
+    assert released == [True, True]
+
+
 def test_nan_points_are_dropped_and_normals_checked():
     points = _sphere_cloud(3000, 0.05, 2)
     with pytest.raises(GbcError, match="normals"):

@@ -206,7 +206,8 @@ def cluster():
     head = subprocess.Popen(["ray", "start", "--head", "--block", f"--port={gcs}",
                              f"--ray-client-server-port={client}", "--num-cpus=1",
                              "--include-dashboard=false", "--disable-usage-stats"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
+                            env={**os.environ, "GRPC_ENABLE_FORK_SUPPORT": "0"})  # as scripts/env.sh
     try:
         deadline = time.monotonic() + 90
         while not _listening(client) and time.monotonic() < deadline:
