@@ -14,12 +14,12 @@
   <exec_depend>gbc_ros</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-trimesh-pip</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
 
   <test_depend>gbc_objects</test_depend>
   <test_depend>python3-pytest</test_depend>
-  <test_depend>python3-trimesh-pip</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

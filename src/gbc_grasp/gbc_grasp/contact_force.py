@@ -18,8 +18,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import trimesh
 from scipy.optimize import linprog
-from scipy.spatial import ConvexHull, QhullError
+from scipy.spatial import QhullError
 
 from gbc_common.model import ObjectMesh
 
@@ -33,42 +34,18 @@ class Payload:
     center_of_mass: np.ndarray  # (3,) in the mesh's frame
 
 
-def is_closed(mesh: ObjectMesh) -> bool:
-    """Every edge shared by exactly two faces (a closed surface bounds a volume)."""
-    edges = np.sort(mesh.faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
-    _, counts = np.unique(edges, axis=0, return_counts=True)
-    return bool(len(counts) and np.all(counts == 2))
-
-
-def _solid(vertices: np.ndarray, faces: np.ndarray, origin: np.ndarray,
-           unoriented: bool = False) -> tuple[float, np.ndarray]:
-    """Volume and centroid of the tetrahedra (origin, face): signed for faces wound
-    consistently, or (`unoriented`, qhull's facets about an inside point) each counted
-    positive."""
-    v = vertices[faces] - origin
-    volumes = np.einsum("ij,ij->i", v[:, 0], np.cross(v[:, 1], v[:, 2])) / 6.0
-    if unoriented:
-        volumes = np.abs(volumes)
-    total = float(volumes.sum())
-    if not total:
-        return 0.0, origin
-    return total, origin + (volumes[:, None] * v.sum(axis=1) / 4.0).sum(axis=0) / total
-
-
 def object_payload(mesh: ObjectMesh, density: float) -> Payload:
     """The object's mass at `density` and its centre of mass (see the module's doc)."""
-    origin = mesh.vertices.mean(axis=0)
-    if is_closed(mesh):
-        volume, center = _solid(mesh.vertices, mesh.faces, origin)
-        if volume and np.all(np.isfinite(center)):  # negative: wound inwards, the same solid
-            return Payload(density * abs(volume), center)
-    try:
-        hull = ConvexHull(mesh.vertices)
-    except (QhullError, ValueError):  # flat or degenerate: no volume to weigh
-        return Payload(0.0, origin)
-    inside = hull.points[hull.vertices].mean(axis=0)
-    volume, center = _solid(hull.points, hull.simplices, inside, unoriented=True)
-    return Payload(density * volume, center)
+    solid = trimesh.Trimesh(mesh.vertices, mesh.faces, process=False)
+    if not solid.is_watertight:
+        try:
+            solid = solid.convex_hull
+        except QhullError:  # flat or degenerate: no volume to weigh
+            return Payload(0.0, mesh.vertices.mean(axis=0))
+    volume = abs(float(solid.volume))  # negative: wound inwards, the same solid
+    if not volume > 0:
+        return Payload(0.0, mesh.vertices.mean(axis=0))
+    return Payload(density * volume, np.asarray(solid.center_mass, dtype=np.float64))
 
 
 def required_normal_force(

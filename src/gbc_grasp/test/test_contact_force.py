@@ -16,7 +16,6 @@ from gbc_grasp.contact_force import (
     GRAVITY,
     GRAVITY_DIRECTIONS,
     Payload,
-    is_closed,
     object_payload,
     required_normal_force,
 )
@@ -31,31 +30,32 @@ from gbc_objects import make_object
 MU, EDGES = 0.5, 8
 
 
-@pytest.fixture(scope="module")
-def mug() -> ObjectMesh:
-    return make_object("mug", seed=101).mesh
+SIZE, SHIFT = np.array([0.04, 0.06, 0.10]), np.array([0.1, -0.2, 0.3])
 
 
-def test_a_closed_mesh_weighs_its_enclosed_volume(mug):
-    reference = trimesh.Trimesh(mug.vertices, mug.faces, process=False)
-    assert is_closed(mug) and reference.is_watertight
-    payload = object_payload(mug, 800.0)
-    assert payload.mass == pytest.approx(800.0 * reference.volume, rel=1e-9)
-    np.testing.assert_allclose(payload.center_of_mass, reference.center_mass, atol=1e-9)
+def _box(faces_from: int = 0, inverted: bool = False) -> ObjectMesh:
+    box = trimesh.creation.box(SIZE)
+    faces = box.faces[faces_from:, ::-1] if inverted else box.faces[faces_from:]
+    return ObjectMesh(box.vertices + SHIFT, np.ascontiguousarray(faces), object_id="box")
 
 
-def test_an_inside_out_mesh_weighs_the_same(mug):
-    inverted = ObjectMesh(mug.vertices, mug.faces[:, ::-1].copy(), object_id="inverted")
-    assert object_payload(inverted, 800.0).mass == pytest.approx(object_payload(mug, 800.0).mass)
+def test_a_closed_mesh_weighs_its_enclosed_volume():
+    payload = object_payload(_box(), 800.0)
+    assert payload.mass == pytest.approx(800.0 * np.prod(SIZE), rel=1e-9)
+    np.testing.assert_allclose(payload.center_of_mass, SHIFT, atol=1e-12)
 
 
-def test_an_open_mesh_weighs_its_convex_hull(mug):
-    opened = ObjectMesh(mug.vertices, mug.faces[10:], object_id="opened")
-    assert not is_closed(opened)
-    hull = trimesh.Trimesh(mug.vertices, mug.faces, process=False).convex_hull
+def test_an_inside_out_mesh_weighs_the_same():
+    payload = object_payload(_box(inverted=True), 800.0)
+    assert payload.mass == pytest.approx(800.0 * np.prod(SIZE), rel=1e-9)
+    np.testing.assert_allclose(payload.center_of_mass, SHIFT, atol=1e-12)
+
+
+def test_an_open_mesh_weighs_its_convex_hull():
+    opened = _box(faces_from=2)  # one side of the box missing: its hull is the box
     payload = object_payload(opened, 800.0)
-    assert payload.mass == pytest.approx(800.0 * hull.volume, rel=1e-6)
-    np.testing.assert_allclose(payload.center_of_mass, hull.center_mass, atol=1e-6)
+    assert payload.mass == pytest.approx(800.0 * np.prod(SIZE), rel=1e-9)
+    np.testing.assert_allclose(payload.center_of_mass, SHIFT, atol=1e-12)
 
 
 def test_a_flat_sheet_weighs_nothing():
