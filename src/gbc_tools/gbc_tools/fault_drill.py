@@ -30,8 +30,6 @@ class DrillResult:
     stage: str  # killed stage, "" for none
     sent: int
     answered_once: int
-    lost: int
-    duplicated: int
     succeeded: int  # answers that are grasps
     node_died: int  # answers NODE_DIED (the watchdog's), naming the killed stage
     restarted: bool  # the suite started the stage again
@@ -39,6 +37,14 @@ class DrillResult:
     codes: Counter = field(default_factory=Counter)
     repeated: dict[str, list[int]] = field(default_factory=dict)  # id answered twice -> its codes
     missing: list[str] = field(default_factory=list)  # ids never answered, in sending order
+
+    @property
+    def lost(self) -> int:
+        return len(self.missing)
+
+    @property
+    def duplicated(self) -> int:
+        return len(self.repeated)
 
 
 def burst_objects(tag: str, count: int, vertices: int = 400) -> list[ObjectMesh]:
@@ -170,8 +176,6 @@ class FaultDrill:
         return DrillResult(
             stage=kill, sent=len(ids),
             answered_once=sum(1 for i in ids if counts[i] == 1),
-            lost=sum(1 for i in ids if counts[i] == 0),
-            duplicated=sum(1 for i in ids if counts[i] > 1),
             succeeded=sum(1 for m in got if m.status.code == Status.OK),
             node_died=sum(1 for m in got if m.status.code == Status.NODE_DIED and m.status.stage == kill),
             restarted=restarted, seconds=elapsed,
