@@ -708,10 +708,12 @@ def drills(report, domain: int) -> None:
     rows, summary = drill.soak((domain + 17) % 230, report, seconds, warmup)
     report.table(
         ["node", "RSS before the warm-up (MiB)", "at the soak's first sample", "at the end", "peak",
-         "growth: end - first (target < 20 MB)", "growth: peak - first", "restarts"], rows,
+         "growth: last minute's median - first minute's (target < 20 MB)", "end - first sample",
+         "peak - first sample", "restarts"], rows,
         caption=f"Soak: a warm-up of {summary['warmup_s']:.0f} s ({summary['warmup_steps']} steps, every "
                 f"kind below sent at least once) of the same traffic, then {seconds / 60:g} min whose "
-                f"growth is judged from the soak's first sample. Each step one input on the topic "
+                f"growth is judged from the median RSS of its first minute to that of its last (six "
+                f"samples each). Each step one input on the topic "
                 f"pipeline and one service request, in turn: meshes ({len(drill.SOAK_MESHES)} objects) "
                 f"on gbc/mesh and clouds ({len(drill.SOAK_CLOUD_SEEDS)} hammers, "
                 f"{drill.CLOUD_POINTS} points) on gbc/cloud; requests "

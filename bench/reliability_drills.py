@@ -318,6 +318,13 @@ def soak_step(step: int) -> tuple[str, str]:
     return topic, request
 
 
+def minute_trend(times: np.ndarray, values: np.ndarray) -> float:
+    """The soak's last minute's median sample less its first minute's: a leak's growth, with
+    the +-10 MB that a heap trim or a middleware pool's refill moves one sample left out."""
+    end = times[-1]
+    return float(np.median(values[times >= end - 60.0]) - np.median(values[times <= times[0] + 60.0]))
+
+
 def soak(domain: int, report, seconds: float = SOAK_SECONDS, warmup: float = SOAK_WARMUP_S
          ) -> tuple[list, dict]:
     """Mixed traffic: meshes on gbc/mesh and clouds on gbc/cloud through the topic pipeline,
@@ -418,10 +425,10 @@ def soak(domain: int, report, seconds: float = SOAK_SECONDS, warmup: float = SOA
     rows = []
     for name, series in samples.items():
         times, values = np.array(series).T
-        soaking = values[times >= 0.0]
+        soaking, soak_times = values[times >= 0.0], times[times >= 0.0]
         first = soaking[0]
-        rows.append([name, values[0], first, soaking[-1], soaking.max(), soaking[-1] - first,
-                     soaking.max() - first, restarts.get(name, 0)])
+        rows.append([name, values[0], first, soaking[-1], soaking.max(), minute_trend(soak_times, soaking),
+                     soaking[-1] - first, soaking.max() - first, restarts.get(name, 0)])
     return rows, {"seconds": seconds, "warmup_s": warmup_s, "warmup_steps": warmup_steps,
                   "soak_steps": step - warmup_steps, "counts": dict(soak_counts),
                   "samples": dict(samples)}

@@ -21,6 +21,7 @@ import dataclasses
 import time
 import traceback
 from collections.abc import Callable
+from typing import Any
 
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.callback_groups import ReentrantCallbackGroup
@@ -37,6 +38,7 @@ from gbc_grasp.params import check_hand
 from gbc_hands import hand_names
 from gbc_interfaces.srv import PlanGrasp, PlanViewGrasps
 from gbc_ros import convert, heartbeat, markers
+from gbc_ros.heap_trim import HeapTrimmer
 from gbc_ros.pointcloud import cloud_to_arrays
 from gbc_ros.stage_node import PIPELINE_QOS, DeclaredParams, spin_node
 from gbc_tools.batch.lookup import BatchLookup, BatchLookupParams
@@ -58,6 +60,10 @@ EMPTY_FRAME = "frame_id is empty: every pose of the answer is in the input's fra
 # the answer: the part messages' conversion here and in the client, 45-60 us a part in one
 # process, 50-125 us end to end measured on a busy 2-core machine (3,922 parts: 0.2-0.5 s).
 ANSWER_S_PER_PART = 100e-6
+# s kept back from the stages' deadline for the unit of work a stage is in when the deadline
+# passes (a stage checks it between units): the longest stretch between two checks on the
+# 7,613-vertex objects, 10-15 ms here (a fit's candidate screen, a grasp's contact candidates).
+WORK_UNIT_S = 0.015
 
 
 def answer_seconds(parts: int) -> float:
@@ -95,7 +101,8 @@ class PlanGraspService(Node):
         self.service = self.create_service(
             PlanGrasp, "gbc/plan_grasp", self.handle_request, callback_group=ReentrantCallbackGroup()
         )
-        self.action = PlanGraspActionServer(self, plan_from_request,
+        self.heap_trimmer = HeapTrimmer(self)
+        self.action = PlanGraspActionServer(self, self._plan_goal,
                                             lambda: self.base_config(0).size_limits())
         self.view_service = self.create_service(
             PlanViewGrasps, "gbc/plan_view_grasps", self.handle_view_request,
@@ -110,6 +117,14 @@ class PlanGraspService(Node):
         self.heartbeat.stop()
         self.action.shutdown()  # running goals stop, so the process can exit
         super().destroy_node()
+
+    def _plan_goal(self, node: PlanGraspService, request: PlanGrasp.Request, *args: Any,
+                   **kwargs: Any) -> PipelineResult:
+        """An action goal's planning (plan_from_request), the heap trimmed after it."""
+        try:
+            return plan_from_request(node, request, *args, **kwargs)
+        finally:
+            self.heap_trimmer.note_work()
 
     def _on_set_hand(self, parameters: list) -> SetParametersResult:
         return refuse_unloadable_hand(parameters)
@@ -166,6 +181,7 @@ class PlanGraspService(Node):
             response.status = convert.status_to_msg(status)
             response.grasp.status = response.status
             response.segmented_object.status = response.status
+        self.heap_trimmer.note_work()
         return response
 
     def handle_view_request(self, request: PlanViewGrasps.Request,
@@ -176,6 +192,7 @@ class PlanGraspService(Node):
         self.get_logger().info(f"{summary.view_id}: {len(summary.object_ids)} object(s), "
                                f"{sum(1 for o in response.objects if o.grasps)} grasped"
                                + ("" if summary.status.code == 0 else f" ({summary.status.message})"))
+        self.heap_trimmer.note_work()
         return response
 
     def stored_grasps(self, request: PlanGrasp.Request):
@@ -268,7 +285,8 @@ def plan_from_request(
         config = node.config(request)
         budget = config.grasp.time_budget
         deadline = Deadline(budget) if cancel is None else cancel.within(budget)
-        deadline.keep_back(time.monotonic() - started)  # the request's checks and conversions count
+        # The request's checks and conversions count, and the unit of work under way at the end.
+        deadline.keep_back(time.monotonic() - started + WORK_UNIT_S)
         end = started + budget + (config.validation.budget if config.validation.enabled else 0.0)
         is_mesh = len(request.mesh.triangles) > 0
         if not is_mesh and not request.cloud.width * request.cloud.height:
