@@ -179,14 +179,15 @@ def run(report) -> None:
     report.table(
         ["hand", "kind", "objects", "grasp on the handle", "target", "library / objects / psb (%)",
          "IK residual median / p95 (mm)", "deepest pad penetration (mm, bound)",
-         "smallest link clearance (mm)", "median time to first (s)", "median time to list (s)",
+         "smallest link clearance (mm, bound)", "median time to first (s)", "median time to list (s)",
          f"whole pipeline at {SPEED_VERTICES} vertices, to the list (s)", "to the first (s)",
          "LP rejections", "hand load (s)"],
         summary,
         caption=f"Hand search budget {BUDGET} s per object; list = up to 8 ranked grasps. Whole "
                 f"pipeline: segmentation to the ranked list on the {SPEED_VERTICES}-vertex mug, "
                 f"median of {SPEED_REPEATS} after a warm-up. Penetration is the certified bound "
-                "(the smallest back-off that clears the fingertip link).",
+                "(the smallest back-off that clears the fingertip link); clearance is fcl's exact "
+                "distance, or for a link whose bounding spheres keep the clearance, their lower bound.",
     )
     if ratios:
         report.table(

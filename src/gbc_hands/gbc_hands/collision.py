@@ -14,6 +14,7 @@ import fcl
 import numpy as np
 import open3d as o3d
 import trimesh
+from scipy.spatial import cKDTree
 from trimesh.collision import mesh_to_BVH
 
 from gbc_common.errors import ErrorCode, GbcError
@@ -46,10 +47,44 @@ def _set_pose(body: fcl.CollisionObject, pose: np.ndarray) -> None:
     body.setTransform(fcl.Transform(pose[:3, :3], pose[:3, 3]))
 
 
+SPHERES_PER_LINK = 32
+# m taken off open3d's float32 point-to-mesh distances before they bound anything
+# (float32 rounding at hand and object sizes is below 1e-7 m).
+FLOAT32_SLACK = 1e-6
+
+
 @dataclass
 class LinkClearance:
     link: str
     distance: float  # m; <= 0 means the link touches or intersects the object
+    bound: bool = False  # distance is a lower bound (the link's spheres), not fcl's exact one
+
+
+@dataclass(frozen=True)
+class BoundingSpheres:
+    """Spheres (link frame) that together hold every triangle of a link's mesh whole."""
+
+    centres: np.ndarray  # (k, 3)
+    radii: np.ndarray  # (k,)
+
+
+def bounding_spheres(mesh: trimesh.Trimesh, count: int = SPHERES_PER_LINK) -> BoundingSpheres:
+    """Centres spread over the mesh (farthest-point sampling of the triangle centroids);
+    each triangle goes to the centre nearest its centroid, whose radius reaches the
+    triangle's farthest corner, so the triangle (the hull of its corners) lies inside."""
+    centroids = np.asarray(mesh.triangles_center)
+    corners = np.asarray(mesh.triangles)  # (m, 3, 3)
+    chosen = [int(np.argmin(np.linalg.norm(centroids - centroids.mean(axis=0), axis=1)))]
+    nearest = np.linalg.norm(centroids - centroids[chosen[0]], axis=1)
+    while len(chosen) < min(count, len(centroids)):
+        chosen.append(int(np.argmax(nearest)))
+        nearest = np.minimum(nearest, np.linalg.norm(centroids - centroids[chosen[-1]], axis=1))
+    centres = centroids[chosen]
+    _, owner = cKDTree(centres).query(centroids)
+    reach = np.linalg.norm(corners - centres[owner][:, None, :], axis=2).max(axis=1)
+    radii = np.zeros(len(centres))
+    np.maximum.at(radii, owner, reach)
+    return BoundingSpheres(centres, radii)
 
 
 class ObjectCollider:
@@ -60,20 +95,29 @@ class ObjectCollider:
         self.body = _fcl_object(self.mesh)
         self._scene: o3d.t.geometry.RaycastingScene | None = None
 
-    def first_hits(self, origins: np.ndarray, directions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Distance along each unit ray to the first face it crosses (inf: none), and the face.
-
-        open3d's Embree scene (float32): thousands of rays in a millisecond, where the
-        search only needs to know what lies along a line.
-        """
+    def _raycasting_scene(self) -> o3d.t.geometry.RaycastingScene:
         if self._scene is None:
             self._scene = o3d.t.geometry.RaycastingScene()
             self._scene.add_triangles(
                 o3d.core.Tensor(self.mesh.vertices.astype(np.float32)),
                 o3d.core.Tensor(self.mesh.faces.astype(np.uint32)),
             )
+        return self._scene
+
+    def surface_distances(self, points: np.ndarray) -> np.ndarray:
+        """Distance from each point to the object's surface (Embree's closest-point query,
+        float32: to within FLOAT32_SLACK)."""
+        query = o3d.core.Tensor(np.asarray(points, dtype=np.float32))
+        return self._raycasting_scene().compute_distance(query).numpy().astype(np.float64)
+
+    def first_hits(self, origins: np.ndarray, directions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Distance along each unit ray to the first face it crosses (inf: none), and the face.
+
+        open3d's Embree scene (float32): thousands of rays in a millisecond, where the
+        search only needs to know what lies along a line.
+        """
         rays = np.concatenate([origins, directions], axis=1).astype(np.float32)
-        answer = self._scene.cast_rays(o3d.core.Tensor(rays))
+        answer = self._raycasting_scene().cast_rays(o3d.core.Tensor(rays))
         distance = answer["t_hit"].numpy().astype(np.float64)
         face = answer["primitive_ids"].numpy().astype(np.int64)
         face[~np.isfinite(distance)] = -1
@@ -131,6 +175,8 @@ class HandCollider:
     def __init__(self, link_meshes: dict[str, trimesh.Trimesh], open_poses: dict[str, np.ndarray]) -> None:
         self.meshes = {name: mesh for name, mesh in link_meshes.items() if mesh is not None}
         self.bodies = {name: _fcl_object(mesh) for name, mesh in self.meshes.items()}
+        self.spheres = {name: bounding_spheres(mesh) for name, mesh in self.meshes.items()}
+        self._poses: dict[str, np.ndarray] = {}
         self.set_poses(open_poses)
         self.allowed_pairs = {
             (a, b) for a, b in itertools.combinations(sorted(self.bodies), 2) if self._touch(a, b)
@@ -139,9 +185,25 @@ class HandCollider:
     def set_poses(self, poses: dict[str, np.ndarray]) -> None:
         for name, body in self.bodies.items():
             _set_pose(body, poses[name])
+            self._poses[name] = poses[name]
 
     def set_link_pose(self, name: str, pose: np.ndarray) -> None:
         _set_pose(self.bodies[name], pose)
+        self._poses[name] = pose
+
+    def distance_bounds(self, target: ObjectCollider, links: list[str]) -> np.ndarray:
+        """A lower bound on each link's distance to the object at the current poses: over
+        the link's bounding spheres, the least of (centre's distance to the surface - radius),
+        all links in one closest-point query."""
+        posed = [self._poses[name][:3, :3] @ self.spheres[name].centres.T + self._poses[name][:3, 3:4]
+                 for name in links]
+        distances = target.surface_distances(np.hstack(posed).T) - FLOAT32_SLACK
+        bounds, start = [], 0
+        for name, centres in zip(links, posed, strict=True):
+            end = start + centres.shape[1]
+            bounds.append(float(np.min(distances[start:end] - self.spheres[name].radii)))
+            start = end
+        return np.array(bounds)
 
     def link_intersects(self, name: str, target: ObjectCollider) -> bool:
         return target.intersects(self.bodies[name])
@@ -163,9 +225,16 @@ class HandCollider:
     def clearances(self, target: ObjectCollider, links: list[str] | None = None,
                    stop_below: float | None = None) -> list[LinkClearance]:
         """Each link's distance to the object at the current poses; with `stop_below`, the
-        list ends at the first link nearer than that (the rest are not measured)."""
+        list ends at the first link nearer than that (the rest are not measured), and a link
+        whose bounding spheres already keep `stop_below` from the object is given that lower
+        bound (`bound`) instead of fcl's exact distance, which costs a hundred times more."""
+        names = sorted(self.bodies) if links is None else links
+        bounds = self.distance_bounds(target, names) if stop_below is not None else None
         found = []
-        for name in sorted(self.bodies) if links is None else links:
+        for k, name in enumerate(names):
+            if bounds is not None and bounds[k] >= stop_below:
+                found.append(LinkClearance(name, float(bounds[k]), bound=True))
+                continue
             found.append(LinkClearance(name, target.distance(self.bodies[name])))
             if stop_below is not None and found[-1].distance < stop_below:
                 break

@@ -73,3 +73,42 @@ def test_hits_along_finds_every_wall_a_ray_crosses_like_trimesh() -> None:
         assert len(found) == 4 == len(expected)
         np.testing.assert_allclose(found, expected, atol=1e-5)
         assert (faces[row][: len(found)] >= 0).all()
+
+
+@pytest.mark.parametrize("name", hand_names())
+def test_bounding_spheres_hold_every_point_of_each_link(name: str) -> None:
+    from gbc_hands.collision import bounding_spheres
+
+    hand = load_hand(name)
+    for link, mesh in hand.collider.meshes.items():
+        spheres = bounding_spheres(mesh)
+        points = np.vstack([trimesh.sample.sample_surface(mesh, 3000, seed=1)[0], mesh.vertices])
+        outside = np.linalg.norm(points[:, None, :] - spheres.centres[None], axis=2) - spheres.radii
+        assert (outside.min(axis=1) <= 1e-9).all(), link
+
+
+@pytest.mark.parametrize("name", hand_names())
+def test_distance_bounds_never_exceed_fcl_and_keep_the_verdicts(name: str) -> None:
+    """Links posed about a mug at random: each sphere bound is below fcl's exact distance,
+    and clearances with stop_below gives the exact verdict (the first link nearer than it)."""
+    hand = load_hand(name)
+    mug = trimesh.creation.annulus(0.03, 0.04, 0.08)
+    target = ObjectCollider(mug.vertices, mug.faces)
+    rng = np.random.default_rng(3)
+    poses = hand.model.link_poses(hand.spec.posture("open"))
+    links = sorted(hand.collider.bodies)
+    exact_verdicts, bound_verdicts, bounded = [], [], 0
+    for _ in range(40):
+        wrist = np.eye(4)
+        wrist[:3, :3] = trimesh.transformations.random_rotation_matrix(rng.random(3))[:3, :3]
+        wrist[:3, 3] = rng.uniform(-0.09, 0.09, 3)
+        hand.collider.set_poses({k: wrist @ v for k, v in poses.items()})
+        bounds = hand.collider.distance_bounds(target, links)
+        exact = np.array([target.distance(hand.collider.bodies[k]) for k in links])
+        assert (bounds <= exact + 1e-9).all()
+        found = hand.collider.clearances(target, links, stop_below=0.002)
+        bounded += sum(c.bound for c in found)
+        exact_verdicts.append(next((k for k, d in zip(links, exact, strict=True) if d < 0.002), None))
+        bound_verdicts.append(found[-1].link if found[-1].distance < 0.002 else None)
+    assert bound_verdicts == exact_verdicts
+    assert bounded > 0  # the bound does spare exact distances
