@@ -175,7 +175,10 @@ class HandCollider:
     def __init__(self, link_meshes: dict[str, trimesh.Trimesh], open_poses: dict[str, np.ndarray]) -> None:
         self.meshes = {name: mesh for name, mesh in link_meshes.items() if mesh is not None}
         self.bodies = {name: _fcl_object(mesh) for name, mesh in self.meshes.items()}
-        self.spheres = {name: bounding_spheres(mesh) for name, mesh in self.meshes.items()}
+        # One sphere per link first (a link far from the object is settled by one query),
+        # then SPHERES_PER_LINK for the links that one leaves in doubt.
+        self.sphere_levels = [{name: bounding_spheres(mesh, count) for name, mesh in self.meshes.items()}
+                              for count in (1, SPHERES_PER_LINK)]
         self._poses: dict[str, np.ndarray] = {}
         self.set_poses(open_poses)
         self.allowed_pairs = {
@@ -191,19 +194,28 @@ class HandCollider:
         _set_pose(self.bodies[name], pose)
         self._poses[name] = pose
 
-    def distance_bounds(self, target: ObjectCollider, links: list[str]) -> np.ndarray:
+    def distance_bounds(self, target: ObjectCollider, links: list[str], enough: float = np.inf
+                        ) -> np.ndarray:
         """A lower bound on each link's distance to the object at the current poses: over
-        the link's bounding spheres, the least of (centre's distance to the surface - radius),
-        all links in one closest-point query."""
-        posed = [self._poses[name][:3, :3] @ self.spheres[name].centres.T + self._poses[name][:3, 3:4]
-                 for name in links]
-        distances = target.surface_distances(np.hstack(posed).T) - FLOAT32_SLACK
-        bounds, start = [], 0
-        for name, centres in zip(links, posed, strict=True):
-            end = start + centres.shape[1]
-            bounds.append(float(np.min(distances[start:end] - self.spheres[name].radii)))
-            start = end
-        return np.array(bounds)
+        the link's bounding spheres, the least of (centre's distance to the surface - radius).
+        The finer spheres are asked only for links whose single sphere's bound is below
+        `enough`; the links of a level go in one closest-point query."""
+        bounds = np.full(len(links), -np.inf)
+        pending = list(range(len(links)))
+        for level in self.sphere_levels:
+            if not pending:
+                break
+            spheres = [level[links[k]] for k in pending]
+            posed = [self._poses[links[k]][:3, :3] @ sphere.centres.T + self._poses[links[k]][:3, 3:4]
+                     for k, sphere in zip(pending, spheres, strict=True)]
+            distances = target.surface_distances(np.hstack(posed).T) - FLOAT32_SLACK
+            start = 0
+            for k, sphere in zip(pending, spheres, strict=True):
+                end = start + len(sphere.radii)
+                bounds[k] = max(bounds[k], float(np.min(distances[start:end] - sphere.radii)))
+                start = end
+            pending = [k for k in pending if bounds[k] < enough]
+        return bounds
 
     def link_intersects(self, name: str, target: ObjectCollider) -> bool:
         return target.intersects(self.bodies[name])
@@ -229,7 +241,7 @@ class HandCollider:
         whose bounding spheres already keep `stop_below` from the object is given that lower
         bound (`bound`) instead of fcl's exact distance, which costs a hundred times more."""
         names = sorted(self.bodies) if links is None else links
-        bounds = self.distance_bounds(target, names) if stop_below is not None else None
+        bounds = self.distance_bounds(target, names, stop_below) if stop_below is not None else None
         found = []
         for k, name in enumerate(names):
             if bounds is not None and bounds[k] >= stop_below:
