@@ -355,13 +355,6 @@ def supervision_cases(domain: int, work: Path) -> list[Outcome]:
     return outcomes
 
 
-def _rss_mb(pid: int) -> float:
-    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-        if line.startswith("VmRSS:"):
-            return int(line.split()[1]) / 1024.0
-    return float("nan")
-
-
 def _node_pid(suite_pid: int, name: str) -> int | None:
     for pid in _children(suite_pid):
         try:
@@ -380,6 +373,7 @@ def ros_cases(domain: int, report) -> list[Outcome]:
     from std_msgs.msg import Header
     from visualization_msgs.msg import MarkerArray
 
+    from gbc_common.memory import resident_mib
     from gbc_interfaces.msg import Grasp as GraspMsg
     from gbc_interfaces.msg import ObjectMesh as ObjectMeshMsg
     from gbc_interfaces.msg import Status as StatusMsg
@@ -567,7 +561,7 @@ def ros_cases(domain: int, report) -> list[Outcome]:
         for watching in (False, True):
             collector = Collector(node, MarkerArray, "gbc/markers") if watching else None
             spin_until(node, lambda: False, timeout=2.0)
-            base = _rss_mb(markers_pid)
+            base = resident_mib(markers_pid)
             before = len(grasps.messages)
             peak = base
             mesh_pub.publish(convert.mesh_to_msg(fragments, stamped(1500 + int(watching))))
@@ -578,11 +572,11 @@ def ros_cases(domain: int, report) -> list[Outcome]:
             deadline = time.monotonic() + 300
             while not done() and time.monotonic() < deadline:
                 spin_until(node, lambda: False, timeout=0.2)
-                peak = max(peak, _rss_mb(markers_pid))
+                peak = max(peak, resident_mib(markers_pid))
             for _ in range(25):
                 spin_until(node, lambda: False, timeout=0.2)
-                peak = max(peak, _rss_mb(markers_pid))
-            after = _rss_mb(markers_pid)
+                peak = max(peak, resident_mib(markers_pid))
+            after = resident_mib(markers_pid)
             points = 0
             if collector is not None:
                 points = max((sum(len(m.points) for m in a.markers) for a in collector.messages), default=0)

@@ -101,13 +101,13 @@ def running_suite(domain: int, nodes: list[str], report, ready: bool = True) -> 
 
 
 def rss_mib(pid: int) -> float:
+    """`pid`'s resident memory (MiB), NaN once it is gone (a killed stage between samples)."""
+    from gbc_common.memory import resident_mib
+
     try:
-        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-            if line.startswith("VmRSS:"):
-                return int(line.split()[1]) / 1024.0
+        return resident_mib(pid)
     except OSError:
-        pass
-    return float("nan")
+        return float("nan")
 
 
 def _request(mesh, object_id: str, **fields):

@@ -15,13 +15,6 @@ def _spin_for(node, seconds: float) -> None:
         rclpy.spin_once(node, timeout_sec=0.02)
 
 
-def _rss_mib() -> float:
-    for line in open("/proc/self/status"):
-        if line.startswith("VmRSS:"):
-            return int(line.split()[1]) / 1024.0
-    return float("nan")
-
-
 def test_a_trim_follows_work_and_none_follows_idleness(test_node):
     from gbc_ros.heap_trim import HeapTrimmer
 
@@ -42,7 +35,7 @@ def test_a_trim_follows_work_and_none_follows_idleness(test_node):
 
 def test_freed_small_blocks_are_handed_back(test_node):
     """Many small blocks freed below a live one stay resident until trimmed."""
-    from gbc_common.memory import release_freed_memory
+    from gbc_common.memory import release_freed_memory, resident_mib
 
     libc = ctypes.CDLL(None)
     if not hasattr(libc, "malloc_trim"):
@@ -55,8 +48,8 @@ def test_freed_small_blocks_are_handed_back(test_node):
     keeper = libc.malloc(512)  # above them: the heap's top cannot simply shrink
     for block in blocks:
         libc.free(block)
-    before = _rss_mib()
+    before = resident_mib()
     release_freed_memory()
-    after = _rss_mib()
+    after = resident_mib()
     libc.free(keeper)
     assert before - after > 100.0, (before, after)

@@ -23,6 +23,16 @@ def release_freed_memory() -> None:
         trim(0)
 
 
+def resident_mib(pid: int | str = "self") -> float:
+    """A process's resident memory now (MiB, Linux's VmRSS); NaN where its status has none.
+    Raises OSError once the process is gone."""
+    with open(f"/proc/{pid}/status") as status:
+        for line in status:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024.0
+    return float("nan")
+
+
 def peak_rss_mib() -> float:
     """This process's peak resident memory (MiB) since it started its program: Linux's
     VmHWM, which execve resets (getrusage's ru_maxrss keeps the parent's peak at fork)."""

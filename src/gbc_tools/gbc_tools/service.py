@@ -31,7 +31,6 @@ from visualization_msgs.msg import MarkerArray
 from gbc_common.deadline import Deadline
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.geometry import placed, placement
-from gbc_common.memory import release_freed_memory
 from gbc_common.model import Status
 from gbc_grasp.node import HAND_PARAMETER, refuse_unloadable_hand
 from gbc_grasp.params import check_hand
@@ -181,7 +180,8 @@ class PlanGraspService(Node):
             response.status = convert.status_to_msg(status)
             response.grasp.status = response.status
             response.segmented_object.status = response.status
-        self.heap_trimmer.note_work()
+        finally:
+            self.heap_trimmer.note_work()  # the markers' millions of points freed too
         return response
 
     def handle_view_request(self, request: PlanViewGrasps.Request,
@@ -264,7 +264,6 @@ class PlanGraspService(Node):
         if self.marker_publisher.get_subscription_count():
             drawn = object_markers(result.segmented, result.grasp, header)
             self.marker_publisher.publish(markers.marker_array(drawn, header))
-            release_freed_memory()
 
 
 def plan_from_request(
