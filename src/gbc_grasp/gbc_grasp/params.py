@@ -77,7 +77,9 @@ class GraspParams(StageParams):
         0.001, "deepest a fingertip link may sink into the object (m)", 0.0, 0.01
     )
     pad_alignment: float = param(
-        1.0, "largest angle (rad) between a pad's normal and the surface's inward normal",
+        1.3,
+        "largest angle (rad) between a pad's normal and the surface's inward normal (a "
+        "fingertip's rounded end touches up to about 75 degrees off its pad's centre)",
         0.0, 1.57,
     )
     payload_mass: float = param(
