@@ -97,6 +97,8 @@ def _handle_right(item, view_faces: np.ndarray, handle_faces: set[int]) -> bool:
         return False
     mesh = segmented.mesh
     chosen = segmented.part_faces(segmented.handle_part)
+    if item.seen_faces is not None:  # a completed object: judge the seen faces only
+        chosen = chosen[chosen < item.seen_faces]
     if len(chosen) == 0:
         return False
     centroids = mesh.vertices[mesh.faces[chosen]].mean(axis=1)
@@ -156,6 +158,7 @@ def _run_view(placed, labelled, camera_pose, rng, config):
             if item.status.success and grasps:
                 contacts = np.array([c.position for c in grasps[0].contacts])
                 row["grasp"] = True
+                row["completed"] = not all(c.seen for c in grasps[0].contacts)
                 row["on_true"], row["fc_true"] = _true_checks(contacts, surface, mu)
             pair = _antipodal_baseline(item.points, item.normals, rng, mu, aperture)
             if pair is not None:
@@ -254,6 +257,18 @@ def _report(report, single: list[dict], scenes: list[dict], upper: dict, walls: 
                "grasp on true surface and force-closure (all views)",
                "antipodal baseline on the raw view: same (all views)", "median s per object view"]
     report.table(headers, [_rows_for(single, "one object"), _rows_for(scenes, "scenes of 2-4")])
+    by_side = []
+    for label, completed in (("every contact on seen surface", False),
+                             ("a contact on the completed hidden side", True)):
+        grasped = [r for r in single + scenes if r["grasp"] and r.get("completed", False) == completed]
+        by_side.append([label, len(grasped), _share(r["on_true"] for r in grasped),
+                        _share(r["fc_true"] for r in grasped),
+                        _share(r["on_true"] and r["fc_true"] for r in grasped)])
+    report.table(["best grasp", "views", "contacts on the true surface", "force closure on the true mesh",
+                  "both"], by_side,
+                 caption="Where the best grasp's contacts lie (all object views): seen surface, or the "
+                         "hidden side completed by the parts' superquadrics when the seen side gave no "
+                         "grasp (planned with friction x view_completion.friction_share).")
     upper_rows = list(upper.values())
     report.text(
         f"Upper bound, the same pipeline on each complete mesh: handle right "

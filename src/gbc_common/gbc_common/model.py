@@ -216,12 +216,15 @@ class SegmentedObject:
 
 @dataclass
 class Contact:
-    """One fingertip contact: position, outward surface normal, finger and face index."""
+    """One fingertip contact: position, outward surface normal, finger and face index, and
+    whether it lies on surface the sensor saw (False: on a superquadric completing the
+    hidden side of a one-view object)."""
 
     position: np.ndarray
     normal: np.ndarray
     finger: int = 0
     face: int = -1
+    seen: bool = True
 
     def __post_init__(self) -> None:
         self.position = _as_float_array(self.position, (3,), "position")

@@ -276,6 +276,7 @@ def contact_to_msg(contact: model.Contact) -> ContactMsg:
         normal=Vector3(**dict(zip("xyz", (float(v) for v in contact.normal), strict=True))),
         finger=int(contact.finger),
         face=int(contact.face),
+        seen=bool(contact.seen),
     )
 
 
@@ -285,6 +286,7 @@ def contact_from_msg(msg: ContactMsg) -> model.Contact:
         normal=np.array([msg.normal.x, msg.normal.y, msg.normal.z]),
         finger=int(msg.finger),
         face=int(msg.face),
+        seen=bool(msg.seen),
     )
 
 

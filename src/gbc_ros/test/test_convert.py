@@ -48,7 +48,8 @@ def sample_segmented() -> model.SegmentedObject:
 
 
 def sample_grasp() -> model.Grasp:
-    contacts = [model.Contact([0.01 * i, 0, 0], [0, 0, 1], finger=i, face=i) for i in range(4)]
+    # The last contact on a completed hidden side (not seen): the flag must survive the wire.
+    contacts = [model.Contact([0.01 * i, 0, 0], [0, 0, 1], finger=i, face=i, seen=i < 3) for i in range(4)]
     return model.Grasp(
         contacts=contacts,
         friction_coefficient=0.5,
@@ -115,7 +116,7 @@ def assert_same_grasp(back: model.Grasp, grasp: model.Grasp) -> None:
     for a, b in zip(back.contacts, grasp.contacts, strict=True):
         np.testing.assert_allclose(a.position, b.position)
         np.testing.assert_allclose(a.normal, b.normal)
-        assert (a.finger, a.face) == (b.finger, b.face)
+        assert (a.finger, a.face, a.seen) == (b.finger, b.face, b.seen)
     for name in ("friction_coefficient", "basis_quality", "epsilon", "grasp_quality"):
         assert getattr(back, name) == pytest.approx(getattr(grasp, name)), name
     for name in ("cone_edges", "force_closure", "handle_part", "object_id", "hand_name", "id",

@@ -212,4 +212,21 @@ class SceneParams(StageParams):
         60, "a cluster of fewer points (after thinning) is noise, not an object", 3, 1000000,
     )
     max_objects: int = param(16, "objects answered at most per view (the largest)", 1, 1000)
+    grid_mesh: bool = param(
+        False,
+        "an organized view's objects are meshed from the pixel grid (neighbouring pixels joined, "
+        "depth jumps cut: about 20 ms an object, but the handle is chosen less often right); "
+        "off, or for an unorganized cloud: cloud_to_mesh's Poisson surface",
+    )
+    grid_max_vertices: int = param(
+        4000, "the pixel grid is taken every k pixels, k the smallest that keeps an object's mesh "
+        "within about this many vertices", 100, 1000000,
+    )
+    grid_max_edge_pixels: float = param(
+        4.0, "a grid triangle with an edge longer than this many pixel footprints (at its depth, "
+        "times the grid's step) spans a depth jump and is left out", 1.0, 100.0,
+    )
+    grid_smoothing: int = param(
+        10, "iterations of Taubin smoothing (open3d) of a grid mesh's depth noise (0: none)", 0, 1000,
+    )
     seed: int = param(0, "seed of the plane's RANSAC", 0, SEED_MAX)

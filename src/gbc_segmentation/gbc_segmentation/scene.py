@@ -42,6 +42,7 @@ class SceneSplit:
     table_points: int = 0
     noise_points: int = 0  # in clusters too small to be objects
     dropped_objects: int = 0  # beyond max_objects
+    grid: np.ndarray | None = None  # (H, W, 3) the organized view; None: an unorganized cloud
 
 
 def object_id(view_id: str, index: int) -> str:
@@ -60,6 +61,7 @@ def split_scene(points: np.ndarray, view_id: str, params: SceneParams = DEFAULT_
     if points.ndim not in (2, 3) or points.shape[-1] != 3:
         raise GbcError(ErrorCode.INVALID_INPUT,
                        f"view points must be (N, 3) or (H, W, 3), got {points.shape}")
+    grid = points if points.ndim == 3 else None
     points = points.reshape(-1, 3)
     finite = np.flatnonzero(np.isfinite(points).all(axis=1))
     points = points[finite]
@@ -71,7 +73,7 @@ def split_scene(points: np.ndarray, view_id: str, params: SceneParams = DEFAULT_
     cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
     sparse = cloud.voxel_down_sample(params.voxel_size) if params.voxel_size > 0 else cloud
     sparse_points = np.asarray(sparse.points)
-    split = SceneSplit(view_id, None)
+    split = SceneSplit(view_id, None, grid=grid)
     keep = np.ones(len(points), dtype=bool)
     if len(sparse_points) >= 3:
         plane, inliers = support_plane(sparse_points, params)
@@ -158,18 +160,28 @@ class MeshedObject:
     seconds: float
 
 
-def mesh_seen_sides(split: SceneSplit, params: CloudToMeshParams) -> list[MeshedObject]:
-    """Each object of the split meshed from the side the camera saw (`cloud_to_mesh`), its id
-    carried on. A seen side is open by nature: its boundary is the silhouette, not a hole in
-    a wall too thin for the noise, so the offset reconstruction is left out."""
+def mesh_seen_sides(split: SceneSplit, params: CloudToMeshParams,
+                    scene: SceneParams = DEFAULT_PARAMS) -> list[MeshedObject]:
+    """Each object of the split meshed from the side the camera saw, its id carried on: from
+    the pixel grid of an organized view (`scene.grid_mesh`, `gbc_segmentation.depth_mesh`),
+    else by `cloud_to_mesh`. A seen side is open by nature: its boundary is the silhouette,
+    not a hole in a wall too thin for the noise, so the offset reconstruction is left out."""
     from gbc_segmentation.cloud import cloud_to_mesh
+    from gbc_segmentation.depth_mesh import grid_mesh, pixel_footprint
 
     seen_side = dataclasses.replace(params, outward_offset=0.0)
+    on_grid = scene.grid_mesh and split.grid is not None
+    footprint = None
     meshed = []
     for found in split.objects:
         started = time.perf_counter()
         try:
-            mesh = cloud_to_mesh(found.points, found.normals, seen_side)
+            if on_grid:
+                footprint = footprint or pixel_footprint(split.grid)
+                mesh = grid_mesh(split.grid, found.indices, scene.grid_max_vertices,
+                                 scene.grid_max_edge_pixels, scene.grid_smoothing, footprint)
+            else:
+                mesh = cloud_to_mesh(found.points, found.normals, seen_side)
             mesh.object_id = found.object_id
             meshed.append(MeshedObject(found, mesh, None, time.perf_counter() - started))
         except GbcError as error:

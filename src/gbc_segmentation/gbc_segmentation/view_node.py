@@ -73,7 +73,7 @@ class ViewToMeshesNode(StageNode):
         split = split_scene(self.view_points(msg), name, params)
         deadline.check(self.stage)
         published = []
-        for meshed in mesh_seen_sides(split, self._cloud_declared.value):
+        for meshed in mesh_seen_sides(split, self._cloud_declared.value, params):
             if meshed.mesh is None:
                 # The object still gets its one answer: a failed mesh, carried to gbc/grasp.
                 empty = ObjectMesh(vertices=[], faces=[], object_id=meshed.found.object_id)

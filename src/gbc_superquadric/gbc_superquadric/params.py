@@ -92,3 +92,30 @@ class FitParams(StageParams):
         0.5,
     )
     seed: int = param(0, "seed of the surface samples and subsets", 0, SEED_MAX)
+
+
+@dataclass(frozen=True)
+class CompletionParams(StageParams):
+    """The hidden side of a one-view object completed by its fitted superquadrics
+    (gbc_superquadric.completion), for the grasp when the seen side gives none."""
+
+    complete_hidden_side: bool = param(
+        True,
+        "an object of a depth view whose seen side gives no grasp is grasped again with its "
+        "hidden side completed by its parts' fitted superquadrics (contacts there: seen false)",
+    )
+    free_space_margin: float = param(
+        0.003,
+        "a completing superquadric face is kept only this far (m) or more behind the seen "
+        "surface along the camera's ray; nearer, or in seen free space, it is dropped",
+        0.0, 0.1,
+    )
+    resolution: int = param(
+        16, "latitude rows of each completing superquadric's mesh (about 8 x this^2 faces)", 3, 128,
+    )
+    friction_share: float = param(
+        0.7,
+        "a grasp on the completed object is planned with the friction coefficient times this: "
+        "the margin for the hidden surface's unknown normals",
+        0.05, 1.0,
+    )

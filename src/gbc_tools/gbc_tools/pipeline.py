@@ -42,6 +42,7 @@ class PipelineConfig:
     segmentation: Any = field(default_factory=lambda: _default("gbc_segmentation", "SegmentationParams"))
     cloud: Any = field(default_factory=lambda: _default("gbc_segmentation", "CloudToMeshParams"))
     scene: Any = field(default_factory=lambda: _default("gbc_segmentation.params", "SceneParams"))
+    completion: Any = field(default_factory=lambda: _default("gbc_superquadric", "CompletionParams"))
     fit: Any = field(default_factory=lambda: _default("gbc_superquadric", "FitParams"))
     handle: Any = field(default_factory=lambda: _default("gbc_handle", "HandleParams"))
     grasp: Any = field(default_factory=lambda: _default("gbc_grasp", "GraspParams"))
@@ -61,8 +62,8 @@ class PipelineConfig:
         return SizeLimits(self.segmentation.max_vertices, self.segmentation.max_faces)
 
     def validate(self) -> PipelineConfig:
-        for params in (self.segmentation, self.cloud, self.scene, self.fit, self.handle, self.grasp,
-                       self.validation):
+        for params in (self.segmentation, self.cloud, self.scene, self.completion, self.fit, self.handle,
+                       self.grasp, self.validation):
             params.validate()
         return self
 
@@ -72,6 +73,7 @@ NAMESPACES = {
     "segmentation": "segmentation",
     "cloud_to_mesh": "cloud",
     "view_to_meshes": "scene",
+    "view_completion": "completion",
     "superquadric": "fit",
     "handle": "handle",
     "grasp": "grasp",

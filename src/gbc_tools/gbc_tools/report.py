@@ -17,7 +17,8 @@ from gbc_tools.pipeline import PipelineResult
 
 def _contacts(grasp: Grasp, to_units: float) -> list[dict[str, Any]]:
     return [
-        {"finger": c.finger, "position": c.position * to_units, "normal": c.normal, "face": c.face}
+        {"finger": c.finger, "position": c.position * to_units, "normal": c.normal, "face": c.face,
+         "seen": c.seen}
         for c in grasp.contacts
     ]
 

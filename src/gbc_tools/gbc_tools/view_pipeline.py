@@ -6,10 +6,17 @@ own, under the id `<view id>/object_<k>`: meshed from the side the camera saw
 (`cloud_to_mesh`, normals towards the camera), then segmented, fitted, its handle chosen
 and grasped by `run_pipeline`. A view that cannot be split gets one failed answer for the
 view; a view with no object on its table gets none (its summary says so).
+
+Grasps go on seen surface where they can: only when the seen side gives no grasp (the
+grasp stage fails) is the object grasped again with its hidden side completed by its
+parts' superquadrics (`gbc_superquadric.completion`, `config.completion`), planned with
+the friction coefficient times `completion.friction_share` (the margin for surface
+nobody saw); each contact then says whether it is on seen surface (`Contact.seen`).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 
@@ -30,6 +37,7 @@ class ViewObject:
     mesh: ObjectMesh | None = None  # meshed from the seen side
     result: PipelineResult | None = None
     seconds: float = 0.0  # meshing and the pipeline, this object
+    seen_faces: int | None = None  # with a completed hidden side: faces below this are the seen mesh's
 
 
 @dataclass
@@ -55,7 +63,7 @@ def run_view_pipeline(points: np.ndarray, view_id: str, config: PipelineConfig |
         return ViewResult(view_id, Status.failure(error, stage="scene"),
                           split_seconds=time.perf_counter() - started)
     view = ViewResult(view_id, Status(), split.plane, split_seconds=time.perf_counter() - started)
-    for meshed in mesh_seen_sides(split, config.seeded(config.cloud)):
+    for meshed in mesh_seen_sides(split, config.seeded(config.cloud), config.scene):
         view.objects.append(_run_object(meshed, config, until))
     return view
 
@@ -68,8 +76,69 @@ def _run_object(meshed, config: PipelineConfig, until: str) -> ViewObject:
         item.status = Status.failure(meshed.error, {"cloud_to_mesh": meshed.seconds}, stage="cloud_to_mesh")
         return item
     item.mesh = meshed.mesh
-    item.result = run_pipeline(meshed.mesh, config, until=until)
+    if until == "grasp" and config.completion.complete_hidden_side:
+        item.result, item.seen_faces = _grasp_seen_or_completed(meshed.mesh, config)
+    else:
+        item.result = run_pipeline(meshed.mesh, config, until=until)
     item.result.status.timings = {"cloud_to_mesh": meshed.seconds, **item.result.status.timings}
     item.status = item.result.status
     item.seconds += item.result.status.timings.get("total", 0.0)
     return item
+
+
+def _grasp_seen_or_completed(mesh: ObjectMesh, config: PipelineConfig) -> tuple[PipelineResult, int | None]:
+    """The pipeline on the seen mesh; when its grasp stage finds nothing, the grasp again
+    on the object completed on its hidden side. Returns the result and, when the grasps are
+    the completed object's, its count of seen faces."""
+    from gbc_superquadric.completion import complete_hidden_side
+
+    handled = run_pipeline(mesh, config, until="handle")
+    if not handled.status.success:
+        return handled, None
+    earlier = {k: v for k, v in handled.status.timings.items() if k != "total"}
+    seen = run_pipeline(mesh, config, "grasp", handled=handled.segmented)
+    seen.status.timings = _summed(earlier, seen.status.timings)
+    if seen.status.success or seen.status.stage != "grasp":
+        return seen, None
+    started = time.perf_counter()
+    settings = config.completion
+    try:
+        completed = complete_hidden_side(handled.segmented, np.zeros(3), settings.free_space_margin,
+                                         settings.resolution)
+    except GbcError as error:
+        seen.status.message += f"; hidden side not completed: {error}"
+        return seen, None
+    completion_seconds = time.perf_counter() - started
+    if completed.completed_faces == 0:
+        return seen, None
+    grasp = dataclasses.replace(
+        config.grasp, friction_coefficient=config.grasp.friction_coefficient * settings.friction_share)
+    retry = run_pipeline(completed.segmented.mesh, dataclasses.replace(config, grasp=grasp), "grasp",
+                         handled=completed.segmented)
+    before = {**seen.status.timings, "view_completion": completion_seconds,
+              "total": seen.status.timings["total"] + completion_seconds}
+    timings = _summed(before, retry.status.timings, "grasp_completed")
+    if not retry.status.success:
+        seen.status.message += (f"; with the hidden side completed ({completed.completed_faces} faces) "
+                                f"{retry.status.code.name}: {retry.status.message}")
+        seen.status.timings = timings
+        return seen, None
+    for found in retry.grasps:
+        for contact in found.contacts:
+            contact.seen = completed.seen(contact.face)
+    retry.status.timings = timings
+    note = (f"grasped with the hidden side completed by the parts' superquadrics "
+            f"({completed.completed_faces} faces; friction x {settings.friction_share})")
+    retry.status.message = "; ".join(m for m in (retry.status.message, note) if m)
+    return retry, completed.seen_faces
+
+
+def _summed(earlier: dict[str, float], later: dict[str, float],
+            rename: str | None = None) -> dict[str, float]:
+    """Timings of two runs in a row: `later`'s stages added (its grasp as `rename`), totals summed."""
+    timings = dict(earlier)
+    for name, seconds in later.items():
+        if name != "total":
+            timings[rename if rename and name == "grasp" else name] = seconds
+    timings["total"] = earlier.get("total", sum(earlier.values())) + later.get("total", 0.0)
+    return timings

@@ -46,6 +46,25 @@ def test_a_mug_on_a_table_is_one_object_meshed_where_it_was_seen(mug_view) -> No
     assert {"cloud_to_mesh", "segmentation", "superquadric", "handle"} <= set(found.status.timings)
 
 
+def test_a_grid_meshed_view_lies_on_the_true_surface_within_its_vertex_budget(mug_view) -> None:
+    import dataclasses
+
+    view, placed, mug = mug_view
+    config = PipelineConfig()
+    config.scene = dataclasses.replace(config.scene, grid_mesh=True, grid_max_vertices=1500)
+    result = run_view_pipeline(depth_to_points(view.depth, CAMERA), "kitchen_8", config, until="handle")
+    found = result.objects[0]
+    assert found.status.success, found.status.message
+    assert found.mesh.vertex_count <= 1500
+    inverse = np.linalg.inv(POSE)
+    truth = trimesh.Trimesh(placed @ inverse[:3, :3].T + inverse[:3, 3], mug.mesh.faces, process=False)
+    _, distance, _ = truth.nearest.on_surface(found.mesh.vertices)
+    assert np.median(distance) < 0.002
+    corners = found.mesh.vertices[found.mesh.faces]
+    normals = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    assert np.all(np.einsum("ij,ij->i", normals, corners.mean(axis=1)) <= 0)  # the seen side
+
+
 def test_a_view_of_the_bare_table_answers_no_object() -> None:
     view = render_view([], POSE, CAMERA, None, np.random.default_rng(0))
     result = run_view_pipeline(depth_to_points(view.depth, CAMERA), "empty", PipelineConfig())
@@ -57,3 +76,40 @@ def test_a_view_with_no_reading_is_one_failure_naming_it() -> None:
     assert not result.status.success
     assert result.status.code == ErrorCode.INVALID_INPUT and result.status.stage == "scene"
     assert "valid points" in result.status.message
+
+
+def test_a_one_sided_part_is_grasped_on_its_completed_hidden_side_and_says_so() -> None:
+    """The knife's handle, seen from one side, gives the jaw no opposite side (seen only:
+    HAND_APERTURE); with the hidden side completed by the fits, the grasp has a contact
+    there, marked unseen, behind the seen surface along the camera's ray."""
+    import dataclasses
+
+    from gbc_grasp import GraspParams
+    from gbc_superquadric.completion import first_hits
+
+    knife = make_object("knife", seed=101)
+    placed = place_on_table(knife.mesh.vertices, 0.3, np.zeros(2))
+    view = render_view([(placed, knife.mesh.faces)], POSE, CAMERA, DepthNoise(), np.random.default_rng(3))
+    points = depth_to_points(view.depth, CAMERA)
+    config = PipelineConfig(grasp=GraspParams(hand="franka_hand"))
+    seen_only = dataclasses.replace(config, completion=dataclasses.replace(config.completion,
+                                                                           complete_hidden_side=False))
+    refused = run_view_pipeline(points, "drawer", seen_only).objects[0]
+    assert refused.status.code == ErrorCode.HAND_APERTURE and refused.seen_faces is None
+
+    found = run_view_pipeline(points, "drawer", config).objects[0]
+    assert found.status.success, found.status.message
+    assert "hidden side completed" in found.status.message
+    assert {"view_completion", "grasp_completed"} <= set(found.status.timings)
+    grasp = found.result.grasps[0]
+    assert grasp.friction_coefficient == pytest.approx(
+        config.grasp.friction_coefficient * config.completion.friction_share)
+    seen_mesh = found.mesh
+    unseen = [c for c in grasp.contacts if not c.seen]
+    assert unseen and len(unseen) < len(grasp.contacts)
+    for contact in grasp.contacts:
+        assert contact.seen == (contact.face < found.seen_faces)
+    for contact in unseen:  # the camera's ray to it meets the seen surface first
+        distance = float(np.linalg.norm(contact.position))
+        hit = first_hits(seen_mesh, np.zeros((1, 3)), contact.position[None] / distance)[0]
+        assert hit < distance - config.completion.free_space_margin + 1e-4

@@ -8,12 +8,12 @@ rosbag2_bagfile_information:
   - duration:
       nanoseconds: 13014000000
     message_count: 84
-    path: new_bag.mcap
+    path: objects_bag.mcap
     starting_time:
       nanoseconds_since_epoch: 1000000000
   message_count: 84
   relative_file_paths:
-  - new_bag.mcap
+  - objects_bag.mcap
   ros_distro: rosbags
   starting_time:
     nanoseconds_since_epoch: 1000000000
@@ -110,7 +110,7 @@ rosbag2_bagfile_information:
       serialization_format: cdr
       type: gbc_interfaces/msg/Grasp
       type_description_hash: 
-        RIHS01_5ad54edc7b7449f6417f213c59eb63b59ca9f8e8ddea8f822d3c727f7ffc0860
+        RIHS01_8e2f87243c4342ce18a827c283d4d48092d48571384ca5344758fa9c8406e24e
   - message_count: 14
     topic_metadata:
       name: /gbc/grasps
@@ -133,7 +133,7 @@ rosbag2_bagfile_information:
       serialization_format: cdr
       type: gbc_interfaces/msg/GraspList
       type_description_hash: 
-        RIHS01_f173d59bde08b03f54c50aa1f55f2eeb436349ee204759db3759e690bb3ecf84
+        RIHS01_0cca2763061fd2eed546053880cc0bc36104f66e19d73dce85515802d7d4c4af
   - message_count: 14
     topic_metadata:
       name: /gbc/handled

@@ -1,0 +1,87 @@
+"""The hidden side of a one-view object, completed by its parts' fitted superquadrics.
+
+A depth camera sees one side of an object. Each part's superquadric, fitted to that side,
+models the whole part; the completion keeps the pieces of its surface that the camera
+could not have seen and drops those in seen free space:
+- a superquadric face is hidden when the camera's ray to it meets the seen surface at
+  least `free_space_margin` before reaching it (it lies behind what was seen);
+- a face whose ray meets nothing seen, or meets the seen surface only behind (or within
+  the margin of) the face, lies where the camera looked through empty space, or at the
+  silhouette's uncertain edge: it is dropped.
+The completed object is the seen mesh, its faces first and unchanged, followed by the kept
+faces, each labelled with its part: contacts on faces below `seen_faces` are on seen
+surface.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from gbc_common.errors import ErrorCode, GbcError
+from gbc_common.model import ObjectMesh, SegmentedObject
+from gbc_superquadric.mesh import superquadric_mesh
+
+
+@dataclass
+class CompletedObject:
+    segmented: SegmentedObject  # the seen faces first, then the completing ones
+    seen_faces: int  # faces [0, seen_faces) are the seen mesh's
+    completed_faces: int  # faces added on the hidden side
+
+    def seen(self, face: int) -> bool:
+        """Whether mesh face `face` is seen surface (not a completing superquadric face)."""
+        return 0 <= face < self.seen_faces
+
+
+def first_hits(mesh: ObjectMesh, origins: np.ndarray, directions: np.ndarray) -> np.ndarray:
+    """Distance along each unit ray to the seen mesh (inf: it meets nothing)."""
+    import open3d as o3d
+
+    scene = o3d.t.geometry.RaycastingScene()
+    scene.add_triangles(o3d.core.Tensor(mesh.vertices.astype(np.float32)),
+                        o3d.core.Tensor(mesh.faces.astype(np.uint32)))
+    rays = np.concatenate([origins, directions], axis=1).astype(np.float32)
+    return scene.cast_rays(o3d.core.Tensor(rays))["t_hit"].numpy().astype(np.float64)
+
+
+def hidden_faces(seen: ObjectMesh, vertices: np.ndarray, faces: np.ndarray, camera_origin: np.ndarray,
+                 free_space_margin: float) -> np.ndarray:
+    """Mask of `faces` (of `vertices`, the seen mesh's frame) hidden from the camera at
+    `camera_origin` by the seen mesh, at least `free_space_margin` behind it."""
+    centres = vertices[faces].mean(axis=1)
+    offsets = centres - camera_origin
+    distance = np.linalg.norm(offsets, axis=1)
+    directions = offsets / np.maximum(distance, 1e-12)[:, None]
+    hits = first_hits(seen, np.broadcast_to(camera_origin, centres.shape), directions)
+    return np.isfinite(hits) & (hits < distance - free_space_margin)
+
+
+def complete_hidden_side(segmented: SegmentedObject, camera_origin: np.ndarray,
+                         free_space_margin: float, resolution: int) -> CompletedObject:
+    """`segmented` (fitted, seen from `camera_origin` in its mesh's frame) with each
+    fitted part's hidden superquadric surface added, labelled with the part."""
+    if free_space_margin < 0:
+        raise GbcError(ErrorCode.INVALID_PARAMETER,
+                       f"free_space_margin must be >= 0, got {free_space_margin}")
+    camera_origin = np.asarray(camera_origin, dtype=np.float64).reshape(3)
+    mesh = segmented.mesh
+    vertices, faces, labels = [mesh.vertices], [mesh.faces], [segmented.face_labels]
+    offset = mesh.vertex_count
+    for part in segmented.parts:
+        if part.superquadric is None or part.superquadric.degenerate:
+            continue
+        part_vertices, part_faces = superquadric_mesh(part.superquadric, resolution)
+        keep = hidden_faces(mesh, part_vertices, part_faces, camera_origin, free_space_margin)
+        if not keep.any():
+            continue
+        vertices.append(part_vertices)
+        faces.append(part_faces[keep] + offset)
+        labels.append(np.full(int(keep.sum()), part.label, dtype=np.int64))
+        offset += part_vertices.shape[0]
+    completed_mesh = ObjectMesh(np.concatenate(vertices), np.concatenate(faces), mesh.object_id,
+                                mesh.frame_id)
+    completed = SegmentedObject(completed_mesh, np.concatenate(labels), segmented.parts,
+                                segmented.handle_part)
+    return CompletedObject(completed, mesh.face_count, completed_mesh.face_count - mesh.face_count)
