@@ -7,7 +7,10 @@ could not have seen and drops those in seen free space:
   least `free_space_margin` before reaching it (it lies behind what was seen);
 - a face whose ray meets nothing seen, or meets the seen surface only behind (or within
   the margin of) the face, lies where the camera looked through empty space, or at the
-  silhouette's uncertain edge: it is dropped.
+  silhouette's uncertain edge: it is dropped;
+- a fit with more than `max_free_share` of its surface in seen free space (farther than
+  the margin in front of the seen surface, or beside its silhouette) is a fit that the
+  free space refutes: its part gets no completion at all.
 The completed object is the seen mesh, its faces first and unchanged, followed by the kept
 faces, each labelled with its part: contacts on faces below `seen_faces` are on seen
 surface.
@@ -15,7 +18,7 @@ surface.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -29,6 +32,7 @@ class CompletedObject:
     segmented: SegmentedObject  # the seen faces first, then the completing ones
     seen_faces: int  # faces [0, seen_faces) are the seen mesh's
     completed_faces: int  # faces added on the hidden side
+    crossing_parts: list[int] = field(default_factory=list)  # fits in seen free space: not completed
 
     def seen(self, face: int) -> bool:
         """Whether mesh face `face` is seen surface (not a completing superquadric face)."""
@@ -46,22 +50,35 @@ def first_hits(mesh: ObjectMesh, origins: np.ndarray, directions: np.ndarray) ->
     return scene.cast_rays(o3d.core.Tensor(rays))["t_hit"].numpy().astype(np.float64)
 
 
-def hidden_faces(seen: ObjectMesh, vertices: np.ndarray, faces: np.ndarray, camera_origin: np.ndarray,
-                 free_space_margin: float) -> np.ndarray:
-    """Mask of `faces` (of `vertices`, the seen mesh's frame) hidden from the camera at
-    `camera_origin` by the seen mesh, at least `free_space_margin` behind it."""
+def face_sides(seen: ObjectMesh, vertices: np.ndarray, faces: np.ndarray, camera_origin: np.ndarray,
+               free_space_margin: float) -> tuple[np.ndarray, np.ndarray]:
+    """Masks of `faces` (of `vertices`, the seen mesh's frame) (hidden, in free space) from
+    the camera at `camera_origin`: hidden at least `free_space_margin` behind the seen
+    mesh; in free space when the camera's ray to it meets no seen surface, or meets it
+    more than the margin behind the face (the camera looked through it)."""
     centres = vertices[faces].mean(axis=1)
     offsets = centres - camera_origin
     distance = np.linalg.norm(offsets, axis=1)
     directions = offsets / np.maximum(distance, 1e-12)[:, None]
     hits = first_hits(seen, np.broadcast_to(camera_origin, centres.shape), directions)
-    return np.isfinite(hits) & (hits < distance - free_space_margin)
+    hidden = np.isfinite(hits) & (hits < distance - free_space_margin)
+    free = ~np.isfinite(hits) | (hits > distance + free_space_margin)
+    return hidden, free
+
+
+def hidden_faces(seen: ObjectMesh, vertices: np.ndarray, faces: np.ndarray, camera_origin: np.ndarray,
+                 free_space_margin: float) -> np.ndarray:
+    """Mask of `faces` hidden from the camera by the seen mesh (`face_sides`)."""
+    return face_sides(seen, vertices, faces, camera_origin, free_space_margin)[0]
 
 
 def complete_hidden_side(segmented: SegmentedObject, camera_origin: np.ndarray,
-                         free_space_margin: float, resolution: int) -> CompletedObject:
+                         free_space_margin: float, resolution: int,
+                         max_free_share: float = 1.0) -> CompletedObject:
     """`segmented` (fitted, seen from `camera_origin` in its mesh's frame) with each
-    fitted part's hidden superquadric surface added, labelled with the part."""
+    fitted part's hidden superquadric surface added, labelled with the part. A fit with
+    more than `max_free_share` of its surface area in seen free space crosses what the
+    camera saw empty: it describes no hidden side, and its part is left as seen."""
     if free_space_margin < 0:
         raise GbcError(ErrorCode.INVALID_PARAMETER,
                        f"free_space_margin must be >= 0, got {free_space_margin}")
@@ -69,11 +86,17 @@ def complete_hidden_side(segmented: SegmentedObject, camera_origin: np.ndarray,
     mesh = segmented.mesh
     vertices, faces, labels = [mesh.vertices], [mesh.faces], [segmented.face_labels]
     offset = mesh.vertex_count
+    crossing: list[int] = []
     for part in segmented.parts:
         if part.superquadric is None or part.superquadric.degenerate:
             continue
         part_vertices, part_faces = superquadric_mesh(part.superquadric, resolution)
-        keep = hidden_faces(mesh, part_vertices, part_faces, camera_origin, free_space_margin)
+        keep, free = face_sides(mesh, part_vertices, part_faces, camera_origin, free_space_margin)
+        corners = part_vertices[part_faces]
+        areas = np.linalg.norm(np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]), axis=1)
+        if areas[free].sum() > max_free_share * areas.sum():
+            crossing.append(part.label)
+            continue
         if not keep.any():
             continue
         vertices.append(part_vertices)
@@ -84,4 +107,5 @@ def complete_hidden_side(segmented: SegmentedObject, camera_origin: np.ndarray,
                                 mesh.frame_id)
     completed = SegmentedObject(completed_mesh, np.concatenate(labels), segmented.parts,
                                 segmented.handle_part)
-    return CompletedObject(completed, mesh.face_count, completed_mesh.face_count - mesh.face_count)
+    return CompletedObject(completed, mesh.face_count, completed_mesh.face_count - mesh.face_count,
+                           crossing)

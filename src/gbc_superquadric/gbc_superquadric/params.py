@@ -113,6 +113,14 @@ class CompletionParams(StageParams):
     resolution: int = param(
         16, "latitude rows of each completing superquadric's mesh (about 8 x this^2 faces)", 3, 128,
     )
+    max_free_share: float = param(
+        0.35,
+        "a part's fit with more than this share of its surface area in seen free space (in "
+        "front of the seen surface or beside its silhouette) crosses what the camera saw empty: "
+        "its part is not completed (a convex part's fit has about half its surface on the seen "
+        "side, none in free space)",
+        0.0, 1.0,
+    )
     friction_share: float = param(
         0.7,
         "a grasp on the completed object is planned with the friction coefficient times this: "

@@ -72,6 +72,16 @@ def test_superquadric_surface_in_seen_free_space_is_dropped():
     front = _near_root(added, CENTRE, RADIUS)  # the seen surface along each kept face's ray
     assert np.all(np.isfinite(front)), "a kept face lies outside the seen silhouette"
     assert np.all(np.linalg.norm(added, axis=1) > front)
+    assert completed.crossing_parts == []  # every share allowed (max_free_share 1)
+    refuted = complete_hidden_side(_seen_object(too_big, seen), CAMERA, 0.003, 16, max_free_share=0.35)
+    assert refuted.crossing_parts == [3] and refuted.completed_faces == 0
+
+
+def test_a_fit_that_matches_the_seen_side_is_not_refuted_by_the_free_space():
+    sphere = _sphere()
+    completed = complete_hidden_side(_seen_object(sphere, _front_half(sphere)), CAMERA, 0.003, 16,
+                                     max_free_share=0.35)
+    assert completed.crossing_parts == [] and completed.completed_faces > 0
 
 
 def test_a_part_without_a_fit_adds_nothing_and_a_negative_margin_is_refused():

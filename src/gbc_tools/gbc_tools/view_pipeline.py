@@ -104,12 +104,15 @@ def _grasp_seen_or_completed(mesh: ObjectMesh, config: PipelineConfig) -> tuple[
     settings = config.completion
     try:
         completed = complete_hidden_side(handled.segmented, np.zeros(3), settings.free_space_margin,
-                                         settings.resolution)
+                                         settings.resolution, settings.max_free_share)
     except GbcError as error:
         seen.status.message += f"; hidden side not completed: {error}"
         return seen, None
     completion_seconds = time.perf_counter() - started
+    refuted = (f"; the fits of parts {completed.crossing_parts} cross seen free space: not completed"
+               if completed.crossing_parts else "")
     if completed.completed_faces == 0:
+        seen.status.message += refuted
         return seen, None
     grasp = dataclasses.replace(
         config.grasp, friction_coefficient=config.grasp.friction_coefficient * settings.friction_share)
@@ -120,7 +123,7 @@ def _grasp_seen_or_completed(mesh: ObjectMesh, config: PipelineConfig) -> tuple[
     timings = _summed(before, retry.status.timings, "grasp_completed")
     if not retry.status.success:
         seen.status.message += (f"; with the hidden side completed ({completed.completed_faces} faces) "
-                                f"{retry.status.code.name}: {retry.status.message}")
+                                f"{retry.status.code.name}: {retry.status.message}{refuted}")
         seen.status.timings = timings
         return seen, None
     for found in retry.grasps:
@@ -128,7 +131,7 @@ def _grasp_seen_or_completed(mesh: ObjectMesh, config: PipelineConfig) -> tuple[
             contact.seen = completed.seen(contact.face)
     retry.status.timings = timings
     note = (f"grasped with the hidden side completed by the parts' superquadrics "
-            f"({completed.completed_faces} faces; friction x {settings.friction_share})")
+            f"({completed.completed_faces} faces; friction x {settings.friction_share}){refuted}")
     retry.status.message = "; ".join(m for m in (retry.status.message, note) if m)
     return retry, completed.seen_faces
 

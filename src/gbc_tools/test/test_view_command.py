@@ -49,6 +49,7 @@ def test_each_object_gets_its_own_answer_in_the_camera_frame(two_objects, capsys
         for grasp in entry["grasps"]:
             # Contacts in the optical frame: in front of the camera, inside its view.
             for contact in grasp["contacts"]:
+                assert isinstance(contact["seen"], bool)
                 x, y, z = contact["position"]
                 assert abs(y / z * CAMERA.fy) < CAMERA.height
                 assert z > 0.2 and abs(x / z * CAMERA.fx) < CAMERA.width

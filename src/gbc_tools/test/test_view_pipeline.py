@@ -79,7 +79,7 @@ def test_a_view_with_no_reading_is_one_failure_naming_it() -> None:
 
 
 def test_a_one_sided_part_is_grasped_on_its_completed_hidden_side_and_says_so() -> None:
-    """The knife's handle, seen from one side, gives the jaw no opposite side (seen only:
+    """The spatula's handle, seen from one side, gives the jaw no opposite side (seen only:
     HAND_APERTURE); with the hidden side completed by the fits, the grasp has a contact
     there, marked unseen, behind the seen surface along the camera's ray."""
     import dataclasses
@@ -87,9 +87,9 @@ def test_a_one_sided_part_is_grasped_on_its_completed_hidden_side_and_says_so() 
     from gbc_grasp import GraspParams
     from gbc_superquadric.completion import first_hits
 
-    knife = make_object("knife", seed=101)
-    placed = place_on_table(knife.mesh.vertices, 0.3, np.zeros(2))
-    view = render_view([(placed, knife.mesh.faces)], POSE, CAMERA, DepthNoise(), np.random.default_rng(3))
+    spatula = make_object("spatula", seed=101)
+    placed = place_on_table(spatula.mesh.vertices, 0.3, np.zeros(2))
+    view = render_view([(placed, spatula.mesh.faces)], POSE, CAMERA, DepthNoise(), np.random.default_rng(3))
     points = depth_to_points(view.depth, CAMERA)
     config = PipelineConfig(grasp=GraspParams(hand="franka_hand"))
     seen_only = dataclasses.replace(config, completion=dataclasses.replace(config.completion,
