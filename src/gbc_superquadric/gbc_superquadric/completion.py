@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gbc_common.errors import ErrorCode, GbcError
+from gbc_common.geometry import face_areas
 from gbc_common.model import ObjectMesh, SegmentedObject
 from gbc_superquadric.mesh import superquadric_mesh
 
@@ -39,18 +40,24 @@ class CompletedObject:
         return 0 <= face < self.seen_faces
 
 
-def first_hits(mesh: ObjectMesh, origins: np.ndarray, directions: np.ndarray) -> np.ndarray:
-    """Distance along each unit ray to the seen mesh (inf: it meets nothing)."""
-    import open3d as o3d
+class SeenSurface:
+    """The seen mesh as open3d's ray-casting scene, built once for every part's rays."""
 
-    scene = o3d.t.geometry.RaycastingScene()
-    scene.add_triangles(o3d.core.Tensor(mesh.vertices.astype(np.float32)),
-                        o3d.core.Tensor(mesh.faces.astype(np.uint32)))
-    rays = np.concatenate([origins, directions], axis=1).astype(np.float32)
-    return scene.cast_rays(o3d.core.Tensor(rays))["t_hit"].numpy().astype(np.float64)
+    def __init__(self, mesh: ObjectMesh) -> None:
+        import open3d as o3d
+
+        self._o3d = o3d
+        self._scene = o3d.t.geometry.RaycastingScene()
+        self._scene.add_triangles(o3d.core.Tensor(mesh.vertices.astype(np.float32)),
+                                  o3d.core.Tensor(mesh.faces.astype(np.uint32)))
+
+    def first_hits(self, origins: np.ndarray, directions: np.ndarray) -> np.ndarray:
+        """Distance along each unit ray to the seen mesh (inf: it meets nothing)."""
+        rays = np.concatenate([origins, directions], axis=1).astype(np.float32)
+        return self._scene.cast_rays(self._o3d.core.Tensor(rays))["t_hit"].numpy().astype(np.float64)
 
 
-def face_sides(seen: ObjectMesh, vertices: np.ndarray, faces: np.ndarray, camera_origin: np.ndarray,
+def face_sides(seen: SeenSurface, vertices: np.ndarray, faces: np.ndarray, camera_origin: np.ndarray,
                free_space_margin: float) -> tuple[np.ndarray, np.ndarray]:
     """Masks of `faces` (of `vertices`, the seen mesh's frame) (hidden, in free space) from
     the camera at `camera_origin`: hidden at least `free_space_margin` behind the seen
@@ -60,16 +67,10 @@ def face_sides(seen: ObjectMesh, vertices: np.ndarray, faces: np.ndarray, camera
     offsets = centres - camera_origin
     distance = np.linalg.norm(offsets, axis=1)
     directions = offsets / np.maximum(distance, 1e-12)[:, None]
-    hits = first_hits(seen, np.broadcast_to(camera_origin, centres.shape), directions)
+    hits = seen.first_hits(np.broadcast_to(camera_origin, centres.shape), directions)
     hidden = np.isfinite(hits) & (hits < distance - free_space_margin)
     free = ~np.isfinite(hits) | (hits > distance + free_space_margin)
     return hidden, free
-
-
-def hidden_faces(seen: ObjectMesh, vertices: np.ndarray, faces: np.ndarray, camera_origin: np.ndarray,
-                 free_space_margin: float) -> np.ndarray:
-    """Mask of `faces` hidden from the camera by the seen mesh (`face_sides`)."""
-    return face_sides(seen, vertices, faces, camera_origin, free_space_margin)[0]
 
 
 def complete_hidden_side(segmented: SegmentedObject, camera_origin: np.ndarray,
@@ -85,15 +86,15 @@ def complete_hidden_side(segmented: SegmentedObject, camera_origin: np.ndarray,
     camera_origin = np.asarray(camera_origin, dtype=np.float64).reshape(3)
     mesh = segmented.mesh
     vertices, faces, labels = [mesh.vertices], [mesh.faces], [segmented.face_labels]
+    seen = SeenSurface(mesh)
     offset = mesh.vertex_count
     crossing: list[int] = []
     for part in segmented.parts:
         if part.superquadric is None or part.superquadric.degenerate:
             continue
         part_vertices, part_faces = superquadric_mesh(part.superquadric, resolution)
-        keep, free = face_sides(mesh, part_vertices, part_faces, camera_origin, free_space_margin)
-        corners = part_vertices[part_faces]
-        areas = np.linalg.norm(np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]), axis=1)
+        keep, free = face_sides(seen, part_vertices, part_faces, camera_origin, free_space_margin)
+        areas = face_areas(ObjectMesh(part_vertices, part_faces))
         if areas[free].sum() > max_free_share * areas.sum():
             crossing.append(part.label)
             continue

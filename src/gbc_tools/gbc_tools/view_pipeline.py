@@ -95,9 +95,8 @@ def _grasp_seen_or_completed(mesh: ObjectMesh, config: PipelineConfig) -> tuple[
     handled = run_pipeline(mesh, config, until="handle")
     if not handled.status.success:
         return handled, None
-    earlier = {k: v for k, v in handled.status.timings.items() if k != "total"}
     seen = run_pipeline(mesh, config, "grasp", handled=handled.segmented)
-    seen.status.timings = _summed(earlier, seen.status.timings)
+    seen.status.timings = _summed(handled.status.timings, seen.status.timings)
     if seen.status.success or seen.status.stage != "grasp":
         return seen, None
     started = time.perf_counter()
@@ -143,5 +142,5 @@ def _summed(earlier: dict[str, float], later: dict[str, float],
     for name, seconds in later.items():
         if name != "total":
             timings[rename if rename and name == "grasp" else name] = seconds
-    timings["total"] = earlier.get("total", sum(earlier.values())) + later.get("total", 0.0)
+    timings["total"] = earlier["total"] + later["total"]
     return timings
