@@ -39,6 +39,7 @@ class Scene:
     model: mujoco.MjModel
     data: mujoco.MjData
     object_body: int
+    root_body: int  # the hand's root link, welded to the arm's mocap target
     root_qpos: int  # qpos address of the root's free joint (position, then quaternion)
     root_in_wrist: np.ndarray  # (4, 4) the mocap root link's pose in the wrist frame
     actuator_joints: np.ndarray  # (A,) qpos address of each actuated joint
@@ -174,6 +175,9 @@ def build_scene(hand: Hand, vertices: np.ndarray, faces: np.ndarray, pieces: lis
     root_spec.add_freejoint(name="hand/free")
     weld = spec.add_equality(type=mujoco.mjtEq.mjEQ_WELD, objtype=mujoco.mjtObj.mjOBJ_BODY,
                              name1=root_name, name2=WRIST_TARGET)
+    # At the root's origin, the root on the target (MjSpec's default data would anchor the
+    # weld 1 m off the body: a soft, wobbling wrist).
+    weld.data = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0])
     weld.solref = [WELD_TIME_CONSTANT, 1.0]
     for body in spec.bodies:
         if body.name != "world":
@@ -213,7 +217,7 @@ def build_scene(hand: Hand, vertices: np.ndarray, faces: np.ndarray, pieces: lis
 
     root_in_wrist = hand.model.link_poses_of(hand.spec.posture("open"), [root_name])[root_name]
     return Scene(
-        hand=hand, model=model, data=data, object_body=object_body,
+        hand=hand, model=model, data=data, object_body=object_body, root_body=root,
         root_qpos=int(addresses(["hand/free"])[0]),
         root_in_wrist=root_in_wrist, actuator_joints=addresses(hand.spec.actuated_joints),
         moving_joints=addresses(hand.model.moving_joints),

@@ -9,7 +9,9 @@ the tests:
    actuator's force capped so no pad pushes harder than `finger_force` (for a parallel
    jaw the grasp's `max_contact_force`, else the hand's `max_finger_force`:
    `gbc_physics.validate.squeeze_force`);
-3. reference: the object's pose in the wrist frame, and the fingers touching it;
+3. reference: the object's pose in the hand's wrist frame (the wrist link where the
+   simulated hand is, so the arm's give under the load does not count as a slip), and the
+   fingers touching it;
 4. test "lift_shake": gravity -z, the wrist lifts `lift_height` and shakes along a seeded
    direction (`shake_amplitude`, `shake_frequency`, `shake_time`), then settles;
 5. tests "gravity+x" .. "gravity-z": from the state of step 3, gravity along each axis
@@ -120,8 +122,11 @@ def _fingers_touching(scene: Scene) -> int:
     return len(touching)
 
 
-def _object_in_wrist(scene: Scene, wrist: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Centre of mass (3,) and rotation (3, 3) of the object in the wrist frame."""
+def _object_in_hand(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
+    """Centre of mass (3,) and rotation (3, 3) of the object in the hand's wrist frame, where
+    the hand is, not where the arm was told to put it: the arm's own give under the load is
+    not the object slipping in the hand."""
+    wrist = _pose(scene.data, scene.root_body) @ np.linalg.inv(scene.root_in_wrist)
     pose = np.linalg.inv(wrist) @ _pose(scene.data, scene.object_body)
     return pose[:3, :3] @ scene.object_com + pose[:3, 3], pose[:3, :3]
 
@@ -184,11 +189,10 @@ def _steps(seconds: float, timestep: float) -> int:
     return max(1, round(seconds / timestep))
 
 
-def _judge(scene: Scene, name: str, wrist: np.ndarray,
-           reference: tuple[np.ndarray, np.ndarray]) -> TestOutcome:
+def _judge(scene: Scene, name: str, reference: tuple[np.ndarray, np.ndarray]) -> TestOutcome:
     params = scene.params
     mujoco.mj_forward(scene.model, scene.data)
-    com, rotation = _object_in_wrist(scene, wrist)
+    com, rotation = _object_in_hand(scene)
     displacement = float(np.linalg.norm(com - reference[0]))
     turned = float(np.degrees(Rotation.from_matrix(rotation @ reference[1].T).magnitude()))
     fingers = _fingers_touching(scene)
@@ -255,7 +259,7 @@ def _simulate(scene: Scene, grasp: GraspToSimulate, stop: Callable[[], bool] | N
     squeeze = squeeze_targets(scene, grasp)
     runner.step(_steps(params.squeeze_time, dt), "squeeze", ctrl_at=lambda f: target + f * (squeeze - target))
     mujoco.mj_forward(model, data)
-    reference = _object_in_wrist(scene, grasp.wrist)
+    reference = _object_in_hand(scene)
     fingers = _fingers_touching(scene)
     signature = mujoco.mjtState.mjSTATE_INTEGRATION
     state = np.zeros(mujoco.mj_stateSize(model, signature))
@@ -283,14 +287,14 @@ def _simulate(scene: Scene, grasp: GraspToSimulate, stop: Callable[[], bool] | N
     runner.step(_steps(params.lift_time, dt), "lift", wrist_at=lift_at)
     runner.step(_steps(params.shake_time, dt), "shake", wrist_at=shake_at)
     runner.step(_steps(params.settle_time, dt), "settle", wrist_at=lambda f: lifted)
-    outcomes.append(_judge(scene, "lift_shake", lifted, reference))
+    outcomes.append(_judge(scene, "lift_shake", reference))
 
     for name, axis in GRAVITY_TESTS.items():
         mujoco.mj_setState(model, data, state, signature)
         _set_root(scene, grasp.wrist)
         model.opt.gravity[:] = GRAVITY * np.asarray(axis)
         runner.step(_steps(params.gravity_time, dt), name)
-        outcomes.append(_judge(scene, name, grasp.wrist, reference))
+        outcomes.append(_judge(scene, name, reference))
     model.opt.gravity[:] = 0.0
 
     simulated = runner.steps * dt

@@ -56,6 +56,24 @@ def test_an_object_heavier_than_the_grip_slips(box, simulator, pinch, half):
     assert lift.name == "lift_shake" and not lift.held and lift.displacement > 0.02
 
 
+def test_the_arm_holds_the_wrist_where_it_is_told_under_the_load(box, simulator, pinch, half):
+    # A box near the grip's limit loads the wrist; the arm's weld must not give (its anchor at
+    # the root link, not a metre off it) or the hand's own sag would be scored as a slip.
+    hand = load_hand("franka_hand")
+    density = 0.3 * 2 * 0.5 * hand.spec.max_finger_force / GRAVITY / float(np.prod(2 * half))
+    params = SimulationParams(density=density, record_every=25)
+    grasp = pinch()
+    result = simulator.simulate(box, grasp, params)
+    scene = simulator.scene(box, hand, params)
+    root = scene.model.body(scene.root_body).name
+    target = grasp_to_simulate(grasp, hand).wrist @ scene.root_in_wrist
+    gravity_frames = [f for f in result.frames if f.phase.startswith("gravity")]
+    assert gravity_frames
+    sag = max(float(np.linalg.norm(f.link_poses[root][:3, 3] - target[:3, 3])) for f in gravity_frames)
+    assert sag < 2e-4  # m; anchored a metre off, it gives 0.6 mm here (27 mm under a 0.8 kg bottle)
+    assert result.held
+
+
 def _squeezed_finger_forces(scene, grasp) -> list[float]:
     """Each finger's summed normal force on the object after approach, close and squeeze
     (the tests after them cut to one step each)."""
