@@ -65,10 +65,6 @@ def check_placement(
     hit = collider.intersects(target, body)
     if hit is not None:
         return PlacementCheck(False, "collision", f"link {hit} intersects the object")
-    distances = collider.clearances(target, body, stop_below=clearance)
-    smallest = min((c.distance for c in distances), default=np.inf)
-    if smallest < clearance:
-        return PlacementCheck(False, "collision", f"a link is {smallest * 1e3:.2f} mm from the object")
     penetration = 0.0
     for finger in hand.spec.fingers:
         if finger.tip_link not in collider.bodies:
@@ -85,6 +81,11 @@ def check_placement(
         else:
             return PlacementCheck(False, "collision", f"fingertip {finger.tip_link} sinks into the object")
     collider.set_poses(poses)
+    # Distances cost several overlap tests each: they come after the fingertips' overlaps.
+    distances = collider.clearances(target, body, stop_below=clearance)
+    smallest = min((c.distance for c in distances), default=np.inf)
+    if smallest < clearance:
+        return PlacementCheck(False, "collision", f"a link is {smallest * 1e3:.2f} mm from the object")
     pairs = collider.self_collisions()
     if pairs:
         return PlacementCheck(False, "collision", f"links {pairs[0][0]} and {pairs[0][1]} intersect")

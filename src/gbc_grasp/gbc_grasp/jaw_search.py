@@ -7,8 +7,10 @@ the closing axis are tried (the approach direction turns with them): the finger 
 comes from the jaw's pad distance (a table sampled once with FK), the wrist from mapping
 the hand's pad midpoint and closing direction onto the pair's (or, where that collides,
 the contacts nearer the fingertips' ends, the hand backed off). The pads are soft
-contacts (`gbc_grasp.soft_contact`); force closure and epsilon come from the exact LP
-and qhull on their wrenches (qhull screens, the LP verifies what is returned).
+contacts (`gbc_grasp.soft_contact`): a pair is force-closure exactly when the segment
+between the pads lies strictly inside both friction cones (the screen), epsilon comes
+from qhull on their wrenches (for a pair the hand holds), and the exact LP verifies what
+is returned.
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ from gbc_grasp.hand_result import HandGraspCandidate, HandSearchResult
 from gbc_grasp.params import GraspParams
 from gbc_grasp.sampler import ContactCandidates
 from gbc_grasp.soft_contact import soft_wrenches
-from gbc_grasp.wrench import tangent_frames
+from gbc_grasp.wrench import inside_cone_margin, tangent_frames
 from gbc_hands import Hand, ObjectCollider
 
 RAYS = 300  # contact candidates cast through the object
@@ -224,17 +226,15 @@ def search_jaw_grasps(
         index, opposite, opposite_normal, opposite_face = pairs[pair_index]
         points = np.array([candidates.points[index], opposite])
         normals = np.array([candidates.normals[index], opposite_normal])
-        wrenches = soft_wrenches(points, normals, params.friction_coefficient, params.cone_edges,
-                                 candidates.center, candidates.length, torsion)
-        flat = wrenches.reshape(-1, 6)
-        epsilon = ferrari_canny_epsilon(flat)  # qhull: > 0 iff force-closure
-        if epsilon <= 0:
+        width = float(np.linalg.norm(points[1] - points[0]))
+        closing = (points[1] - points[0]) / width
+        margins = inside_cone_margin(normals, np.array([closing, -closing]),
+                                     params.friction_coefficient, params.cone_edges)
+        if margins.min() <= 0:  # the pads' segment leaves a cone: not force-closure
             result.rejections["no_force_closure"] += 1
             continue
-        width = float(np.linalg.norm(points[1] - points[0]))
         jaw = close_jaw(hand, width)
         posture = jaw.posture
-        closing = (points[1] - points[0]) / width
         base = any_perpendicular(closing)
         other = cross(closing, base)
         rolls = rng.uniform(0.0, 2.0 * np.pi / ROLLS) + 2.0 * np.pi * np.arange(ROLLS) / ROLLS
@@ -258,6 +258,13 @@ def search_jaw_grasps(
             if not check.ok:
                 result.rejections[check.reason] += 1
                 continue
+            # The hull is the costly part: only for the pairs a hand holds (qhull, for ranking).
+            wrenches = soft_wrenches(points, normals, params.friction_coefficient, params.cone_edges,
+                                     candidates.center, candidates.length, torsion)
+            epsilon = ferrari_canny_epsilon(wrenches.reshape(-1, 6))
+            if epsilon <= 0:
+                result.rejections["no_force_closure"] += 1
+                break
             reached = jaw.pads_at(back) @ wrist[:3, :3].T + wrist[:3, 3]
             now = time.perf_counter() - start
             result.grasps.append(HandGraspCandidate(

@@ -57,6 +57,24 @@ def cone_edge_forces(normals: np.ndarray, mu: float, edges: int) -> np.ndarray:
     return -normals[:, None, :] + mu * tangential
 
 
+def inside_cone_margin(normals: np.ndarray, directions: np.ndarray, mu: float, edges: int) -> np.ndarray:
+    """How far inside each contact's linearised friction cone a unit force direction lies
+    (K,): the least signed distance to the cone's facet planes, > 0 strictly inside.
+
+    Two soft contacts are force-closure exactly when the segment between them lies
+    strictly inside both friction cones (Nguyen 1988), so this settles a pad pair without
+    a 6-D hull; it agrees with qhull on these same linearised cones."""
+    normals = np.asarray(normals, dtype=np.float64).reshape(-1, 3)
+    directions = np.asarray(directions, dtype=np.float64).reshape(-1, 3)
+    forces = cone_edge_forces(normals, mu, edges)  # (K, m, 3)
+    facets = np.cross(forces, np.roll(forces, -1, axis=1))
+    facets /= np.linalg.norm(facets, axis=2, keepdims=True)
+    unit = normals / np.linalg.norm(normals, axis=1, keepdims=True)
+    # Orient every facet normal towards the cone's axis (-normal).
+    facets *= np.sign(np.einsum("kmj,kj->km", facets, -unit))[:, :, None]
+    return np.einsum("kmj,kj->km", facets, directions).min(axis=1)
+
+
 def friction_cone_edges(normal: np.ndarray, mu: float, edges: int = 8) -> np.ndarray:
     """Unit directions (m, 3) of the friction cone edges of ONE contact, pointing inward.
 

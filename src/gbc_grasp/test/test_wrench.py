@@ -5,6 +5,7 @@ from gbc_common.errors import ErrorCode, GbcError
 from gbc_grasp.wrench import (
     cone_edge_forces,
     friction_cone_edges,
+    inside_cone_margin,
     primitive_wrenches,
     tangent_frames,
 )
@@ -80,3 +81,49 @@ def test_zero_normal_is_rejected():
     with pytest.raises(GbcError) as error:
         cone_edge_forces(np.zeros((1, 3)), 0.5, 8)
     assert error.value.code == ErrorCode.INVALID_INPUT
+
+
+def test_a_direction_inside_the_linearised_cone_has_a_positive_margin():
+    normal = np.array([[0.0, 0.0, 1.0]])
+    mu = 0.5
+    inward = np.array([[0.0, 0.0, -1.0]])
+    # On the axis: the margin is the distance to a facet plane, cos of the facet's half-angle.
+    assert inside_cone_margin(normal, inward, mu, 8)[0] > 0.3
+    # Just inside and just outside an edge of the inscribed pyramid (an edge lies on it).
+    edge = cone_edge_forces(normal, mu, 8)[0, 0]
+    edge /= np.linalg.norm(edge)
+    inner = 0.99 * edge + 0.01 * inward[0]
+    outer = 1.01 * edge - 0.01 * inward[0]
+    assert inside_cone_margin(normal, inner / np.linalg.norm(inner), mu, 8)[0] > 0
+    assert inside_cone_margin(normal, outer / np.linalg.norm(outer), mu, 8)[0] < 0
+    # Pulling, not pushing: far outside.
+    assert inside_cone_margin(normal, -inward, mu, 8)[0] < -0.3
+
+
+@pytest.mark.parametrize("mu", [0.3, 0.5, 1.0])
+def test_two_soft_pads_are_force_closure_exactly_when_their_segment_is_inside_both_cones(mu):
+    # The independent reference: qhull's Ferrari-Canny epsilon of the pads' soft wrenches.
+    from gbc_grasp.closure import ferrari_canny_epsilon
+    from gbc_grasp.soft_contact import soft_wrenches
+
+    rng = np.random.default_rng(7)
+    agree = 0
+    for _ in range(300):
+        points = np.array([[0.0, 0.0, 0.0], [0.03, 0.0, 0.0]]) + rng.normal(scale=0.002, size=(2, 3))
+        closing = (points[1] - points[0]) / np.linalg.norm(points[1] - points[0])
+        # Outward normals tilted about the antipodal ones by up to 1.5 cone half-angles.
+        tilt = 1.5 * np.arctan(mu)
+        normals = []
+        for outward in (-closing, closing):
+            across = np.cross(outward, rng.normal(size=3))
+            across /= np.linalg.norm(across)
+            angle = rng.uniform(0, tilt)
+            normals.append(np.cos(angle) * outward + np.sin(angle) * across)
+        normals = np.array(normals)
+        margin = inside_cone_margin(normals, np.array([closing, -closing]), mu, 8).min()
+        wrenches = soft_wrenches(points, normals, mu, 8, points.mean(axis=0), 0.03, 0.002)
+        epsilon = ferrari_canny_epsilon(wrenches.reshape(-1, 6))
+        if abs(margin) > 1e-9:
+            assert (margin > 0) == (epsilon > 0)
+            agree += 1
+    assert agree > 250

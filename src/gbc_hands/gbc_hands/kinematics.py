@@ -40,6 +40,9 @@ def _fail(spec: HandSpec, message: str) -> GbcError:
     return GbcError(ErrorCode.INVALID_PARAMETER, f"hand {spec.name} ({spec.urdf.name}): {message}")
 
 
+LINK_POSE_CACHE = 64
+
+
 class HandModel:
     """A hand: its spec, URDF facts and MuJoCo model, checked against each other."""
 
@@ -69,6 +72,7 @@ class HandModel:
             if not self.within_limits(values):
                 raise _fail(spec, f"posture {name!r} {posture} is outside the joint limits")
         self.finger_joints = self._finger_joints()
+        self._link_pose_cache: dict[bytes, dict[str, np.ndarray]] = {}
 
     def _moves(self, body: int) -> bool:
         """Whether a joint lies between the world and `body`."""
@@ -165,8 +169,19 @@ class HandModel:
         return rotation.T, self.data.xpos[self.wrist_body]
 
     def link_poses(self, actuated: np.ndarray) -> dict[str, np.ndarray]:
-        """4x4 pose of every URDF link in the wrist frame."""
-        return self.link_poses_of(actuated, self.urdf.links)
+        """4x4 pose of every URDF link in the wrist frame (read-only arrays: a search asks
+        the same few postures for every wrist pose it tries, so the last
+        LINK_POSE_CACHE postures' answers are kept)."""
+        key = np.asarray(actuated, dtype=np.float64).tobytes()
+        poses = self._link_pose_cache.get(key)
+        if poses is None:
+            poses = self.link_poses_of(actuated, self.urdf.links)
+            for pose in poses.values():
+                pose.setflags(write=False)
+            if len(self._link_pose_cache) >= LINK_POSE_CACHE:
+                self._link_pose_cache.pop(next(iter(self._link_pose_cache)))
+            self._link_pose_cache[key] = poses
+        return dict(poses)
 
     def link_poses_of(self, actuated: np.ndarray, links: list[str]) -> dict[str, np.ndarray]:
         """4x4 poses of some links in the wrist frame (cheaper than all of them)."""
