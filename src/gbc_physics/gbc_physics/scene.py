@@ -30,6 +30,9 @@ ARMATURE = 1e-3  # light finger links stay stable with the implicit integrator
 WRIST_TARGET = "wrist_target"
 WELD_TIME_CONSTANT = 0.005  # s: the arm holds the wrist this stiffly
 COUPLING_IMPEDANCE = (0.99, 0.999, 0.001, 0.5, 2.0)
+# MuJoCo's soft contacts let a grip creep under a steady load well inside its friction
+# limit (an object slowly turning in the pads); the noslip pass removes that creep.
+NOSLIP_ITERATIONS = 10
 MIN_LEVER = 0.01  # m: a joint whose pad lever is shorter is capped as if it were this long
 
 
@@ -166,6 +169,7 @@ def build_scene(hand: Hand, vertices: np.ndarray, faces: np.ndarray, pieces: lis
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     spec.option.impratio = 10.0  # stiff friction relative to normal forces: less creep
+    spec.option.noslip_iterations = NOSLIP_ITERATIONS
     spec.option.gravity = [0.0, 0.0, 0.0]
     root_spec = spec.worldbody.first_body()
     root_name = root_spec.name

@@ -56,6 +56,16 @@ def test_an_object_heavier_than_the_grip_slips(box, simulator, pinch, half):
     assert lift.name == "lift_shake" and not lift.held and lift.displacement > 0.02
 
 
+def test_a_grip_well_inside_its_friction_limit_does_not_creep(box, simulator, pinch, half):
+    # A third of what friction can carry: the box must stay put, not slide slowly through
+    # the pads as MuJoCo's soft contacts let it without the noslip pass (3 mm here).
+    hand = load_hand("franka_hand")
+    density = 0.3 * 2 * 0.5 * hand.spec.max_finger_force / GRAVITY / float(np.prod(2 * half))
+    result = simulator.simulate(box, pinch(), SimulationParams(density=density))
+    assert result.held
+    assert max(t.displacement for t in result.tests) < 5e-4
+
+
 def test_the_arm_holds_the_wrist_where_it_is_told_under_the_load(box, simulator, pinch, half):
     # A box near the grip's limit loads the wrist; the arm's weld must not give (its anchor at
     # the root link, not a metre off it) or the hand's own sag would be scored as a slip.
