@@ -1,4 +1,5 @@
-"""The `gbc/plan_view_grasps` service: one depth view in, a ranked grasp list per object out.
+"""The `gbc/plan_view_grasps` service: one view (a depth image or a PointCloud2) in, a ranked
+grasp list per object out.
 
 Served by the plan_grasp_service node beside `gbc/plan_grasp`, with the same parameters
 (the node's `view_to_meshes.*`, `cloud_to_mesh.*` and stage sections), overridden by the
@@ -21,6 +22,7 @@ from gbc_interfaces.msg import GraspList, ViewSummary
 from gbc_interfaces.srv import PlanViewGrasps
 from gbc_ros import convert
 from gbc_ros.depth_image import depth_from_msg, intrinsics_from_msg, view_id
+from gbc_ros.pointcloud import cloud_to_arrays
 from gbc_tools.pipeline import PipelineConfig
 from gbc_tools.view_pipeline import run_view_pipeline
 
@@ -41,22 +43,46 @@ def view_config(base: PipelineConfig, request: PlanViewGrasps.Request) -> Pipeli
     return dataclasses.replace(base, grasp=grasp, seed=int(request.seed))
 
 
+def _has_depth(request: PlanViewGrasps.Request) -> bool:
+    return len(request.depth.data) > 0
+
+
+def _has_cloud(request: PlanViewGrasps.Request) -> bool:
+    return int(request.cloud.width) * int(request.cloud.height) > 0
+
+
+def view_input(request: PlanViewGrasps.Request) -> str | None:
+    """Which input the request gives, "depth" or "cloud"; None for both or neither."""
+    depth, cloud = _has_depth(request), _has_cloud(request)
+    if depth == cloud:
+        return None
+    return "depth" if depth else "cloud"
+
+
 def answer_view(request: PlanViewGrasps.Request, base: PipelineConfig, check_hand: Callable[[str], Any],
                 log_error: Callable[[str], Any]) -> PlanViewGrasps.Response:
     """The response to one request; never raises (`check_hand` raises GbcError for a hand
     that cannot be used; `log_error` hears a bug's traceback)."""
     response = PlanViewGrasps.Response()
-    header = request.depth.header
+    given = view_input(request)
+    header = request.cloud.header if given == "cloud" else request.depth.header
     name = view_id(header)
     started = time.perf_counter()
     try:
+        if given is None:
+            raise GbcError(ErrorCode.INVALID_INPUT, "give exactly one of depth (an image) and cloud "
+                           "(points): this request has " + ("both" if _has_depth(request) else "neither"))
         if not header.frame_id:
-            raise GbcError(ErrorCode.INVALID_INPUT, "depth.header.frame_id is empty: the camera's frame "
+            raise GbcError(ErrorCode.INVALID_INPUT, f"{given}.header.frame_id is empty: the camera's frame "
                            "is the frame of every answer")
         config = view_config(base, request)
         if request.hand_name:
             check_hand(request.hand_name)
-        points = depth_image_points(*depth_from_msg(request.depth), intrinsics_from_msg(request.camera_info))
+        if given == "cloud":
+            points = cloud_to_arrays(request.cloud)[0]
+        else:
+            points = depth_image_points(*depth_from_msg(request.depth),
+                                        intrinsics_from_msg(request.camera_info))
         result = run_view_pipeline(points, name, config)
     except GbcError as error:
         response.summary = _summary(header, name, Status.failure(error, stage=STAGE))
