@@ -40,7 +40,7 @@ def _fail(spec: HandSpec, message: str) -> GbcError:
     return GbcError(ErrorCode.INVALID_PARAMETER, f"hand {spec.name} ({spec.urdf.name}): {message}")
 
 
-LINK_POSE_CACHE = 64
+LINK_POSE_CACHE = 64  # postures whose link poses HandModel.link_poses keeps
 
 
 class HandModel:
