@@ -15,7 +15,6 @@ import numpy as np
 import open3d as o3d
 import trimesh
 from scipy.spatial import cKDTree
-from trimesh.collision import mesh_to_BVH
 
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_hands.urdf import UrdfMesh
@@ -40,7 +39,15 @@ def load_link_mesh(meshes: list[UrdfMesh]) -> trimesh.Trimesh | None:
 
 
 def _fcl_object(mesh: trimesh.Trimesh) -> fcl.CollisionObject:
-    return fcl.CollisionObject(mesh_to_BVH(mesh), fcl.Transform())
+    # trimesh's mesh_to_BVH hands fcl the mesh's TrackedArrays, whose per-row views cost
+    # more than building the tree; plain arrays give fcl the same triangles.
+    vertices = np.ascontiguousarray(mesh.vertices, dtype=np.float64).view(np.ndarray)
+    faces = np.ascontiguousarray(mesh.faces, dtype=np.int64).view(np.ndarray)
+    model = fcl.BVHModel()
+    model.beginModel(len(vertices), len(faces))
+    model.addSubModel(vertices, faces)
+    model.endModel()
+    return fcl.CollisionObject(model, fcl.Transform())
 
 
 def _set_pose(body: fcl.CollisionObject, pose: np.ndarray) -> None:
