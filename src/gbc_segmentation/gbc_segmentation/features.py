@@ -6,9 +6,8 @@ over a neighbourhood of radius `radius_fraction` x bounding-box diagonal, not a 
 of rings. To make them independent of the tessellation, the surface is represented by
 area-weighted samples (a fixed number per neighbourhood area): each sample carries its share
 of area, its normal and position, and the exact angle deficits of the vertices nearest to
-it. Sums over each sample's neighbourhood are one sparse
-matrix-vector product; faces take the features of their nearest sample (by position and
-normal). By Gauss-Bonnet the deficit sum over a patch is its integrated curvature, so the
+it. Sums over each sample's neighbourhood are weighted sums over its neighbour pairs;
+faces take the features of their nearest sample (by position and normal). By Gauss-Bonnet the deficit sum over a patch is its integrated curvature, so the
 629- and 180,000-vertex versions of an object see the same features.
 """
 
@@ -18,7 +17,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse import coo_matrix
 from scipy.spatial import cKDTree
 
 from gbc_common.geometry import face_areas, face_normals, sample_surface, unit_rows
@@ -113,18 +111,17 @@ def surface_features(
     tree = cKDTree(points)
     pairs = tree.query_pairs(radius, output_type="ndarray")
     i, j = pairs[:, 0], pairs[:, 1]
-    distance = np.linalg.norm(points[i] - points[j], axis=1)
-    weight = (1.0 - (distance / radius) ** 2) ** 2
+    offset = points[i] - points[j]
+    weight = (1.0 - np.einsum("ij,ij->i", offset, offset) / radius**2) ** 2
     weight *= np.einsum("ij,ij->i", sample_normals[i], sample_normals[j]) > NORMAL_COMPATIBILITY
-    diagonal = np.arange(count)
-    rows = np.concatenate([i, j, diagonal])
-    cols = np.concatenate([j, i, diagonal])
-    weights = coo_matrix(
-        (np.concatenate([weight, weight, np.ones(count)]), (rows, cols)), shape=(count, count)
-    ).tocsr()
 
     columns = np.column_stack([np.ones(count), deficit / sample_area, sample_normals, points])
-    pooled = weights @ columns  # area factors cancel: every sample has the same area
+    # Each sample's own value plus its neighbours' weighted (area factors cancel: every
+    # sample has the same area), per column: cheaper than building a sparse matrix.
+    pooled = columns.copy()
+    for column in range(columns.shape[1]):
+        pooled[:, column] += np.bincount(i, weight * columns[j, column], count)
+        pooled[:, column] += np.bincount(j, weight * columns[i, column], count)
     pooled_weight = pooled[:, 0]
     curvature = pooled[:, 1] / pooled_weight * radius**2
     average_normal = pooled[:, 2:5]
