@@ -7,8 +7,9 @@ of rings. To make them independent of the tessellation, the surface is represent
 area-weighted samples (a fixed number per neighbourhood area): each sample carries its share
 of area, its normal and position, and the exact angle deficits of the vertices nearest to
 it. Sums over each sample's neighbourhood are weighted sums over its neighbour pairs;
-faces take the features of their nearest sample (by position and normal). By Gauss-Bonnet the deficit sum over a patch is its integrated curvature, so the
-629- and 180,000-vertex versions of an object see the same features.
+faces take the features of their nearest sample (by position and normal). By Gauss-Bonnet
+the deficit sum over a patch is its integrated curvature, so the 629- and 180,000-vertex
+versions of an object see the same features.
 """
 
 from __future__ import annotations
