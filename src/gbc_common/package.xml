@@ -9,6 +9,7 @@
 
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-trimesh-pip</exec_depend>
+  <!-- pip-only, no rosdep key (requirements/python.txt): open3d-cpu (gbc_common.rays) -->
 
   <test_depend>python3-hypothesis</test_depend>
   <test_depend>python3-pytest</test_depend>

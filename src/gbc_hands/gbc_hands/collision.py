@@ -12,11 +12,11 @@ from dataclasses import dataclass
 
 import fcl
 import numpy as np
-import open3d as o3d
 import trimesh
 from scipy.spatial import cKDTree
 
 from gbc_common.errors import ErrorCode, GbcError
+from gbc_common.rays import RayScene
 from gbc_hands.urdf import UrdfMesh
 
 
@@ -100,35 +100,22 @@ class ObjectCollider:
     def __init__(self, vertices: np.ndarray, faces: np.ndarray) -> None:
         self.mesh = trimesh.Trimesh(vertices, faces, process=False)
         self.body = _fcl_object(self.mesh)
-        self._scene: o3d.t.geometry.RaycastingScene | None = None
+        self._rays: RayScene | None = None
 
-    def _raycasting_scene(self) -> o3d.t.geometry.RaycastingScene:
-        if self._scene is None:
-            self._scene = o3d.t.geometry.RaycastingScene()
-            self._scene.add_triangles(
-                o3d.core.Tensor(self.mesh.vertices.astype(np.float32)),
-                o3d.core.Tensor(self.mesh.faces.astype(np.uint32)),
-            )
-        return self._scene
+    def _ray_scene(self) -> RayScene:
+        if self._rays is None:
+            self._rays = RayScene(self.mesh.vertices, self.mesh.faces)
+        return self._rays
 
     def surface_distances(self, points: np.ndarray) -> np.ndarray:
         """Distance from each point to the object's surface (Embree's closest-point query,
         float32: to within FLOAT32_SLACK)."""
-        query = o3d.core.Tensor(np.asarray(points, dtype=np.float32))
-        return self._raycasting_scene().compute_distance(query).numpy().astype(np.float64)
+        return self._ray_scene().distances(points)
 
     def first_hits(self, origins: np.ndarray, directions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Distance along each unit ray to the first face it crosses (inf: none), and the face.
-
-        open3d's Embree scene (float32): thousands of rays in a millisecond, where the
-        search only needs to know what lies along a line.
-        """
-        rays = np.concatenate([origins, directions], axis=1).astype(np.float32)
-        answer = self._raycasting_scene().cast_rays(o3d.core.Tensor(rays))
-        distance = answer["t_hit"].numpy().astype(np.float64)
-        face = answer["primitive_ids"].numpy().astype(np.int64)
-        face[~np.isfinite(distance)] = -1
-        return distance, face
+        """Distance along each unit ray to the first face it crosses (inf: none), and the face
+        (-1: none)."""
+        return self._ray_scene().first_hits(origins, directions)
 
     def hits_along(self, origins: np.ndarray, directions: np.ndarray, max_distance: float,
                    max_hits: int = 6) -> tuple[np.ndarray, np.ndarray]:

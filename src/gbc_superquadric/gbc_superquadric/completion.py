@@ -25,6 +25,7 @@ import numpy as np
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.geometry import face_areas
 from gbc_common.model import ObjectMesh, SegmentedObject
+from gbc_common.rays import RayScene
 from gbc_superquadric.mesh import superquadric_mesh
 
 
@@ -40,24 +41,7 @@ class CompletedObject:
         return 0 <= face < self.seen_faces
 
 
-class SeenSurface:
-    """The seen mesh as open3d's ray-casting scene, built once for every part's rays."""
-
-    def __init__(self, mesh: ObjectMesh) -> None:
-        import open3d as o3d
-
-        self._o3d = o3d
-        self._scene = o3d.t.geometry.RaycastingScene()
-        self._scene.add_triangles(o3d.core.Tensor(mesh.vertices.astype(np.float32)),
-                                  o3d.core.Tensor(mesh.faces.astype(np.uint32)))
-
-    def first_hits(self, origins: np.ndarray, directions: np.ndarray) -> np.ndarray:
-        """Distance along each unit ray to the seen mesh (inf: it meets nothing)."""
-        rays = np.concatenate([origins, directions], axis=1).astype(np.float32)
-        return self._scene.cast_rays(self._o3d.core.Tensor(rays))["t_hit"].numpy().astype(np.float64)
-
-
-def face_sides(seen: SeenSurface, vertices: np.ndarray, faces: np.ndarray, camera_origin: np.ndarray,
+def face_sides(seen: RayScene, vertices: np.ndarray, faces: np.ndarray, camera_origin: np.ndarray,
                free_space_margin: float) -> tuple[np.ndarray, np.ndarray]:
     """Masks of `faces` (of `vertices`, the seen mesh's frame) (hidden, in free space) from
     the camera at `camera_origin`: hidden at least `free_space_margin` behind the seen
@@ -67,7 +51,7 @@ def face_sides(seen: SeenSurface, vertices: np.ndarray, faces: np.ndarray, camer
     offsets = centres - camera_origin
     distance = np.linalg.norm(offsets, axis=1)
     directions = offsets / np.maximum(distance, 1e-12)[:, None]
-    hits = seen.first_hits(np.broadcast_to(camera_origin, centres.shape), directions)
+    hits, _ = seen.first_hits(np.broadcast_to(camera_origin, centres.shape), directions)
     hidden = np.isfinite(hits) & (hits < distance - free_space_margin)
     free = ~np.isfinite(hits) | (hits > distance + free_space_margin)
     return hidden, free
@@ -86,7 +70,7 @@ def complete_hidden_side(segmented: SegmentedObject, camera_origin: np.ndarray,
     camera_origin = np.asarray(camera_origin, dtype=np.float64).reshape(3)
     mesh = segmented.mesh
     vertices, faces, labels = [mesh.vertices], [mesh.faces], [segmented.face_labels]
-    seen = SeenSurface(mesh)
+    seen = RayScene(mesh.vertices, mesh.faces)  # built once, for every part's rays
     offset = mesh.vertex_count
     crossing: list[int] = []
     for part in segmented.parts:

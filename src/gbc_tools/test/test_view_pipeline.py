@@ -84,8 +84,8 @@ def test_a_one_sided_part_is_grasped_on_its_completed_hidden_side_and_says_so() 
     there, marked unseen, behind the seen surface along the camera's ray."""
     import dataclasses
 
+    from gbc_common.rays import RayScene
     from gbc_grasp import GraspParams
-    from gbc_superquadric.completion import SeenSurface
 
     spatula = make_object("spatula", seed=101)
     placed = place_on_table(spatula.mesh.vertices, 0.3, np.zeros(2))
@@ -104,12 +104,12 @@ def test_a_one_sided_part_is_grasped_on_its_completed_hidden_side_and_says_so() 
     grasp = found.result.grasps[0]
     assert grasp.friction_coefficient == pytest.approx(
         config.grasp.friction_coefficient * config.completion.friction_share)
-    seen_surface = SeenSurface(found.mesh)
+    seen_surface = RayScene(found.mesh.vertices, found.mesh.faces)
     unseen = [c for c in grasp.contacts if not c.seen]
     assert unseen and len(unseen) < len(grasp.contacts)
     for contact in grasp.contacts:
         assert contact.seen == (contact.face < found.seen_faces)
     for contact in unseen:  # the camera's ray to it meets the seen surface first
         distance = float(np.linalg.norm(contact.position))
-        hit = seen_surface.first_hits(np.zeros((1, 3)), contact.position[None] / distance)[0]
+        hit = seen_surface.first_hits(np.zeros((1, 3)), contact.position[None] / distance)[0][0]
         assert hit < distance - config.completion.free_space_margin + 1e-4
