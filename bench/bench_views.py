@@ -152,6 +152,7 @@ def _run_view(placed, labelled, camera_pose, rng, config):
             row["found"] = True
             row["seconds"] = item.seconds + result.split_seconds / max(len(result.objects), 1)
             row["status"] = item.status.code.name
+            row["message"] = item.status.message
             truth_faces = np.where(pixel_object[item.indices] == index, pixel_face[item.indices], -1)
             row["handle_right"] = _handle_right(item, truth_faces, handle)
             grasps = item.result.grasps if item.result is not None else None

@@ -67,6 +67,7 @@ from gbc_common.geometry import face_areas, sample_surface
 from gbc_common.model import ModelClass, SegmentedObject, Superquadric, matrix_to_quaternion
 from gbc_superquadric import solver
 from gbc_superquadric.classes import Deformation, class_of
+from gbc_superquadric.free_space import SeenFreeSpace
 from gbc_superquadric.model import unbend_points
 from gbc_superquadric.params import FitParams
 from gbc_superquadric.selection import coverage_distance, first_order_distance
@@ -143,6 +144,8 @@ BOX_EXPONENT = EXPONENT_BOUNDS[0]
 BOX_FLATNESS = 1e-3
 BOX_MIN_SIZE = 1e-9
 EMPTY_BOX_SIZE = 1e-6
+# A fit with fewer seen free-space points found inside it is left as it is.
+MIN_CROSSING_POINTS = 10
 
 
 def _free_except(*fixed: int | slice) -> np.ndarray:
@@ -558,7 +561,7 @@ def _stack(rows: list[tuple[np.ndarray, np.ndarray, np.ndarray]]):
 
 def _candidates(
     coarse: np.ndarray, screen: np.ndarray, axes: np.ndarray, spreads: np.ndarray,
-    params: FitParams, lower: np.ndarray, upper: np.ndarray,
+    params: FitParams, lower: np.ndarray, upper: np.ndarray, outside: Outside | None = None,
 ) -> list[tuple[Deformation, np.ndarray, np.ndarray]]:
     """The restarts, screened on the small subset: the best (deformation, params, frame)
     of each family (plain, taper, mild bend, strong bend), in that order.
@@ -574,9 +577,11 @@ def _candidates(
     starts = _exponent_grid_starts(
         np.stack([_plain_start(coarse, frame) for frame in frames]), frames, screen
     )
+    outside = outside or Outside.none()
+    screened_points, screened_from = outside.joined(screen)
     plain, frames, _ = solver.levenberg_marquardt(
-        starts, frames, screen, np.repeat(PLAIN_FREE[None], count, axis=0), lower, upper,
-        params.plain_iterations,
+        starts, frames, screened_points, np.repeat(PLAIN_FREE[None], count, axis=0), lower, upper,
+        params.plain_iterations, outside_from=screened_from, outside_weight=outside.weight,
     )
     families = [Deformation.NONE] * count + [Deformation.TAPER] * AXIS_ORDERINGS
     rows = [(plain[i], frames[i], PLAIN_FREE) for i in range(count)]
@@ -602,7 +607,8 @@ def _candidates(
             families.append(Deformation.BEND)
     vectors, frames, free = _stack(rows)
     vectors, frames, cost = solver.levenberg_marquardt(
-        vectors, frames, screen, free, lower, upper, params.screen_iterations
+        vectors, frames, screened_points, free, lower, upper, params.screen_iterations,
+        outside_from=screened_from, outside_weight=outside.weight,
     )
     families_rows = {
         RestartFamily.PLAIN: np.arange(count),
@@ -656,12 +662,36 @@ def _surface_scores(
     ]
 
 
+@dataclass(frozen=True)
+class Outside:
+    """Points known to lie outside the part (seen free space, free_space.py), normalised
+    like the data, shuffled; every fit step takes as many of them as it has data points,
+    as one-sided residuals times `weight`."""
+
+    points: np.ndarray
+    weight: float = 1.0
+
+    @classmethod
+    def none(cls) -> Outside:
+        return cls(np.zeros((0, 3)))
+
+    def joined(self, data: np.ndarray) -> tuple[np.ndarray, int | None]:
+        """`data` followed by its share of outside points, and the row they start at."""
+        if self.points.shape[0] == 0:
+            return data, None
+        return np.concatenate([data, self.points[: data.shape[0]]]), data.shape[0]
+
+
 def fit_report(
-    points: np.ndarray, params: FitParams = DEFAULT_PARAMS, deadline: Deadline | None = None
+    points: np.ndarray, params: FitParams = DEFAULT_PARAMS, deadline: Deadline | None = None,
+    outside: np.ndarray | None = None, outside_weight: float = 1.0,
 ) -> FitReport:
     """Fit one superquadric to surface points (N, 3); see the module docstring. Raises
     GbcError(TIMEOUT, stage="superquadric") once `deadline` has passed (checked between
-    the screening, the coarse fits, the model choice and the refinement)."""
+    the screening, the coarse fits, the model choice and the refinement).
+
+    `outside` (K, 3): points the solid may not contain (seen free space, free_space.py),
+    in every step one-sided residuals of weight `outside_weight` (solver.one_sided)."""
     started = time.perf_counter()
     params.validate()
     deadline = as_deadline(deadline)
@@ -684,11 +714,17 @@ def fit_report(
     moments, axes = np.linalg.eigh(unit.T @ unit)
     spreads = np.sqrt(np.maximum(moments, 0.0))
 
-    screened = _candidates(coarse, screen, axes, spreads, params, lower, upper)
+    free_space = Outside.none()
+    if outside is not None and len(outside):
+        normalised = (np.asarray(outside, dtype=np.float64).reshape(-1, 3) - centroid) / scale
+        free_space = Outside(normalised[rng.permutation(normalised.shape[0])], outside_weight)
+    screened = _candidates(coarse, screen, axes, spreads, params, lower, upper, free_space)
     deadline.check(STAGE)
     vectors, frames, free = _stack([(v, f, FREE[d]) for d, v, f in screened])
+    coarse_points, coarse_from = free_space.joined(coarse)
     vectors, frames, costs = solver.levenberg_marquardt(
-        vectors, frames, coarse, free, lower, upper, params.coarse_iterations
+        vectors, frames, coarse_points, free, lower, upper, params.coarse_iterations,
+        outside_from=coarse_from, outside_weight=outside_weight,
     )
     candidates = [
         (deformation, vectors[i], frames[i]) for i, (deformation, _, _) in enumerate(screened)
@@ -725,12 +761,17 @@ def fit_report(
     switched = _switched_section(chosen, chosen_frame, choice)
     if switched is not None:
         rows.append((switched[0], switched[1], FREE[choice]))
+    all_points, all_from = free_space.joined(unit)
     final, final_frame, final_cost = solver.levenberg_marquardt(
-        *_stack(rows)[:2], unit, _stack(rows)[2], lower, upper, params.refine_iterations,
-        weighted=True,
+        *_stack(rows)[:2], all_points, _stack(rows)[2], lower, upper, params.refine_iterations,
+        weighted=True, outside_from=all_from, outside_weight=outside_weight,
     )
     pick = 1 if len(rows) == 2 and final_cost[1] <= SWITCH_PREFERENCE * final_cost[0] else 0
     vector, rotation, final_cost = final[pick], final_frame[pick], final_cost[pick:pick + 1]
+    if all_from is not None:  # the residual reported is the data's alone
+        data_residual = solver.jacobians(final[pick:pick + 1], final_frame[pick:pick + 1], unit,
+                                         _stack(rows)[2][pick:pick + 1], weighted=True)[0]
+        final_cost = np.einsum("bn,bn->b", data_residual, data_residual)
     sq = Superquadric(
         a1=float(vector[solver.A1] * scale), a2=float(vector[solver.A2] * scale),
         a3=float(vector[solver.A3] * scale),
@@ -803,8 +844,26 @@ def fitted_parts(
     return np.sort(largest)
 
 
+def _fit_out_of_free_space(points: np.ndarray, params: FitParams, deadline: Deadline,
+                           free_space: SeenFreeSpace, seed: int) -> Superquadric:
+    """The fit of one part of a seen side, kept out of the seen free space around it; then
+    `free_space.rounds` refits, each with the free space found inside the last fit in
+    place of part of the ball's points (a thin fit that the ball's draws missed)."""
+    count = points.shape[0]
+    outside = free_space.near_part(points, count, seed)
+    fitted = fit_report(points, params, deadline, outside, free_space.weight).superquadric
+    for _ in range(free_space.rounds):
+        crossing = free_space.inside_fit(fitted, count // 2, seed)
+        if crossing.shape[0] < MIN_CROSSING_POINTS:
+            break
+        outside = np.concatenate([crossing, outside])[:count]
+        fitted = fit_report(points, params, deadline, outside, free_space.weight).superquadric
+    return fitted
+
+
 def fit_parts_timed(
-    segmented: SegmentedObject, params: FitParams = DEFAULT_PARAMS, deadline: Deadline | None = None
+    segmented: SegmentedObject, params: FitParams = DEFAULT_PARAMS, deadline: Deadline | None = None,
+    free_space: SeenFreeSpace | None = None,
 ) -> tuple[SegmentedObject, list[float]]:
     """`fit_parts` plus the wall time (s) of each part's sampling and fit, in part order."""
     params.validate()
@@ -821,7 +880,11 @@ def fit_parts_timed(
         started = time.perf_counter()
         if fitted[index]:
             points = _sampled_points(result, faces_of[index], part.label, params)
-            part.superquadric = fit_report(points, params, deadline).superquadric
+            if free_space is not None and points.shape[0]:
+                part.superquadric = _fit_out_of_free_space(points, params, deadline, free_space,
+                                                           params.seed + part.label)
+            else:
+                part.superquadric = fit_report(points, params, deadline).superquadric
         else:
             # Beyond max_parts: the cheap box of its vertices, so later stages see every part.
             used = np.unique(result.mesh.faces[faces_of[index]])
@@ -831,13 +894,17 @@ def fit_parts_timed(
 
 
 def fit_parts(
-    segmented: SegmentedObject, params: FitParams = DEFAULT_PARAMS, deadline: Deadline | None = None
+    segmented: SegmentedObject, params: FitParams = DEFAULT_PARAMS, deadline: Deadline | None = None,
+    free_space: SeenFreeSpace | None = None,
 ) -> SegmentedObject:
     """A copy of the segmented object with every part's superquadric fitted.
+
+    `free_space`: the object is one side seen by a depth camera; every fitted solid is
+    kept out of the space that camera saw empty near its part (free_space.py).
 
     Parts with no area, fewer than `min_points` distinct points, or collinear/coplanar
     points get a best-effort box flagged `degenerate`; so do all but the `max_parts`
     largest parts (by area) of an object with more. Raises GbcError(TIMEOUT,
     stage="superquadric") once `deadline` has passed (checked before every fitted part).
     """
-    return fit_parts_timed(segmented, params, deadline)[0]
+    return fit_parts_timed(segmented, params, deadline, free_space)[0]

@@ -297,6 +297,21 @@ def jacobians(
     return current, jac
 
 
+def one_sided(current: np.ndarray, jac: np.ndarray | None, start: int | None, weight: float) -> None:
+    """In place: points from column `start` on are known to lie outside the solid (seen free
+    space); each counts only while inside (negative residual), times `weight`."""
+    if start is None:
+        return
+    tail = current[:, start:]
+    outside = tail >= 0.0
+    tail[outside] = 0.0
+    tail *= weight
+    if jac is not None:
+        rows = jac[:, start:]
+        rows[outside] = 0.0
+        rows *= weight
+
+
 def _rows(points: np.ndarray, index: np.ndarray) -> np.ndarray:
     """The point sets of candidates `index`: shared (N, 3) points or their rows of (B, N, 3)."""
     return points if points.ndim == 2 else points[index]
@@ -311,6 +326,8 @@ def levenberg_marquardt(
     upper: np.ndarray,
     iterations: int,
     weighted: bool = False,
+    outside_from: int | None = None,
+    outside_weight: float = 1.0,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Minimise the sum of squared residuals for every candidate.
 
@@ -328,6 +345,10 @@ def levenberg_marquardt(
     following the schedule of DAMPING_DECREASE and DAMPING_INCREASE; a candidate stops when
     its cost falls by less than MIN_RELATIVE_GAIN relative or lambda exceeds MAX_DAMPING.
     Fixed parameters have zero Jacobian columns; a unit diagonal keeps their step at 0.
+
+    Points from row `outside_from` on are seen free space (free_space.py): one-sided
+    residuals (`one_sided`) that only a solid containing them pays for, times
+    `outside_weight`; the returned cost includes them.
     """
     params = project(params.astype(np.float64, copy=True), lower, upper)
     # Start at r = 0 (rotation bounds then bound each step); a copy, the input stays as it is.
@@ -337,6 +358,7 @@ def levenberg_marquardt(
     fixed = 1.0 - free
     count = params.shape[0]
     current = residuals(params, base, points)
+    one_sided(current, None, outside_from, outside_weight)
     cost = np.einsum("bn,bn->b", current, current)
     damping = np.full(count, INITIAL_DAMPING)
     active = np.ones(count, dtype=bool)
@@ -347,18 +369,22 @@ def levenberg_marquardt(
     weights = np.ones_like(current)
     if weighted and iterations == 0:
         current, _, weights = jacobians(params, base, points, free, weighted=True)
+        one_sided(current, None, outside_from, outside_weight)
         cost = np.einsum("bn,bn->b", current, current)
     for _ in range(iterations):
         update = np.flatnonzero(active & need_jac)
         if update.size:
             if weighted:
                 # New weights: the current residuals and cost are re-expressed with them.
-                current[update], jac, weights[update] = jacobians(
+                residual, jac, weights[update] = jacobians(
                     params[update], base[update], _rows(points, update), free[update], True
                 )
+                one_sided(residual, jac, outside_from, outside_weight)
+                current[update] = residual
                 cost[update] = np.einsum("bn,bn->b", current[update], current[update])
             else:
-                _, jac = jacobians(params[update], base[update], _rows(points, update), free[update])
+                residual, jac = jacobians(params[update], base[update], _rows(points, update), free[update])
+                one_sided(residual, jac, outside_from, outside_weight)
             jac_t = np.swapaxes(jac, 1, 2)
             normal[update] = jac_t @ jac
             gradient[update] = (jac_t @ current[update][..., None])[..., 0]
@@ -374,6 +400,7 @@ def levenberg_marquardt(
         trial_base = base[run] @ rodrigues(trial[:, R])
         trial[:, R] = 0.0
         trial_res = residuals(trial, trial_base, _rows(points, run)) * weights[run]
+        one_sided(trial_res, None, outside_from, outside_weight)
         trial_cost = np.einsum("bn,bn->b", trial_res, trial_res)
         better = np.isfinite(trial_cost) & (trial_cost < cost[run])
         accepted = run[better]

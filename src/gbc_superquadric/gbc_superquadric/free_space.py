@@ -1,0 +1,85 @@
+"""Points of the space a depth camera saw empty, around one part of the surface it saw.
+
+A camera that measured a surface point p looked through the segment from its optical
+centre to p: nothing solid lies there, and nothing lies along a ray that met no surface
+at all (past the silhouette). A superquadric fitted to one seen side is free to bulge
+towards the camera or out beside the silhouette, and such a fit describes no hidden side
+(completion.py refutes it). These points let the fit itself respect what was seen empty
+(the solver's one-sided residuals): a fitted solid may not contain them.
+
+A point counts as seen free space when the camera's ray to it meets no seen surface
+before it (completion.face_sides' "in free space": the ray misses, or meets the surface
+more than `margin` beyond the point) and it lies at least `margin` (the depth noise) from
+the seen surface. Candidates are drawn uniformly in a ball REGION times the part's radius
+about its centre: the space a fit of that part can reach.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from gbc_common.model import ObjectMesh, Superquadric
+from gbc_common.rays import RayScene
+from gbc_superquadric.mesh import superquadric_mesh
+from gbc_superquadric.model import inside_outside
+
+# The ball the candidates are drawn in, in part radii (a fit reaches a little beyond its data).
+REGION = 2.0
+# Candidates drawn per free point wanted (a part's ball is partly hidden or solid).
+OVERSAMPLING = 3
+# Draws in a fit's bounding box per point of it wanted, and the mesh giving that box.
+INSIDE_DRAWS = 20
+INSIDE_RESOLUTION = 12
+
+
+class SeenFreeSpace:
+    """The free space of one seen mesh, from the camera at `viewpoint` (mesh frame); the
+    fits that respect it weigh a point of it inside their solid by `weight`, and are
+    refitted `rounds` times with the free space found inside them."""
+
+    def __init__(self, mesh: ObjectMesh, viewpoint: np.ndarray, margin: float, weight: float = 10.0,
+                 rounds: int = 2) -> None:
+        self.mesh = mesh
+        self.viewpoint = np.asarray(viewpoint, dtype=np.float64).reshape(3)
+        self.margin = float(margin)
+        self.weight = float(weight)
+        self.rounds = int(rounds)
+        self._scene: RayScene | None = None
+
+    def _rays(self) -> RayScene:
+        if self._scene is None:
+            self._scene = RayScene(self.mesh.vertices, self.mesh.faces)
+        return self._scene
+
+    def free(self, points: np.ndarray) -> np.ndarray:
+        """Mask of `points` (K, 3) in seen free space."""
+        offsets = points - self.viewpoint
+        distance = np.linalg.norm(offsets, axis=1)
+        directions = offsets / np.maximum(distance, 1e-12)[:, None]
+        hits, _ = self._rays().first_hits(np.broadcast_to(self.viewpoint, points.shape), directions)
+        before = ~np.isfinite(hits) | (hits > distance + self.margin)
+        return before & (self._rays().distances(points) >= self.margin)
+
+    def near_part(self, part_points: np.ndarray, count: int, seed: int) -> np.ndarray:
+        """Up to `count` points (K, 3) of seen free space around the part whose surface
+        samples are `part_points`."""
+        if count <= 0 or part_points.shape[0] == 0:
+            return np.zeros((0, 3))
+        centre = part_points.mean(axis=0)
+        radius = REGION * float(np.linalg.norm(part_points - centre, axis=1).max())
+        rng = np.random.default_rng(seed)
+        draws = OVERSAMPLING * count
+        direction = rng.normal(size=(draws, 3))
+        direction /= np.maximum(np.linalg.norm(direction, axis=1, keepdims=True), 1e-12)
+        candidates = centre + direction * (radius * np.cbrt(rng.random(draws)))[:, None]
+        return candidates[self.free(candidates)][:count]
+
+    def inside_fit(self, superquadric: Superquadric, count: int, seed: int) -> np.ndarray:
+        """Up to `count` points (K, 3) of seen free space inside the fitted solid: where a
+        fit crosses what the camera saw empty (also a thin one that the ball's draws miss)."""
+        vertices, _ = superquadric_mesh(superquadric, INSIDE_RESOLUTION)
+        low, high = vertices.min(axis=0), vertices.max(axis=0)
+        rng = np.random.default_rng(seed)
+        candidates = low + (high - low) * rng.random((INSIDE_DRAWS * count, 3))
+        candidates = candidates[inside_outside(superquadric, candidates) < 1.0]
+        return candidates[self.free(candidates)][:count]
