@@ -33,6 +33,11 @@ Steps for one part (`fit_superquadric`):
    residuals, together with its square-section equivalent when the section exponent is
    near 2 (switching, `_switched_section`), and named (classes.py).
 
+One side of an object seen by a depth camera (`fit_parts(..., free_space=...)`): every LM
+step also carries points of the space the camera saw empty as one-sided residuals (a point
+counts only while inside the solid), so the fit cannot bulge into it
+(`fit_out_of_free_space`, free_space.py).
+
 `fit_parts` fits the `max_parts` largest parts (by area) this way; the rest of a
 pathological object (hundreds of floating fragments, a soup of random triangles) get the
 cheap best-effort box of their vertices, flagged degenerate. A `deadline` is checked before
@@ -844,7 +849,7 @@ def fitted_parts(
     return np.sort(largest)
 
 
-def _fit_out_of_free_space(points: np.ndarray, params: FitParams, deadline: Deadline,
+def fit_out_of_free_space(points: np.ndarray, params: FitParams, deadline: Deadline,
                            free_space: SeenFreeSpace, seed: int) -> Superquadric:
     """The fit of one part of a seen side, kept out of the seen free space around it; then
     `free_space.rounds` refits, each with the free space found inside the last fit in
@@ -881,7 +886,7 @@ def fit_parts_timed(
         if fitted[index]:
             points = _sampled_points(result, faces_of[index], part.label, params)
             if free_space is not None and points.shape[0]:
-                part.superquadric = _fit_out_of_free_space(points, params, deadline, free_space,
+                part.superquadric = fit_out_of_free_space(points, params, deadline, free_space,
                                                            params.seed + part.label)
             else:
                 part.superquadric = fit_report(points, params, deadline).superquadric

@@ -10,7 +10,7 @@ from gbc_common.model import ObjectMesh, Superquadric, matrix_to_quaternion
 from gbc_common.rays import RayScene
 from gbc_superquadric import solver
 from gbc_superquadric.completion import face_sides
-from gbc_superquadric.fit import DEFAULT_PARAMS, _fit_out_of_free_space, fit_report
+from gbc_superquadric.fit import DEFAULT_PARAMS, fit_out_of_free_space, fit_report
 from gbc_superquadric.free_space import SeenFreeSpace
 from gbc_superquadric.mesh import superquadric_mesh
 
@@ -65,13 +65,13 @@ def test_a_box_seen_from_one_side_is_fitted_out_of_the_seen_free_space():
     data = sample_surface(seen, 1000, 0).points + np.random.default_rng(1).normal(0.0, 0.0005, (1000, 3))
     plain = fit_report(data).superquadric
     free_space = SeenFreeSpace(seen, CAMERA, MARGIN)
-    fitted = _fit_out_of_free_space(data, DEFAULT_PARAMS, as_deadline(None), free_space, 0)
+    fitted = fit_out_of_free_space(data, DEFAULT_PARAMS, as_deadline(None), free_space, 0)
     assert _free_share(plain, seen) > 0.35
     assert _free_share(fitted, seen) < 0.1
     np.testing.assert_allclose(fitted.position, CENTRE, atol=0.003)
     np.testing.assert_allclose(sorted([fitted.a1, fitted.a2, fitted.a3]), [0.02, 0.03, 0.05], atol=0.003)
     assert fitted.residual < 0.001  # the data's own distance, the free-space penalty left out
-    again = _fit_out_of_free_space(data, DEFAULT_PARAMS, as_deadline(None), free_space, 0)
+    again = fit_out_of_free_space(data, DEFAULT_PARAMS, as_deadline(None), free_space, 0)
     np.testing.assert_array_equal(again.shape_parameters(), fitted.shape_parameters())
 
 
