@@ -54,6 +54,8 @@ DEFAULT_PARAMS = GraspParams()  # frozen, so one shared default is safe
 STAGE = "grasp"  # the stage name a TIMEOUT names
 # Smallest search budget GraspParams accepts (its time_budget range starts here).
 MIN_SEARCH_BUDGET = 1e-3
+# check_graspable first tries the wrenches of about this many candidates (a cheap LP).
+QUICK_CLOSURE_CANDIDATES = 25
 
 
 @dataclass
@@ -487,6 +489,11 @@ def check_graspable(candidates: ContactCandidates, params: GraspParams) -> None:
         raise GbcError(ErrorCode.DEGENERATE_GEOMETRY,
                        "the handle part's points are aligned: no 3 non-aligned contacts")
     step = max(1, candidates.count // 200)
+    # A subset's force closure proves the whole set's: a small one usually settles it,
+    # and only when it does not is the LP over the whole subsample solved.
+    quick = max(step, candidates.count // QUICK_CLOSURE_CANDIDATES)
+    if lp_force_closure(candidates.wrenches[::quick].reshape(-1, 6)):
+        return
     if not lp_force_closure(candidates.wrenches[::step].reshape(-1, 6)):
         raise GbcError(
             ErrorCode.DEGENERATE_GEOMETRY,
