@@ -21,6 +21,7 @@ from std_msgs.msg import Header  # noqa: E402
 
 from gbc_common.camera import CameraIntrinsics, depth_to_points, look_at  # noqa: E402
 from gbc_interfaces.msg import Grasp as GraspMsg  # noqa: E402
+from gbc_interfaces.msg import SegmentedObject as SegmentedObjectMsg  # noqa: E402
 from gbc_interfaces.msg import Status, ViewSummary  # noqa: E402
 from gbc_objects import make_object  # noqa: E402
 from gbc_objects.views import DepthNoise, render_view, scene_layout  # noqa: E402
@@ -53,6 +54,7 @@ def pipeline(test_node):
     cloud = test_node.create_publisher(PointCloud2, f"{NAMESPACE}/gbc/view/cloud", 10)
     summaries = Collector(test_node, ViewSummary, f"{NAMESPACE}/gbc/view/summary")
     grasps = Collector(test_node, GraspMsg, f"{NAMESPACE}/gbc/grasp")
+    fitted = Collector(test_node, SegmentedObjectMsg, f"{NAMESPACE}/gbc/fitted")
 
     def send(image: np.ndarray, stamp: int, encoding: str = "16UC1", frame: str = FRAME) -> str:
         header = Header(frame_id=frame, stamp=Time(sec=stamp))
@@ -75,7 +77,7 @@ def pipeline(test_node):
                 break
         else:
             pytest.fail("no probe view travelled the pipeline")
-        yield send, summaries, grasps
+        yield send, summaries, grasps, fitted
     finally:
         stop_process(process)
 
@@ -101,7 +103,7 @@ def _answered(summaries: Collector, grasps: Collector, name: str) -> bool:
 @pytest.mark.parametrize("encoding, stamp", [("16UC1", 1000), ("points", 1500)])
 def test_each_object_of_a_view_is_answered_once_in_the_camera_frame(test_node, pipeline, encoding,
                                                                      stamp) -> None:
-    send, summaries, grasps = pipeline
+    send, summaries, grasps, _ = pipeline
     name = send(_view(["mug", "hammer"], 4), stamp, encoding)
     assert spin_until(test_node, lambda: _answered(summaries, grasps, name), timeout=120)
     spin_until(test_node, lambda: False, timeout=2.0)  # any repeat would come now
@@ -121,7 +123,7 @@ def test_each_object_of_a_view_is_answered_once_in_the_camera_frame(test_node, p
 ])
 def test_a_bad_view_gets_one_failed_summary_and_the_node_goes_on(test_node, pipeline, encoding, frame,
                                                                  words) -> None:
-    send, summaries, grasps = pipeline
+    send, summaries, grasps, _ = pipeline
     stamp = 2000 if encoding == "rgb8" else 2001
     name = send(_view(["mug"], 1), stamp, encoding, frame)
     assert spin_until(test_node, lambda: _summary(summaries, name) is not None, timeout=30)
@@ -130,3 +132,28 @@ def test_a_bad_view_gets_one_failed_summary_and_the_node_goes_on(test_node, pipe
     assert list(summary.object_ids) == []
     good = send(_view(["mug"], 1), stamp + 100)
     assert spin_until(test_node, lambda: _answered(summaries, grasps, good), timeout=60)
+
+
+def test_the_superquadric_node_fits_each_seen_side_out_of_its_free_space(test_node, pipeline) -> None:
+    """Each object's mesh says it is one side seen from the camera (the optical frame's
+    origin) all the way to the superquadric node, which fits its parts as the library does
+    for a seen side (free_space.py): the same fits, refitted here from its own message."""
+    from gbc_ros import convert
+    from gbc_superquadric import fit_parts
+    from gbc_tools.pipeline import load_config
+    from gbc_tools.suite import default_params_file
+
+    send, summaries, grasps, fitted = pipeline
+    name = send(_view(["mug", "hammer"], 4), 3000)
+    assert spin_until(test_node, lambda: _answered(summaries, grasps, name), timeout=120)
+    params = load_config(default_params_file()).fit
+    assert params.seen_side_free_space
+    for object_id in _summary(summaries, name).object_ids:
+        msg = next(m for m in fitted.messages if m.object_id == object_id)
+        assert msg.mesh.one_view
+        received = convert.segmented_from_msg(msg)
+        np.testing.assert_array_equal(received.mesh.viewpoint, np.zeros(3))
+        again = fit_parts(received, params)
+        for mine, theirs in zip(again.parts, received.parts, strict=True):
+            np.testing.assert_allclose(mine.superquadric.shape_parameters(),
+                                       theirs.superquadric.shape_parameters(), rtol=1e-6, atol=1e-9)

@@ -71,7 +71,7 @@ def outward_oriented(mesh: ObjectMesh) -> tuple[ObjectMesh, bool]:
     ambiguity = float(np.linalg.norm(area_vector)) * float(np.linalg.norm(high - low)) / 3.0
     if volume >= 0.0 or -volume <= ambiguity:
         return mesh, False
-    flipped = ObjectMesh(mesh.vertices, mesh.faces[:, ::-1], mesh.object_id, mesh.frame_id)
+    flipped = ObjectMesh(mesh.vertices, mesh.faces[:, ::-1], mesh.object_id, mesh.frame_id, mesh.viewpoint)
     return flipped, True
 
 
@@ -100,10 +100,12 @@ def placement(position: np.ndarray, quaternion: np.ndarray) -> tuple[np.ndarray,
 
 
 def placed(mesh: ObjectMesh, rotation: np.ndarray, translation: np.ndarray) -> ObjectMesh:
-    """The mesh with every vertex mapped to rotation @ v + translation (faces, id and
-    frame kept): a mesh in its own frame moved into the frame its pose is given in."""
+    """The mesh with every vertex (and its viewpoint) mapped to rotation @ v + translation
+    (faces, id and frame kept): a mesh in its own frame moved into the frame its pose is
+    given in."""
     vertices = mesh.vertices @ np.asarray(rotation).T + np.asarray(translation)
-    return ObjectMesh(vertices, mesh.faces.copy(), mesh.object_id, mesh.frame_id)
+    viewpoint = None if mesh.viewpoint is None else np.asarray(rotation) @ mesh.viewpoint + translation
+    return ObjectMesh(vertices, mesh.faces.copy(), mesh.object_id, mesh.frame_id, viewpoint)
 
 
 @dataclass

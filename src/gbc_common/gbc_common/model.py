@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gbc_common.errors import ErrorCode, GbcError
-from gbc_common.extent import check_extent
+from gbc_common.extent import MAX_COORDINATE, check_extent
 
 NO_HANDLE = -1
 
@@ -52,14 +52,26 @@ def _rows_of_three(value: object, name: str) -> np.ndarray:
 
 @dataclass
 class ObjectMesh:
-    """A triangle mesh of one object: vertices (N, 3) float64, faces (M, 3) int64."""
+    """A triangle mesh of one object: vertices (N, 3) float64, faces (M, 3) int64.
+
+    `viewpoint` (3,): set when the mesh is the one side a depth camera saw, its optical
+    centre in the mesh's frame (the superquadric fits then keep out of the space that
+    camera saw empty); None for a mesh of the whole object.
+    """
 
     vertices: np.ndarray
     faces: np.ndarray
     object_id: str = ""
     frame_id: str = ""
+    viewpoint: np.ndarray | None = None
 
     def __post_init__(self) -> None:
+        if self.viewpoint is not None:
+            viewpoint = np.asarray(self.viewpoint, dtype=np.float64).reshape(-1)
+            if viewpoint.shape != (3,) or not np.all(np.isfinite(viewpoint)):
+                raise GbcError(ErrorCode.INVALID_INPUT,
+                               f"viewpoint must be 3 finite numbers, got {self.viewpoint!r}")
+            self.viewpoint = viewpoint
         self.vertices = np.ascontiguousarray(_rows_of_three(self.vertices, "vertices"), dtype=np.float64)
         faces = _rows_of_three(self.faces, "faces")
         if faces.size and not np.issubdtype(faces.dtype, np.integer):
@@ -83,6 +95,9 @@ class ObjectMesh:
         """
         self.validate_structure()
         check_extent(self.vertices, "mesh vertices")
+        if self.viewpoint is not None and np.abs(self.viewpoint).max() > MAX_COORDINATE:
+            raise GbcError(ErrorCode.INVALID_INPUT, f"mesh viewpoint {self.viewpoint.tolist()} is more than "
+                           f"{MAX_COORDINATE:g} m from the origin (not metres?)")
         return self
 
     def validate_structure(self) -> ObjectMesh:

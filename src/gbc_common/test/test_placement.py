@@ -45,3 +45,17 @@ def test_bad_poses_are_invalid_input(position, quaternion, message):
     with pytest.raises(GbcError, match=message) as info:
         placement(position, quaternion)
     assert info.value.code is ErrorCode.INVALID_INPUT
+
+
+def test_a_placed_seen_side_takes_its_viewpoint_along():
+    mesh = ObjectMesh(np.eye(3), [[0, 1, 2]], viewpoint=[0.0, 0.0, -1.0])
+    quarter_turn = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    turned = placed(mesh, quarter_turn, np.array([1.0, 2.0, 3.0]))
+    np.testing.assert_allclose(turned.viewpoint, [1.0, 2.0, 2.0])
+
+
+@pytest.mark.parametrize("viewpoint", [[0.0, 1.0], [0.0, np.nan, 1.0]])
+def test_a_bad_viewpoint_is_invalid_input(viewpoint):
+    with pytest.raises(GbcError) as caught:
+        ObjectMesh(np.eye(3), [[0, 1, 2]], viewpoint=viewpoint)
+    assert caught.value.code == ErrorCode.INVALID_INPUT and "viewpoint" in str(caught.value)

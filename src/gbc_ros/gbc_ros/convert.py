@@ -94,6 +94,10 @@ def mesh_to_msg(
         vertices=_float32_array(mesh.vertices.reshape(-1)),
         triangles=_uint32_array(mesh.faces.reshape(-1)),
         status=status_to_msg(status or model.Status()),
+        one_view=mesh.viewpoint is not None,
+        viewpoint=Point() if mesh.viewpoint is None else Point(x=float(mesh.viewpoint[0]),
+                                                               y=float(mesh.viewpoint[1]),
+                                                               z=float(mesh.viewpoint[2])),
     )
 
 
@@ -119,7 +123,9 @@ def mesh_from_msg(msg: ObjectMeshMsg) -> model.ObjectMesh:
         )
     vertices = np.frombuffer(msg.vertices, dtype=np.float32).astype(np.float64).reshape(-1, 3)
     faces = np.frombuffer(msg.triangles, dtype=np.uint32).astype(np.int64).reshape(-1, 3)
-    mesh = model.ObjectMesh(vertices, faces, object_id=msg.object_id, frame_id=msg.header.frame_id)
+    viewpoint = np.array([msg.viewpoint.x, msg.viewpoint.y, msg.viewpoint.z]) if msg.one_view else None
+    mesh = model.ObjectMesh(vertices, faces, object_id=msg.object_id, frame_id=msg.header.frame_id,
+                            viewpoint=viewpoint)
     return mesh.validate()
 
 

@@ -84,6 +84,16 @@ def test_mesh_roundtrip_is_exact_in_float32():
     assert back.object_id == "tet" and back.frame_id == "world"
 
 
+def test_a_seen_sides_viewpoint_travels_with_its_mesh():
+    seen = tetrahedron()
+    seen.viewpoint = np.array([0.1, -0.2, 0.3])
+    msg = roundtrip(convert.mesh_to_msg(seen))
+    assert msg.one_view and (msg.viewpoint.x, msg.viewpoint.y, msg.viewpoint.z) == (0.1, -0.2, 0.3)
+    np.testing.assert_array_equal(convert.mesh_from_msg(msg).viewpoint, seen.viewpoint)
+    whole = roundtrip(convert.mesh_to_msg(tetrahedron()))
+    assert not whole.one_view and convert.mesh_from_msg(whole).viewpoint is None
+
+
 def test_shape_msgs_mesh_roundtrip():
     mesh = tetrahedron()
     shape = roundtrip(convert.mesh_to_shape_msg(mesh))

@@ -164,7 +164,8 @@ def mesh_seen_sides(split: SceneSplit, params: CloudToMeshParams,
                     scene: SceneParams = DEFAULT_PARAMS) -> list[MeshedObject]:
     """Each object of the split meshed from the side the camera saw, its id carried on: from
     the pixel grid of an organized view (`scene.grid_mesh`, `gbc_segmentation.depth_mesh`),
-    else by `cloud_to_mesh`. A seen side is open by nature: its boundary is the silhouette,
+    else by `cloud_to_mesh`; each mesh's viewpoint is the camera (the optical frame's
+    origin). A seen side is open by nature: its boundary is the silhouette,
     not a hole in a wall too thin for the noise, so the offset reconstruction is left out."""
     from gbc_segmentation.cloud import cloud_to_mesh
     from gbc_segmentation.depth_mesh import grid_mesh, pixel_footprint
@@ -183,6 +184,7 @@ def mesh_seen_sides(split: SceneSplit, params: CloudToMeshParams,
             else:
                 mesh = cloud_to_mesh(found.points, found.normals, seen_side)
             mesh.object_id = found.object_id
+            mesh.viewpoint = np.zeros(3)  # seen from the camera at the optical frame's origin
             meshed.append(MeshedObject(found, mesh, None, time.perf_counter() - started))
         except GbcError as error:
             meshed.append(MeshedObject(found, None, error, time.perf_counter() - started))

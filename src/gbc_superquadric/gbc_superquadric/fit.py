@@ -33,7 +33,7 @@ Steps for one part (`fit_superquadric`):
    residuals, together with its square-section equivalent when the section exponent is
    near 2 (switching, `_switched_section`), and named (classes.py).
 
-One side of an object seen by a depth camera (`fit_parts(..., free_space=...)`): every LM
+One side of an object seen by a depth camera (its mesh's `viewpoint` set): every LM
 step also carries points of the space the camera saw empty as one-sided residuals (a point
 counts only while inside the solid), so the fit cannot bulge into it
 (`fit_out_of_free_space`, free_space.py).
@@ -867,14 +867,17 @@ def fit_out_of_free_space(points: np.ndarray, params: FitParams, deadline: Deadl
 
 
 def fit_parts_timed(
-    segmented: SegmentedObject, params: FitParams = DEFAULT_PARAMS, deadline: Deadline | None = None,
-    free_space: SeenFreeSpace | None = None,
+    segmented: SegmentedObject, params: FitParams = DEFAULT_PARAMS, deadline: Deadline | None = None
 ) -> tuple[SegmentedObject, list[float]]:
     """`fit_parts` plus the wall time (s) of each part's sampling and fit, in part order."""
     params.validate()
     deadline = as_deadline(deadline)
     deadline.check(STAGE)
     result = copy.deepcopy(segmented)
+    free_space = None
+    if result.mesh.viewpoint is not None and params.seen_side_free_space:
+        free_space = SeenFreeSpace(result.mesh, result.mesh.viewpoint, params.free_space_margin,
+                                   params.free_space_weight, params.free_space_rounds)
     faces_of = _faces_by_part(result)
     fitted = np.zeros(len(result.parts), dtype=bool)
     fitted[fitted_parts(result, params.max_parts, faces_of)] = True
@@ -899,17 +902,17 @@ def fit_parts_timed(
 
 
 def fit_parts(
-    segmented: SegmentedObject, params: FitParams = DEFAULT_PARAMS, deadline: Deadline | None = None,
-    free_space: SeenFreeSpace | None = None,
+    segmented: SegmentedObject, params: FitParams = DEFAULT_PARAMS, deadline: Deadline | None = None
 ) -> SegmentedObject:
     """A copy of the segmented object with every part's superquadric fitted.
 
-    `free_space`: the object is one side seen by a depth camera; every fitted solid is
-    kept out of the space that camera saw empty near its part (free_space.py).
+    A mesh of one seen side (`mesh.viewpoint` set, `params.seen_side_free_space`): every
+    fitted solid is kept out of the space that camera saw empty near its part
+    (free_space.py, `fit_out_of_free_space`).
 
     Parts with no area, fewer than `min_points` distinct points, or collinear/coplanar
     points get a best-effort box flagged `degenerate`; so do all but the `max_parts`
     largest parts (by area) of an object with more. Raises GbcError(TIMEOUT,
     stage="superquadric") once `deadline` has passed (checked before every fitted part).
     """
-    return fit_parts_timed(segmented, params, deadline, free_space)[0]
+    return fit_parts_timed(segmented, params, deadline)[0]

@@ -91,32 +91,15 @@ class FitParams(StageParams):
         0.0,
         0.5,
     )
-    seed: int = param(0, "seed of the surface samples and subsets", 0, SEED_MAX)
-
-
-@dataclass(frozen=True)
-class CompletionParams(StageParams):
-    """A one-view object: its parts' fits kept out of seen free space (free_space.py), and
-    its hidden side completed by them (completion.py) for the grasp when the seen side
-    gives none."""
-
-    complete_hidden_side: bool = param(
+    seen_side_free_space: bool = param(
         True,
-        "an object of a depth view whose seen side gives no grasp is grasped again with its "
-        "hidden side completed by its parts' fitted superquadrics (contacts there: seen false)",
+        "a mesh of the one side a depth camera saw (ObjectMesh viewpoint set) gets fits kept "
+        "out of the space that camera saw empty (in front of the seen surface, beside its "
+        "silhouette), so that they model the hidden side",
     )
     free_space_margin: float = param(
         0.003,
-        "a completing superquadric face is kept only this far (m) or more behind the seen "
-        "surface along the camera's ray; nearer, or in seen free space, it is dropped; the "
-        "free space the fits respect begins this far from the seen surface (depth noise)",
-        0.0, 0.1,
-    )
-    constrain_fits: bool = param(
-        True,
-        "the superquadrics of a depth view's parts are fitted out of the space the camera saw "
-        "empty (in front of the seen surface and beside its silhouette), so that they model "
-        "the hidden side",
+        "seen free space begins this far (m) from the seen surface: the depth noise", 0.0, 0.1,
     )
     free_space_weight: float = param(
         10.0,
@@ -126,9 +109,28 @@ class CompletionParams(StageParams):
     )
     free_space_rounds: int = param(
         2,
-        "refits of each constrained part with the seen free space found inside its last fit "
-        "(a thin fit's crossing, which points drawn around the part rarely hit)",
+        "refits of each seen part with the free space found inside its last fit (a thin "
+        "fit's crossing, which points drawn around the part rarely hit)",
         0, 10,
+    )
+    seed: int = param(0, "seed of the surface samples and subsets", 0, SEED_MAX)
+
+
+@dataclass(frozen=True)
+class CompletionParams(StageParams):
+    """The hidden side of a one-view object completed by its fitted superquadrics
+    (gbc_superquadric.completion), for the grasp when the seen side gives none."""
+
+    complete_hidden_side: bool = param(
+        True,
+        "an object of a depth view whose seen side gives no grasp is grasped again with its "
+        "hidden side completed by its parts' fitted superquadrics (contacts there: seen false)",
+    )
+    free_space_margin: float = param(
+        0.003,
+        "a completing superquadric face is kept only this far (m) or more behind the seen "
+        "surface along the camera's ray; nearer, or in seen free space, it is dropped",
+        0.0, 0.1,
     )
     resolution: int = param(
         16, "latitude rows of each completing superquadric's mesh (about 8 x this^2 faces)", 3, 128,

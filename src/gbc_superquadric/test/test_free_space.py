@@ -2,15 +2,17 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from gbc_common.deadline import as_deadline
 from gbc_common.geometry import face_areas, sample_surface
-from gbc_common.model import ObjectMesh, Superquadric, matrix_to_quaternion
+from gbc_common.model import ObjectMesh, Part, SegmentedObject, Superquadric, matrix_to_quaternion
 from gbc_common.rays import RayScene
 from gbc_superquadric import solver
 from gbc_superquadric.completion import face_sides
-from gbc_superquadric.fit import DEFAULT_PARAMS, fit_out_of_free_space, fit_report
+from gbc_superquadric.fit import DEFAULT_PARAMS, fit_out_of_free_space, fit_parts, fit_report, part_points
 from gbc_superquadric.free_space import SeenFreeSpace
 from gbc_superquadric.mesh import superquadric_mesh
 
@@ -81,3 +83,27 @@ def test_one_sided_residuals_count_only_points_inside_the_solid():
     solver.one_sided(residual, jac, 2, 10.0)
     np.testing.assert_allclose(residual, [[0.5, -0.2, 0.0, -4.0]])  # data rows unchanged
     np.testing.assert_allclose(jac[0, :, 0], [1.0, 1.0, 0.0, 10.0])
+
+
+def test_fit_parts_keeps_a_seen_sides_fits_out_of_its_free_space():
+    """The stage fits a mesh whose viewpoint is set out of its free space, and only then
+    (that fit's effect: the test above; where no free space lies inside the plain fit, the
+    two are the same)."""
+    seen = _seen_side(_tilted_box())
+    labels = np.zeros(seen.face_count, dtype=np.int64)
+
+    def segmented(viewpoint) -> SegmentedObject:
+        mesh = ObjectMesh(seen.vertices, seen.faces, "box", "camera", viewpoint)
+        return SegmentedObject(mesh, labels, [Part(0, seen.face_count, 1.0)])
+
+    def fitted(viewpoint, params=DEFAULT_PARAMS) -> np.ndarray:
+        return fit_parts(segmented(viewpoint), params).parts[0].superquadric.shape_parameters()
+
+    points = part_points(segmented(None), 0, DEFAULT_PARAMS)
+    free_space = SeenFreeSpace(seen, CAMERA, DEFAULT_PARAMS.free_space_margin)
+    constrained = fit_out_of_free_space(points, DEFAULT_PARAMS, as_deadline(None), free_space, 0)
+    np.testing.assert_array_equal(fitted(CAMERA), constrained.shape_parameters())
+    plain = fit_report(points).superquadric.shape_parameters()
+    np.testing.assert_array_equal(fitted(None), plain)
+    off = dataclasses.replace(DEFAULT_PARAMS, seen_side_free_space=False)
+    np.testing.assert_array_equal(fitted(CAMERA, off), plain)

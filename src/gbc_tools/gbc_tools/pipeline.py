@@ -131,7 +131,6 @@ def run_pipeline(
     deadline: Deadline | None = None,
     on_stage: Callable[[str, PipelineResult], None] | None = None,
     handled: SegmentedObject | None = None,
-    viewpoint: np.ndarray | None = None,
 ) -> PipelineResult:
     """Run the stages up to `until` (segment, fit, handle, grasp) on one mesh.
 
@@ -154,9 +153,7 @@ def run_pipeline(
     (between trials), with status CANCELED. `on_stage(stage, result)` is called as each
     stage starts, with the results so far (progress feedback). `handled`, the segmented
     object of an earlier run up to "handle" on this mesh, skips those stages (several
-    hands on one object: segmentation, fitting and handle once). `viewpoint`: the mesh is
-    one side seen by a depth camera whose optical centre is there (mesh frame); with
-    `config.completion.constrain_fits` the fits then keep out of the space it saw empty.
+    hands on one object: segmentation, fitting and handle once).
     """
     if until not in UNTIL:
         raise GbcError(ErrorCode.INVALID_PARAMETER, f"until must be one of {sorted(UNTIL)}, got {until!r}")
@@ -202,17 +199,10 @@ def run_pipeline(
             )
             if UNTIL[until] >= 2:
                 from gbc_superquadric import fit_parts
-                from gbc_superquadric.free_space import SeenFreeSpace
 
                 stage = enter("superquadric")
-                free_space = None
-                if viewpoint is not None and config.completion.constrain_fits:
-                    views = config.completion
-                    free_space = SeenFreeSpace(mesh, viewpoint, views.free_space_margin,
-                                               views.free_space_weight, views.free_space_rounds)
                 result.segmented = _timed(
-                    timings, stage, fit_parts, result.segmented, config.seeded(config.fit), deadline,
-                    free_space,
+                    timings, stage, fit_parts, result.segmented, config.seeded(config.fit), deadline
                 )
             if UNTIL[until] >= 3:
                 from gbc_handle import choose_handle

@@ -26,8 +26,6 @@ from gbc_common.errors import GbcError
 from gbc_common.model import ObjectMesh, Status
 from gbc_tools.pipeline import PipelineConfig, PipelineResult, run_pipeline
 
-CAMERA_ORIGIN = np.zeros(3)  # the optical centre, in the optical frame every view point is in
-
 
 @dataclass
 class ViewObject:
@@ -81,7 +79,7 @@ def _run_object(meshed, config: PipelineConfig, until: str) -> ViewObject:
     if until == "grasp" and config.completion.complete_hidden_side:
         item.result, item.seen_faces = _grasp_seen_or_completed(meshed.mesh, config)
     else:
-        item.result = run_pipeline(meshed.mesh, config, until=until, viewpoint=CAMERA_ORIGIN)
+        item.result = run_pipeline(meshed.mesh, config, until=until)
     item.result.status.timings = {"cloud_to_mesh": meshed.seconds, **item.result.status.timings}
     item.status = item.result.status
     item.seconds += item.result.status.timings.get("total", 0.0)
@@ -94,7 +92,7 @@ def _grasp_seen_or_completed(mesh: ObjectMesh, config: PipelineConfig) -> tuple[
     the completed object's, its count of seen faces."""
     from gbc_superquadric.completion import complete_hidden_side
 
-    handled = run_pipeline(mesh, config, until="handle", viewpoint=CAMERA_ORIGIN)
+    handled = run_pipeline(mesh, config, until="handle")
     if not handled.status.success:
         return handled, None
     seen = run_pipeline(mesh, config, "grasp", handled=handled.segmented)
@@ -104,7 +102,7 @@ def _grasp_seen_or_completed(mesh: ObjectMesh, config: PipelineConfig) -> tuple[
     started = time.perf_counter()
     settings = config.completion
     try:
-        completed = complete_hidden_side(handled.segmented, CAMERA_ORIGIN, settings.free_space_margin,
+        completed = complete_hidden_side(handled.segmented, mesh.viewpoint, settings.free_space_margin,
                                          settings.resolution, settings.max_free_share)
     except GbcError as error:
         seen.status.message += f"; hidden side not completed: {error}"

@@ -41,7 +41,7 @@ rosbag2_bagfile_information:
       serialization_format: cdr
       type: gbc_interfaces/msg/ObjectMesh
       type_description_hash: 
-        RIHS01_94591ec54db8496c392b9865b1dd3eef78d74a98b5823fc0bc5f2211e03bf9ec
+        RIHS01_ab5531bd72da2e5c2f6d41e03bf80b9b4de75b4b67c02f026db2e40cb501a38a
   - message_count: 2
     topic_metadata:
       name: /gbc/cloud
@@ -87,7 +87,7 @@ rosbag2_bagfile_information:
       serialization_format: cdr
       type: gbc_interfaces/msg/SegmentedObject
       type_description_hash: 
-        RIHS01_f72f54f151d4052268907c4592b337ee7b0af18ab0ff0ac53cb9463a7f79752a
+        RIHS01_a34227051dd9f0b16d7c1133b090192f0c1d4d567e2f95b874e6f7295126f360
   - message_count: 14
     topic_metadata:
       name: /gbc/grasp
@@ -156,7 +156,7 @@ rosbag2_bagfile_information:
       serialization_format: cdr
       type: gbc_interfaces/msg/SegmentedObject
       type_description_hash: 
-        RIHS01_f72f54f151d4052268907c4592b337ee7b0af18ab0ff0ac53cb9463a7f79752a
+        RIHS01_a34227051dd9f0b16d7c1133b090192f0c1d4d567e2f95b874e6f7295126f360
   - message_count: 14
     topic_metadata:
       name: /gbc/segmented
@@ -179,5 +179,5 @@ rosbag2_bagfile_information:
       serialization_format: cdr
       type: gbc_interfaces/msg/SegmentedObject
       type_description_hash: 
-        RIHS01_f72f54f151d4052268907c4592b337ee7b0af18ab0ff0ac53cb9463a7f79752a
+        RIHS01_a34227051dd9f0b16d7c1133b090192f0c1d4d567e2f95b874e6f7295126f360
   version: 9
