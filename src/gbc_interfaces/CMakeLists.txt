@@ -26,6 +26,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "srv/PlanGrasp.srv"
   "srv/PlanViewGrasps.srv"
   "action/PlanGrasp.action"
+  "action/PlanViewGrasps.action"
   DEPENDENCIES std_msgs geometry_msgs sensor_msgs trajectory_msgs shape_msgs action_msgs
 )
 

@@ -119,3 +119,71 @@ def test_a_request_needs_exactly_one_view_input(test_node, client, depth, cloud,
     message = response.summary.status.message
     assert "exactly one of depth" in message and words in message
     assert list(response.objects) == []
+
+
+class _Goal:
+    """One view goal in flight: its feedback as it comes, then its result."""
+
+    def __init__(self, client, node, goal) -> None:
+        self.node, self.feedback = node, []
+        self._sent = client.send_goal_async(
+            goal, feedback_callback=lambda message: self.feedback.append(message.feedback))
+        assert spin_until(node, self._sent.done, timeout=30), "goal not answered"
+        self.handle = self._sent.result()
+        assert self.handle.accepted
+        self._result = self.handle.get_result_async()
+
+    def result(self, timeout: float = 180.0):
+        assert spin_until(self.node, self._result.done, timeout), "no result"
+        return self._result.result()
+
+
+@pytest.fixture(scope="module")
+def view_action(test_node, client):
+    from rclpy.action import ActionClient
+
+    from gbc_interfaces.action import PlanViewGrasps as PlanViewGraspsAction
+
+    action = ActionClient(test_node, PlanViewGraspsAction, f"{NAMESPACE}/gbc/plan_view_grasps")
+    assert action.wait_for_server(timeout_sec=60.0)
+    return action, PlanViewGraspsAction
+
+
+def _goal(goal_type, request: PlanViewGrasps.Request):
+    return goal_type.Goal(**{name: getattr(request, name) for name in
+                             ("depth", "camera_info", "cloud", "hand_name", "time_budget", "seed")})
+
+
+def test_the_view_action_answers_as_the_service_with_feedback_per_object(test_node, client,
+                                                                         view_action) -> None:
+    action, kind = view_action
+    request = _request()
+    goal = _Goal(action, test_node, _goal(kind, request))
+    answer = goal.result()
+    assert answer.status == 4  # GoalStatus.STATUS_SUCCEEDED
+    served = _call(test_node, client, request)
+    assert list(answer.result.summary.object_ids) == list(served.summary.object_ids)
+    assert [len(o.grasps) for o in answer.result.objects] == [len(o.grasps) for o in served.objects]
+    for mine, theirs in zip(answer.result.objects, served.objects, strict=True):
+        for a, b in zip(mine.grasps, theirs.grasps, strict=True):
+            assert [c.position for c in a.contacts] == [c.position for c in b.contacts]
+    stages = [f.stage for f in goal.feedback]
+    assert stages[:2] == ["scene", "cloud_to_mesh"] and stages.count("object") == 2
+    assert [len(f.objects) for f in goal.feedback if f.stage == "object"] == [1, 2]
+    assert goal.feedback[-1].objects_found == 2
+
+
+def test_a_cancelled_view_goal_ends_cancelled_and_the_server_goes_on(test_node, client, view_action) -> None:
+    action, kind = view_action
+    goal = _Goal(action, test_node, _goal(kind, _request()))
+    assert spin_until(test_node, lambda: any(f.stage == "cloud_to_mesh" for f in goal.feedback), timeout=60)
+    cancelling = goal.handle.cancel_goal_async()
+    assert spin_until(test_node, cancelling.done, timeout=30)
+    answer = goal.result()
+    assert answer.status == 5  # GoalStatus.STATUS_CANCELED
+    assert answer.result.summary.status.code == Status.CANCELED
+    assert "cancelled" in answer.result.summary.status.message
+    assert len(answer.result.objects) < 2
+    bad = _Goal(action, test_node, _goal(kind, _request(depth=False)))  # neither input
+    answer = bad.result()
+    assert answer.status == 6 and answer.result.summary.status.code == Status.INVALID_INPUT  # ABORTED

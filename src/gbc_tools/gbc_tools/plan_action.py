@@ -22,6 +22,7 @@ import traceback
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
+from typing import Any
 
 from rclpy._rclpy_pybind11 import RCLError
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
@@ -83,23 +84,27 @@ def input_header(request: PlanGrasp.Request):
     return request.mesh.header if len(request.mesh.triangles) else request.cloud.header
 
 
-class PlanGraspActionServer:
-    """The action server on `node`; `plan(node, request, cancel, on_stage)` does the work.
+class GoalServer:
+    """An action server on `node` whose goals run `work(goal_handle, cancel, set_stage)` on a
+    pool of their own, which returns (result, ErrorCode); `failure_result(status)` is the
+    result of a goal cancelled before its work ends, or whose work crashed.
 
-    The planning runs on a pool of its own: `execute` awaits it, so the node's executor
-    threads stay free for cancel requests, new goals and the service however many goals
-    run (at most GOAL_WORKERS plan at once; the others wait their turn, cancellable).
+    `execute` awaits the work, so the node's executor threads stay free for cancel
+    requests, new goals and the services however many goals run (at most GOAL_WORKERS run
+    at once; the others wait their turn, cancellable). A cancel request is always
+    accepted: it cancels the goal's Deadline (`cancel`), and the goal ends CANCELED at
+    once with `failure_result`, naming the stage last given to `set_stage`.
     """
 
-    def __init__(self, node: Node, plan: Callable[..., PipelineResult],
-                 limits: Callable[[], SizeLimits] | None = None) -> None:
-        self.node, self.plan, self.limits = node, plan, limits
+    def __init__(self, node: Node, action_type: type, name: str, work: Callable[..., tuple],
+                 failure_result: Callable[[Status], Any]) -> None:
+        self.node, self.name, self.work, self.failure_result = node, name, work, failure_result
         self._cancels: dict[bytes, Deadline] = {}
         self._results: dict[bytes, tuple[RclpyFuture, list[str]]] = {}  # what execute awaits, the stage
         self._lock = threading.Lock()
         self._pool = ThreadPoolExecutor(max_workers=GOAL_WORKERS, thread_name_prefix="plan_goal")
         self.server = ActionServer(
-            node, PlanGraspAction, ACTION_NAME, self.execute,
+            node, action_type, name, self.execute,
             goal_callback=lambda _goal: GoalResponse.ACCEPT,
             cancel_callback=self.on_cancel,
             callback_group=ReentrantCallbackGroup(),
@@ -127,11 +132,10 @@ class PlanGraspActionServer:
             if done is not None:
                 failed = Status.failure(GbcError(ErrorCode.CANCELED, f"cancelled during {stage[0]}"), {},
                                         stage=stage[0])
-                self._answer(done, (PlanGraspAction.Result(status=convert.status_to_msg(failed)),
-                                    ErrorCode.CANCELED))
+                self._answer(done, (self.failure_result(failed), ErrorCode.CANCELED))
         return CancelResponse.ACCEPT
 
-    async def execute(self, goal_handle) -> PlanGraspAction.Result:
+    async def execute(self, goal_handle) -> Any:
         """Every goal ends with a result; nothing it holds may raise out of here."""
         done, key = RclpyFuture(), bytes(goal_handle.goal_id.uuid)
         with self._lock:
@@ -155,7 +159,7 @@ class PlanGraspActionServer:
             else:
                 goal_handle.abort()
         except RCLError as error:  # a state the goal can no longer take: rclpy aborts it
-            self.node.get_logger().warning(f"{ACTION_NAME}: goal state: {error}")
+            self.node.get_logger().warning(f"{self.name}: goal state: {error}")
         return result
 
     def _answer(self, done: RclpyFuture, answer: tuple) -> None:
@@ -170,57 +174,72 @@ class PlanGraspActionServer:
         if executor is not None:
             executor.wake()
 
-    def _work(self, goal_handle) -> tuple[PlanGraspAction.Result, ErrorCode]:
-        """The goal's planning and its result message, on the pool; never raises."""
-        start = time.perf_counter()
-        cancel = self._cancel_of(goal_handle)
-        result = PlanGraspAction.Result()
+    def _work(self, goal_handle) -> tuple[Any, ErrorCode]:
+        """The goal's work and its result message, on the pool; never raises."""
+        key = bytes(goal_handle.goal_id.uuid)
+
+        def set_stage(stage: str) -> None:
+            with self._lock:
+                self._results.get(key, (None, [""]))[1][0] = stage
+
         try:
-            header, object_id = None, ""
-            try:
-                try:
-                    request = request_from_goal(goal_handle.request, self.limits() if self.limits else None)
-                finally:
-                    release_inputs(goal_handle.request)
-                header, object_id = input_header(request), request.mesh.object_id
-
-                grasps_sent = False
-
-                def on_stage(stage: str, so_far: PipelineResult) -> None:
-                    nonlocal grasps_sent
-                    with self._lock:
-                        self._results.get(bytes(goal_handle.goal_id.uuid), (None, [""]))[1][0] = stage
-                    if cancel.cancelled:
-                        return  # the goal has its result: no more feedback
-                    feedback = PlanGraspAction.Feedback(stage=stage, elapsed=time.perf_counter() - start)
-                    feedback.grasps = [convert.grasp_to_msg(g, header, so_far.status, object_id)
-                                       for g in so_far.grasps]
-                    grasps_sent |= bool(feedback.grasps)
-                    goal_handle.publish_feedback(feedback)
-
-                planned = self.plan(self.node, request, cancel, on_stage)
-                if planned.status.success and planned.grasps and not grasps_sent:
-                    # The grasp stage was the last: its grasps, as the feedback promises.
-                    on_stage("grasp", planned)
-            except GbcError as error:  # a bad goal
-                planned = PipelineResult(status=Status.failure(error, {}, stage="request"))
-            status = planned.status
-            status.timings["action"] = time.perf_counter() - start
-            result.status = convert.status_to_msg(status)
-            if header is not None:
-                result.segmented_object = convert.segmented_to_msg(planned.segmented, header, status,
-                                                                   object_id)
-                result.grasps = [convert.grasp_to_msg(g, header, status, object_id) for g in planned.grasps]
-            return result, ErrorCode(status.code)
+            return self.work(goal_handle, self._cancel_of(goal_handle), set_stage)
         except Exception as error:  # a bug: a result, never a raise
-            self.node.get_logger().error(f"{ACTION_NAME} goal crashed:\n{traceback.format_exc()}")
+            self.node.get_logger().error(f"{self.name} goal crashed:\n{traceback.format_exc()}")
             bug = GbcError(ErrorCode.INTERNAL_ERROR, f"{type(error).__name__}: {error}")
-            failed = Status.failure(bug, {}, stage="action")
-            result = PlanGraspAction.Result(status=convert.status_to_msg(failed))
-            return result, ErrorCode.INTERNAL_ERROR
+            return self.failure_result(Status.failure(bug, {}, stage="action")), ErrorCode.INTERNAL_ERROR
         finally:
             with self._lock:
-                self._cancels.pop(bytes(goal_handle.goal_id.uuid), None)
+                self._cancels.pop(key, None)
+
+
+class PlanGraspActionServer(GoalServer):
+    """`gbc/plan_grasp` on `node`; `plan(node, request, cancel, on_stage)` does the work."""
+
+    def __init__(self, node: Node, plan: Callable[..., PipelineResult],
+                 limits: Callable[[], SizeLimits] | None = None) -> None:
+        self.plan, self.limits = plan, limits
+        super().__init__(node, PlanGraspAction, ACTION_NAME, self._plan_goal,
+                         lambda status: PlanGraspAction.Result(status=convert.status_to_msg(status)))
+
+    def _plan_goal(self, goal_handle, cancel: Deadline, set_stage: Callable[[str], None],
+                   ) -> tuple[PlanGraspAction.Result, ErrorCode]:
+        start = time.perf_counter()
+        result = PlanGraspAction.Result()
+        header, object_id = None, ""
+        try:
+            try:
+                request = request_from_goal(goal_handle.request, self.limits() if self.limits else None)
+            finally:
+                release_inputs(goal_handle.request)
+            header, object_id = input_header(request), request.mesh.object_id
+
+            grasps_sent = False
+
+            def on_stage(stage: str, so_far: PipelineResult) -> None:
+                nonlocal grasps_sent
+                set_stage(stage)
+                if cancel.cancelled:
+                    return  # the goal has its result: no more feedback
+                feedback = PlanGraspAction.Feedback(stage=stage, elapsed=time.perf_counter() - start)
+                feedback.grasps = [convert.grasp_to_msg(g, header, so_far.status, object_id)
+                                   for g in so_far.grasps]
+                grasps_sent |= bool(feedback.grasps)
+                goal_handle.publish_feedback(feedback)
+
+            planned = self.plan(self.node, request, cancel, on_stage)
+            if planned.status.success and planned.grasps and not grasps_sent:
+                # The grasp stage was the last: its grasps, as the feedback promises.
+                on_stage("grasp", planned)
+        except GbcError as error:  # a bad goal
+            planned = PipelineResult(status=Status.failure(error, {}, stage="request"))
+        status = planned.status
+        status.timings["action"] = time.perf_counter() - start
+        result.status = convert.status_to_msg(status)
+        if header is not None:
+            result.segmented_object = convert.segmented_to_msg(planned.segmented, header, status, object_id)
+            result.grasps = [convert.grasp_to_msg(g, header, status, object_id) for g in planned.grasps]
+        return result, ErrorCode(status.code)
 
 
 def _await_cancel_state(goal_handle, seconds: float = 1.0) -> None:

@@ -52,6 +52,7 @@ from gbc_tools.pipeline import (
     stage_params_types,
 )
 from gbc_tools.plan_action import PlanGraspActionServer
+from gbc_tools.view_action import PlanViewGraspsActionServer
 from gbc_tools.view_service import answer_view
 
 EMPTY_FRAME = "frame_id is empty: every pose of the answer is in the input's frame"
@@ -107,14 +108,16 @@ class PlanGraspService(Node):
             PlanViewGrasps, "gbc/plan_view_grasps", self.handle_view_request,
             callback_group=ReentrantCallbackGroup(),
         )
+        self.view_action = PlanViewGraspsActionServer(self, self.base_config, check_hand)
         # Clients take the server for dead (NODE_DIED) once these stop, rather than wait out
         # the middleware's liveliness lease (~20 s) before a killed server leaves the graph.
         self.heartbeat = heartbeat.Heartbeat(self, heartbeat.SERVER_STAGE, lambda: heartbeat.PERIOD)
-        self.get_logger().info("gbc/plan_grasp ready (service and action), gbc/plan_view_grasps")
+        self.get_logger().info("gbc/plan_grasp and gbc/plan_view_grasps ready (services and actions)")
 
     def destroy_node(self) -> None:
         self.heartbeat.stop()
         self.action.shutdown()  # running goals stop, so the process can exit
+        self.view_action.shutdown()
         super().destroy_node()
 
     def _plan_goal(self, node: PlanGraspService, request: PlanGrasp.Request, *args: Any,

@@ -18,10 +18,12 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from gbc_common.deadline import Deadline
 from gbc_common.errors import GbcError
 from gbc_common.model import ObjectMesh, Status
 from gbc_tools.pipeline import PipelineConfig, PipelineResult, run_pipeline
@@ -47,28 +49,49 @@ class ViewResult:
     plane: np.ndarray | None = None
     objects: list[ViewObject] = field(default_factory=list)
     split_seconds: float = 0.0
+    found: int = 0  # objects the split found (the answered ones are `objects`)
 
 
 def run_view_pipeline(points: np.ndarray, view_id: str, config: PipelineConfig | None = None,
-                      until: str = "grasp") -> ViewResult:
+                      until: str = "grasp", cancel: Deadline | None = None,
+                      on_object: Callable[[str, ViewResult], None] | None = None) -> ViewResult:
     """Split the view (N, 3) or (H, W, 3), optical frame, NaN for no reading) and run every
-    object through the pipeline up to `until`. Never raises for bad input."""
+    object through the pipeline up to `until`. Never raises for bad input.
+
+    `cancel` (an action goal's): once cancelled, the view stops at its next check (between
+    the split, the meshing and the objects, and inside each object's stages); the view's
+    status is then CANCELED and the objects not reached are left out. `on_object(stage,
+    view)` is called as the split starts ("scene"), as the meshing starts ("cloud_to_mesh")
+    and after each object (its ViewObject last in `view.objects`, stage "object")."""
     from gbc_segmentation.scene import mesh_seen_sides, split_scene
 
     config = config or PipelineConfig()
+    cancel = cancel or Deadline.never()
     started = time.perf_counter()
+    view = ViewResult(view_id, Status())
+    notify = on_object or (lambda _stage, _view: None)
     try:
+        notify("scene", view)
+        cancel.check("scene")
         split = split_scene(points, view_id, config.seeded(config.scene))
+        view.plane, view.split_seconds = split.plane, time.perf_counter() - started
+        view.found = len(split.objects)
+        notify("cloud_to_mesh", view)
+        cancel.check("cloud_to_mesh")
+        for meshed in mesh_seen_sides(split, config.seeded(config.cloud), config.scene):
+            cancel.check("view")
+            view.objects.append(_run_object(meshed, config, until, cancel))
+            cancel.check(view.objects[-1].status.stage or "view")
+            notify("object", view)
     except GbcError as error:
-        return ViewResult(view_id, Status.failure(error, stage="scene"),
-                          split_seconds=time.perf_counter() - started)
-    view = ViewResult(view_id, Status(), split.plane, split_seconds=time.perf_counter() - started)
-    for meshed in mesh_seen_sides(split, config.seeded(config.cloud), config.scene):
-        view.objects.append(_run_object(meshed, config, until))
+        stage = error.stage or "scene"
+        view.status = Status.failure(error, stage=stage)
+        if view.split_seconds == 0.0:
+            view.split_seconds = time.perf_counter() - started
     return view
 
 
-def _run_object(meshed, config: PipelineConfig, until: str) -> ViewObject:
+def _run_object(meshed, config: PipelineConfig, until: str, cancel: Deadline | None = None) -> ViewObject:
     found = meshed.found
     item = ViewObject(found.object_id, found.points, found.normals, found.indices, Status(),
                       seconds=meshed.seconds)
@@ -77,25 +100,28 @@ def _run_object(meshed, config: PipelineConfig, until: str) -> ViewObject:
         return item
     item.mesh = meshed.mesh
     if until == "grasp" and config.completion.complete_hidden_side:
-        item.result, item.seen_faces = _grasp_seen_or_completed(meshed.mesh, config)
+        item.result, item.seen_faces = _grasp_seen_or_completed(meshed.mesh, config, cancel)
     else:
-        item.result = run_pipeline(meshed.mesh, config, until=until)
+        item.result = run_pipeline(meshed.mesh, config, until=until, deadline=cancel)
     item.result.status.timings = {"cloud_to_mesh": meshed.seconds, **item.result.status.timings}
     item.status = item.result.status
     item.seconds += item.result.status.timings.get("total", 0.0)
     return item
 
 
-def _grasp_seen_or_completed(mesh: ObjectMesh, config: PipelineConfig) -> tuple[PipelineResult, int | None]:
+def _grasp_seen_or_completed(mesh: ObjectMesh, config: PipelineConfig, cancel: Deadline | None = None,
+                             ) -> tuple[PipelineResult, int | None]:
     """The pipeline on the seen mesh; when its grasp stage finds nothing, the grasp again
     on the object completed on its hidden side. Returns the result and, when the grasps are
     the completed object's, its count of seen faces."""
     from gbc_superquadric.completion import complete_hidden_side
 
-    handled = run_pipeline(mesh, config, until="handle")
+    handled = run_pipeline(mesh, config, until="handle", deadline=cancel)
     if not handled.status.success:
         return handled, None
-    seen = run_pipeline(mesh, config, "grasp", handled=handled.segmented)
+    seen = run_pipeline(mesh, config, "grasp", handled=handled.segmented, deadline=cancel)
+    if cancel is not None and cancel.cancelled:
+        return seen, None
     seen.status.timings = _summed(handled.status.timings, seen.status.timings)
     if seen.status.success or seen.status.stage != "grasp":
         return seen, None
@@ -116,7 +142,7 @@ def _grasp_seen_or_completed(mesh: ObjectMesh, config: PipelineConfig) -> tuple[
     grasp = dataclasses.replace(
         config.grasp, friction_coefficient=config.grasp.friction_coefficient * settings.friction_share)
     retry = run_pipeline(completed.segmented.mesh, dataclasses.replace(config, grasp=grasp), "grasp",
-                         handled=completed.segmented)
+                         handled=completed.segmented, deadline=cancel)
     before = {**seen.status.timings, "view_completion": completion_seconds,
               "total": seen.status.timings["total"] + completion_seconds}
     timings = _summed(before, retry.status.timings, "grasp_completed")

@@ -16,6 +16,7 @@ from collections.abc import Callable
 from typing import Any
 
 from gbc_common.camera import depth_image_points
+from gbc_common.deadline import Deadline
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.model import Status
 from gbc_interfaces.msg import GraspList, ViewSummary
@@ -24,7 +25,7 @@ from gbc_ros import convert
 from gbc_ros.depth_image import depth_from_msg, intrinsics_from_msg, view_id
 from gbc_ros.pointcloud import cloud_to_arrays
 from gbc_tools.pipeline import PipelineConfig
-from gbc_tools.view_pipeline import run_view_pipeline
+from gbc_tools.view_pipeline import ViewResult, run_view_pipeline
 
 STAGE = "view_to_meshes"
 
@@ -60,12 +61,15 @@ def view_input(request: PlanViewGrasps.Request) -> str | None:
 
 
 def answer_view(request: PlanViewGrasps.Request, base: PipelineConfig, check_hand: Callable[[str], Any],
-                log_error: Callable[[str], Any]) -> PlanViewGrasps.Response:
-    """The response to one request; never raises (`check_hand` raises GbcError for a hand
-    that cannot be used; `log_error` hears a bug's traceback)."""
+                log_error: Callable[[str], Any], cancel: Deadline | None = None,
+                on_object: Callable[[str, ViewResult], None] | None = None) -> PlanViewGrasps.Response:
+    """The response to one request (or an action goal: the same fields); never raises
+    (`check_hand` raises GbcError for a hand that cannot be used; `log_error` hears a bug's
+    traceback). `cancel` and `on_object` go to run_view_pipeline: a cancelled view answers
+    CANCELED with the objects answered before."""
     response = PlanViewGrasps.Response()
     given = view_input(request)
-    header = request.cloud.header if given == "cloud" else request.depth.header
+    header = view_header(request)
     name = view_id(header)
     started = time.perf_counter()
     try:
@@ -83,7 +87,7 @@ def answer_view(request: PlanViewGrasps.Request, base: PipelineConfig, check_han
         else:
             points = depth_image_points(*depth_from_msg(request.depth),
                                         intrinsics_from_msg(request.camera_info))
-        result = run_view_pipeline(points, name, config)
+        result = run_view_pipeline(points, name, config, cancel=cancel, on_object=on_object)
     except GbcError as error:
         response.summary = _summary(header, name, Status.failure(error, stage=STAGE))
         return response
@@ -97,7 +101,7 @@ def answer_view(request: PlanViewGrasps.Request, base: PipelineConfig, check_han
     response.summary = _summary(header, name, status, [o.object_id for o in result.objects])
     if result.plane is not None:
         response.summary.plane = [float(v) for v in result.plane]
-    response.objects = [_object_list(item, header) for item in result.objects]
+    response.objects = [object_list(item, header) for item in result.objects]
     return response
 
 
@@ -106,6 +110,12 @@ def _summary(header, name: str, status: Status, object_ids: list[str] | None = N
                        status=convert.status_to_msg(status))
 
 
-def _object_list(item, header) -> GraspList:
+def object_list(item, header) -> GraspList:
+    """The GraspList answering one object of a view (its ranked grasps, or its failure)."""
     grasps = item.result.grasps if item.result is not None else []
     return convert.grasp_list_to_msg(grasps, header, item.status, object_id=item.object_id)
+
+
+def view_header(request: PlanViewGrasps.Request):
+    """The header of the request's input: its cloud's when it gives one, else its depth's."""
+    return request.cloud.header if view_input(request) == "cloud" else request.depth.header
