@@ -96,9 +96,7 @@ def _handle_right(item, view_faces: np.ndarray, handle_faces: set[int]) -> bool:
     if segmented is None or segmented.handle_part < 0:
         return False
     mesh = segmented.mesh
-    chosen = segmented.part_faces(segmented.handle_part)
-    if item.seen_faces is not None:  # a completed object: judge the seen faces only
-        chosen = chosen[chosen < item.seen_faces]
+    chosen = segmented.part_faces(segmented.handle_part)  # seen faces (the hidden side is apart)
     if len(chosen) == 0:
         return False
     centroids = mesh.vertices[mesh.faces[chosen]].mean(axis=1)
@@ -269,7 +267,7 @@ def _report(report, single: list[dict], scenes: list[dict], upper: dict, walls: 
                   "both"], by_side,
                  caption="Where the best grasp's contacts lie (all object views): seen surface, or the "
                          "hidden side completed by the parts' superquadrics when the seen side gave no "
-                         "grasp (planned with friction x view_completion.friction_share).")
+                         "grasp (planned with friction x grasp.hidden_side_friction_share).")
     upper_rows = list(upper.values())
     report.text(
         f"Upper bound, the same pipeline on each complete mesh: handle right "

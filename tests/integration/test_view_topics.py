@@ -157,3 +157,46 @@ def test_the_superquadric_node_fits_each_seen_side_out_of_its_free_space(test_no
         for mine, theirs in zip(again.parts, received.parts, strict=True):
             np.testing.assert_allclose(mine.superquadric.shape_parameters(),
                                        theirs.superquadric.shape_parameters(), rtol=1e-6, atol=1e-9)
+
+
+def test_a_seen_side_with_no_grasp_is_grasped_on_its_completed_hidden_side_over_topics(test_node) -> None:
+    """The spatula's handle seen from one side gives the jaw no opposite side; its mesh,
+    published on gbc/mesh as the one side a camera saw, is completed by the superquadric
+    node's fits and grasped there by the grasp node (separate processes): one contact on the
+    hidden side, marked unseen."""
+    from gbc_interfaces.msg import ObjectMesh as ObjectMeshMsg
+    from gbc_objects.views import place_on_table
+    from gbc_ros import convert
+    from gbc_ros.stage_node import PIPELINE_QOS
+    from gbc_tools.pipeline import PipelineConfig
+    from gbc_tools.view_pipeline import run_view_pipeline
+
+    camera = CameraIntrinsics.from_fov(320, 240, 58.0)
+    pose = look_at(np.array([0.35, -0.2, 0.35]), np.array([0.0, 0.0, 0.05]))
+    spatula = make_object("spatula", seed=101)
+    placed = place_on_table(spatula.mesh.vertices, 0.3, np.zeros(2))
+    view = render_view([(placed, spatula.mesh.faces)], pose, camera, DepthNoise(), np.random.default_rng(3))
+    seen = run_view_pipeline(depth_to_points(view.depth, camera), "drawer", PipelineConfig(),
+                             until="segment").objects[0].mesh
+    assert seen.viewpoint is not None
+    namespace = "/hidden_side_test"
+    process = start_process("gbc_tools.suite", ["--nodes", "segmentation", "superquadric", "handle", "grasp",
+                                                 "--ros-args", "-r", f"__ns:={namespace}",
+                                                 "-p", "grasp.hand:=franka_hand"])
+    try:
+        meshes = test_node.create_publisher(ObjectMeshMsg, f"{namespace}/gbc/mesh", PIPELINE_QOS)
+        grasps = Collector(test_node, GraspMsg, f"{namespace}/gbc/grasp")
+        header = Header(frame_id=FRAME)
+        for attempt in range(60):  # until the pipeline has matched and answered once
+            seen.object_id = f"drawer/object_{attempt}"
+            meshes.publish(convert.mesh_to_msg(seen, header))
+            if spin_until(test_node, lambda: len(grasps.messages) > 0, timeout=10.0):
+                break
+        answer = grasps.messages[0]
+        assert answer.status.code == Status.OK, answer.status.message
+        assert "hidden side completed" in answer.status.message
+        assert answer.hand_name == "franka_hand" and answer.header.frame_id == FRAME
+        flags = [contact.seen for contact in answer.contacts]
+        assert False in flags and True in flags
+    finally:
+        stop_process(process)

@@ -198,13 +198,56 @@ class Part:
 
 
 @dataclass
+class HiddenSide:
+    """The hidden side of a one-view object, completed by its parts' fitted superquadrics:
+    the completing faces (in the seen mesh's frame), each labelled with its part, and the
+    parts whose fits the seen free space refuted (not completed)."""
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    face_labels: np.ndarray
+    refuted_parts: list[int] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        self.vertices = np.ascontiguousarray(_rows_of_three(self.vertices, "vertices"), dtype=np.float64)
+        self.faces = np.ascontiguousarray(_rows_of_three(self.faces, "faces"), dtype=np.int64)
+        self.face_labels = np.ascontiguousarray(self.face_labels, dtype=np.int64).reshape(-1)
+        if self.face_labels.shape[0] != self.faces.shape[0]:
+            raise GbcError(ErrorCode.INVALID_INPUT, f"hidden side: {self.face_labels.shape[0]} labels "
+                           f"for {self.faces.shape[0]} faces")
+        if self.faces.size and (self.faces.min() < 0 or self.faces.max() >= self.vertices.shape[0]):
+            raise GbcError(ErrorCode.INVALID_INPUT, "hidden side: triangle indices out of range")
+
+    @property
+    def face_count(self) -> int:
+        return int(self.faces.shape[0])
+
+
+@dataclass
 class SegmentedObject:
-    """The object split into parts: one label per face plus the parts' descriptions."""
+    """The object split into parts: one label per face plus the parts' descriptions.
+
+    `hidden_side`: for a one-view mesh, the faces its parts' fits add on the side the
+    camera did not see (the superquadric stage's); `completed()` is the object with them.
+    """
 
     mesh: ObjectMesh
     face_labels: np.ndarray
     parts: list[Part] = field(default_factory=list)
     handle_part: int = NO_HANDLE
+    hidden_side: HiddenSide | None = None
+
+    def completed(self) -> SegmentedObject:
+        """The object with its hidden side's faces after the seen ones (seen faces keep
+        their indices: a face below `mesh.face_count` of the seen mesh is seen surface)."""
+        if self.hidden_side is None or self.hidden_side.face_count == 0:
+            return self
+        hidden = self.hidden_side
+        mesh = ObjectMesh(np.concatenate([self.mesh.vertices, hidden.vertices]),
+                          np.concatenate([self.mesh.faces, hidden.faces + self.mesh.vertex_count]),
+                          self.mesh.object_id, self.mesh.frame_id)
+        return SegmentedObject(mesh, np.concatenate([self.face_labels, hidden.face_labels]), self.parts,
+                               self.handle_part)
 
     def __post_init__(self) -> None:
         self.face_labels = np.ascontiguousarray(self.face_labels, dtype=np.int64).reshape(-1)

@@ -16,6 +16,7 @@ MIN_CONTACT_FORCE): the squeeze a robot stack should command.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -56,7 +57,52 @@ class HandPlan:
 def plan_grasps(
     segmented: SegmentedObject, params: GraspParams, deadline: Deadline | None = None
 ) -> list[Grasp]:
-    """The ranked grasps (best first, at least one); GbcError when there is none."""
+    """The ranked grasps (best first, at least one); GbcError when there is none.
+
+    A one-view object is grasped on what was seen where it can be: only when its seen side
+    gives no grasp, and it carries a hidden side (the superquadric stage's), is it grasped
+    again with that side completed, with the friction coefficient times
+    `hidden_side_friction_share`; each contact then says whether it is seen (its `face`
+    indexes `segmented.completed().mesh`, whose first faces are the seen mesh's)."""
+    try:
+        return _plan_grasps(segmented, params, deadline)
+    except GbcError as error:
+        hidden = segmented.hidden_side
+        stopped = error.code == ErrorCode.CANCELED or (deadline is not None and deadline.expired())
+        if hidden is None or stopped:
+            raise
+        refuted = (f"; the fits of parts {hidden.refuted_parts} cross seen free space: not completed"
+                   if hidden.refuted_parts else "")
+        if hidden.face_count == 0:
+            raise GbcError(error.code, f"{error}{refuted}", stage=error.stage) from None
+        margin = dataclasses.replace(
+            params, friction_coefficient=params.friction_coefficient * params.hidden_side_friction_share)
+        try:
+            grasps = _plan_grasps(segmented.completed(), margin, deadline)
+        except GbcError as retry:
+            raise GbcError(error.code, f"{error}; with the hidden side completed ({hidden.face_count} "
+                           f"faces) {retry.code.name}: {retry}{refuted}", stage=error.stage) from None
+    seen_faces = segmented.mesh.face_count
+    for grasp in grasps:
+        for contact in grasp.contacts:
+            contact.seen = 0 <= contact.face < seen_faces
+    return grasps
+
+
+def hidden_side_note(segmented: SegmentedObject, grasp: Grasp, params: GraspParams) -> str:
+    """What to tell the caller when the grasp is on a completed hidden side ('' when not)."""
+    hidden = segmented.hidden_side
+    if hidden is None or all(contact.seen for contact in grasp.contacts):
+        return ""
+    refuted = (f"; the fits of parts {hidden.refuted_parts} cross seen free space: not completed"
+               if hidden.refuted_parts else "")
+    return (f"grasped with the hidden side completed by the parts' superquadrics ({hidden.face_count} "
+            f"faces; friction x {params.hidden_side_friction_share}){refuted}")
+
+
+def _plan_grasps(
+    segmented: SegmentedObject, params: GraspParams, deadline: Deadline | None = None
+) -> list[Grasp]:
     if params.hand in ("", NO_HAND):
         grasp = plan_grasp(segmented, params, deadline)
         grasp.hand_name = NO_HAND

@@ -15,7 +15,7 @@ from gbc_common.colours import HAND_COLOUR
 from gbc_common.deadline import Deadline
 from gbc_common.errors import GbcError
 from gbc_common.model import Grasp, SegmentedObject, Status
-from gbc_grasp.hand_planner import plan_grasps
+from gbc_grasp.hand_planner import hidden_side_note, plan_grasps
 from gbc_grasp.params import GraspParams, check_hand
 from gbc_grasp.planner import fallback_note
 from gbc_grasp.validation import require_hand, validate_ranked
@@ -98,10 +98,11 @@ class GraspNode(StageNode):
         if validation.enabled:
             require_hand(params.hand)  # before any work
         grasps = plan_grasps(segmented, params, deadline)
-        notes = [fallback_note(segmented, grasps[0])]
+        notes = [fallback_note(segmented, grasps[0]), hidden_side_note(segmented, grasps[0], params)]
         if validation.enabled:
             simulation = SimulationParams(seed=params.seed)
-            checked = validate_ranked(segmented.mesh, grasps, validation.budget, simulation)
+            # A hidden side's contacts lie on the completed mesh.
+            checked = validate_ranked(segmented.completed().mesh, grasps, validation.budget, simulation)
             grasps = checked.grasps
             notes.append(checked.note())
         if self.marker_publisher.get_subscription_count():
@@ -113,6 +114,8 @@ class GraspNode(StageNode):
             )
         if notes[0]:
             self.get_logger().warning(f"{msg.object_id}: {notes[0]}")
+        if notes[1]:
+            self.get_logger().info(f"{msg.object_id}: {notes[1]}")
         note = "; ".join(n for n in notes if n)
         return convert.grasp_list_to_msg(grasps, msg.header, Status(message=note), object_id=msg.object_id)
 

@@ -17,6 +17,13 @@ class GraspParams(StageParams):
         0.5, "Coulomb friction coefficient mu between fingertip and object (> 0)", 0.0, 10.0
     )
     cone_edges: int = param(8, "edges of the linearised friction cone", 3, 64)
+    hidden_side_friction_share: float = param(
+        0.7,
+        "a one-view object whose seen side gives no grasp is grasped with its hidden side "
+        "completed by its parts' fits (SegmentedObject hidden_side), planned with the friction "
+        "coefficient times this: the margin for the hidden surface's unknown normals",
+        0.05, 1.0,
+    )
     threshold: float = param(
         1e-4,
         "minimum basis quality Q (eq. 7: |det B| / h_max^6, in [0, 1]) of the n-1 first "

@@ -245,7 +245,29 @@ def segmented_to_msg(
     msg.face_labels = _int32_array(segmented.face_labels)
     msg.parts = [part_to_msg(part) for part in segmented.parts]
     msg.handle_part = int(segmented.handle_part)
+    hidden = segmented.hidden_side
+    if hidden is not None:
+        msg.has_hidden_side = True
+        msg.hidden_side_vertices = _float32_array(hidden.vertices.reshape(-1))
+        msg.hidden_side_triangles = _uint32_array(hidden.faces.reshape(-1))
+        msg.hidden_side_labels = _int32_array(hidden.face_labels)
+        msg.refuted_parts = [int(label) for label in hidden.refuted_parts]
     return msg
+
+
+def _hidden_side_from_msg(msg: SegmentedObjectMsg, known: set[int]) -> model.HiddenSide | None:
+    if not msg.has_hidden_side:
+        return None
+    if len(msg.hidden_side_vertices) % 3 or len(msg.hidden_side_triangles) % 3:
+        raise GbcError(ErrorCode.INVALID_INPUT, "hidden_side_vertices and hidden_side_triangles must hold "
+                       "multiples of 3 values")
+    labels = np.frombuffer(msg.hidden_side_labels, dtype=np.int32).astype(np.int64)
+    if set(np.unique(labels).tolist()) - known:
+        raise GbcError(ErrorCode.INVALID_INPUT, "hidden_side_labels use labels with no Part")
+    return model.HiddenSide(
+        np.frombuffer(msg.hidden_side_vertices, dtype=np.float32).astype(np.float64).reshape(-1, 3),
+        np.frombuffer(msg.hidden_side_triangles, dtype=np.uint32).astype(np.int64).reshape(-1, 3),
+        labels, [int(label) for label in msg.refuted_parts])
 
 
 def segmented_from_msg(msg: SegmentedObjectMsg) -> model.SegmentedObject:
@@ -270,7 +292,8 @@ def segmented_from_msg(msg: SegmentedObjectMsg) -> model.SegmentedObject:
         raise GbcError(ErrorCode.INVALID_INPUT, f"face_labels use labels {sorted(unknown)} with no Part")
     if msg.handle_part != model.NO_HANDLE and msg.handle_part not in known:
         raise GbcError(ErrorCode.INVALID_INPUT, f"handle_part {msg.handle_part} is not a part label")
-    return model.SegmentedObject(mesh=mesh, face_labels=labels, parts=parts, handle_part=msg.handle_part)
+    return model.SegmentedObject(mesh=mesh, face_labels=labels, parts=parts, handle_part=msg.handle_part,
+                                 hidden_side=_hidden_side_from_msg(msg, known))
 
 
 # --- Grasps -------------------------------------------------------------------------------

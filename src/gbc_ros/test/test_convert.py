@@ -94,6 +94,24 @@ def test_a_seen_sides_viewpoint_travels_with_its_mesh():
     assert not whole.one_view and convert.mesh_from_msg(whole).viewpoint is None
 
 
+def test_a_hidden_side_travels_with_its_segmented_object():
+    from gbc_common.model import HiddenSide
+
+    seen = tetrahedron()
+    segmented = model.SegmentedObject(seen, np.zeros(seen.face_count, dtype=np.int64),
+                                      [model.Part(0, seen.face_count, 1.0)])
+    segmented.hidden_side = HiddenSide(seen.vertices + 1.0, seen.faces[:2], [0, 0], refuted_parts=[3])
+    header = Header(frame_id="camera")
+    back = convert.segmented_from_msg(roundtrip(convert.segmented_to_msg(segmented, header, model.Status())))
+    np.testing.assert_array_equal(back.hidden_side.faces, seen.faces[:2])
+    np.testing.assert_allclose(back.hidden_side.vertices, seen.vertices + 1.0, rtol=1e-7)
+    assert back.hidden_side.face_labels.tolist() == [0, 0] and back.hidden_side.refuted_parts == [3]
+    assert back.completed().mesh.face_count == seen.face_count + 2
+    segmented.hidden_side = None
+    plain = convert.segmented_to_msg(segmented, header, model.Status())
+    assert not plain.has_hidden_side and convert.segmented_from_msg(plain).hidden_side is None
+
+
 def test_shape_msgs_mesh_roundtrip():
     mesh = tetrahedron()
     shape = roundtrip(convert.mesh_to_shape_msg(mesh))

@@ -5,10 +5,9 @@ from gbc_common.coding import object_coding  # the one coding, shared with gbc_h
 from gbc_superquadric.fit import fit_parts, fit_superquadric
 from gbc_superquadric.mesh import superquadric_mesh, surface_points
 from gbc_superquadric.model import inside_outside
-from gbc_superquadric.params import CompletionParams, FitParams
+from gbc_superquadric.params import FitParams
 
 __all__ = [
-    "CompletionParams",
     "FitParams",
     "fit_parts",
     "fit_superquadric",

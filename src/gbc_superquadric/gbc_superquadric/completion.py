@@ -18,13 +18,14 @@ surface.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.geometry import face_areas
-from gbc_common.model import ObjectMesh, SegmentedObject
+from gbc_common.model import HiddenSide, ObjectMesh, SegmentedObject
 from gbc_common.rays import RayScene
 from gbc_superquadric.mesh import superquadric_mesh
 
@@ -57,21 +58,21 @@ def face_sides(seen: RayScene, vertices: np.ndarray, faces: np.ndarray, camera_o
     return hidden, free
 
 
-def complete_hidden_side(segmented: SegmentedObject, camera_origin: np.ndarray,
-                         free_space_margin: float, resolution: int,
-                         max_free_share: float = 1.0) -> CompletedObject:
-    """`segmented` (fitted, seen from `camera_origin` in its mesh's frame) with each
-    fitted part's hidden superquadric surface added, labelled with the part. A fit with
+def hidden_side(segmented: SegmentedObject, camera_origin: np.ndarray, free_space_margin: float,
+                resolution: int, max_free_share: float = 1.0) -> HiddenSide:
+    """The faces each fitted part of `segmented` (seen from `camera_origin`, its mesh's
+    frame) adds on the side the camera could not see, labelled with the part. A fit with
     more than `max_free_share` of its surface area in seen free space crosses what the
-    camera saw empty: it describes no hidden side, and its part is left as seen."""
+    camera saw empty: it describes no hidden side, and its part is listed as refuted."""
     if free_space_margin < 0:
         raise GbcError(ErrorCode.INVALID_PARAMETER,
                        f"free_space_margin must be >= 0, got {free_space_margin}")
     camera_origin = np.asarray(camera_origin, dtype=np.float64).reshape(3)
     mesh = segmented.mesh
-    vertices, faces, labels = [mesh.vertices], [mesh.faces], [segmented.face_labels]
     seen = RayScene(mesh.vertices, mesh.faces)  # built once, for every part's rays
-    offset = mesh.vertex_count
+    vertices, faces = [np.zeros((0, 3))], [np.zeros((0, 3), dtype=np.int64)]
+    labels = [np.zeros(0, dtype=np.int64)]
+    offset = 0
     crossing: list[int] = []
     for part in segmented.parts:
         if part.superquadric is None or part.superquadric.degenerate:
@@ -88,9 +89,14 @@ def complete_hidden_side(segmented: SegmentedObject, camera_origin: np.ndarray,
         faces.append(part_faces[keep] + offset)
         labels.append(np.full(int(keep.sum()), part.label, dtype=np.int64))
         offset += part_vertices.shape[0]
-    completed_mesh = ObjectMesh(np.concatenate(vertices), np.concatenate(faces), mesh.object_id,
-                                mesh.frame_id)
-    completed = SegmentedObject(completed_mesh, np.concatenate(labels), segmented.parts,
-                                segmented.handle_part)
-    return CompletedObject(completed, mesh.face_count, completed_mesh.face_count - mesh.face_count,
-                           crossing)
+    return HiddenSide(np.concatenate(vertices), np.concatenate(faces), np.concatenate(labels), crossing)
+
+
+def complete_hidden_side(segmented: SegmentedObject, camera_origin: np.ndarray,
+                         free_space_margin: float, resolution: int,
+                         max_free_share: float = 1.0) -> CompletedObject:
+    """`segmented` with its `hidden_side` (as `hidden_side` makes it) added after its seen faces."""
+    hidden = hidden_side(segmented, camera_origin, free_space_margin, resolution, max_free_share)
+    with_hidden = dataclasses.replace(segmented, hidden_side=hidden)
+    return CompletedObject(with_hidden.completed(), segmented.mesh.face_count, hidden.face_count,
+                           hidden.refuted_parts)

@@ -72,6 +72,7 @@ from gbc_common.geometry import face_areas, sample_surface
 from gbc_common.model import ModelClass, SegmentedObject, Superquadric, matrix_to_quaternion
 from gbc_superquadric import solver
 from gbc_superquadric.classes import Deformation, class_of
+from gbc_superquadric.completion import hidden_side
 from gbc_superquadric.free_space import SeenFreeSpace
 from gbc_superquadric.model import unbend_points
 from gbc_superquadric.params import FitParams
@@ -898,6 +899,9 @@ def fit_parts_timed(
             used = np.unique(result.mesh.faces[faces_of[index]])
             part.superquadric = degenerate_box(result.mesh.vertices[used])
         times.append(time.perf_counter() - started)
+    if result.mesh.viewpoint is not None and params.complete_hidden_side:
+        result.hidden_side = hidden_side(result, result.mesh.viewpoint, params.free_space_margin,
+                                         params.completion_resolution, params.max_free_share)
     return result, times
 
 
@@ -906,9 +910,11 @@ def fit_parts(
 ) -> SegmentedObject:
     """A copy of the segmented object with every part's superquadric fitted.
 
-    A mesh of one seen side (`mesh.viewpoint` set, `params.seen_side_free_space`): every
-    fitted solid is kept out of the space that camera saw empty near its part
-    (free_space.py, `fit_out_of_free_space`).
+    A mesh of one seen side (`mesh.viewpoint` set): with `params.seen_side_free_space`
+    every fitted solid is kept out of the space that camera saw empty near its part
+    (free_space.py, `fit_out_of_free_space`), and with `params.complete_hidden_side` the
+    copy's `hidden_side` holds the faces the fits add where the camera could not see
+    (completion.py).
 
     Parts with no area, fewer than `min_points` distinct points, or collinear/coplanar
     points get a best-effort box flagged `degenerate`; so do all but the `max_parts`

@@ -99,7 +99,10 @@ class FitParams(StageParams):
     )
     free_space_margin: float = param(
         0.003,
-        "seen free space begins this far (m) from the seen surface: the depth noise", 0.0, 0.1,
+        "seen free space begins this far (m) from the seen surface (the depth noise); a face "
+        "completing the hidden side is kept only this far or more behind the seen surface "
+        "along the camera's ray",
+        0.0, 0.1,
     )
     free_space_weight: float = param(
         10.0,
@@ -113,26 +116,12 @@ class FitParams(StageParams):
         "fit's crossing, which points drawn around the part rarely hit)",
         0, 10,
     )
-    seed: int = param(0, "seed of the surface samples and subsets", 0, SEED_MAX)
-
-
-@dataclass(frozen=True)
-class CompletionParams(StageParams):
-    """The hidden side of a one-view object completed by its fitted superquadrics
-    (gbc_superquadric.completion), for the grasp when the seen side gives none."""
-
     complete_hidden_side: bool = param(
         True,
-        "an object of a depth view whose seen side gives no grasp is grasped again with its "
-        "hidden side completed by its parts' fitted superquadrics (contacts there: seen false)",
+        "a one-view mesh's parts' fits also complete its hidden side (SegmentedObject "
+        "hidden_side): the grasp stage grasps there when the seen side gives no grasp",
     )
-    free_space_margin: float = param(
-        0.003,
-        "a completing superquadric face is kept only this far (m) or more behind the seen "
-        "surface along the camera's ray; nearer, or in seen free space, it is dropped",
-        0.0, 0.1,
-    )
-    resolution: int = param(
+    completion_resolution: int = param(
         16, "latitude rows of each completing superquadric's mesh (about 8 x this^2 faces)", 3, 128,
     )
     max_free_share: float = param(
@@ -143,9 +132,4 @@ class CompletionParams(StageParams):
         "side, none in free space)",
         0.0, 1.0,
     )
-    friction_share: float = param(
-        0.7,
-        "a grasp on the completed object is planned with the friction coefficient times this: "
-        "the margin for the hidden surface's unknown normals",
-        0.05, 1.0,
-    )
+    seed: int = param(0, "seed of the surface samples and subsets", 0, SEED_MAX)

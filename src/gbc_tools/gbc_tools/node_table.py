@@ -22,8 +22,8 @@ class Node:
 
 # The plan_grasp_service runs every stage in one process, so it declares every stage's
 # namespace (and none of `node.*`: it has no input topic).
-_ALL_STAGES = ("segmentation", "cloud_to_mesh", "view_to_meshes", "view_completion", "superquadric",
-               "handle", "grasp", "validation")
+_ALL_STAGES = ("segmentation", "cloud_to_mesh", "view_to_meshes", "superquadric", "handle", "grasp",
+               "validation")
 
 NODES = {
     "cloud_to_mesh": Node("gbc_segmentation.node:main_cloud_to_mesh", ("cloud_to_mesh", "node")),

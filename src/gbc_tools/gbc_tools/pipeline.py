@@ -42,7 +42,6 @@ class PipelineConfig:
     segmentation: Any = field(default_factory=lambda: _default("gbc_segmentation", "SegmentationParams"))
     cloud: Any = field(default_factory=lambda: _default("gbc_segmentation", "CloudToMeshParams"))
     scene: Any = field(default_factory=lambda: _default("gbc_segmentation.params", "SceneParams"))
-    completion: Any = field(default_factory=lambda: _default("gbc_superquadric", "CompletionParams"))
     fit: Any = field(default_factory=lambda: _default("gbc_superquadric", "FitParams"))
     handle: Any = field(default_factory=lambda: _default("gbc_handle", "HandleParams"))
     grasp: Any = field(default_factory=lambda: _default("gbc_grasp", "GraspParams"))
@@ -62,8 +61,8 @@ class PipelineConfig:
         return SizeLimits(self.segmentation.max_vertices, self.segmentation.max_faces)
 
     def validate(self) -> PipelineConfig:
-        for params in (self.segmentation, self.cloud, self.scene, self.completion, self.fit, self.handle,
-                       self.grasp, self.validation):
+        for params in (self.segmentation, self.cloud, self.scene, self.fit, self.handle, self.grasp,
+                       self.validation):
             params.validate()
         return self
 
@@ -73,7 +72,6 @@ NAMESPACES = {
     "segmentation": "segmentation",
     "cloud_to_mesh": "cloud",
     "view_to_meshes": "scene",
-    "view_completion": "completion",
     "superquadric": "fit",
     "handle": "handle",
     "grasp": "grasp",
@@ -214,20 +212,22 @@ def run_pipeline(
                 )
         if UNTIL[until] >= 4:
             from gbc_grasp import fallback_note
-            from gbc_grasp.hand_planner import plan_grasps
+            from gbc_grasp.hand_planner import hidden_side_note, plan_grasps
 
             stage = enter("grasp")
             result.grasps = _timed(
                 timings, stage, plan_grasps, result.segmented, config.seeded(config.grasp), deadline
             )
             result.grasp = result.grasps[0]
-            result.status.message = fallback_note(result.segmented, result.grasp)
+            notes = (fallback_note(result.segmented, result.grasp),
+                     hidden_side_note(result.segmented, result.grasp, config.grasp))
+            result.status.message = "; ".join(note for note in notes if note)
             if config.validation.enabled:
                 from gbc_grasp.validation import validate_ranked
 
                 stage = enter(VALIDATION)
-                checked = _timed(
-                    timings, stage, validate_ranked, result.segmented.mesh, result.grasps,
+                checked = _timed(  # a hidden side's contacts lie on the completed mesh
+                    timings, stage, validate_ranked, result.segmented.completed().mesh, result.grasps,
                     config.validation.budget, config.seeded(config.simulation),
                     lambda: deadline.cancelled,
                 )

@@ -3,7 +3,6 @@ before its points are converted one by one (a million-point shape_mesh took a se
 
 from __future__ import annotations
 
-import threading
 from types import SimpleNamespace
 
 import pytest
@@ -52,7 +51,7 @@ def test_a_shape_mesh_within_the_limits_becomes_the_request_mesh():
 
 
 class _GoalHandle:
-    """What `PlanGraspActionServer._work` reads of an rclpy ServerGoalHandle."""
+    """What `PlanGraspActionServer._plan_goal` reads of an rclpy ServerGoalHandle."""
 
     def __init__(self, goal: PlanGrasp.Goal) -> None:
         self.request, self.goal_id = goal, SimpleNamespace(uuid=bytes(16))
@@ -74,11 +73,10 @@ def test_a_goal_keeps_no_bulk_input_once_its_request_is_made(vertices):
         planned.append(request)
         return PipelineResult(status=Status.failure(GbcError(ErrorCode.NO_FORCE_CLOSURE, "none"), {}))
 
-    server = SimpleNamespace(limits=lambda: SizeLimits(10_000, 20_000), _lock=threading.Lock(),
-                             _cancels={}, _results={}, node=None, plan=plan)
-    server._cancel_of = lambda handle: plan_action.Deadline.never()
+    server = SimpleNamespace(limits=lambda: SizeLimits(10_000, 20_000), node=None, plan=plan)
     handle = _GoalHandle(goal)
-    _result, code = plan_action.PlanGraspActionServer._work(server, handle)
+    _result, code = plan_action.PlanGraspActionServer._plan_goal(server, handle, plan_action.Deadline.never(),
+                                                                 lambda _stage: None)
     assert not handle.request.shape_mesh.vertices and not handle.request.shape_mesh.triangles
     assert not handle.request.mesh.vertices and handle.request.cloud.width == 0
     if vertices > 400:

@@ -92,24 +92,28 @@ def test_a_one_sided_part_is_grasped_on_its_completed_hidden_side_and_says_so() 
     view = render_view([(placed, spatula.mesh.faces)], POSE, CAMERA, DepthNoise(), np.random.default_rng(3))
     points = depth_to_points(view.depth, CAMERA)
     config = PipelineConfig(grasp=GraspParams(hand="franka_hand"))
-    seen_only = dataclasses.replace(config, completion=dataclasses.replace(config.completion,
-                                                                           complete_hidden_side=False))
+    seen_only = dataclasses.replace(config, fit=dataclasses.replace(config.fit, complete_hidden_side=False))
     refused = run_view_pipeline(points, "drawer", seen_only).objects[0]
-    assert refused.status.code == ErrorCode.HAND_APERTURE and refused.seen_faces is None
+    assert refused.status.code == ErrorCode.HAND_APERTURE
+    assert refused.result.segmented.hidden_side is None
 
     found = run_view_pipeline(points, "drawer", config).objects[0]
     assert found.status.success, found.status.message
     assert "hidden side completed" in found.status.message
-    assert {"view_completion", "grasp_completed"} <= set(found.status.timings)
+    segmented = found.result.segmented
+    assert segmented.mesh.face_count == found.mesh.face_count and segmented.hidden_side.face_count > 0
     grasp = found.result.grasps[0]
     assert grasp.friction_coefficient == pytest.approx(
-        config.grasp.friction_coefficient * config.completion.friction_share)
+        config.grasp.friction_coefficient * config.grasp.hidden_side_friction_share)
     seen_surface = RayScene(found.mesh.vertices, found.mesh.faces)
     unseen = [c for c in grasp.contacts if not c.seen]
     assert unseen and len(unseen) < len(grasp.contacts)
+    completed = segmented.completed().mesh
     for contact in grasp.contacts:
-        assert contact.seen == (contact.face < found.seen_faces)
+        assert contact.seen == (contact.face < found.mesh.face_count)
+        corners = completed.vertices[completed.faces[contact.face]]  # the face it names holds it
+        assert np.linalg.norm(corners.mean(axis=0) - contact.position) < 0.02
     for contact in unseen:  # the camera's ray to it meets the seen surface first
         distance = float(np.linalg.norm(contact.position))
         hit = seen_surface.first_hits(np.zeros((1, 3)), contact.position[None] / distance)[0][0]
-        assert hit < distance - config.completion.free_space_margin + 1e-4
+        assert hit < distance - config.fit.free_space_margin + 1e-4

@@ -87,7 +87,7 @@ rosbag2_bagfile_information:
       serialization_format: cdr
       type: gbc_interfaces/msg/SegmentedObject
       type_description_hash: 
-        RIHS01_a34227051dd9f0b16d7c1133b090192f0c1d4d567e2f95b874e6f7295126f360
+        RIHS01_2b1159334052c5de614bd25aafbf864001f6f602ceea63a9a97a626bc1ed3c41
   - message_count: 14
     topic_metadata:
       name: /gbc/grasp
@@ -156,7 +156,7 @@ rosbag2_bagfile_information:
       serialization_format: cdr
       type: gbc_interfaces/msg/SegmentedObject
       type_description_hash: 
-        RIHS01_a34227051dd9f0b16d7c1133b090192f0c1d4d567e2f95b874e6f7295126f360
+        RIHS01_2b1159334052c5de614bd25aafbf864001f6f602ceea63a9a97a626bc1ed3c41
   - message_count: 14
     topic_metadata:
       name: /gbc/segmented
@@ -179,5 +179,5 @@ rosbag2_bagfile_information:
       serialization_format: cdr
       type: gbc_interfaces/msg/SegmentedObject
       type_description_hash: 
-        RIHS01_a34227051dd9f0b16d7c1133b090192f0c1d4d567e2f95b874e6f7295126f360
+        RIHS01_2b1159334052c5de614bd25aafbf864001f6f602ceea63a9a97a626bc1ed3c41
   version: 9
