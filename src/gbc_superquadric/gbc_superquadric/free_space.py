@@ -16,6 +16,8 @@ about its centre: the space a fit of that part can reach.
 
 from __future__ import annotations
 
+from functools import cached_property
+
 import numpy as np
 
 from gbc_common.model import ObjectMesh, Superquadric
@@ -44,21 +46,20 @@ class SeenFreeSpace:
         self.margin = float(margin)
         self.weight = float(weight)
         self.rounds = int(rounds)
-        self._scene: RayScene | None = None
 
+    @cached_property
     def _rays(self) -> RayScene:
-        if self._scene is None:
-            self._scene = RayScene(self.mesh.vertices, self.mesh.faces)
-        return self._scene
+        """The seen mesh's ray scene, built on first use (a fit with no free space needs none)."""
+        return RayScene(self.mesh.vertices, self.mesh.faces)
 
     def free(self, points: np.ndarray) -> np.ndarray:
         """Mask of `points` (K, 3) in seen free space."""
         offsets = points - self.viewpoint
         distance = np.linalg.norm(offsets, axis=1)
         directions = offsets / np.maximum(distance, 1e-12)[:, None]
-        hits, _ = self._rays().first_hits(np.broadcast_to(self.viewpoint, points.shape), directions)
+        hits, _ = self._rays.first_hits(np.broadcast_to(self.viewpoint, points.shape), directions)
         before = ~np.isfinite(hits) | (hits > distance + self.margin)
-        return before & (self._rays().distances(points) >= self.margin)
+        return before & (self._rays.distances(points) >= self.margin)
 
     def near_part(self, part_points: np.ndarray, count: int, seed: int) -> np.ndarray:
         """Up to `count` points (K, 3) of seen free space around the part whose surface
