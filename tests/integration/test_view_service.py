@@ -187,3 +187,51 @@ def test_a_cancelled_view_goal_ends_cancelled_and_the_server_goes_on(test_node, 
     bad = _Goal(action, test_node, _goal(kind, _request(depth=False)))  # neither input
     answer = bad.result()
     assert answer.status == 6 and answer.result.summary.status.code == Status.INVALID_INPUT  # ABORTED
+
+
+def test_a_cloud_in_the_robots_frame_with_its_camera_pose_is_answered_in_that_frame(test_node, client):
+    """The view's cloud moved into a base frame, camera_pose placing the camera there: the
+    same objects and table, every grasp in that frame, its seen contacts on the moved
+    cloud. (The grasps themselves may differ: gravity is the frame's -z.)"""
+    from geometry_msgs.msg import Point, Pose, Quaternion
+    from scipy.spatial import cKDTree
+    from scipy.spatial.transform import Rotation
+
+    from gbc_ros.pointcloud import cloud_to_arrays
+
+    in_camera = _call(test_node, client, _request(depth=False, cloud=True))
+    rotation = Rotation.from_euler("xyz", [-2.0, 0.1, 0.4])
+    translation = np.array([0.4, -0.1, 1.1])
+    request = _request(depth=False, cloud=True)
+    moved = rotation.apply(cloud_to_arrays(request.cloud)[0]) + translation
+    request.cloud = arrays_to_cloud(moved, header=Header(frame_id="base_link", stamp=Time(sec=77)))
+    x, y, z, w = rotation.as_quat()
+    request.camera_pose = Pose(position=Point(x=translation[0], y=translation[1], z=translation[2]),
+                               orientation=Quaternion(x=x, y=y, z=z, w=w))
+    in_base = _call(test_node, client, request)
+    assert in_base.summary.status.code == Status.OK, in_base.summary.status.message
+    assert list(in_base.summary.object_ids) == list(in_camera.summary.object_ids)
+    normal = rotation.apply(in_camera.summary.plane[:3])  # towards the camera, where the pose puts it
+    offset = in_camera.summary.plane[3] - normal @ translation
+    np.testing.assert_allclose(in_base.summary.plane, [*normal, offset], atol=1e-6)
+    cloud = cKDTree(moved)
+    for listed in in_base.objects:
+        assert listed.header.frame_id == "base_link"
+        assert listed.grasps, listed.status.message
+        for grasp in listed.grasps:
+            assert grasp.grasp_pose.header.frame_id == "base_link"
+        seen = [[c.position.x, c.position.y, c.position.z] for c in listed.grasps[0].contacts if c.seen]
+        assert seen and cloud.query(seen)[0].max() < 0.003
+
+
+def test_a_camera_pose_with_a_depth_image_or_not_a_rotation_is_refused(test_node, client) -> None:
+    request = _request()
+    request.camera_pose.position.x = 0.5
+    response = _call(test_node, client, request)
+    assert response.summary.status.code == Status.INVALID_INPUT
+    assert "camera_pose is for a cloud" in response.summary.status.message
+    request = _request(depth=False, cloud=True)
+    request.camera_pose.orientation.x = float("nan")
+    response = _call(test_node, client, request)
+    assert response.summary.status.code == Status.INVALID_INPUT
+    assert "camera_pose" in response.summary.status.message

@@ -75,15 +75,17 @@ def outward_oriented(mesh: ObjectMesh) -> tuple[ObjectMesh, bool]:
     return flipped, True
 
 
-def placement(position: np.ndarray, quaternion: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-    """(rotation, translation) of a pose that places an object given in its own frame;
-    None for the identity. An all-zero quaternion (a message's default) is the identity
-    rotation. GbcError(INVALID_INPUT) for a non-finite position or quaternion, or one of
-    (numerically) zero length; any other quaternion is normalised."""
+def placement(position: np.ndarray, quaternion: np.ndarray, what: str = "object_pose",
+              ) -> tuple[np.ndarray, np.ndarray] | None:
+    """(rotation, translation) of a pose that places an object (or a camera: `what` names
+    the pose in errors) given in its own frame; None for the identity. An all-zero
+    quaternion (a message's default) is the identity rotation. GbcError(INVALID_INPUT) for
+    a non-finite position or quaternion, or one of (numerically) zero length; any other
+    quaternion is normalised."""
     position = np.asarray(position, dtype=np.float64).reshape(3)
     quaternion = np.asarray(quaternion, dtype=np.float64).reshape(4)
     if not (np.all(np.isfinite(position)) and np.all(np.isfinite(quaternion))):
-        raise GbcError(ErrorCode.INVALID_INPUT, f"object_pose is not finite: {position}, {quaternion}")
+        raise GbcError(ErrorCode.INVALID_INPUT, f"{what} is not finite: {position}, {quaternion}")
     if not quaternion.any():
         rotation = np.eye(3)
     else:
@@ -91,7 +93,7 @@ def placement(position: np.ndarray, quaternion: np.ndarray) -> tuple[np.ndarray,
         if length < 1e-9:
             raise GbcError(
                 ErrorCode.INVALID_INPUT,
-                f"object_pose quaternion {quaternion.tolist()} has length {length:.3g}: not a rotation",
+                f"{what} quaternion {quaternion.tolist()} has length {length:.3g}: not a rotation",
             )
         rotation = quaternion_to_matrix(quaternion / length)
     if not position.any() and np.array_equal(rotation, np.eye(3)):

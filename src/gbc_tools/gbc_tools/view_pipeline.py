@@ -24,6 +24,7 @@ import numpy as np
 
 from gbc_common.deadline import Deadline
 from gbc_common.errors import GbcError
+from gbc_common.geometry import placed
 from gbc_common.model import ObjectMesh, Status
 from gbc_tools.pipeline import PipelineConfig, PipelineResult, run_pipeline
 
@@ -52,9 +53,15 @@ class ViewResult:
 
 def run_view_pipeline(points: np.ndarray, view_id: str, config: PipelineConfig | None = None,
                       until: str = "grasp", cancel: Deadline | None = None,
-                      on_object: Callable[[str, ViewResult], None] | None = None) -> ViewResult:
+                      on_object: Callable[[str, ViewResult], None] | None = None,
+                      camera_pose: tuple[np.ndarray, np.ndarray] | None = None) -> ViewResult:
     """Split the view (N, 3) or (H, W, 3), optical frame, NaN for no reading) and run every
     object through the pipeline up to `until`. Never raises for bad input.
+
+    `camera_pose` (rotation, translation): the points are in another frame, in which the
+    camera's optical frame has this pose. The split runs in the optical frame; each object
+    (its mesh, with the camera as its viewpoint, its points and normals) and the table's
+    plane are then placed in the points' frame, and every result is in it.
 
     `cancel` (an action goal's): once cancelled, the view stops at its next check (between
     the split, the meshing and the objects, and inside each object's stages); the view's
@@ -71,13 +78,21 @@ def run_view_pipeline(points: np.ndarray, view_id: str, config: PipelineConfig |
     try:
         notify("scene", view)
         cancel.check("scene")
+        if camera_pose is not None:  # into the optical frame: p_camera = R^T (p - t)
+            rotation, translation = camera_pose
+            points = (np.asarray(points, dtype=np.float64) - translation) @ rotation
         split = split_scene(points, view_id, config.seeded(config.scene))
         view.plane, view.split_seconds = split.plane, time.perf_counter() - started
+        if camera_pose is not None and view.plane is not None:
+            normal = rotation @ view.plane[:3]
+            view.plane = np.append(normal, view.plane[3] - normal @ translation)
         view.found = len(split.objects)
         notify("cloud_to_mesh", view)
         cancel.check("cloud_to_mesh")
         for meshed in mesh_seen_sides(split, config.seeded(config.cloud), config.scene):
             cancel.check("view")
+            if camera_pose is not None:
+                _place(meshed, *camera_pose)
             view.objects.append(_run_object(meshed, config, until, cancel))
             cancel.check(view.objects[-1].status.stage or "view")
             notify("object", view)
@@ -87,6 +102,17 @@ def run_view_pipeline(points: np.ndarray, view_id: str, config: PipelineConfig |
         if view.split_seconds == 0.0:
             view.split_seconds = time.perf_counter() - started
     return view
+
+
+def _place(meshed, rotation: np.ndarray, translation: np.ndarray) -> None:
+    """The meshed object moved from the optical frame into the points' frame, in place."""
+    found = meshed.found
+    found.points = found.points @ rotation.T + translation
+    found.normals = found.normals @ rotation.T
+    if meshed.mesh is not None:
+        object_id = meshed.mesh.object_id
+        meshed.mesh = placed(meshed.mesh, rotation, translation)
+        meshed.mesh.object_id = object_id
 
 
 def _run_object(meshed, config: PipelineConfig, until: str, cancel: Deadline | None = None) -> ViewObject:

@@ -18,6 +18,7 @@ from typing import Any
 from gbc_common.camera import depth_image_points
 from gbc_common.deadline import Deadline
 from gbc_common.errors import ErrorCode, GbcError
+from gbc_common.geometry import placement
 from gbc_common.model import Status
 from gbc_interfaces.msg import GraspList, ViewSummary
 from gbc_interfaces.srv import PlanViewGrasps
@@ -82,12 +83,17 @@ def answer_view(request: PlanViewGrasps.Request, base: PipelineConfig, check_han
         config = view_config(base, request)
         if request.hand_name:
             check_hand(request.hand_name)
+        camera_pose = placement(*convert.pose_from_msg(request.camera_pose), what="camera_pose")
         if given == "cloud":
             points = cloud_to_arrays(request.cloud)[0]
         else:
+            if camera_pose is not None:
+                raise GbcError(ErrorCode.INVALID_INPUT, "camera_pose is for a cloud: a depth image is in its "
+                               "camera's optical frame (depth.header.frame_id)")
             points = depth_image_points(*depth_from_msg(request.depth),
                                         intrinsics_from_msg(request.camera_info))
-        result = run_view_pipeline(points, name, config, cancel=cancel, on_object=on_object)
+        result = run_view_pipeline(points, name, config, cancel=cancel, on_object=on_object,
+                                   camera_pose=camera_pose)
     except GbcError as error:
         response.summary = _summary(header, name, Status.failure(error, stage=STAGE))
         return response
