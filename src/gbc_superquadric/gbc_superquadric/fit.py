@@ -859,7 +859,7 @@ def fit_out_of_free_space(points: np.ndarray, params: FitParams, deadline: Deadl
     outside = free_space.near_part(points, count, seed)
     fitted = fit_report(points, params, deadline, outside, free_space.weight).superquadric
     for _ in range(free_space.rounds):
-        crossing = free_space.inside_fit(fitted, count // 2, seed)
+        crossing = free_space.inside_fit(fitted, count // 2, seed, points)
         if crossing.shape[0] < MIN_CROSSING_POINTS:
             break
         outside = np.concatenate([crossing, outside])[:count]

@@ -19,6 +19,7 @@ from __future__ import annotations
 from functools import cached_property
 
 import numpy as np
+from scipy.spatial import ConvexHull, QhullError
 
 from gbc_common.model import ObjectMesh, Superquadric
 from gbc_common.rays import RayScene
@@ -63,7 +64,7 @@ class SeenFreeSpace:
 
     def near_part(self, part_points: np.ndarray, count: int, seed: int) -> np.ndarray:
         """Up to `count` points (K, 3) of seen free space around the part whose surface
-        samples are `part_points`."""
+        samples are `part_points`, outside their convex hull (`beyond_hull`)."""
         if count <= 0 or part_points.shape[0] == 0:
             return np.zeros((0, 3))
         centre = part_points.mean(axis=0)
@@ -73,14 +74,29 @@ class SeenFreeSpace:
         direction = rng.normal(size=(draws, 3))
         direction /= np.maximum(np.linalg.norm(direction, axis=1, keepdims=True), 1e-12)
         candidates = centre + direction * (radius * np.cbrt(rng.random(draws)))[:, None]
+        candidates = candidates[beyond_hull(part_points, candidates)]
         return candidates[self.free(candidates)][:count]
 
-    def inside_fit(self, superquadric: Superquadric, count: int, seed: int) -> np.ndarray:
-        """Up to `count` points (K, 3) of seen free space inside the fitted solid: where a
-        fit crosses what the camera saw empty (also a thin one that the ball's draws miss)."""
+    def inside_fit(self, superquadric: Superquadric, count: int, seed: int,
+                   part_points: np.ndarray) -> np.ndarray:
+        """Up to `count` points (K, 3) of seen free space inside the fitted solid and beyond
+        the convex hull of the part's samples `part_points`: where a fit crosses what the
+        camera saw empty (also a thin one that the ball's draws miss)."""
         vertices, _ = superquadric_mesh(superquadric, INSIDE_RESOLUTION)
         low, high = vertices.min(axis=0), vertices.max(axis=0)
         rng = np.random.default_rng(seed)
         candidates = low + (high - low) * rng.random((INSIDE_DRAWS * count, 3))
         candidates = candidates[inside_outside(superquadric, candidates) < 1.0]
+        candidates = candidates[beyond_hull(part_points, candidates)]
         return candidates[self.free(candidates)][:count]
+
+
+def beyond_hull(part_points: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Mask of `points` outside the convex hull of `part_points`. Free space inside it is
+    a cavity that the part's surface wraps (the inside of a cup seen through its opening):
+    a superquadric, a solid, covers it, so it does not count against the fit."""
+    try:
+        hull = ConvexHull(part_points)
+    except QhullError:  # flat or too few points: no inside
+        return np.ones(points.shape[0], dtype=bool)
+    return (points @ hull.equations[:, :3].T + hull.equations[:, 3]).max(axis=1) > 0.0

@@ -107,3 +107,23 @@ def test_fit_parts_keeps_a_seen_sides_fits_out_of_its_free_space():
     np.testing.assert_array_equal(fitted(None), plain)
     off = dataclasses.replace(DEFAULT_PARAMS, seen_side_free_space=False)
     np.testing.assert_array_equal(fitted(CAMERA, off), plain)
+
+
+def test_the_inside_of_a_bowl_seen_through_its_opening_is_not_counted_against_the_fit():
+    """The camera looks into a hemispherical bowl: the cavity is seen empty, yet a solid fit
+    of the bowl must cover it. Free points inside the convex hull of the part's surface are
+    left out; those around the bowl stay."""
+    from gbc_superquadric.free_space import beyond_hull
+
+    radius, centre = 0.05, np.array([0.0, 0.0, 0.5])
+    vertices, faces = superquadric_mesh(Superquadric(a1=radius, a2=radius, a3=radius, e1=1.0, e2=1.0,
+                                                     position=centre), 32)
+    corners = vertices[faces].mean(axis=1)
+    inner = ObjectMesh(vertices, faces[corners[:, 2] > centre[2]][:, ::-1])  # far half, facing the camera
+    data = sample_surface(inner, 800, 0).points
+    points = SeenFreeSpace(inner, CAMERA, MARGIN).near_part(data, 600, 1)
+    assert points.shape[0] > 100
+    in_cavity = (np.linalg.norm(points - centre, axis=1) < radius) & (points[:, 2] > centre[2])
+    assert not in_cavity.any()
+    cavity = centre + np.array([0.0, 0.0, 0.5 * radius])
+    assert not beyond_hull(data, cavity[None])[0] and beyond_hull(data, (centre - [0, 0, radius])[None])[0]
