@@ -269,8 +269,8 @@ def test_ctrl_c_at_any_moment_exits_130_without_traceback(delay, first_gbc_code)
     # files, which here re-exec the interpreter once, and runpy finding the package) is
     # CPython's to report; the earliest signal goes just after that point, 0.1-0.45 s.
     delay = max(delay, first_gbc_code)
-    process = subprocess.Popen(
-        [sys.executable, "-m", "gbc_tools.cli", "segment", str(MUG)],
+    process = subprocess.Popen(  # a command of a few seconds: the signal lands while it runs
+        [sys.executable, "-m", "gbc_tools.cli", "grasp", str(MUG), "--hand", "allegro_right"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
