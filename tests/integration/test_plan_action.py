@@ -17,36 +17,13 @@ from gbc_interfaces.msg import Status as StatusMsg  # noqa: E402
 from gbc_objects import make_object  # noqa: E402
 from gbc_ros import convert  # noqa: E402
 from gbc_ros.pointcloud import arrays_to_cloud  # noqa: E402
+from gbc_tools.ros_harness import GoalInFlight as Goal  # noqa: E402
 from gbc_tools.ros_harness import spin_until  # noqa: E402
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 FRAME = "table"
 PIPELINE = ["segmentation", "superquadric", "handle", "grasp"]
-
-
-class Goal:
-    """One goal in flight: its feedback as it comes, then its result."""
-
-    def __init__(self, client: ActionClient, node, goal: PlanGrasp.Goal) -> None:
-        self.node, self.feedback, self.handle, self.answer = node, [], None, None
-        self._sent = client.send_goal_async(
-            goal, feedback_callback=lambda message: self.feedback.append(message.feedback))
-        self._result = None
-
-    def accepted(self, timeout: float = 30.0) -> bool:
-        assert spin_until(self.node, self._sent.done, timeout), "goal not answered"
-        self.handle = self._sent.result()
-        if self.handle.accepted and self._result is None:
-            self._result = self.handle.get_result_async()
-        return self.handle.accepted
-
-    def result(self, timeout: float = 180.0):
-        if self.handle is None:
-            assert self.accepted()
-        assert spin_until(self.node, self._result.done, timeout), "no result"
-        self.answer = self._result.result()
-        return self.answer.result
 
 
 @pytest.fixture(scope="module")

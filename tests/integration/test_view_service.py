@@ -20,7 +20,7 @@ from gbc_objects.views import DepthNoise, render_view, scene_layout  # noqa: E40
 from gbc_ros.depth_image import camera_info_to_msg, depth_to_msg  # noqa: E402
 from gbc_ros.pointcloud import arrays_to_cloud  # noqa: E402
 from gbc_tools.processes import start_process, stop_process  # noqa: E402
-from gbc_tools.ros_harness import spin_until  # noqa: E402
+from gbc_tools.ros_harness import GoalInFlight, spin_until  # noqa: E402
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 NAMESPACE = "/view_service_test"
@@ -121,23 +121,6 @@ def test_a_request_needs_exactly_one_view_input(test_node, client, depth, cloud,
     assert list(response.objects) == []
 
 
-class _Goal:
-    """One view goal in flight: its feedback as it comes, then its result."""
-
-    def __init__(self, client, node, goal) -> None:
-        self.node, self.feedback = node, []
-        self._sent = client.send_goal_async(
-            goal, feedback_callback=lambda message: self.feedback.append(message.feedback))
-        assert spin_until(node, self._sent.done, timeout=30), "goal not answered"
-        self.handle = self._sent.result()
-        assert self.handle.accepted
-        self._result = self.handle.get_result_async()
-
-    def result(self, timeout: float = 180.0):
-        assert spin_until(self.node, self._result.done, timeout), "no result"
-        return self._result.result()
-
-
 @pytest.fixture(scope="module")
 def view_action(test_node, client):
     from rclpy.action import ActionClient
@@ -158,8 +141,9 @@ def test_the_view_action_answers_as_the_service_with_feedback_per_object(test_no
                                                                          view_action) -> None:
     action, kind = view_action
     request = _request()
-    goal = _Goal(action, test_node, _goal(kind, request))
-    answer = goal.result()
+    goal = GoalInFlight(action, test_node, _goal(kind, request))
+    goal.result()
+    answer = goal.answer
     assert answer.status == 4  # GoalStatus.STATUS_SUCCEEDED
     served = _call(test_node, client, request)
     assert list(answer.result.summary.object_ids) == list(served.summary.object_ids)
@@ -175,17 +159,20 @@ def test_the_view_action_answers_as_the_service_with_feedback_per_object(test_no
 
 def test_a_cancelled_view_goal_ends_cancelled_and_the_server_goes_on(test_node, client, view_action) -> None:
     action, kind = view_action
-    goal = _Goal(action, test_node, _goal(kind, _request()))
+    goal = GoalInFlight(action, test_node, _goal(kind, _request()))
+    assert goal.accepted()
     assert spin_until(test_node, lambda: any(f.stage == "cloud_to_mesh" for f in goal.feedback), timeout=60)
     cancelling = goal.handle.cancel_goal_async()
     assert spin_until(test_node, cancelling.done, timeout=30)
-    answer = goal.result()
+    goal.result()
+    answer = goal.answer
     assert answer.status == 5  # GoalStatus.STATUS_CANCELED
     assert answer.result.summary.status.code == Status.CANCELED
     assert "cancelled" in answer.result.summary.status.message
     assert len(answer.result.objects) < 2
-    bad = _Goal(action, test_node, _goal(kind, _request(depth=False)))  # neither input
-    answer = bad.result()
+    bad = GoalInFlight(action, test_node, _goal(kind, _request(depth=False)))  # neither input
+    bad.result()
+    answer = bad.answer
     assert answer.status == 6 and answer.result.summary.status.code == Status.INVALID_INPUT  # ABORTED
 
 

@@ -28,6 +28,7 @@ from gbc_common.model import (
     Contact,
     Grasp,
     GripperTranslation,
+    HiddenSide,
     Pose,
     Posture,
     SegmentedObject,
@@ -71,8 +72,7 @@ def plan_grasps(
         stopped = error.code == ErrorCode.CANCELED or (deadline is not None and deadline.expired())
         if hidden is None or stopped:
             raise
-        refuted = (f"; the fits of parts {hidden.refuted_parts} cross seen free space: not completed"
-                   if hidden.refuted_parts else "")
+        refuted = _refuted_note(hidden)
         if hidden.face_count == 0:
             raise GbcError(error.code, f"{error}{refuted}", stage=error.stage) from None
         margin = dataclasses.replace(
@@ -94,10 +94,15 @@ def hidden_side_note(segmented: SegmentedObject, grasp: Grasp, params: GraspPara
     hidden = segmented.hidden_side
     if hidden is None or all(contact.seen for contact in grasp.contacts):
         return ""
-    refuted = (f"; the fits of parts {hidden.refuted_parts} cross seen free space: not completed"
-               if hidden.refuted_parts else "")
     return (f"grasped with the hidden side completed by the parts' superquadrics ({hidden.face_count} "
-            f"faces; friction x {params.hidden_side_friction_share}){refuted}")
+            f"faces; friction x {params.hidden_side_friction_share}){_refuted_note(hidden)}")
+
+
+def _refuted_note(hidden: HiddenSide) -> str:
+    """'; ...' naming the parts whose fits the seen free space refuted ('' for none)."""
+    if not hidden.refuted_parts:
+        return ""
+    return f"; the fits of parts {hidden.refuted_parts} cross seen free space: not completed"
 
 
 def _plan_grasps(

@@ -111,18 +111,17 @@ def mesh_digest(msg: ObjectMeshMsg) -> str:
     return digest.hexdigest()
 
 
+def _rows_from_flat(values, wire: type, dtype: type, name: str, kind: str) -> np.ndarray:
+    """A message's flat x0 y0 z0 ... (or i0 j0 k0 ...) array as (N, 3) rows of `dtype`."""
+    if len(values) % 3:
+        raise GbcError(ErrorCode.INVALID_INPUT, f"{name} has {len(values)} {kind}, not a multiple of 3")
+    return np.frombuffer(values, dtype=wire).astype(dtype).reshape(-1, 3)
+
+
 def mesh_from_msg(msg: ObjectMeshMsg) -> model.ObjectMesh:
     """Message -> validated ObjectMesh; GbcError(INVALID_INPUT) names what is wrong."""
-    if len(msg.vertices) % 3:
-        raise GbcError(
-            ErrorCode.INVALID_INPUT, f"vertices has {len(msg.vertices)} values, not a multiple of 3"
-        )
-    if len(msg.triangles) % 3:
-        raise GbcError(
-            ErrorCode.INVALID_INPUT, f"triangles has {len(msg.triangles)} indices, not a multiple of 3"
-        )
-    vertices = np.frombuffer(msg.vertices, dtype=np.float32).astype(np.float64).reshape(-1, 3)
-    faces = np.frombuffer(msg.triangles, dtype=np.uint32).astype(np.int64).reshape(-1, 3)
+    vertices = _rows_from_flat(msg.vertices, np.float32, np.float64, "vertices", "values")
+    faces = _rows_from_flat(msg.triangles, np.uint32, np.int64, "triangles", "indices")
     viewpoint = np.array([msg.viewpoint.x, msg.viewpoint.y, msg.viewpoint.z]) if msg.one_view else None
     mesh = model.ObjectMesh(vertices, faces, object_id=msg.object_id, frame_id=msg.header.frame_id,
                             viewpoint=viewpoint)
@@ -258,16 +257,14 @@ def segmented_to_msg(
 def _hidden_side_from_msg(msg: SegmentedObjectMsg, known: set[int]) -> model.HiddenSide | None:
     if not msg.has_hidden_side:
         return None
-    if len(msg.hidden_side_vertices) % 3 or len(msg.hidden_side_triangles) % 3:
-        raise GbcError(ErrorCode.INVALID_INPUT, "hidden_side_vertices and hidden_side_triangles must hold "
-                       "multiples of 3 values")
+    vertices = _rows_from_flat(msg.hidden_side_vertices, np.float32, np.float64, "hidden_side_vertices",
+                               "values")
+    faces = _rows_from_flat(msg.hidden_side_triangles, np.uint32, np.int64, "hidden_side_triangles",
+                            "indices")
     labels = np.frombuffer(msg.hidden_side_labels, dtype=np.int32).astype(np.int64)
     if set(np.unique(labels).tolist()) - known:
         raise GbcError(ErrorCode.INVALID_INPUT, "hidden_side_labels use labels with no Part")
-    return model.HiddenSide(
-        np.frombuffer(msg.hidden_side_vertices, dtype=np.float32).astype(np.float64).reshape(-1, 3),
-        np.frombuffer(msg.hidden_side_triangles, dtype=np.uint32).astype(np.int64).reshape(-1, 3),
-        labels, [int(label) for label in msg.refuted_parts])
+    return model.HiddenSide(vertices, faces, labels, [int(label) for label in msg.refuted_parts])
 
 
 def segmented_from_msg(msg: SegmentedObjectMsg) -> model.SegmentedObject:

@@ -23,10 +23,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.geometry import face_areas
 from gbc_common.model import HiddenSide, ObjectMesh, SegmentedObject
-from gbc_common.rays import RayScene
+from gbc_superquadric.free_space import SeenFreeSpace
 from gbc_superquadric.mesh import superquadric_mesh
 
 
@@ -42,34 +41,21 @@ class CompletedObject:
         return 0 <= face < self.seen_faces
 
 
-def face_sides(seen: RayScene, vertices: np.ndarray, faces: np.ndarray, camera_origin: np.ndarray,
-               free_space_margin: float) -> tuple[np.ndarray, np.ndarray]:
-    """Masks of `faces` (of `vertices`, the seen mesh's frame) (hidden, in free space) from
-    the camera at `camera_origin`: hidden at least `free_space_margin` behind the seen
-    mesh; in free space when the camera's ray to it meets no seen surface, or meets it
-    more than the margin behind the face (the camera looked through it)."""
-    centres = vertices[faces].mean(axis=1)
-    offsets = centres - camera_origin
-    distance = np.linalg.norm(offsets, axis=1)
-    directions = offsets / np.maximum(distance, 1e-12)[:, None]
-    hits, _ = seen.first_hits(np.broadcast_to(camera_origin, centres.shape), directions)
-    hidden = np.isfinite(hits) & (hits < distance - free_space_margin)
-    free = ~np.isfinite(hits) | (hits > distance + free_space_margin)
-    return hidden, free
+def face_sides(free_space: SeenFreeSpace, vertices: np.ndarray, faces: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """Masks of `faces` (of `vertices`, the seen mesh's frame) (hidden, in free space) by
+    their centres (`SeenFreeSpace.sides`): hidden at least the margin behind the seen
+    mesh; in free space when the camera's ray meets no seen surface, or meets it more than
+    the margin behind the face (the camera looked through it)."""
+    return free_space.sides(vertices[faces].mean(axis=1))
 
 
-def hidden_side(segmented: SegmentedObject, camera_origin: np.ndarray, free_space_margin: float,
-                resolution: int, max_free_share: float = 1.0) -> HiddenSide:
-    """The faces each fitted part of `segmented` (seen from `camera_origin`, its mesh's
-    frame) adds on the side the camera could not see, labelled with the part. A fit with
-    more than `max_free_share` of its surface area in seen free space crosses what the
-    camera saw empty: it describes no hidden side, and its part is listed as refuted."""
-    if free_space_margin < 0:
-        raise GbcError(ErrorCode.INVALID_PARAMETER,
-                       f"free_space_margin must be >= 0, got {free_space_margin}")
-    camera_origin = np.asarray(camera_origin, dtype=np.float64).reshape(3)
-    mesh = segmented.mesh
-    seen = RayScene(mesh.vertices, mesh.faces)  # built once, for every part's rays
+def hidden_side(segmented: SegmentedObject, free_space: SeenFreeSpace, resolution: int,
+                max_free_share: float = 1.0) -> HiddenSide:
+    """The faces each fitted part of `segmented` (its mesh seen as `free_space` says)
+    adds on the side the camera could not see, labelled with the part. A fit with more
+    than `max_free_share` of its surface area in seen free space crosses what the camera
+    saw empty: it describes no hidden side, and its part is listed as refuted."""
     vertices, faces = [np.zeros((0, 3))], [np.zeros((0, 3), dtype=np.int64)]
     labels = [np.zeros(0, dtype=np.int64)]
     offset = 0
@@ -78,7 +64,7 @@ def hidden_side(segmented: SegmentedObject, camera_origin: np.ndarray, free_spac
         if part.superquadric is None or part.superquadric.degenerate:
             continue
         part_vertices, part_faces = superquadric_mesh(part.superquadric, resolution)
-        keep, free = face_sides(seen, part_vertices, part_faces, camera_origin, free_space_margin)
+        keep, free = face_sides(free_space, part_vertices, part_faces)
         areas = face_areas(ObjectMesh(part_vertices, part_faces))
         if areas[free].sum() > max_free_share * areas.sum():
             crossing.append(part.label)
@@ -95,8 +81,10 @@ def hidden_side(segmented: SegmentedObject, camera_origin: np.ndarray, free_spac
 def complete_hidden_side(segmented: SegmentedObject, camera_origin: np.ndarray,
                          free_space_margin: float, resolution: int,
                          max_free_share: float = 1.0) -> CompletedObject:
-    """`segmented` with its `hidden_side` (as `hidden_side` makes it) added after its seen faces."""
-    hidden = hidden_side(segmented, camera_origin, free_space_margin, resolution, max_free_share)
+    """`segmented`, seen from `camera_origin` (its mesh's frame), with its hidden side (as
+    `hidden_side` makes it) added after its seen faces."""
+    free_space = SeenFreeSpace(segmented.mesh, camera_origin, free_space_margin)
+    hidden = hidden_side(segmented, free_space, resolution, max_free_share)
     with_hidden = dataclasses.replace(segmented, hidden_side=hidden)
     return CompletedObject(with_hidden.completed(), segmented.mesh.face_count, hidden.face_count,
                            hidden.refuted_parts)

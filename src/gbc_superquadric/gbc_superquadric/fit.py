@@ -730,7 +730,7 @@ def fit_report(
     coarse_points, coarse_from = free_space.joined(coarse)
     vectors, frames, costs = solver.levenberg_marquardt(
         vectors, frames, coarse_points, free, lower, upper, params.coarse_iterations,
-        outside_from=coarse_from, outside_weight=outside_weight,
+        outside_from=coarse_from, outside_weight=free_space.weight,
     )
     candidates = [
         (deformation, vectors[i], frames[i]) for i, (deformation, _, _) in enumerate(screened)
@@ -770,7 +770,7 @@ def fit_report(
     all_points, all_from = free_space.joined(unit)
     final, final_frame, final_cost = solver.levenberg_marquardt(
         *_stack(rows)[:2], all_points, _stack(rows)[2], lower, upper, params.refine_iterations,
-        weighted=True, outside_from=all_from, outside_weight=outside_weight,
+        weighted=True, outside_from=all_from, outside_weight=free_space.weight,
     )
     pick = 1 if len(rows) == 2 and final_cost[1] <= SWITCH_PREFERENCE * final_cost[0] else 0
     vector, rotation, final_cost = final[pick], final_frame[pick], final_cost[pick:pick + 1]
@@ -875,10 +875,12 @@ def fit_parts_timed(
     deadline = as_deadline(deadline)
     deadline.check(STAGE)
     result = copy.deepcopy(segmented)
-    free_space = None
-    if result.mesh.viewpoint is not None and params.seen_side_free_space:
-        free_space = SeenFreeSpace(result.mesh, result.mesh.viewpoint, params.free_space_margin,
-                                   params.free_space_weight, params.free_space_rounds)
+    # One seen side: its free space (one ray scene) serves the fits and the completion.
+    seen = None
+    if result.mesh.viewpoint is not None:
+        seen = SeenFreeSpace(result.mesh, result.mesh.viewpoint, params.free_space_margin,
+                             params.free_space_weight, params.free_space_rounds)
+    free_space = seen if params.seen_side_free_space else None
     faces_of = _faces_by_part(result)
     fitted = np.zeros(len(result.parts), dtype=bool)
     fitted[fitted_parts(result, params.max_parts, faces_of)] = True
@@ -899,9 +901,8 @@ def fit_parts_timed(
             used = np.unique(result.mesh.faces[faces_of[index]])
             part.superquadric = degenerate_box(result.mesh.vertices[used])
         times.append(time.perf_counter() - started)
-    if result.mesh.viewpoint is not None and params.complete_hidden_side:
-        result.hidden_side = hidden_side(result, result.mesh.viewpoint, params.free_space_margin,
-                                         params.completion_resolution, params.max_free_share)
+    if seen is not None and params.complete_hidden_side:
+        result.hidden_side = hidden_side(result, seen, params.completion_resolution, params.max_free_share)
     return result, times
 
 

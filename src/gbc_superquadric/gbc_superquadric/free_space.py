@@ -8,8 +8,8 @@ towards the camera or out beside the silhouette, and such a fit describes no hid
 (the solver's one-sided residuals): a fitted solid may not contain them.
 
 A point counts as seen free space when the camera's ray to it meets no seen surface
-before it (completion.face_sides' "in free space": the ray misses, or meets the surface
-more than `margin` beyond the point) and it lies at least `margin` (the depth noise) from
+before it (`SeenFreeSpace.sides`: the ray misses, or meets the surface more than
+`margin` beyond the point) and it lies at least `margin` (the depth noise) from
 the seen surface. Candidates are drawn uniformly in a ball REGION times the part's radius
 about its centre: the space a fit of that part can reach.
 """
@@ -21,6 +21,7 @@ from functools import cached_property
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
+from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.model import ObjectMesh, Superquadric
 from gbc_common.rays import RayScene
 from gbc_superquadric.mesh import superquadric_mesh
@@ -42,6 +43,8 @@ class SeenFreeSpace:
 
     def __init__(self, mesh: ObjectMesh, viewpoint: np.ndarray, margin: float, weight: float = 10.0,
                  rounds: int = 2) -> None:
+        if margin < 0:
+            raise GbcError(ErrorCode.INVALID_PARAMETER, f"free_space_margin must be >= 0, got {margin}")
         self.mesh = mesh
         self.viewpoint = np.asarray(viewpoint, dtype=np.float64).reshape(3)
         self.margin = float(margin)
@@ -53,14 +56,23 @@ class SeenFreeSpace:
         """The seen mesh's ray scene, built on first use (a fit with no free space needs none)."""
         return RayScene(self.mesh.vertices, self.mesh.faces)
 
-    def free(self, points: np.ndarray) -> np.ndarray:
-        """Mask of `points` (K, 3) in seen free space."""
+    def sides(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Masks of `points` (K, 3) (hidden, in front): hidden when the camera's ray to the
+        point meets the seen surface at least `margin` before it; in front when the ray
+        meets no seen surface, or meets it more than `margin` beyond the point (the camera
+        looked through it)."""
         offsets = points - self.viewpoint
         distance = np.linalg.norm(offsets, axis=1)
         directions = offsets / np.maximum(distance, 1e-12)[:, None]
         hits, _ = self._rays.first_hits(np.broadcast_to(self.viewpoint, points.shape), directions)
-        before = ~np.isfinite(hits) | (hits > distance + self.margin)
-        return before & (self._rays.distances(points) >= self.margin)
+        hidden = np.isfinite(hits) & (hits < distance - self.margin)
+        in_front = ~np.isfinite(hits) | (hits > distance + self.margin)
+        return hidden, in_front
+
+    def free(self, points: np.ndarray) -> np.ndarray:
+        """Mask of `points` (K, 3) in seen free space: in front, and `margin` or more from
+        the seen surface."""
+        return self.sides(points)[1] & (self._rays.distances(points) >= self.margin)
 
     def near_part(self, part_points: np.ndarray, count: int, seed: int) -> np.ndarray:
         """Up to `count` points (K, 3) of seen free space around the part whose surface

@@ -9,7 +9,6 @@ import numpy as np
 from gbc_common.deadline import as_deadline
 from gbc_common.geometry import face_areas, sample_surface
 from gbc_common.model import ObjectMesh, Part, SegmentedObject, Superquadric, matrix_to_quaternion
-from gbc_common.rays import RayScene
 from gbc_superquadric import solver
 from gbc_superquadric.completion import face_sides
 from gbc_superquadric.fit import DEFAULT_PARAMS, fit_out_of_free_space, fit_parts, fit_report, part_points
@@ -39,7 +38,7 @@ def _tilted_box() -> Superquadric:
 def _free_share(fit: Superquadric, seen: ObjectMesh) -> float:
     """The share of the fit's surface in seen free space, as the completion judges it."""
     vertices, faces = superquadric_mesh(fit, 16)
-    _, free = face_sides(RayScene(seen.vertices, seen.faces), vertices, faces, CAMERA, MARGIN)
+    _, free = face_sides(SeenFreeSpace(seen, CAMERA, MARGIN), vertices, faces)
     areas = face_areas(ObjectMesh(vertices, faces))
     return float(areas[free].sum() / areas.sum())
 

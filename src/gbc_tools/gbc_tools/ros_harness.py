@@ -26,6 +26,31 @@ class Collector:
         return [msg for msg in self.messages if not is_probe(msg)]
 
 
+class GoalInFlight:
+    """One action goal sent by `client` on `node`: its feedback as it comes, then its result."""
+
+    def __init__(self, client: Any, node: Node, goal: Any) -> None:
+        self.node, self.feedback, self.handle, self.answer = node, [], None, None
+        self._sent = client.send_goal_async(
+            goal, feedback_callback=lambda message: self.feedback.append(message.feedback))
+        self._result = None
+
+    def accepted(self, timeout: float = 30.0) -> bool:
+        assert spin_until(self.node, self._sent.done, timeout), "goal not answered"
+        self.handle = self._sent.result()
+        if self.handle.accepted and self._result is None:
+            self._result = self.handle.get_result_async()
+        return self.handle.accepted
+
+    def result(self, timeout: float = 180.0) -> Any:
+        """The goal's result message (`answer` holds it with its status)."""
+        if self.handle is None:
+            assert self.accepted()
+        assert spin_until(self.node, self._result.done, timeout), "no result"
+        self.answer = self._result.result()
+        return self.answer.result
+
+
 def spin_until(node: Node, condition: Callable[[], bool], timeout: float, step: float = 0.05) -> bool:
     """Spin `node` until `condition()` holds or `timeout` seconds pass."""
     deadline = time.monotonic() + timeout

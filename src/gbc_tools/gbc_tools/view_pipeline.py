@@ -110,9 +110,7 @@ def _place(meshed, rotation: np.ndarray, translation: np.ndarray) -> None:
     found.points = found.points @ rotation.T + translation
     found.normals = found.normals @ rotation.T
     if meshed.mesh is not None:
-        object_id = meshed.mesh.object_id
         meshed.mesh = placed(meshed.mesh, rotation, translation)
-        meshed.mesh.object_id = object_id
 
 
 def _run_object(meshed, config: PipelineConfig, until: str, cancel: Deadline | None = None) -> ViewObject:
