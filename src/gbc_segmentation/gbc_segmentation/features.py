@@ -71,10 +71,15 @@ def vertex_normals(faces: np.ndarray, face_normal: np.ndarray, vertex_count: int
     return unit_rows(summed)
 
 
-def sample_count(area: float, radius: float, samples_per_neighbourhood: float, cap: int) -> int:
-    """Enough samples that a neighbourhood disc holds `samples_per_neighbourhood` of them."""
+def sample_count(
+    area: float, radius: float, samples_per_neighbourhood: float, cap: int,
+    vertex_count: int = 0, samples_per_vertex: float = math.inf,
+) -> int:
+    """Enough samples that a neighbourhood disc holds `samples_per_neighbourhood` of them,
+    at most `cap` and `samples_per_vertex` x `vertex_count`: a mesh carries no curvature
+    finer than its vertices, so more samples only re-sample its flat triangles."""
     wanted = samples_per_neighbourhood * area / (math.pi * radius**2)
-    return int(min(max(wanted, 64), cap))
+    return int(min(max(wanted, 64), cap, max(samples_per_vertex * vertex_count, 64)))
 
 
 def surface_features(
@@ -84,15 +89,19 @@ def surface_features(
     samples_per_neighbourhood: float,
     max_samples: int,
     seed: int,
+    samples_per_vertex: float = math.inf,
 ) -> SurfaceFeatures:
-    """Curvature and concaveness per face at radius `radius_fraction` x bbox diagonal."""
+    """Curvature and concaveness per face at radius `radius_fraction` x bbox diagonal, from
+    samples enough for `samples_per_neighbourhood` per neighbourhood disc (sample_count)."""
     mesh = ObjectMesh(vertices, faces)
     areas = face_areas(mesh)
     normals = face_normals(mesh)
     total_area = float(areas.sum())
     radius = radius_fraction * mesh.bounding_box_diagonal()
 
-    count = sample_count(total_area, radius, samples_per_neighbourhood, max_samples)
+    count = sample_count(
+        total_area, radius, samples_per_neighbourhood, max_samples, vertices.shape[0], samples_per_vertex
+    )
     samples = sample_surface(mesh, count, seed)
     points, sample_normals = samples.points, samples.normals
     sample_area = total_area / count

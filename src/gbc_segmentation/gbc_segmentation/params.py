@@ -24,6 +24,14 @@ class SegmentationParams(StageParams):
     max_samples: int = param(
         12000, "upper bound on surface samples (caps time on very large objects)", 500, 1000000
     )
+    max_samples_per_vertex: float = param(
+        3.0,
+        "upper bound on surface samples per mesh vertex: a coarse mesh carries no curvature "
+        "finer than its vertices, more samples only re-sample its flat triangles (caps time on "
+        "coarse meshes)",
+        1.0,
+        1000.0,
+    )
     hyperbolic_threshold: float = param(
         0.03,
         "a face is hyperbolic (boundary) when Gaussian curvature x radius^2 < -this",

@@ -60,6 +60,7 @@ def segment(
         params.samples_per_neighbourhood,
         params.max_samples,
         params.seed,
+        params.max_samples_per_vertex,
     )
     deadline.check(STAGE)
     graph = build_dual_graph(

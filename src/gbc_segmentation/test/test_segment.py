@@ -85,6 +85,18 @@ def test_features_of_a_sphere_match_analytic_curvature():
     assert np.all(inside_out.concaveness > 0)
 
 
+def test_a_coarse_mesh_gets_samples_per_vertex_and_the_same_curvature():
+    radius = 0.05
+    coarse = trimesh.creation.icosphere(subdivisions=2, radius=radius)  # 162 vertices
+    unbounded = surface_features(coarse.vertices, coarse.faces, 0.1, 40, 40000, 0)
+    capped = surface_features(coarse.vertices, coarse.faces, 0.1, 40, 40000, 0, samples_per_vertex=3.0)
+    assert unbounded.sample_points.shape[0] > 3 * 162
+    assert capped.sample_points.shape[0] == 3 * 162
+    expected = (capped.radius / radius) ** 2
+    assert np.median(capped.curvature) == pytest.approx(expected, rel=0.1)
+    assert np.all(capped.concaveness < 0)
+
+
 def test_flat_grid_is_one_part_with_zero_concaveness():
     grid = trimesh.creation.box(extents=[1.0, 1.0, 1e-3]).subdivide().subdivide()
     top = grid.faces[grid.face_normals[:, 2] > 0.9]
