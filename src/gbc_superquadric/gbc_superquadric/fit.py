@@ -38,7 +38,8 @@ step also carries points of the space the camera saw empty as one-sided residual
 counts only while inside the solid), so the fit cannot bulge into it
 (`fit_out_of_free_space`, free_space.py).
 
-`fit_parts` fits the `max_parts` largest parts (by area) this way; the rest of a
+`fit_parts` fits the `max_parts` largest parts (by area) this way, each fit's solver
+calls batched with the other parts' (`fit_together`); the rest of a
 pathological object (hundreds of floating fragments, a soup of random triangles) get the
 cheap best-effort box of their vertices, flagged degenerate. A `deadline` is checked before
 every part and between the steps of one fit.
@@ -59,9 +60,12 @@ Bounds (normalised units, s = RMS radius of the centred points):
 from __future__ import annotations
 
 import copy
+import dataclasses
 import enum
 import time
+from collections.abc import Generator
 from dataclasses import dataclass, field
+from typing import TypeVar
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -79,6 +83,7 @@ from gbc_superquadric.params import FitParams
 from gbc_superquadric.selection import coverage_distance, first_order_distance
 
 DEFAULT_PARAMS = FitParams()
+Result = TypeVar("Result")
 STAGE = "superquadric"  # the stage name a TIMEOUT names
 CENTRE_BOUND = 3.0
 ROTATION_STEP = 1.0
@@ -568,9 +573,10 @@ def _stack(rows: list[tuple[np.ndarray, np.ndarray, np.ndarray]]):
 def _candidates(
     coarse: np.ndarray, screen: np.ndarray, axes: np.ndarray, spreads: np.ndarray,
     params: FitParams, lower: np.ndarray, upper: np.ndarray, outside: Outside | None = None,
-) -> list[tuple[Deformation, np.ndarray, np.ndarray]]:
+) -> Steps[list[tuple[Deformation, np.ndarray, np.ndarray]]]:
     """The restarts, screened on the small subset: the best (deformation, params, frame)
-    of each family (plain, taper, mild bend, strong bend), in that order.
+    of each family (plain, taper, mild bend, strong bend), in that order (a generator of
+    the solves it needs, see `Solve`).
 
     Plain fits run first on their own (tapers start from them, bends take their
     exponents); then every family's starts run together for `screen_iterations` and each
@@ -585,7 +591,7 @@ def _candidates(
     )
     outside = outside or Outside.none()
     screened_points, screened_from = outside.joined(screen)
-    plain, frames, _ = solver.levenberg_marquardt(
+    plain, frames, _ = yield Solve(
         starts, frames, screened_points, np.repeat(PLAIN_FREE[None], count, axis=0), lower, upper,
         params.plain_iterations, outside_from=screened_from, outside_weight=outside.weight,
     )
@@ -612,7 +618,7 @@ def _candidates(
             rows.append((arc[0], arc[1], BEND_FREE))
             families.append(Deformation.BEND)
     vectors, frames, free = _stack(rows)
-    vectors, frames, cost = solver.levenberg_marquardt(
+    vectors, frames, cost = yield Solve(
         vectors, frames, screened_points, free, lower, upper, params.screen_iterations,
         outside_from=screened_from, outside_weight=outside.weight,
     )
@@ -669,6 +675,87 @@ def _surface_scores(
 
 
 @dataclass(frozen=True)
+class Solve:
+    """One `solver.levenberg_marquardt` call that a fit asks for (its arguments); the fit
+    receives what the call returns, (params, base, cost)."""
+
+    params: np.ndarray
+    base: np.ndarray
+    points: np.ndarray  # (N, 3), shared by the rows
+    free: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    iterations: int
+    weighted: bool = False
+    outside_from: int | None = None
+    outside_weight: float = 1.0
+
+    def batch_key(self) -> tuple:
+        """Solves with equal keys run as one batch, each row as it would alone: the rows are
+        independent, except that the solver un-bends a whole batch when any row is bent
+        (an unbent row then sees a near-identity), so bent and unbent solves stay apart."""
+        return (self.points.shape[0], self.iterations, self.weighted, self.outside_from,
+                self.outside_weight, self.lower.tobytes(), self.upper.tobytes(),
+                bool(self.params[:, solver.BEND].any()))
+
+
+Steps = Generator[Solve, tuple[np.ndarray, np.ndarray, np.ndarray], Result]
+
+
+def _solve_batch(solves: list[Solve]) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Run solves of one batch key as one solver call (one row set per solve's points)."""
+    first = solves[0]
+    if len(solves) == 1:
+        points = first.points
+    else:
+        points = np.concatenate([np.broadcast_to(s.points, (s.params.shape[0], *s.points.shape))
+                                 for s in solves])
+    params, base, cost = solver.levenberg_marquardt(
+        np.concatenate([s.params for s in solves]), np.concatenate([s.base for s in solves]), points,
+        np.concatenate([s.free for s in solves]), first.lower, first.upper, first.iterations,
+        weighted=first.weighted, outside_from=first.outside_from, outside_weight=first.outside_weight,
+    )
+    ends = np.cumsum([s.params.shape[0] for s in solves])
+    return [(p, b, c) for p, b, c in zip(np.split(params, ends[:-1]), np.split(base, ends[:-1]),
+                                          np.split(cost, ends[:-1]), strict=True)]
+
+
+def fit_together(fits: list[Steps[FitReport]]) -> list[FitReport]:
+    """Run several fits (`_fit_steps`), their solver calls batched across fits: the
+    solver's per-iteration cost is mostly fixed overhead, so the parts of an object fit in
+    about the time of one. Each report's time_s is its own steps' time plus its share (by
+    rows) of the batches it was in."""
+    reports: list[FitReport | None] = [None] * len(fits)
+    seconds = [0.0] * len(fits)
+    waiting: dict[int, Solve] = {}
+
+    def advance(index: int, answer) -> None:
+        started = time.perf_counter()
+        try:
+            waiting[index] = fits[index].send(answer)
+        except StopIteration as done:
+            reports[index] = done.value
+            waiting.pop(index, None)
+        seconds[index] += time.perf_counter() - started
+
+    for index in range(len(fits)):
+        advance(index, None)
+    while waiting:
+        batches: dict[tuple, list[int]] = {}
+        for index, solve in waiting.items():
+            batches.setdefault(solve.batch_key(), []).append(index)
+        for members in batches.values():
+            started = time.perf_counter()
+            answers = _solve_batch([waiting[index] for index in members])
+            elapsed = time.perf_counter() - started
+            rows = sum(waiting[index].params.shape[0] for index in members)
+            for index, answer in zip(members, answers, strict=True):
+                seconds[index] += elapsed * waiting[index].params.shape[0] / rows
+                advance(index, answer)
+    return [dataclasses.replace(report, time_s=spent) for report, spent in zip(reports, seconds, strict=True)]
+
+
+@dataclass(frozen=True)
 class Outside:
     """Points known to lie outside the part (seen free space, free_space.py), normalised
     like the data, shuffled; every fit step takes as many of them as it has data points,
@@ -698,13 +785,20 @@ def fit_report(
 
     `outside` (K, 3): points the solid may not contain (seen free space, free_space.py),
     in every step one-sided residuals of weight `outside_weight` (solver.one_sided)."""
-    started = time.perf_counter()
+    return fit_together([_fit_steps(points, params, deadline, outside, outside_weight)])[0]
+
+
+def _fit_steps(
+    points: np.ndarray, params: FitParams, deadline: Deadline | None,
+    outside: np.ndarray | None, outside_weight: float,
+) -> Steps[FitReport]:
+    """`fit_report` as a generator of the solves it needs (`fit_together` runs them)."""
     params.validate()
     deadline = as_deadline(deadline)
     points = _check_points(points)
     reason = _degeneracy(points, params) if points.shape[0] else "no points"
     if reason is not None:
-        return FitReport(degenerate_box(points), Deformation.NONE, {}, time.perf_counter() - started)
+        return FitReport(degenerate_box(points), Deformation.NONE, {}, 0.0)
 
     centroid = points.mean(axis=0)
     centred = points - centroid
@@ -724,11 +818,11 @@ def fit_report(
     if outside is not None and len(outside):
         normalised = (np.asarray(outside, dtype=np.float64).reshape(-1, 3) - centroid) / scale
         free_space = Outside(normalised[rng.permutation(normalised.shape[0])], outside_weight)
-    screened = _candidates(coarse, screen, axes, spreads, params, lower, upper, free_space)
+    screened = yield from _candidates(coarse, screen, axes, spreads, params, lower, upper, free_space)
     deadline.check(STAGE)
     vectors, frames, free = _stack([(v, f, FREE[d]) for d, v, f in screened])
     coarse_points, coarse_from = free_space.joined(coarse)
-    vectors, frames, costs = solver.levenberg_marquardt(
+    vectors, frames, costs = yield Solve(
         vectors, frames, coarse_points, free, lower, upper, params.coarse_iterations,
         outside_from=coarse_from, outside_weight=free_space.weight,
     )
@@ -768,7 +862,7 @@ def fit_report(
     if switched is not None:
         rows.append((switched[0], switched[1], FREE[choice]))
     all_points, all_from = free_space.joined(unit)
-    final, final_frame, final_cost = solver.levenberg_marquardt(
+    final, final_frame, final_cost = yield Solve(
         *_stack(rows)[:2], all_points, _stack(rows)[2], lower, upper, params.refine_iterations,
         weighted=True, outside_from=all_from, outside_weight=free_space.weight,
     )
@@ -792,8 +886,8 @@ def fit_report(
     chamfer = {key: value * scale for key, value in chamfer.items()}
     values = np.concatenate([sq.shape_parameters(), sq.position, sq.orientation, [sq.residual]])
     if not np.isfinite(values).all():  # defensive: never hand NaN or inf downstream
-        return FitReport(degenerate_box(points), Deformation.NONE, {}, time.perf_counter() - started)
-    return FitReport(sq, choice, rms, time.perf_counter() - started, chamfer)
+        return FitReport(degenerate_box(points), Deformation.NONE, {}, 0.0)
+    return FitReport(sq, choice, rms, 0.0, chamfer)
 
 
 def fit_superquadric(points: np.ndarray, params: FitParams = DEFAULT_PARAMS) -> Superquadric:
@@ -884,7 +978,8 @@ def fit_parts_timed(
     faces_of = _faces_by_part(result)
     fitted = np.zeros(len(result.parts), dtype=bool)
     fitted[fitted_parts(result, params.max_parts, faces_of)] = True
-    times = []
+    times = [0.0] * len(result.parts)
+    together: dict[int, Steps[FitReport]] = {}  # part index -> its fit, batched
     for index, part in enumerate(result.parts):
         if fitted[index] or index % 64 == 0:
             deadline.check(STAGE)
@@ -895,12 +990,15 @@ def fit_parts_timed(
                 part.superquadric = fit_out_of_free_space(points, params, deadline, free_space,
                                                            params.seed + part.label)
             else:
-                part.superquadric = fit_report(points, params, deadline).superquadric
+                together[index] = _fit_steps(points, params, deadline, None, 1.0)
         else:
             # Beyond max_parts: the cheap box of its vertices, so later stages see every part.
             used = np.unique(result.mesh.faces[faces_of[index]])
             part.superquadric = degenerate_box(result.mesh.vertices[used])
-        times.append(time.perf_counter() - started)
+        times[index] = time.perf_counter() - started
+    for index, report in zip(together, fit_together(list(together.values())), strict=True):
+        result.parts[index].superquadric = report.superquadric
+        times[index] += report.time_s
     if seen is not None and params.complete_hidden_side:
         result.hidden_side = hidden_side(result, seen, params.completion_resolution, params.max_free_share)
     return result, times

@@ -125,3 +125,22 @@ def test_fit_parts_on_a_real_object():
         limit = 0.01 if labelled.part_names[part.label] == "hammerhandle" else 0.1
         assert sq.residual < limit * diagonal(points)
     assert fitted.parts[-1].superquadric.degenerate  # a part without faces
+
+
+def test_fits_batched_across_parts_match_the_fits_one_at_a_time():
+    from gbc_superquadric.fit import _fit_steps, fit_report, fit_together
+
+    params = FitParams(point_count=400)
+    shapes = [Superquadric(0.02, 0.02, 0.06, 0.3, 1.0, 0.3, 0.0, 0.0),  # tapered cylinder
+              Superquadric(0.006, 0.005, 0.045, 0.3, 1.0, 0.0, 0.0, 3.0),  # a ring handle
+              Superquadric(0.03, 0.02, 0.01, 0.2, 0.2)]  # a box
+    point_sets = [surface_points(sq, 400, seed)[0] for seed, sq in enumerate(shapes)]
+    alone = [fit_report(points, params) for points in point_sets]
+    together = fit_together([_fit_steps(points, params, None, None, 1.0) for points in point_sets])
+    for one, batched in zip(alone, together, strict=True):
+        assert batched.deformation == one.deformation
+        assert batched.superquadric.model_class == one.superquadric.model_class
+        assert np.allclose(batched.superquadric.shape_parameters(), one.superquadric.shape_parameters(),
+                           rtol=1e-5, atol=1e-8)
+        assert batched.superquadric.residual == pytest.approx(one.superquadric.residual, rel=1e-5)
+        assert batched.time_s > 0.0

@@ -48,13 +48,13 @@ def boxes_and_fragments(fragments: int = 40, seed: int = 0) -> SegmentedObject:
 
 def counting_fits(monkeypatch) -> list[int]:
     calls: list[int] = []
-    real = fit_module.fit_report
+    real = fit_module._fit_steps
 
-    def counted(points, params=fit_module.DEFAULT_PARAMS, deadline=None):
+    def counted(points, *args):
         calls.append(len(points))
-        return real(points, params, deadline)
+        return real(points, *args)
 
-    monkeypatch.setattr(fit_module, "fit_report", counted)
+    monkeypatch.setattr(fit_module, "_fit_steps", counted)
     return calls
 
 
