@@ -27,6 +27,8 @@ PLOTS_DIR = BENCH_DIR / "plots"
 if str(ROOT) not in sys.path:  # benchmarks import bench.timing
     sys.path.insert(0, str(ROOT))
 
+from bench.timing import reference_workload_ms  # noqa: E402 (needs ROOT on sys.path)
+
 
 class Report:
     """What one benchmark writes: markdown blocks, machine-readable results, plots."""
@@ -86,13 +88,22 @@ def load(path: Path) -> Any:
     return module
 
 
-def machine() -> dict[str, Any]:
+def machine(reference_before_ms: float) -> dict[str, Any]:
     return {
         "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
         "python": platform.python_version(),
         "cpu_count": os.cpu_count(),
         "platform": platform.platform(),
+        "reference_ms": [reference_before_ms, reference_workload_ms()],
     }
+
+
+def _reference(machine_entry: dict[str, Any]) -> str:
+    """The reference workload's time before and after the run (timing.py), where recorded."""
+    if "reference_ms" not in machine_entry:
+        return ""
+    before, after = machine_entry["reference_ms"]
+    return f"; machine speed: reference workload {before:.0f} ms before, {after:.0f} ms after"
 
 
 def write(results: dict[str, Any]) -> None:
@@ -111,7 +122,7 @@ def write(results: dict[str, Any]) -> None:
             "",
             f"_run {entry['machine']['date']}, "
             f"{entry['machine']['cpu_count']} cores, {entry['wall_s']:.0f} s"
-            f"{', quick mode' if entry['quick'] else ''}_",
+            f"{', quick mode' if entry['quick'] else ''}{_reference(entry['machine'])}_",
             "",
         ]
         for block in entry["markdown"]:
@@ -133,13 +144,14 @@ def main(argv: list[str] | None = None) -> int:
         print(f"[bench] {index}/{len(names)}: {name}", file=sys.stderr, flush=True)
         module = load(available[name])
         report = Report(name, args.quick)
+        reference_before = reference_workload_ms()
         start = time.perf_counter()
         module.run(report)
         entry = {
             "title": module.TITLE,
             "quick": args.quick,
             "wall_s": time.perf_counter() - start,
-            "machine": machine(),
+            "machine": machine(reference_before),
             "results": report.results,
             "markdown": report.blocks,
         }
