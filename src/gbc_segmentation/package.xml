@@ -10,6 +10,7 @@
   <exec_depend>gbc_common</exec_depend>
   <exec_depend>gbc_interfaces</exec_depend>
   <exec_depend>gbc_ros</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-trimesh-pip</exec_depend>

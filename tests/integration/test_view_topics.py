@@ -159,6 +159,54 @@ def test_the_superquadric_node_fits_each_seen_side_out_of_its_free_space(test_no
                                        theirs.superquadric.shape_parameters(), rtol=1e-6, atol=1e-9)
 
 
+def test_a_cloud_in_the_robot_frame_is_answered_there_given_its_camera_pose(test_node, pipeline) -> None:
+    """A cloud in base_link, with the camera's pose there on gbc/view/camera_pose: every
+    object is answered in base_link, its mesh seen from the camera's position there, and
+    the table's plane is base_link's z = 0, normal up."""
+    from geometry_msgs.msg import PoseStamped
+
+    from gbc_common.model import matrix_to_quaternion
+    from gbc_ros import convert
+
+    _, summaries, grasps, fitted = pipeline
+    objects = [make_object(n, seed=101) for n in ("mug", "hammer")]
+    placed = scene_layout([o.mesh for o in objects], np.random.default_rng(4))
+    pose = look_at(np.array([0.0, -0.5, 0.45]), np.array([0.0, 0.0, 0.04]))
+    view = render_view([(v, o.mesh.faces) for v, o in zip(placed, objects, strict=True)], pose, CAMERA,
+                       DepthNoise(), np.random.default_rng(4))
+    optical = depth_to_points(view.depth, CAMERA).reshape(-1, 3)
+    optical = optical[np.isfinite(optical).all(axis=1)]
+    in_base = optical @ pose[:3, :3].T + pose[:3, 3]
+    stamp, frame = 3500, "base_link"
+    camera_pose = PoseStamped(header=Header(frame_id=frame, stamp=Time(sec=stamp)),
+                              pose=convert.pose_to_msg(pose[:3, 3], matrix_to_quaternion(pose[:3, :3])))
+    poses = test_node.create_publisher(PoseStamped, f"{NAMESPACE}/gbc/view/camera_pose", 10)
+    clouds = test_node.create_publisher(PointCloud2, f"{NAMESPACE}/gbc/view/cloud", 10)
+    name = f"view_{stamp}_000000000"
+    try:
+        assert spin_until(test_node, lambda: min(poses.get_subscription_count(),
+                                                 clouds.get_subscription_count()) > 0, timeout=30)
+        poses.publish(camera_pose)  # the pose first: a cloud before it would be taken as optical
+        spin_until(test_node, lambda: False, timeout=0.5)
+        clouds.publish(arrays_to_cloud(in_base, header=Header(frame_id=frame, stamp=Time(sec=stamp))))
+        assert spin_until(test_node, lambda: _answered(summaries, grasps, name), timeout=120)
+    finally:
+        test_node.destroy_publisher(poses)
+        test_node.destroy_publisher(clouds)
+    summary = _summary(summaries, name)
+    assert summary.status.code == Status.OK and summary.header.frame_id == frame
+    assert len(summary.object_ids) == 2
+    np.testing.assert_allclose(summary.plane[:3], [0.0, 0.0, 1.0], atol=0.02)
+    assert abs(summary.plane[3]) < 0.005  # the table is base_link's z = 0
+    for object_id in summary.object_ids:
+        answer = next(g for g in grasps.messages if g.object_id == object_id)
+        assert answer.status.code == Status.OK and answer.header.frame_id == frame
+        contacts = np.array([[c.position.x, c.position.y, c.position.z] for c in answer.contacts])
+        assert contacts[:, 2].min() > -0.005  # on the objects, above the table
+        mesh = convert.segmented_from_msg(next(m for m in fitted.messages if m.object_id == object_id)).mesh
+        np.testing.assert_allclose(mesh.viewpoint, pose[:3, 3], atol=1e-9)
+
+
 def test_a_seen_side_with_no_grasp_is_grasped_on_its_completed_hidden_side_over_topics(test_node) -> None:
     """The spatula's handle seen from one side gives the jaw no opposite side; its mesh,
     published on gbc/mesh as the one side a camera saw, is completed by the superquadric

@@ -1,6 +1,8 @@
 # What became of one depth view (topic gbc/view/summary): the objects on its table, each
 # published on gbc/mesh as <view_id>/object_<k> and answered on gbc/grasp like any mesh.
-# One summary per view, whatever happened; a failure means no object of it was published.
+# One summary per view, whatever happened; a failure means no object of it was published,
+# except NODE_DIED (the watchdog's, the node died holding the view): object_ids then names
+# those it published before it died, each answered on gbc/grasp.
 std_msgs/Header header   # the view's: the camera's optical frame and the image's stamp
 string view_id           # view_<sec>_<nanosec> of the stamp
 string[] object_ids      # the objects published, left to right in the image

@@ -18,6 +18,7 @@ import numpy as np
 
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.extent import check_extent
+from gbc_common.geometry import placed
 from gbc_common.model import ObjectMesh
 from gbc_segmentation.params import CloudToMeshParams, SceneParams
 
@@ -189,3 +190,33 @@ def mesh_seen_sides(split: SceneSplit, params: CloudToMeshParams,
         except GbcError as error:
             meshed.append(MeshedObject(found, None, error, time.perf_counter() - started))
     return meshed
+
+
+# A camera's pose in the frame a view's points are given in: (rotation, translation) of its
+# optical frame there (gbc_common.geometry.placement). The split and the meshing run in the
+# optical frame; these move the points in and the results out.
+CameraPose = tuple[np.ndarray, np.ndarray]
+
+
+def to_optical_frame(points: np.ndarray, camera_pose: CameraPose) -> np.ndarray:
+    """Points (..., 3) of the view's frame in the camera's optical frame: R^T (p - t)."""
+    rotation, translation = camera_pose
+    return (np.asarray(points, dtype=np.float64) - translation) @ rotation
+
+
+def plane_in_view_frame(plane: np.ndarray, camera_pose: CameraPose) -> np.ndarray:
+    """The support plane (a, b, c, d) of the optical frame in the view's frame."""
+    rotation, translation = camera_pose
+    normal = rotation @ plane[:3]
+    return np.append(normal, plane[3] - normal @ translation)
+
+
+def place_meshed(meshed: MeshedObject, camera_pose: CameraPose) -> None:
+    """The meshed object (its points, normals, mesh and viewpoint) moved from the optical
+    frame into the view's frame, in place."""
+    rotation, translation = camera_pose
+    found = meshed.found
+    found.points = found.points @ rotation.T + translation
+    found.normals = found.normals @ rotation.T
+    if meshed.mesh is not None:
+        meshed.mesh = placed(meshed.mesh, rotation, translation)

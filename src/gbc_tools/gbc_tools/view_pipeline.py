@@ -24,7 +24,6 @@ import numpy as np
 
 from gbc_common.deadline import Deadline
 from gbc_common.errors import GbcError
-from gbc_common.geometry import placed
 from gbc_common.model import ObjectMesh, Status
 from gbc_tools.pipeline import PipelineConfig, PipelineResult, run_pipeline
 
@@ -68,7 +67,13 @@ def run_view_pipeline(points: np.ndarray, view_id: str, config: PipelineConfig |
     status is then CANCELED and the objects not reached are left out. `on_object(stage,
     view)` is called as the split starts ("scene"), as the meshing starts ("cloud_to_mesh")
     and after each object (its ViewObject last in `view.objects`, stage "object")."""
-    from gbc_segmentation.scene import mesh_seen_sides, split_scene
+    from gbc_segmentation.scene import (
+        mesh_seen_sides,
+        place_meshed,
+        plane_in_view_frame,
+        split_scene,
+        to_optical_frame,
+    )
 
     config = config or PipelineConfig()
     cancel = cancel or Deadline.never()
@@ -78,21 +83,19 @@ def run_view_pipeline(points: np.ndarray, view_id: str, config: PipelineConfig |
     try:
         notify("scene", view)
         cancel.check("scene")
-        if camera_pose is not None:  # into the optical frame: p_camera = R^T (p - t)
-            rotation, translation = camera_pose
-            points = (np.asarray(points, dtype=np.float64) - translation) @ rotation
+        if camera_pose is not None:
+            points = to_optical_frame(points, camera_pose)
         split = split_scene(points, view_id, config.seeded(config.scene))
         view.plane, view.split_seconds = split.plane, time.perf_counter() - started
         if camera_pose is not None and view.plane is not None:
-            normal = rotation @ view.plane[:3]
-            view.plane = np.append(normal, view.plane[3] - normal @ translation)
+            view.plane = plane_in_view_frame(view.plane, camera_pose)
         view.found = len(split.objects)
         notify("cloud_to_mesh", view)
         cancel.check("cloud_to_mesh")
         for meshed in mesh_seen_sides(split, config.seeded(config.cloud), config.scene):
             cancel.check("view")
             if camera_pose is not None:
-                _place(meshed, *camera_pose)
+                place_meshed(meshed, camera_pose)
             view.objects.append(_run_object(meshed, config, until, cancel))
             cancel.check(view.objects[-1].status.stage or "view")
             notify("object", view)
@@ -102,15 +105,6 @@ def run_view_pipeline(points: np.ndarray, view_id: str, config: PipelineConfig |
         if view.split_seconds == 0.0:
             view.split_seconds = time.perf_counter() - started
     return view
-
-
-def _place(meshed, rotation: np.ndarray, translation: np.ndarray) -> None:
-    """The meshed object moved from the optical frame into the points' frame, in place."""
-    found = meshed.found
-    found.points = found.points @ rotation.T + translation
-    found.normals = found.normals @ rotation.T
-    if meshed.mesh is not None:
-        meshed.mesh = placed(meshed.mesh, rotation, translation)
 
 
 def _run_object(meshed, config: PipelineConfig, until: str, cancel: Deadline | None = None) -> ViewObject:

@@ -7,16 +7,22 @@ that a dead stage swallowed (`gbc_tools.loss_tracker`: taken by a node silent fo
 `watchdog.lease` s, or sent to a stage that took it not within `watchdog.take_timeout` s)
 is answered here, on gbc/grasps and gbc/grasp as the grasp node would, with NODE_DIED
 naming the stage and why. The suite (or launch's respawn) restarts the dead stage.
+
+Depth views (gbc/view/depth, gbc/view/cloud) are followed alike to their answer, the
+view's summary on gbc/view/summary: a view that a dead `view_to_meshes` swallowed gets a
+NODE_DIED summary naming the objects it had published on gbc/mesh before it died (each of
+them is followed, and answered, as any mesh).
 """
 
 from __future__ import annotations
 
 import time
 import traceback
+from collections import OrderedDict
 
 from rclpy.node import Node
 from rclpy.qos_overriding_options import QoSOverridingOptions
-from sensor_msgs.msg import PointCloud2
+from sensor_msgs.msg import Image, PointCloud2
 
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.model import Status
@@ -24,8 +30,9 @@ from gbc_grasp.node import best_of
 from gbc_interfaces.msg import Grasp as GraspMsg
 from gbc_interfaces.msg import GraspList as GraspListMsg
 from gbc_interfaces.msg import ObjectMesh as ObjectMeshMsg
-from gbc_interfaces.msg import StageProgress
+from gbc_interfaces.msg import StageProgress, ViewSummary
 from gbc_ros import convert
+from gbc_ros.depth_image import view_id
 from gbc_ros.heartbeat import PROGRESS_QOS, PROGRESS_TOPIC
 from gbc_ros.pointcloud import cloud_object_id
 from gbc_ros.stage_node import INPUT_QOS, PIPELINE_QOS, DeclaredParams, spin_node
@@ -35,6 +42,10 @@ from gbc_tools.node_table import PIPELINE_NODES
 # The stages in order (node names are stage names), from the node table.
 CHAIN = tuple(name for name in PIPELINE_NODES if name != "watchdog")
 ENTRIES = {"gbc/cloud": "cloud_to_mesh", "gbc/mesh": "segmentation"}
+# A depth view has a chain of its own: view_to_meshes answers it with its summary.
+VIEW_STAGE = "view_to_meshes"
+VIEW_ENTRIES = {"gbc/view/depth": VIEW_STAGE, "gbc/view/cloud": VIEW_STAGE}
+VIEWS_REMEMBERED = 10_000  # views whose published objects are remembered (the oldest go)
 CHECK_PERIOD = 0.2  # s between looks for lost inputs
 
 
@@ -49,49 +60,79 @@ class WatchdogNode(Node):
         super().__init__("watchdog")
         self._declared = DeclaredParams(self, WatchdogParams, prefix="watchdog.")
         self.tracker = LossTracker(CHAIN, ENTRIES)
+        self.views = LossTracker((VIEW_STAGE,), VIEW_ENTRIES)
+        self._view_objects: OrderedDict[str, list[str]] = OrderedDict()  # view id -> published ids
         self.list_publisher = self.create_publisher(GraspListMsg, "gbc/grasps", PIPELINE_QOS)
         self.best_publisher = self.create_publisher(GraspMsg, "gbc/grasp", PIPELINE_QOS)
+        self.summary_publisher = self.create_publisher(ViewSummary, "gbc/view/summary", PIPELINE_QOS)
         overridable = QoSOverridingOptions.with_default_policies()
         # Entry topics as the stages take them (the same qos_overrides let a sensor through).
         self.create_subscription(PointCloud2, "gbc/cloud", self._on_cloud, INPUT_QOS,
                                  qos_overriding_options=overridable)
         self.create_subscription(ObjectMeshMsg, "gbc/mesh", self._on_mesh, INPUT_QOS,
                                  qos_overriding_options=overridable)
+        self.create_subscription(Image, "gbc/view/depth", self._on_view, INPUT_QOS,
+                                 qos_overriding_options=overridable)
+        self.create_subscription(PointCloud2, "gbc/view/cloud", self._on_view, INPUT_QOS,
+                                 qos_overriding_options=overridable)
         self.create_subscription(StageProgress, PROGRESS_TOPIC, self._on_progress, PROGRESS_QOS)
         self.create_subscription(GraspMsg, "gbc/grasp", self._on_grasp, INPUT_QOS)
+        self.create_subscription(ViewSummary, "gbc/view/summary", self._on_summary, INPUT_QOS)
         self.create_timer(CHECK_PERIOD, self._check)
         self.get_logger().info(f"watchdog: {PROGRESS_TOPIC} -> answers for lost inputs on gbc/grasp")
 
     def _configure(self) -> None:
         params = self._declared.value
-        self.tracker.lease, self.tracker.take_timeout = params.lease, params.take_timeout
+        for tracker in (self.tracker, self.views):
+            tracker.lease, tracker.take_timeout = params.lease, params.take_timeout
 
     def _on_cloud(self, msg: PointCloud2) -> None:
         self.tracker.sent("gbc/cloud", message_key(msg, cloud_object_id(msg)), msg.header, time.monotonic())
 
     def _on_mesh(self, msg: ObjectMeshMsg) -> None:
         self.tracker.sent("gbc/mesh", message_key(msg, msg.object_id), msg.header, time.monotonic())
+        view, slash, _ = msg.object_id.partition("/")
+        if slash and view.startswith("view_"):  # an object of a view (view_to_meshes' id)
+            self._view_objects.setdefault(view, []).append(msg.object_id)
+            while len(self._view_objects) > VIEWS_REMEMBERED:
+                self._view_objects.popitem(last=False)
+
+    def _on_view(self, msg: Image | PointCloud2) -> None:
+        topic = "gbc/view/depth" if isinstance(msg, Image) else "gbc/view/cloud"
+        self.views.sent(topic, message_key(msg, view_id(msg.header)), msg.header, time.monotonic())
 
     def _on_progress(self, msg: StageProgress) -> None:
-        if msg.stage not in CHAIN:
+        tracker = self.views if msg.stage == VIEW_STAGE else self.tracker
+        if msg.stage not in tracker.chain:
             return
         now, key = time.monotonic(), message_key(msg, msg.object_id)
         if msg.event == StageProgress.ALIVE:
-            self.tracker.alive(msg.stage, msg.instance, now)
+            tracker.alive(msg.stage, msg.instance, now)
         elif msg.event == StageProgress.TAKEN:
-            self.tracker.taken(msg.stage, msg.instance, key, msg.header, now)
+            tracker.taken(msg.stage, msg.instance, key, msg.header, now)
         elif msg.event == StageProgress.ANSWERED:
-            self.tracker.answered(msg.stage, msg.instance, key, msg.header, now)
+            tracker.answered(msg.stage, msg.instance, key, msg.header, now)
         elif msg.event == StageProgress.DROPPED:
-            self.tracker.dropped(msg.stage, msg.instance, key, now)
+            tracker.dropped(msg.stage, msg.instance, key, now)
 
     def _on_grasp(self, msg: GraspMsg) -> None:
         self.tracker.finish(message_key(msg, msg.object_id))
 
+    def _on_summary(self, msg: ViewSummary) -> None:
+        self.views.finish(message_key(msg, msg.view_id))
+
     def _check(self) -> None:
         try:
             self._configure()
-            for lost in self.tracker.due(time.monotonic()):
+            now = time.monotonic()
+            for lost in self.views.due(now):
+                error = GbcError(ErrorCode.NODE_DIED, f"{lost.stage}: no answer: {lost.reason}")
+                summary = ViewSummary(header=lost.header, view_id=lost.key[0],
+                                      object_ids=self._view_objects.pop(lost.key[0], []),
+                                      status=convert.status_to_msg(Status.failure(error, stage=lost.stage)))
+                self.summary_publisher.publish(summary)
+                self.get_logger().warning(f"answered view {lost.key[0]!r} for the pipeline: {error}")
+            for lost in self.tracker.due(now):
                 object_id = lost.key[0]
                 error = GbcError(ErrorCode.NODE_DIED, f"{lost.stage}: no answer: {lost.reason}")
                 answer = convert.grasp_list_to_msg(
