@@ -1,0 +1,91 @@
+"""Interleaved speed comparison of two checkouts of this project on the same meshes.
+
+The shared machine's speed drifts by more than 2x within minutes, so two benchmark runs
+at different times do not compare. This keeps one worker process per checkout alive and
+asks them in turn (the order alternating every round) for one offline pipeline run of
+each case, so both see the same drift; it prints the medians and their ratio.
+
+    git worktree add /tmp/old <rev> && ln -s "$PWD/.venv" /tmp/old/.venv
+    (cd /tmp/old && source scripts/env.sh --no-install && colcon build --symlink-install)
+    python scripts/ab_speed.py /tmp/old . --rounds 15
+
+Cases: the procedural mug at 629, 1,725 and 7,613 vertices with the suite's parameters
+(bench_pipeline's), and the shared real meshes with the library defaults (bench_real's).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shlex
+import statistics
+import subprocess
+import sys
+from pathlib import Path
+
+WORKER = r"""
+import json, sys
+from gbc_common.meshio import load_mesh
+from gbc_objects import make_object
+from gbc_objects.catalog import default_shared_directory
+from gbc_tools.pipeline import PipelineConfig, load_config, run_pipeline
+from gbc_tools.suite import default_params_file
+suite, library = load_config(default_params_file()), PipelineConfig()
+cases = {f"mug{s}": (make_object("mug", seed=0, target_vertices=s).mesh, suite) for s in (629, 1725, 7613)}
+shared = default_shared_directory()
+for name in ("golf_club", "hammer", "metaworld_mug", "pybullet_mug", "thermos"):
+    if (shared / f"{name}.ply").is_file():
+        cases[name] = (load_mesh(shared / f"{name}.ply"), library)
+for mesh, config in cases.values():
+    run_pipeline(mesh, config)  # warm-up: imports, caches
+print(json.dumps(sorted(cases)), flush=True)
+for line in sys.stdin:
+    mesh, config = cases[line.strip()]
+    print(json.dumps(run_pipeline(mesh, config).timings), flush=True)
+"""
+STAGES = ("segmentation", "superquadric", "grasp", "total")
+
+
+def start(checkout: Path) -> tuple[subprocess.Popen, list[str]]:
+    command = f"source scripts/env.sh >/dev/null 2>&1 && exec python -c {shlex.quote(WORKER)}"
+    process = subprocess.Popen(["bash", "-c", command], cwd=checkout, stdin=subprocess.PIPE,
+                               stdout=subprocess.PIPE, text=True)
+    return process, json.loads(process.stdout.readline())
+
+
+def ask(process: subprocess.Popen, case: str) -> dict[str, float]:
+    process.stdin.write(case + "\n")
+    process.stdin.flush()
+    return json.loads(process.stdout.readline())
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("baseline", type=Path, help="checkout to compare against (built)")
+    parser.add_argument("candidate", type=Path, help="checkout being measured (built)")
+    parser.add_argument("--rounds", type=int, default=15)
+    args = parser.parse_args(argv)
+    (baseline, cases), (candidate, _) = start(args.baseline), start(args.candidate)
+    times = {case: {"baseline": [], "candidate": []} for case in cases}
+    for round_index in range(args.rounds):
+        order = [("baseline", baseline), ("candidate", candidate)]
+        for case in cases:
+            for name, process in order if round_index % 2 == 0 else order[::-1]:
+                times[case][name].append(ask(process, case))
+        print(f"round {round_index + 1}/{args.rounds}", file=sys.stderr, flush=True)
+    print("| case | " + " | ".join(f"{s} baseline / candidate (ms)" for s in STAGES) + " | total ratio |")
+    print("|---|" + "---|" * (len(STAGES) + 1))
+    for case in cases:
+        medians = {name: {s: 1e3 * statistics.median(t.get(s, float("nan")) for t in runs) for s in STAGES}
+                   for name, runs in times[case].items()}
+        cells = [f"{medians['baseline'][s]:.1f} / {medians['candidate'][s]:.1f}" for s in STAGES]
+        ratio = medians["baseline"]["total"] / medians["candidate"]["total"]
+        print(f"| {case} | " + " | ".join(cells) + f" | {ratio:.2f}x |")
+    for process in (baseline, candidate):
+        process.stdin.close()
+        process.wait()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
