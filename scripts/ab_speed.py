@@ -7,7 +7,10 @@ each case, so both see the same drift; it prints the medians and their ratio.
 
     git worktree add /tmp/old <rev> && ln -s "$PWD/.venv" /tmp/old/.venv
     (cd /tmp/old && source scripts/env.sh --no-install && colcon build --symlink-install)
-    python scripts/ab_speed.py /tmp/old . --rounds 15
+    GBC_SHARED_OBJECTS=$PWD/../shared/data/objects python scripts/ab_speed.py /tmp/old . --rounds 15
+
+(each checkout looks for the shared meshes beside itself unless $GBC_SHARED_OBJECTS says
+where they are; only the cases both checkouts have are timed.)
 
 Cases: the procedural mug at 629, 1,725 and 7,613 vertices with the suite's parameters
 (bench_pipeline's), and the shared real meshes with the library defaults (bench_real's).
@@ -41,7 +44,9 @@ for mesh, config in cases.values():
 print(json.dumps(sorted(cases)), flush=True)
 for line in sys.stdin:
     mesh, config = cases[line.strip()]
-    print(json.dumps(run_pipeline(mesh, config).timings), flush=True)
+    result = run_pipeline(mesh, config)
+    print(json.dumps(result.timings if result.status.success else {"failed": result.status.message}),
+          flush=True)
 """
 STAGES = ("segmentation", "superquadric", "grasp", "total")
 
@@ -56,7 +61,10 @@ def start(checkout: Path) -> tuple[subprocess.Popen, list[str]]:
 def ask(process: subprocess.Popen, case: str) -> dict[str, float]:
     process.stdin.write(case + "\n")
     process.stdin.flush()
-    return json.loads(process.stdout.readline())
+    timings = json.loads(process.stdout.readline())
+    if "failed" in timings:  # a failed run is no time to compare
+        raise SystemExit(f"{case}: the pipeline failed in a worker: {timings['failed']}")
+    return timings
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -65,7 +73,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("candidate", type=Path, help="checkout being measured (built)")
     parser.add_argument("--rounds", type=int, default=15)
     args = parser.parse_args(argv)
-    (baseline, cases), (candidate, _) = start(args.baseline), start(args.candidate)
+    (baseline, baseline_cases), (candidate, candidate_cases) = start(args.baseline), start(args.candidate)
+    cases = [case for case in baseline_cases if case in candidate_cases]
+    skipped = sorted(set(baseline_cases) ^ set(candidate_cases))
+    if skipped:
+        print(f"only one checkout has {skipped} (the shared meshes? set GBC_SHARED_OBJECTS): skipped",
+              file=sys.stderr)
     times = {case: {"baseline": [], "candidate": []} for case in cases}
     for round_index in range(args.rounds):
         order = [("baseline", baseline), ("candidate", candidate)]
@@ -76,7 +89,7 @@ def main(argv: list[str] | None = None) -> int:
     print("| case | " + " | ".join(f"{s} baseline / candidate (ms)" for s in STAGES) + " | total ratio |")
     print("|---|" + "---|" * (len(STAGES) + 1))
     for case in cases:
-        medians = {name: {s: 1e3 * statistics.median(t.get(s, float("nan")) for t in runs) for s in STAGES}
+        medians = {name: {s: 1e3 * statistics.median(t[s] for t in runs) for s in STAGES}
                    for name, runs in times[case].items()}
         cells = [f"{medians['baseline'][s]:.1f} / {medians['candidate'][s]:.1f}" for s in STAGES]
         ratio = medians["baseline"]["total"] / medians["candidate"]["total"]

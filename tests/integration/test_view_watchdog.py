@@ -1,6 +1,7 @@
-"""A `view_to_meshes` process killed while it holds a depth view, and a view sent while no
-such node runs: the watchdog (its own process) answers each view with one NODE_DIED
-summary on gbc/view/summary, naming the stage and why."""
+"""A `view_to_meshes` process killed while it holds a depth view (after publishing its first
+object), and a view sent while no such node runs: the watchdog (its own process) answers
+each view with one NODE_DIED summary on gbc/view/summary, naming the stage and why, and the
+objects the dead node had published."""
 
 from __future__ import annotations
 
@@ -17,10 +18,10 @@ from sensor_msgs.msg import PointCloud2  # noqa: E402
 from std_msgs.msg import Header  # noqa: E402
 
 from gbc_common.camera import CameraIntrinsics, depth_to_points, look_at  # noqa: E402
-from gbc_interfaces.msg import StageProgress, Status, ViewSummary  # noqa: E402
+from gbc_interfaces.msg import ObjectMesh as ObjectMeshMsg  # noqa: E402
+from gbc_interfaces.msg import Status, ViewSummary  # noqa: E402
 from gbc_objects import make_object  # noqa: E402
 from gbc_objects.views import DepthNoise, render_view, scene_layout  # noqa: E402
-from gbc_ros.heartbeat import PROGRESS_QOS  # noqa: E402
 from gbc_ros.pointcloud import arrays_to_cloud  # noqa: E402
 from gbc_tools.ros_harness import Collector, spin_until  # noqa: E402
 from gbc_tools.suite import Suite, default_params_file  # noqa: E402
@@ -53,10 +54,11 @@ def test_views_a_dead_view_node_swallowed_get_one_node_died_summary_each(test_no
     suite.start()
     clouds = test_node.create_publisher(PointCloud2, f"{NAMESPACE}/gbc/view/cloud", 10)
     summaries = Collector(test_node, ViewSummary, f"{NAMESPACE}/gbc/view/summary")
-    taken: list[str] = []
-    progress = test_node.create_subscription(
-        StageProgress, f"{NAMESPACE}/gbc/progress",
-        lambda m: taken.append(m.object_id) if m.event == StageProgress.TAKEN else None, PROGRESS_QOS)
+    meshes = Collector(test_node, ObjectMeshMsg, f"{NAMESPACE}/gbc/mesh")
+
+    def published(name: str) -> list[str]:
+        return [m.object_id for m in meshes.messages if m.object_id.startswith(name + "/")]
+
     try:
         # A view answered by the node itself: every hop matched, the watchdog saw it alive.
         for stamp in range(1, 40):
@@ -66,14 +68,16 @@ def test_views_a_dead_view_node_swallowed_get_one_node_died_summary_each(test_no
                 break
         else:
             pytest.fail("no probe view was answered")
-        assert _summaries(summaries, probe)[0].status.code == Status.OK
+        spin_until(test_node, lambda: False, timeout=1.0)
+        assert [s.status.code for s in _summaries(summaries, probe)] == [Status.OK]
 
-        # Killed while it holds a view (right after saying it took it).
+        # Killed while it holds a view: after its first object, before the others.
         cloud, held = _cloud_view(100)
         clouds.publish(cloud)
-        assert spin_until(test_node, lambda: held in taken, timeout=30.0)
+        assert spin_until(test_node, lambda: published(held), timeout=30.0)
         os.kill(suite.processes["view_to_meshes"].pid, signal.SIGKILL)
         assert spin_until(test_node, lambda: _summaries(summaries, held), timeout=20.0)
+        assert 1 <= len(published(held)) < 3, "the kill landed after the view's last object"
 
         # Sent while no view_to_meshes node runs.
         cloud, unheard = _cloud_view(200)
@@ -87,10 +91,11 @@ def test_views_a_dead_view_node_swallowed_get_one_node_died_summary_each(test_no
             status = answers[0].status
             assert status.code == Status.NODE_DIED and status.stage == "view_to_meshes", status
             assert words in status.message, status.message
+            assert list(answers[0].object_ids) == published(name)
             header = answers[0].header
             assert header.frame_id == FRAME and header.stamp.sec == int(name.split("_")[1])
     finally:
-        test_node.destroy_subscription(progress)
+        test_node.destroy_subscription(meshes.subscription)
         test_node.destroy_subscription(summaries.subscription)
         test_node.destroy_publisher(clouds)
         suite.stop()

@@ -73,13 +73,16 @@ def vertex_normals(faces: np.ndarray, face_normal: np.ndarray, vertex_count: int
 
 def sample_count(
     area: float, radius: float, samples_per_neighbourhood: float, cap: int,
-    vertex_count: int = 0, samples_per_vertex: float = math.inf,
+    vertex_count: int | None = None, samples_per_vertex: float = math.inf,
 ) -> int:
     """Enough samples that a neighbourhood disc holds `samples_per_neighbourhood` of them,
-    at most `cap` and `samples_per_vertex` x `vertex_count`: a mesh carries no curvature
-    finer than its vertices, so more samples only re-sample its flat triangles."""
+    at least 64, at most `cap` and (given a `vertex_count`) `samples_per_vertex` x
+    `vertex_count`: a mesh carries no curvature finer than its vertices, so more samples
+    only re-sample its flat triangles."""
     wanted = samples_per_neighbourhood * area / (math.pi * radius**2)
-    return int(min(max(wanted, 64), cap, max(samples_per_vertex * vertex_count, 64)))
+    if vertex_count is not None and math.isfinite(samples_per_vertex):
+        cap = min(cap, samples_per_vertex * vertex_count)
+    return int(max(min(wanted, cap), 64))
 
 
 def surface_features(

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -162,8 +163,9 @@ class MeshedObject:
 
 
 def mesh_seen_sides(split: SceneSplit, params: CloudToMeshParams,
-                    scene: SceneParams = DEFAULT_PARAMS) -> list[MeshedObject]:
-    """Each object of the split meshed from the side the camera saw, its id carried on: from
+                    scene: SceneParams = DEFAULT_PARAMS) -> Iterator[MeshedObject]:
+    """Each object of the split meshed from the side the camera saw, one at a time (a
+    caller passes each on while the next is meshed), its id carried on: from
     the pixel grid of an organized view (`scene.grid_mesh`, `gbc_segmentation.depth_mesh`),
     else by `cloud_to_mesh`; each mesh's viewpoint is the camera (the optical frame's
     origin). A seen side is open by nature: its boundary is the silhouette,
@@ -174,7 +176,6 @@ def mesh_seen_sides(split: SceneSplit, params: CloudToMeshParams,
     seen_side = dataclasses.replace(params, outward_offset=0.0)
     on_grid = scene.grid_mesh and split.grid is not None
     footprint = None
-    meshed = []
     for found in split.objects:
         started = time.perf_counter()
         try:
@@ -186,10 +187,10 @@ def mesh_seen_sides(split: SceneSplit, params: CloudToMeshParams,
                 mesh = cloud_to_mesh(found.points, found.normals, seen_side)
             mesh.object_id = found.object_id
             mesh.viewpoint = np.zeros(3)  # seen from the camera at the optical frame's origin
-            meshed.append(MeshedObject(found, mesh, None, time.perf_counter() - started))
         except GbcError as error:
-            meshed.append(MeshedObject(found, None, error, time.perf_counter() - started))
-    return meshed
+            yield MeshedObject(found, None, error, time.perf_counter() - started)
+        else:
+            yield MeshedObject(found, mesh, None, time.perf_counter() - started)
 
 
 # A camera's pose in the frame a view's points are given in: (rotation, translation) of its

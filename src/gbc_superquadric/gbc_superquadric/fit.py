@@ -38,11 +38,12 @@ step also carries points of the space the camera saw empty as one-sided residual
 counts only while inside the solid), so the fit cannot bulge into it
 (`fit_out_of_free_space`, free_space.py).
 
-`fit_parts` fits the `max_parts` largest parts (by area) this way, each fit's solver
-calls batched with the other parts' (`fit_together`); the rest of a
-pathological object (hundreds of floating fragments, a soup of random triangles) get the
-cheap best-effort box of their vertices, flagged degenerate. A `deadline` is checked before
-every part and between the steps of one fit.
+`fit_parts` fits the `max_parts` largest parts (by area) this way, the solver calls of
+the parts of a complete mesh batched together (`fit_together`; a seen side's parts are
+fitted one at a time, each with its own free space); the rest of a pathological object
+(hundreds of floating fragments, a soup of random triangles) get the cheap best-effort box
+of their vertices, flagged degenerate. A `deadline` is checked before every part's sampling,
+before every solver batch and between the steps of one fit.
 
 Bounds (normalised units, s = RMS radius of the centred points):
 - centre: within 3 s of the centroid in every coordinate (surface samples of a part
@@ -83,7 +84,6 @@ from gbc_superquadric.params import FitParams
 from gbc_superquadric.selection import coverage_distance, first_order_distance
 
 DEFAULT_PARAMS = FitParams()
-Result = TypeVar("Result")
 STAGE = "superquadric"  # the stage name a TIMEOUT names
 CENTRE_BOUND = 3.0
 ROTATION_STEP = 1.0
@@ -691,15 +691,21 @@ class Solve:
     outside_weight: float = 1.0
 
     def batch_key(self) -> tuple:
-        """Solves with equal keys run as one batch, each row as it would alone: the rows are
-        independent, except that the solver un-bends a whole batch when any row is bent
-        (an unbent row then sees a near-identity), so bent and unbent solves stay apart."""
+        """Solves with equal keys run as one batch. The rows are independent, but not every
+        operation is the same in every batch: the solver un-bends a whole batch when any row
+        is bent (an unbent row then sees a near-identity), so solves with and without a bent
+        row stay apart, and numpy's vectorised exp and log round their last bits differently
+        with the batch size, so a batched fit agrees with the fit alone closely (within 1e-5
+        relative on the development parts), not bit for bit."""
         return (self.points.shape[0], self.iterations, self.weighted, self.outside_from,
                 self.outside_weight, self.lower.tobytes(), self.upper.tobytes(),
                 bool(self.params[:, solver.BEND].any()))
 
 
-Steps = Generator[Solve, tuple[np.ndarray, np.ndarray, np.ndarray], Result]
+FitResult = TypeVar("FitResult")
+# A fit written as a generator: it yields the solver calls it needs and receives each
+# call's (params, base, cost); its return value is the fit's result.
+Steps = Generator[Solve, tuple[np.ndarray, np.ndarray, np.ndarray], FitResult]
 
 
 def _solve_batch(solves: list[Solve]) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
@@ -720,11 +726,13 @@ def _solve_batch(solves: list[Solve]) -> list[tuple[np.ndarray, np.ndarray, np.n
                                           np.split(cost, ends[:-1]), strict=True)]
 
 
-def fit_together(fits: list[Steps[FitReport]]) -> list[FitReport]:
-    """Run several fits (`_fit_steps`), their solver calls batched across fits: the
-    solver's per-iteration cost is mostly fixed overhead, so the parts of an object fit in
-    about the time of one. Each report's time_s is its own steps' time plus its share (by
-    rows) of the batches it was in."""
+def fit_together(fits: list[Steps[FitReport]], deadline: Deadline | None = None) -> list[FitReport]:
+    """Run several fits (`fit_steps`), their solver calls at each step batched across the
+    fits: one call's fixed overhead instead of one per part (about 17 % less fitting time on
+    the development library). Each report's time_s is its own steps' time plus its share (by
+    rows) of the batches it was in. Raises GbcError(TIMEOUT, stage="superquadric") once
+    `deadline` has passed (checked before every batch, and inside the fits)."""
+    deadline = as_deadline(deadline)
     reports: list[FitReport | None] = [None] * len(fits)
     seconds = [0.0] * len(fits)
     waiting: dict[int, Solve] = {}
@@ -745,6 +753,7 @@ def fit_together(fits: list[Steps[FitReport]]) -> list[FitReport]:
         for index, solve in waiting.items():
             batches.setdefault(solve.batch_key(), []).append(index)
         for members in batches.values():
+            deadline.check(STAGE)
             started = time.perf_counter()
             answers = _solve_batch([waiting[index] for index in members])
             elapsed = time.perf_counter() - started
@@ -785,14 +794,15 @@ def fit_report(
 
     `outside` (K, 3): points the solid may not contain (seen free space, free_space.py),
     in every step one-sided residuals of weight `outside_weight` (solver.one_sided)."""
-    return fit_together([_fit_steps(points, params, deadline, outside, outside_weight)])[0]
+    return fit_together([fit_steps(points, params, deadline, outside, outside_weight)], deadline)[0]
 
 
-def _fit_steps(
+def fit_steps(
     points: np.ndarray, params: FitParams, deadline: Deadline | None,
     outside: np.ndarray | None, outside_weight: float,
 ) -> Steps[FitReport]:
-    """`fit_report` as a generator of the solves it needs (`fit_together` runs them)."""
+    """`fit_report` as a generator of the solves it needs (`Steps`; `fit_together` runs
+    several of them together)."""
     params.validate()
     deadline = as_deadline(deadline)
     points = _check_points(points)
@@ -964,7 +974,8 @@ def fit_out_of_free_space(points: np.ndarray, params: FitParams, deadline: Deadl
 def fit_parts_timed(
     segmented: SegmentedObject, params: FitParams = DEFAULT_PARAMS, deadline: Deadline | None = None
 ) -> tuple[SegmentedObject, list[float]]:
-    """`fit_parts` plus the wall time (s) of each part's sampling and fit, in part order."""
+    """`fit_parts` plus the time (s) of each part's sampling and fit, in part order (a
+    batched fit's: its own steps and its share of the batches, `fit_together`)."""
     params.validate()
     deadline = as_deadline(deadline)
     deadline.check(STAGE)
@@ -990,13 +1001,13 @@ def fit_parts_timed(
                 part.superquadric = fit_out_of_free_space(points, params, deadline, free_space,
                                                            params.seed + part.label)
             else:
-                together[index] = _fit_steps(points, params, deadline, None, 1.0)
+                together[index] = fit_steps(points, params, deadline, None, 1.0)
         else:
             # Beyond max_parts: the cheap box of its vertices, so later stages see every part.
             used = np.unique(result.mesh.faces[faces_of[index]])
             part.superquadric = degenerate_box(result.mesh.vertices[used])
         times[index] = time.perf_counter() - started
-    for index, report in zip(together, fit_together(list(together.values())), strict=True):
+    for index, report in zip(together, fit_together(list(together.values()), deadline), strict=True):
         result.parts[index].superquadric = report.superquadric
         times[index] += report.time_s
     if seen is not None and params.complete_hidden_side:
@@ -1018,6 +1029,7 @@ def fit_parts(
     Parts with no area, fewer than `min_points` distinct points, or collinear/coplanar
     points get a best-effort box flagged `degenerate`; so do all but the `max_parts`
     largest parts (by area) of an object with more. Raises GbcError(TIMEOUT,
-    stage="superquadric") once `deadline` has passed (checked before every fitted part).
+    stage="superquadric") once `deadline` has passed (checked before every fitted part's
+    sampling, before every solver batch and between the steps of each fit).
     """
     return fit_parts_timed(segmented, params, deadline)[0]

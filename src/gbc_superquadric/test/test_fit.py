@@ -127,8 +127,18 @@ def test_fit_parts_on_a_real_object():
     assert fitted.parts[-1].superquadric.degenerate  # a part without faces
 
 
-def test_fits_batched_across_parts_match_the_fits_one_at_a_time():
-    from gbc_superquadric.fit import _fit_steps, fit_report, fit_together
+def test_fits_batched_across_parts_match_the_fits_one_at_a_time(monkeypatch):
+    from gbc_superquadric import solver
+    from gbc_superquadric.fit import fit_report, fit_steps, fit_together
+
+    calls = []
+    real_solver = solver.levenberg_marquardt
+
+    def counted(params, *args, **kwargs):
+        calls.append(params.shape[0])
+        return real_solver(params, *args, **kwargs)
+
+    monkeypatch.setattr(solver, "levenberg_marquardt", counted)
 
     params = FitParams(point_count=400)
     shapes = [Superquadric(0.02, 0.02, 0.06, 0.3, 1.0, 0.3, 0.0, 0.0),  # tapered cylinder
@@ -136,7 +146,10 @@ def test_fits_batched_across_parts_match_the_fits_one_at_a_time():
               Superquadric(0.03, 0.02, 0.01, 0.2, 0.2)]  # a box
     point_sets = [surface_points(sq, 400, seed)[0] for seed, sq in enumerate(shapes)]
     alone = [fit_report(points, params) for points in point_sets]
-    together = fit_together([_fit_steps(points, params, None, None, 1.0) for points in point_sets])
+    alone_calls, alone_rows = len(calls), sum(calls)
+    together = fit_together([fit_steps(points, params, None, None, 1.0) for points in point_sets])
+    assert sum(calls) - alone_rows == alone_rows  # the same rows solved,
+    assert len(calls) - alone_calls < alone_calls  # in fewer calls
     for one, batched in zip(alone, together, strict=True):
         assert batched.deformation == one.deformation
         assert batched.superquadric.model_class == one.superquadric.model_class

@@ -48,13 +48,13 @@ def boxes_and_fragments(fragments: int = 40, seed: int = 0) -> SegmentedObject:
 
 def counting_fits(monkeypatch) -> list[int]:
     calls: list[int] = []
-    real = fit_module._fit_steps
+    real = fit_module.fit_steps
 
     def counted(points, *args):
         calls.append(len(points))
         return real(points, *args)
 
-    monkeypatch.setattr(fit_module, "_fit_steps", counted)
+    monkeypatch.setattr(fit_module, "fit_steps", counted)
     return calls
 
 

@@ -79,7 +79,8 @@ class WatchdogNode(Node):
         self.create_subscription(GraspMsg, "gbc/grasp", self._on_grasp, INPUT_QOS)
         self.create_subscription(ViewSummary, "gbc/view/summary", self._on_summary, INPUT_QOS)
         self.create_timer(CHECK_PERIOD, self._check)
-        self.get_logger().info(f"watchdog: {PROGRESS_TOPIC} -> answers for lost inputs on gbc/grasp")
+        self.get_logger().info(f"watchdog: {PROGRESS_TOPIC} -> answers for lost inputs on gbc/grasp, "
+                               "for lost views on gbc/view/summary")
 
     def _configure(self) -> None:
         params = self._declared.value
@@ -99,7 +100,9 @@ class WatchdogNode(Node):
 
     def _on_view(self, msg: Image | PointCloud2) -> None:
         topic = "gbc/view/depth" if isinstance(msg, Image) else "gbc/view/cloud"
-        self.views.sent(topic, message_key(msg, view_id(msg.header)), msg.header, time.monotonic())
+        name = view_id(msg.header)
+        self._view_objects.pop(name, None)  # a view sent again starts with none published
+        self.views.sent(topic, message_key(msg, name), msg.header, time.monotonic())
 
     def _on_progress(self, msg: StageProgress) -> None:
         tracker = self.views if msg.stage == VIEW_STAGE else self.tracker
@@ -119,6 +122,7 @@ class WatchdogNode(Node):
         self.tracker.finish(message_key(msg, msg.object_id))
 
     def _on_summary(self, msg: ViewSummary) -> None:
+        self._view_objects.pop(msg.view_id, None)
         self.views.finish(message_key(msg, msg.view_id))
 
     def _check(self) -> None:
