@@ -18,7 +18,8 @@ from dataclasses import dataclass, field
 from rclpy.node import Node
 from sensor_msgs.msg import PointCloud2
 
-from gbc_interfaces.msg import Grasp, ObjectMesh, Status
+from gbc_interfaces.msg import Grasp, ObjectMesh, StageProgress, Status
+from gbc_ros.heartbeat import PROGRESS_QOS, PROGRESS_TOPIC
 from gbc_ros.pointcloud import cloud_object_id
 from gbc_ros.stage_node import PIPELINE_QOS
 from gbc_tools.ros_harness import Collector, is_probe, probe_mesh, spin_until, wait_for_link
@@ -47,9 +48,11 @@ class DrillResult:
         return len(self.repeated)
 
 
-def burst_objects(tag: str, count: int, vertices: int = 400) -> list[ObjectMesh]:
+def burst_objects(tag: str, count: int, vertices: int = 1500) -> list[ObjectMesh]:
     """`count` small library objects (mugs, hammers, pans in turn) as messages with
-    distinct ids `<tag>_<n>`, in frame "world"."""
+    distinct ids `<tag>_<n>`, in frame "world": of `vertices` enough that every stage
+    takes tens of milliseconds on each (segmentation's cost falls with coarser meshes),
+    so that a stage killed after its first answers still holds inputs."""
     from gbc_objects import make_object
     from gbc_ros import convert
 
@@ -101,7 +104,17 @@ class FaultDrill:
         self.cloud_publisher = node.create_publisher(PointCloud2, f"{self.namespace}/gbc/cloud",
                                                      PIPELINE_QOS)
         self.answers = Collector(node, Grasp, f"{self.namespace}/gbc/grasp")
+        # When each stage answered each input (its own ANSWERED events): the kill is timed
+        # by the killed stage's answers, which a fast early stage gives long before the
+        # pipeline's last answers come back.
+        self.stage_answers: list[tuple[str, str, float]] = []  # (stage, object id, arrival)
+        self._progress = node.create_subscription(
+            StageProgress, f"{self.namespace}/{PROGRESS_TOPIC}", self._on_progress, PROGRESS_QOS)
         self._cloud_probes = 0
+
+    def _on_progress(self, msg: StageProgress) -> None:
+        if msg.event == StageProgress.ANSWERED:
+            self.stage_answers.append((msg.stage, msg.object_id, time.monotonic()))
 
     def ready(self, timeout: float = 180.0) -> None:
         """Until a probe has travelled the whole pipeline (every hop matched)."""
@@ -130,10 +143,11 @@ class FaultDrill:
 
     def burst(self, objects: list[ObjectMesh | PointCloud2], kill: str = "", kill_after: int = 2,
               timeout: float = 180.0, settle: float = 3.0) -> DrillResult:
-        """Publish `objects` (meshes or clouds) at once; SIGKILL stage `kill` once
-        `kill_after` answers came back (so that it holds the rest), half the interval
-        between the last two answers after the last; collect until each has an answer or
-        `timeout`, then `settle` seconds more for duplicates.
+        """Publish `objects` (meshes or clouds) at once; SIGKILL stage `kill` once it has
+        answered `kill_after` of them (its ANSWERED events on gbc/progress, so that it
+        holds the rest), half the interval between its last two answers after the last;
+        collect until each has an answer on gbc/grasp or `timeout`, then `settle` seconds
+        more for duplicates.
 
         Halfway between answers keeps the kill out of the instants the stage publishes: a
         process killed between its answer reaching one reader and the next (the watchdog)
@@ -144,12 +158,12 @@ class FaultDrill:
         ids = [input_id(msg) for msg in objects]
         if len(set(ids)) != len(ids):
             raise ValueError("burst objects need distinct object ids (clouds: distinct stamps)")
-        first = len(self.answers.messages)
+        first, first_stage_answer = len(self.answers.messages), len(self.stage_answers)
         start = time.monotonic()
         for msg in objects:
             (self.cloud_publisher if isinstance(msg, PointCloud2) else self.publisher).publish(msg)
         killed_pid, kill_at = None, None
-        arrivals: list[float] = []  # when each answer was first seen
+        wanted = set(ids)
 
         def answers() -> list[Grasp]:
             return [m for m in self.answers.messages[first:] if not is_probe(m)]
@@ -158,14 +172,16 @@ class FaultDrill:
             nonlocal killed_pid, kill_at
             self.suite.poll()
             now = time.monotonic()
-            arrivals.extend([now] * (len(answers()) - len(arrivals)))
+            # When the stage to kill answered each input of this burst.
+            arrivals = [at for stage, object_id, at in self.stage_answers[first_stage_answer:]
+                        if stage == kill and object_id in wanted]
             if kill and kill_at is None and len(arrivals) >= kill_after:
                 interval = arrivals[kill_after - 1] - arrivals[kill_after - 2]
                 kill_at = arrivals[kill_after - 1] + min(max(interval / 2, KILL_GAP_MIN), KILL_GAP_MAX)
             if kill_at is not None and killed_pid is None and now >= kill_at:
                 killed_pid = self.suite.processes[kill].pid
                 os.kill(killed_pid, signal.SIGKILL)
-            return {m.object_id for m in answers()} >= set(ids)
+            return {m.object_id for m in answers()} >= wanted
 
         spin_until(self.node, step, timeout=timeout)
         elapsed = time.monotonic() - start
@@ -193,6 +209,7 @@ class FaultDrill:
         return spin_until(self.node, up, timeout=timeout)
 
     def close(self) -> None:
+        self.node.destroy_subscription(self._progress)
         self.node.destroy_publisher(self.publisher)
         self.node.destroy_publisher(self.cloud_publisher)
         self.node.destroy_subscription(self.answers.subscription)
