@@ -78,7 +78,7 @@ from gbc_common.model import ModelClass, SegmentedObject, Superquadric, matrix_t
 from gbc_superquadric import solver
 from gbc_superquadric.classes import Deformation, class_of
 from gbc_superquadric.completion import hidden_side
-from gbc_superquadric.free_space import SeenFreeSpace
+from gbc_superquadric.free_space import PartHull, SeenFreeSpace
 from gbc_superquadric.model import unbend_points
 from gbc_superquadric.params import FitParams
 from gbc_superquadric.selection import coverage_distance, first_order_distance
@@ -960,10 +960,11 @@ def fit_out_of_free_space(points: np.ndarray, params: FitParams, deadline: Deadl
     `free_space.rounds` refits, each with the free space found inside the last fit in
     place of part of the ball's points (a thin fit that the ball's draws missed)."""
     count = points.shape[0]
-    outside = free_space.near_part(points, count, seed)
+    part = PartHull(points)
+    outside = free_space.near_part(part, count, seed)
     fitted = fit_report(points, params, deadline, outside, free_space.weight).superquadric
     for _ in range(free_space.rounds):
-        crossing = free_space.inside_fit(fitted, count // 2, seed, points)
+        crossing = free_space.inside_fit(fitted, count // 2, seed, part)
         if crossing.shape[0] < MIN_CROSSING_POINTS:
             break
         outside = np.concatenate([crossing, outside])[:count]

@@ -74,9 +74,10 @@ class SeenFreeSpace:
         the seen surface."""
         return self.sides(points)[1] & (self._rays.distances(points) >= self.margin)
 
-    def near_part(self, part_points: np.ndarray, count: int, seed: int) -> np.ndarray:
+    def near_part(self, part: PartHull, count: int, seed: int) -> np.ndarray:
         """Up to `count` points (K, 3) of seen free space around the part whose surface
-        samples are `part_points`, outside their convex hull (`beyond_hull`)."""
+        samples are `part.points`, outside their convex hull (`PartHull.beyond`)."""
+        part_points = part.points
         if count <= 0 or part_points.shape[0] == 0:
             return np.zeros((0, 3))
         centre = part_points.mean(axis=0)
@@ -86,29 +87,38 @@ class SeenFreeSpace:
         direction = rng.normal(size=(draws, 3))
         direction /= np.maximum(np.linalg.norm(direction, axis=1, keepdims=True), 1e-12)
         candidates = centre + direction * (radius * np.cbrt(rng.random(draws)))[:, None]
-        candidates = candidates[beyond_hull(part_points, candidates)]
+        candidates = candidates[part.beyond(candidates)]
         return candidates[self.free(candidates)][:count]
 
     def inside_fit(self, superquadric: Superquadric, count: int, seed: int,
-                   part_points: np.ndarray) -> np.ndarray:
+                   part: PartHull) -> np.ndarray:
         """Up to `count` points (K, 3) of seen free space inside the fitted solid and beyond
-        the convex hull of the part's samples `part_points`: where a fit crosses what the
+        the convex hull of the part's samples (`part`): where a fit crosses what the
         camera saw empty (also a thin one that the ball's draws miss)."""
         vertices, _ = superquadric_mesh(superquadric, INSIDE_RESOLUTION)
         low, high = vertices.min(axis=0), vertices.max(axis=0)
         rng = np.random.default_rng(seed)
         candidates = low + (high - low) * rng.random((INSIDE_DRAWS * count, 3))
         candidates = candidates[inside_outside(superquadric, candidates) < 1.0]
-        candidates = candidates[beyond_hull(part_points, candidates)]
+        candidates = candidates[part.beyond(candidates)]
         return candidates[self.free(candidates)][:count]
 
 
-def beyond_hull(part_points: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """Mask of `points` outside the convex hull of `part_points`. Free space inside it is
-    a cavity that the part's surface wraps (the inside of a cup seen through its opening):
-    a superquadric, a solid, covers it, so it does not count against the fit."""
-    try:
-        hull = ConvexHull(part_points)
-    except QhullError:  # flat or too few points: no inside
-        return np.ones(points.shape[0], dtype=bool)
-    return (points @ hull.equations[:, :3].T + hull.equations[:, 3]).max(axis=1) > 0.0
+class PartHull:
+    """A part's surface samples and their convex hull, built once for all the part's
+    free-space draws. Free space inside the hull is a cavity that the part's surface wraps
+    (the inside of a cup seen through its opening): a superquadric, a solid, covers it, so
+    it does not count against the fit."""
+
+    def __init__(self, points: np.ndarray) -> None:
+        self.points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        try:
+            self._planes: np.ndarray | None = ConvexHull(self.points).equations
+        except (QhullError, ValueError):  # flat or too few points: no inside
+            self._planes = None
+
+    def beyond(self, points: np.ndarray) -> np.ndarray:
+        """Mask of `points` outside the hull."""
+        if self._planes is None:
+            return np.ones(points.shape[0], dtype=bool)
+        return (points @ self._planes[:, :3].T + self._planes[:, 3]).max(axis=1) > 0.0

@@ -12,7 +12,7 @@ from gbc_common.model import ObjectMesh, Part, SegmentedObject, Superquadric, ma
 from gbc_superquadric import solver
 from gbc_superquadric.completion import face_sides
 from gbc_superquadric.fit import DEFAULT_PARAMS, fit_out_of_free_space, fit_parts, fit_report, part_points
-from gbc_superquadric.free_space import SeenFreeSpace
+from gbc_superquadric.free_space import PartHull, SeenFreeSpace
 from gbc_superquadric.mesh import superquadric_mesh
 
 CAMERA = np.zeros(3)
@@ -47,7 +47,7 @@ def test_free_space_points_lie_outside_the_object_in_front_of_and_beside_what_wa
     radius = 0.05
     seen = _seen_side(Superquadric(a1=radius, a2=radius, a3=radius, e1=1.0, e2=1.0, position=CENTRE))
     data = sample_surface(seen, 500, 0).points
-    points = SeenFreeSpace(seen, CAMERA, MARGIN).near_part(data, 600, 1)
+    points = SeenFreeSpace(seen, CAMERA, MARGIN).near_part(PartHull(data), 600, 1)
     assert points.shape[0] > 300
     # Outside the true sphere: nothing behind the seen surface (its hidden side) is taken.
     assert np.all(np.linalg.norm(points - CENTRE, axis=1) > radius)
@@ -112,7 +112,6 @@ def test_the_inside_of_a_bowl_seen_through_its_opening_is_not_counted_against_th
     """The camera looks into a hemispherical bowl: the cavity is seen empty, yet a solid fit
     of the bowl must cover it. Free points inside the convex hull of the part's surface are
     left out; those around the bowl stay."""
-    from gbc_superquadric.free_space import beyond_hull
 
     radius, centre = 0.05, np.array([0.0, 0.0, 0.5])
     vertices, faces = superquadric_mesh(Superquadric(a1=radius, a2=radius, a3=radius, e1=1.0, e2=1.0,
@@ -120,9 +119,10 @@ def test_the_inside_of_a_bowl_seen_through_its_opening_is_not_counted_against_th
     corners = vertices[faces].mean(axis=1)
     inner = ObjectMesh(vertices, faces[corners[:, 2] > centre[2]][:, ::-1])  # far half, facing the camera
     data = sample_surface(inner, 800, 0).points
-    points = SeenFreeSpace(inner, CAMERA, MARGIN).near_part(data, 600, 1)
+    part = PartHull(data)
+    points = SeenFreeSpace(inner, CAMERA, MARGIN).near_part(part, 600, 1)
     assert points.shape[0] > 100
     in_cavity = (np.linalg.norm(points - centre, axis=1) < radius) & (points[:, 2] > centre[2])
     assert not in_cavity.any()
     cavity = centre + np.array([0.0, 0.0, 0.5 * radius])
-    assert not beyond_hull(data, cavity[None])[0] and beyond_hull(data, (centre - [0, 0, radius])[None])[0]
+    assert not part.beyond(cavity[None])[0] and part.beyond((centre - [0, 0, radius])[None])[0]
