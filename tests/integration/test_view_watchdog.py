@@ -75,6 +75,9 @@ def test_views_a_dead_view_node_swallowed_get_one_node_died_summary_each(test_no
         cloud, held = _cloud_view(100)
         clouds.publish(cloud)
         assert spin_until(test_node, lambda: published(held), timeout=30.0)
+        # The watchdog, a reader of its own, may get the object moments after this process
+        # does; the next object comes ~0.6 s after the first.
+        spin_until(test_node, lambda: False, timeout=0.2)
         os.kill(suite.processes["view_to_meshes"].pid, signal.SIGKILL)
         assert spin_until(test_node, lambda: _summaries(summaries, held), timeout=20.0)
         assert 1 <= len(published(held)) < 3, "the kill landed after the view's last object"

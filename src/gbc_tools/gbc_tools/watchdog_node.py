@@ -61,7 +61,9 @@ class WatchdogNode(Node):
         self._declared = DeclaredParams(self, WatchdogParams, prefix="watchdog.")
         self.tracker = LossTracker(CHAIN, ENTRIES)
         self.views = LossTracker((VIEW_STAGE,), VIEW_ENTRIES)
-        self._view_objects: OrderedDict[str, list[str]] = OrderedDict()  # view id -> published ids
+        # view id -> its published object ids (a dict as an ordered set: a view sent again
+        # publishes the same ids)
+        self._view_objects: OrderedDict[str, dict[str, None]] = OrderedDict()
         self.list_publisher = self.create_publisher(GraspListMsg, "gbc/grasps", PIPELINE_QOS)
         self.best_publisher = self.create_publisher(GraspMsg, "gbc/grasp", PIPELINE_QOS)
         self.summary_publisher = self.create_publisher(ViewSummary, "gbc/view/summary", PIPELINE_QOS)
@@ -94,14 +96,13 @@ class WatchdogNode(Node):
         self.tracker.sent("gbc/mesh", message_key(msg, msg.object_id), msg.header, time.monotonic())
         view, slash, _ = msg.object_id.partition("/")
         if slash and view.startswith("view_"):  # an object of a view (view_to_meshes' id)
-            self._view_objects.setdefault(view, []).append(msg.object_id)
+            self._view_objects.setdefault(view, {})[msg.object_id] = None
             while len(self._view_objects) > VIEWS_REMEMBERED:
                 self._view_objects.popitem(last=False)
 
     def _on_view(self, msg: Image | PointCloud2) -> None:
         topic = "gbc/view/depth" if isinstance(msg, Image) else "gbc/view/cloud"
         name = view_id(msg.header)
-        self._view_objects.pop(name, None)  # a view sent again starts with none published
         self.views.sent(topic, message_key(msg, name), msg.header, time.monotonic())
 
     def _on_progress(self, msg: StageProgress) -> None:
@@ -132,7 +133,7 @@ class WatchdogNode(Node):
             for lost in self.views.due(now):
                 error = GbcError(ErrorCode.NODE_DIED, f"{lost.stage}: no answer: {lost.reason}")
                 summary = ViewSummary(header=lost.header, view_id=lost.key[0],
-                                      object_ids=self._view_objects.pop(lost.key[0], []),
+                                      object_ids=list(self._view_objects.pop(lost.key[0], {})),
                                       status=convert.status_to_msg(Status.failure(error, stage=lost.stage)))
                 self.summary_publisher.publish(summary)
                 self.get_logger().warning(f"answered view {lost.key[0]!r} for the pipeline: {error}")
