@@ -4,8 +4,11 @@ The table is the largest plane of the view (open3d's RANSAC); the points on it, 
 it as seen from the camera, are dropped. What stands on it is split by DBSCAN (open3d) into
 objects, each answered on its own with an id derived from the view's: `<view id>/object_<k>`,
 k counting left to right in the image (the optical frame's x), so that ids stay put while
-the same scene is seen again. Points are in the camera's optical frame (z forward), the
-camera at the origin: normals are turned towards it, the side it saw.
+the same scene is seen again. The split runs in the camera's optical frame (z forward), the
+camera at the origin: normals are turned towards it, the side it saw. A view given in
+another frame (a robot's) comes with the camera's pose there (`CameraPose`): its points are
+moved into the optical frame for the split, and each meshed object and the plane are given
+back in the view's frame.
 """
 
 from __future__ import annotations
@@ -28,10 +31,15 @@ SCORE_POINTS = 4000  # points each RANSAC hypothesis is scored on
 DEFAULT_PARAMS = SceneParams()
 
 
+# A camera's pose in the frame a view's points are given in: (rotation, translation) of its
+# optical frame there (gbc_common.geometry.placement).
+CameraPose = tuple[np.ndarray, np.ndarray]
+
+
 @dataclass
 class SceneObject:
     object_id: str
-    points: np.ndarray  # (n, 3) optical frame
+    points: np.ndarray  # (n, 3) optical frame (the view's frame once meshed: mesh_seen_sides)
     normals: np.ndarray  # (n, 3) unit, towards the camera
     indices: np.ndarray  # (n,) its rows of the input, flattened (pixels of an organized cloud)
 
@@ -45,14 +53,25 @@ class SceneSplit:
     noise_points: int = 0  # in clusters too small to be objects
     dropped_objects: int = 0  # beyond max_objects
     grid: np.ndarray | None = None  # (H, W, 3) the organized view; None: an unorganized cloud
+    camera_pose: CameraPose | None = None  # None: the view is in the optical frame
+
+    def view_plane(self) -> np.ndarray | None:
+        """The support plane in the view's frame (`plane` is the optical frame's)."""
+        if self.plane is None or self.camera_pose is None:
+            return self.plane
+        rotation, translation = self.camera_pose
+        normal = rotation @ self.plane[:3]
+        return np.append(normal, self.plane[3] - normal @ translation)
 
 
 def object_id(view_id: str, index: int) -> str:
     return f"{view_id}/object_{index}"
 
 
-def split_scene(points: np.ndarray, view_id: str, params: SceneParams = DEFAULT_PARAMS) -> SceneSplit:
-    """The objects of a view: `points` (N, 3) or an organized (H, W, 3) cloud, NaN allowed."""
+def split_scene(points: np.ndarray, view_id: str, params: SceneParams = DEFAULT_PARAMS,
+                camera_pose: CameraPose | None = None) -> SceneSplit:
+    """The objects of a view: `points` (N, 3) or an organized (H, W, 3) cloud, NaN allowed,
+    in the optical frame, or in the frame where the camera has `camera_pose`."""
     import open3d as o3d
 
     params.validate()
@@ -63,6 +82,9 @@ def split_scene(points: np.ndarray, view_id: str, params: SceneParams = DEFAULT_
     if points.ndim not in (2, 3) or points.shape[-1] != 3:
         raise GbcError(ErrorCode.INVALID_INPUT,
                        f"view points must be (N, 3) or (H, W, 3), got {points.shape}")
+    if camera_pose is not None:
+        rotation, translation = camera_pose
+        points = (points - translation) @ rotation  # R^T (p - t): into the optical frame
     grid = points if points.ndim == 3 else None
     points = points.reshape(-1, 3)
     finite = np.flatnonzero(np.isfinite(points).all(axis=1))
@@ -75,7 +97,7 @@ def split_scene(points: np.ndarray, view_id: str, params: SceneParams = DEFAULT_
     cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
     sparse = cloud.voxel_down_sample(params.voxel_size) if params.voxel_size > 0 else cloud
     sparse_points = np.asarray(sparse.points)
-    split = SceneSplit(view_id, None, grid=grid)
+    split = SceneSplit(view_id, None, grid=grid, camera_pose=camera_pose)
     keep = np.ones(len(points), dtype=bool)
     if len(sparse_points) >= 3:
         plane, inliers = support_plane(sparse_points, params)
@@ -169,7 +191,9 @@ def mesh_seen_sides(split: SceneSplit, params: CloudToMeshParams,
     the pixel grid of an organized view (`scene.grid_mesh`, `gbc_segmentation.depth_mesh`),
     else by `cloud_to_mesh`; each mesh's viewpoint is the camera (the optical frame's
     origin). A seen side is open by nature: its boundary is the silhouette,
-    not a hole in a wall too thin for the noise, so the offset reconstruction is left out."""
+    not a hole in a wall too thin for the noise, so the offset reconstruction is left out.
+    With the split's camera pose, each object (points, normals, mesh, viewpoint) is moved
+    into the view's frame."""
     from gbc_segmentation.cloud import cloud_to_mesh
     from gbc_segmentation.depth_mesh import grid_mesh, pixel_footprint
 
@@ -188,31 +212,15 @@ def mesh_seen_sides(split: SceneSplit, params: CloudToMeshParams,
             mesh.object_id = found.object_id
             mesh.viewpoint = np.zeros(3)  # seen from the camera at the optical frame's origin
         except GbcError as error:
-            yield MeshedObject(found, None, error, time.perf_counter() - started)
+            meshed = MeshedObject(found, None, error, time.perf_counter() - started)
         else:
-            yield MeshedObject(found, mesh, None, time.perf_counter() - started)
+            meshed = MeshedObject(found, mesh, None, time.perf_counter() - started)
+        if split.camera_pose is not None:
+            _place_meshed(meshed, split.camera_pose)
+        yield meshed
 
 
-# A camera's pose in the frame a view's points are given in: (rotation, translation) of its
-# optical frame there (gbc_common.geometry.placement). The split and the meshing run in the
-# optical frame; these move the points in and the results out.
-CameraPose = tuple[np.ndarray, np.ndarray]
-
-
-def to_optical_frame(points: np.ndarray, camera_pose: CameraPose) -> np.ndarray:
-    """Points (..., 3) of the view's frame in the camera's optical frame: R^T (p - t)."""
-    rotation, translation = camera_pose
-    return (np.asarray(points, dtype=np.float64) - translation) @ rotation
-
-
-def plane_in_view_frame(plane: np.ndarray, camera_pose: CameraPose) -> np.ndarray:
-    """The support plane (a, b, c, d) of the optical frame in the view's frame."""
-    rotation, translation = camera_pose
-    normal = rotation @ plane[:3]
-    return np.append(normal, plane[3] - normal @ translation)
-
-
-def place_meshed(meshed: MeshedObject, camera_pose: CameraPose) -> None:
+def _place_meshed(meshed: MeshedObject, camera_pose: CameraPose) -> None:
     """The meshed object (its points, normals, mesh and viewpoint) moved from the optical
     frame into the view's frame, in place."""
     rotation, translation = camera_pose

@@ -33,14 +33,7 @@ from gbc_ros.depth_image import depth_from_msg, intrinsics_from_msg, view_id
 from gbc_ros.pointcloud import cloud_to_arrays
 from gbc_ros.stage_node import INPUT_QOS, PIPELINE_QOS, DeclaredParams, StageNode, spin_node
 from gbc_segmentation.params import CloudToMeshParams, SceneParams
-from gbc_segmentation.scene import (
-    CameraPose,
-    mesh_seen_sides,
-    place_meshed,
-    plane_in_view_frame,
-    split_scene,
-    to_optical_frame,
-)
+from gbc_segmentation.scene import CameraPose, mesh_seen_sides, split_scene
 
 
 class ViewToMeshesNode(StageNode):
@@ -103,15 +96,10 @@ class ViewToMeshesNode(StageNode):
     def process(self, msg: Image | PointCloud2, params: SceneParams, deadline: Deadline) -> ViewSummary:
         name = view_id(msg.header)
         camera_pose = self.camera_pose(msg)
-        points = self.view_points(msg)
-        if camera_pose is not None:
-            points = to_optical_frame(points, camera_pose)
-        split = split_scene(points, name, params)
+        split = split_scene(self.view_points(msg), name, params, camera_pose)
         deadline.check(self.stage)
         published = []
         for meshed in mesh_seen_sides(split, self._cloud_declared.value, params):
-            if camera_pose is not None:
-                place_meshed(meshed, camera_pose)
             if meshed.mesh is None:
                 # The object still gets its one answer: a failed mesh, carried to gbc/grasp.
                 empty = ObjectMesh(vertices=[], faces=[], object_id=meshed.found.object_id)
@@ -124,8 +112,7 @@ class ViewToMeshesNode(StageNode):
         summary = ViewSummary(header=msg.header, view_id=name, object_ids=published,
                               table_points=split.table_points, status=convert.status_to_msg(Status()))
         if split.plane is not None:
-            plane = split.plane if camera_pose is None else plane_in_view_frame(split.plane, camera_pose)
-            summary.plane = [float(v) for v in plane]
+            summary.plane = [float(v) for v in split.view_plane()]
         return summary
 
     def failure(self, msg: Image | PointCloud2, status: Status) -> ViewSummary:

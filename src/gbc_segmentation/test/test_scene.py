@@ -8,7 +8,8 @@ import trimesh
 
 from gbc_common.camera import look_at
 from gbc_common.errors import ErrorCode, GbcError
-from gbc_segmentation.scene import split_scene
+from gbc_segmentation.params import CloudToMeshParams
+from gbc_segmentation.scene import mesh_seen_sides, split_scene
 
 CAMERA = look_at(np.array([0.05, -0.55, 0.45]), np.array([0.0, 0.0, 0.05]))
 
@@ -96,6 +97,31 @@ def test_the_split_is_deterministic() -> None:
     np.testing.assert_array_equal(first.plane, second.plane)
     for a, b in zip(first.objects, second.objects, strict=True):
         np.testing.assert_array_equal(a.indices, b.indices)
+
+
+def test_a_view_in_the_world_frame_with_its_camera_pose_is_split_as_seen_and_answered_in_the_world() -> None:
+    """The same view given in the world (table at z = 0) with the camera's pose there: the
+    split is the optical frame's, the plane comes back as the world's z = 0 and every meshed
+    object (points, normals, mesh, viewpoint) lies in the world where the optical one does."""
+    optical, _ = _scene(noise=0.002)
+    world = optical @ CAMERA[:3, :3].T + CAMERA[:3, 3]
+    pose = (CAMERA[:3, :3], CAMERA[:3, 3])
+    seen, placed = split_scene(optical, "v"), split_scene(world, "v", camera_pose=pose)
+    np.testing.assert_allclose(placed.plane, seen.plane, atol=1e-9)
+    np.testing.assert_allclose(placed.view_plane(), [0.0, 0.0, 1.0, 0.0], atol=2e-3)
+    assert seen.view_plane() is seen.plane
+    params = CloudToMeshParams()
+    pairs = list(zip(mesh_seen_sides(seen, params), mesh_seen_sides(placed, params), strict=True))
+    assert len(pairs) == 3
+    for in_optical, in_world in pairs:
+        np.testing.assert_array_equal(in_world.found.indices, in_optical.found.indices)
+        np.testing.assert_allclose(in_world.found.points, world[in_world.found.indices], atol=1e-9)
+        np.testing.assert_allclose(in_world.found.normals, in_optical.found.normals @ CAMERA[:3, :3].T,
+                                   atol=1e-9)
+        np.testing.assert_allclose(in_world.mesh.vertices,
+                                   in_optical.mesh.vertices @ CAMERA[:3, :3].T + CAMERA[:3, 3], atol=1e-9)
+        np.testing.assert_allclose(in_world.mesh.viewpoint, CAMERA[:3, 3], atol=1e-9)
+        assert in_world.mesh.vertices[:, 2].min() > -0.01  # on the table, not under it
 
 
 @pytest.mark.parametrize("points", [np.zeros((10, 2)), np.zeros((3, 3)), np.full((50, 3), np.nan),

@@ -19,6 +19,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -26,6 +27,9 @@ from gbc_common.deadline import Deadline
 from gbc_common.errors import GbcError
 from gbc_common.model import ObjectMesh, Status
 from gbc_tools.pipeline import PipelineConfig, PipelineResult, run_pipeline
+
+if TYPE_CHECKING:
+    from gbc_segmentation.scene import CameraPose
 
 
 @dataclass
@@ -53,7 +57,7 @@ class ViewResult:
 def run_view_pipeline(points: np.ndarray, view_id: str, config: PipelineConfig | None = None,
                       until: str = "grasp", cancel: Deadline | None = None,
                       on_object: Callable[[str, ViewResult], None] | None = None,
-                      camera_pose: tuple[np.ndarray, np.ndarray] | None = None) -> ViewResult:
+                      camera_pose: CameraPose | None = None) -> ViewResult:
     """Split the view (N, 3) or (H, W, 3), optical frame, NaN for no reading) and run every
     object through the pipeline up to `until`. Never raises for bad input.
 
@@ -67,13 +71,7 @@ def run_view_pipeline(points: np.ndarray, view_id: str, config: PipelineConfig |
     status is then CANCELED and the objects not reached are left out. `on_object(stage,
     view)` is called as the split starts ("scene"), as the meshing starts ("cloud_to_mesh")
     and after each object (its ViewObject last in `view.objects`, stage "object")."""
-    from gbc_segmentation.scene import (
-        mesh_seen_sides,
-        place_meshed,
-        plane_in_view_frame,
-        split_scene,
-        to_optical_frame,
-    )
+    from gbc_segmentation.scene import mesh_seen_sides, split_scene
 
     config = config or PipelineConfig()
     cancel = cancel or Deadline.never()
@@ -83,19 +81,13 @@ def run_view_pipeline(points: np.ndarray, view_id: str, config: PipelineConfig |
     try:
         notify("scene", view)
         cancel.check("scene")
-        if camera_pose is not None:
-            points = to_optical_frame(points, camera_pose)
-        split = split_scene(points, view_id, config.seeded(config.scene))
-        view.plane, view.split_seconds = split.plane, time.perf_counter() - started
-        if camera_pose is not None and view.plane is not None:
-            view.plane = plane_in_view_frame(view.plane, camera_pose)
+        split = split_scene(points, view_id, config.seeded(config.scene), camera_pose)
+        view.plane, view.split_seconds = split.view_plane(), time.perf_counter() - started
         view.found = len(split.objects)
         notify("cloud_to_mesh", view)
         cancel.check("cloud_to_mesh")
         for meshed in mesh_seen_sides(split, config.seeded(config.cloud), config.scene):
             cancel.check("view")
-            if camera_pose is not None:
-                place_meshed(meshed, camera_pose)
             view.objects.append(_run_object(meshed, config, until, cancel))
             cancel.check(view.objects[-1].status.stage or "view")
             notify("object", view)
