@@ -292,21 +292,34 @@ def _spread_subset(faces: np.ndarray, count: int) -> np.ndarray:
     return faces[:: max(1, faces.size // count)]
 
 
-def _hull_planes(points: np.ndarray) -> np.ndarray | None:
-    """Facet planes (n, d) of the convex hull, n.x + d <= 0 inside; None when flat."""
+def _hull(points: np.ndarray) -> ConvexHull | None:
+    """The convex hull (facet planes n.x + d <= 0 inside); None when flat."""
     try:
-        return ConvexHull(points).equations
+        return ConvexHull(points)
     except (QhullError, ValueError):
         return None
 
 
+def _hull_planes(points: np.ndarray) -> np.ndarray | None:
+    """Facet planes (n, d) of the convex hull, n.x + d <= 0 inside; None when flat."""
+    hull = _hull(points)
+    return None if hull is None else hull.equations
+
+
 def hull_depth(points: np.ndarray) -> float:
     """How deep the deepest of `points` lies inside their convex hull (0 when flat or
-    fewer than four; points may be 2-D, then the hull is a polygon)."""
-    planes = _hull_planes(points)
-    if planes is None:
+    fewer than four; points may be 2-D, then the hull is a polygon). The hull's own
+    vertices lie on it (depth 0), so only the others are measured against its facets:
+    on a nearly convex region that is few of them."""
+    hull = _hull(points)
+    if hull is None:
         return 0.0
-    depth = -(points @ planes[:, :-1].T + planes[:, -1]).max(axis=1)
+    inside = np.ones(points.shape[0], dtype=bool)
+    inside[hull.vertices] = False
+    if not inside.any():
+        return 0.0
+    planes = hull.equations
+    depth = -(points[inside] @ planes[:, :-1].T + planes[:, -1]).max(axis=1)
     return float(max(depth.max(), 0.0))
 
 

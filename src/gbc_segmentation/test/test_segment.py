@@ -208,6 +208,19 @@ def test_hull_depth_matches_the_geometry():
     assert hull_depth(flat) == 0.0
 
 
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_hull_depth_is_the_deepest_points_distance_to_the_hull_boundary(seed):
+    """Against an independent reference: the distance from each point to the boundary of
+    the hull (trimesh's closest point on the hull's triangles), deepest over the points."""
+    rng = np.random.default_rng(seed)
+    surface = rng.normal(size=(300, 3))
+    surface /= np.linalg.norm(surface, axis=1, keepdims=True)
+    points = np.vstack([surface * [0.1, 0.05, 0.03], rng.uniform(-0.02, 0.02, (40, 3))])
+    hull = trimesh.convex.convex_hull(points)
+    _, distance, _ = trimesh.proximity.closest_point(hull, points)
+    assert hull_depth(points) == pytest.approx(distance.max(), rel=1e-6)
+
+
 @pytest.mark.parametrize("seed", [0, 1])
 def test_sharp_junction_is_kept_although_the_union_is_nearly_convex(seed):
     # These ladles' bowls and handles make nearly convex unions (their bowls are shallow);
