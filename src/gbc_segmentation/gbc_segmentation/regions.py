@@ -192,22 +192,18 @@ def region_pairs(
     if protrusions is not None:
         protrusion[~todo] = [protrusions[key] for key, new in zip(cached, todo, strict=True) if not new]
     if todo.any():
+        deadline.check(STAGE)
         on_todo = todo[inverse]
         loops = _loop_counts(edge_vertices[on_todo], edge_length[on_todo], inverse[on_todo],
                              pair_count)
-        order = np.argsort(inverse, kind="stable")
-        bounds = np.searchsorted(inverse[order], np.arange(pair_count + 1))
-        for count, k in enumerate(np.flatnonzero(todo)):
-            if count % CHECK_EVERY == CHECK_EVERY - 1:
-                deadline.check(STAGE)
-            on_cut = order[bounds[k]:bounds[k + 1]]
-            protrusion[k] = (
-                math.inf
-                if loops[k] > 1
-                else _protrusion(centroids[keys[k]], midpoints[on_cut], edge_length[on_cut])
-            )
-            if protrusions is not None:
-                protrusions[cached[k]] = protrusion[k]
+        rows = np.flatnonzero(todo)
+        renumber = np.full(pair_count, -1)
+        renumber[rows] = np.arange(rows.size)
+        separation = _protrusions(centroids[keys[rows]], midpoints[on_todo], edge_length[on_todo],
+                                  renumber[inverse[on_todo]])
+        protrusion[rows] = np.where(loops[rows] > 1, math.inf, separation)
+        if protrusions is not None:
+            protrusions.update((cached[k], float(protrusion[k])) for k in rows)
     return RegionPairs(keys, length, protrusion)
 
 
@@ -253,8 +249,10 @@ def _loop_counts(
     return np.bincount(loop_cut[big], minlength=cut_count)
 
 
-def _protrusion(centroids: np.ndarray, midpoint: np.ndarray, weight: np.ndarray) -> float:
-    """Separation of two regions across the plane of their cut, over the cut's size.
+def _protrusions(centroids: np.ndarray, midpoint: np.ndarray, weight: np.ndarray,
+                 cut: np.ndarray) -> np.ndarray:
+    """Separation of two regions across the plane of their cut, over the cut's size, for
+    every cut at once (`cut` numbers each edge's cut, 0..C-1; `centroids` (C, 2, 3)).
 
     The plane is fitted (length-weighted PCA) to the cut's edges (`midpoint`: the middle
     of each crossing dual edge, `weight` its mesh edge's length). Two parts that meet at a
@@ -263,19 +261,24 @@ def _protrusion(centroids: np.ndarray, midpoint: np.ndarray, weight: np.ndarray)
     plane is that of its area centroid (`centroids`, one row per region). Returns
     min(|offset|) / cut radius, or 0 when both regions lie on the same side.
     """
-    centre = (weight[:, None] * midpoint).sum(axis=0) / weight.sum()
-    spread = midpoint - centre
-    covariance = (weight[:, None, None] * spread[:, :, None] * spread[:, None, :]).sum(axis=0)
-    eigenvalues, eigenvectors = np.linalg.eigh(covariance / weight.sum())
-    cut_radius = math.sqrt(max(eigenvalues[1] + eigenvalues[2], 1e-300))
+    count = centroids.shape[0]
+    total = np.bincount(cut, weight, count)
+    centre = np.stack([np.bincount(cut, weight * midpoint[:, i], count) for i in range(3)], axis=1)
+    centre /= total[:, None]
+    spread = midpoint - centre[cut]
+    covariance = np.empty((count, 3, 3))
+    for i in range(3):
+        for j in range(i, 3):
+            covariance[:, i, j] = covariance[:, j, i] = np.bincount(
+                cut, weight * spread[:, i] * spread[:, j], count)
+    eigenvalues, eigenvectors = np.linalg.eigh(covariance / total[:, None, None])
+    cut_radius = np.sqrt(np.maximum(eigenvalues[:, 1] + eigenvalues[:, 2], 1e-300))
     # A flat cut (round a knife's blade) is nearly a line, so its plane's normal is either of
     # the two smallest axes: take the one that separates the regions better.
-    best = 0.0
-    for normal in eigenvectors[:, :2].T:
-        offsets = (centroids - centre) @ normal
-        if offsets[0] * offsets[1] < 0.0:
-            best = max(best, min(abs(offsets[0]), abs(offsets[1])) / cut_radius)
-    return best
+    offsets = np.einsum("crj,cja->cra", centroids - centre[:, None, :], eigenvectors[:, :, :2])
+    opposite = offsets[:, 0] * offsets[:, 1] < 0.0
+    separation = np.abs(offsets).min(axis=1) / cut_radius[:, None]
+    return np.where(opposite, separation, 0.0).max(axis=1)
 
 
 LINING_SHARE = 0.95  # of a region's area inside its neighbour's hull: it lines a cavity

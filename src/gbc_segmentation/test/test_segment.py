@@ -13,7 +13,7 @@ from gbc_common.model import ObjectMesh
 from gbc_objects.catalog import make_object
 from gbc_segmentation import SegmentationParams, segment, vertex_labels
 from gbc_segmentation.features import surface_features
-from gbc_segmentation.regions import hull_depth
+from gbc_segmentation.regions import _protrusions, hull_depth
 
 
 @pytest.mark.parametrize("vertices", [629, 6000])
@@ -219,6 +219,25 @@ def test_hull_depth_is_the_deepest_points_distance_to_the_hull_boundary(seed):
     hull = trimesh.convex.convex_hull(points)
     _, distance, _ = trimesh.proximity.closest_point(hull, points)
     assert hull_depth(points) == pytest.approx(distance.max(), rel=1e-6)
+
+
+def test_protrusions_of_several_cuts_at_once_match_their_geometry():
+    """Cut 0: a unit circle in z = 0, regions 2 above and 0.5 below it: separation 0.5 over
+    the cut's radius sqrt(0.5 + 0.5) = 1. Cut 1: a circle of radius 2 in x = 3, both
+    regions on one side: 0. Cut 2: a segment along x (a flat cut), regions 1 apart across
+    it in y: the better of the two normals, over the radius of the segment's spread."""
+    angles = np.linspace(0.0, 2.0 * np.pi, 64, endpoint=False)
+    circle = np.c_[np.cos(angles), np.sin(angles), np.zeros(64)]
+    wide = np.c_[np.full(64, 3.0), 2.0 * np.cos(angles), 2.0 * np.sin(angles)]
+    line = np.c_[np.linspace(-1.0, 1.0, 21), np.zeros(21), np.zeros(21)]
+    midpoints = np.vstack([circle, wide, line])
+    cut = np.repeat([0, 1, 2], [64, 64, 21])
+    centroids = np.array([[[0.0, 0.0, 2.0], [0.0, 0.0, -0.5]],
+                          [[4.0, 0.0, 0.0], [5.0, 1.0, 0.0]],
+                          [[0.0, 0.5, 0.1], [0.0, -0.5, 0.1]]])
+    found = _protrusions(centroids, midpoints, np.ones(len(cut)), cut)
+    line_radius = np.sqrt(np.mean(line[:, 0] ** 2))
+    np.testing.assert_allclose(found, [0.5, 0.0, 0.5 / line_radius], atol=1e-9)
 
 
 @pytest.mark.parametrize("seed", [0, 1])
