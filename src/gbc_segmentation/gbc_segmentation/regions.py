@@ -156,9 +156,12 @@ def _cuts(graph: DualGraph, labels: np.ndarray) -> tuple[np.ndarray, np.ndarray,
     a, b = graph.pairs[:, 0], graph.pairs[:, 1]
     across = np.flatnonzero(labels[a] != labels[b])
     la, lb = labels[a[across]], labels[b[across]]
-    keys, inverse = np.unique(
-        np.stack([np.minimum(la, lb), np.maximum(la, lb)], axis=1), axis=0, return_inverse=True
-    )
+    # One integer per (low, high) pair sorts as the pairs do (a 1-D unique is much faster
+    # than a row-wise one).
+    span = np.int64(labels.max()) + 1 if labels.size else np.int64(1)
+    low, high = np.minimum(la, lb).astype(np.int64), np.maximum(la, lb).astype(np.int64)
+    codes, inverse = np.unique(low * span + high, return_inverse=True)
+    keys = np.stack([codes // span, codes % span], axis=1).astype(labels.dtype, copy=False)
     return keys, across, inverse.reshape(-1)
 
 
