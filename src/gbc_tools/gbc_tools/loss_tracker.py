@@ -13,7 +13,8 @@ of the chain that has heard of it:
 `due(now)` returns those, once each; the watchdog answers them with NODE_DIED. An input
 the stage itself answers, or drops as a repeat of one it took (DROPPED), is never
 returned, and a live instance's input is never judged: a slow stage is not a dead one.
-No ROS here, so that the rules are tested with a clock.
+`ViewObjects` keeps the objects each depth view has had published, for the NODE_DIED
+summary of a view. No ROS here, so that the rules are tested with a clock.
 """
 
 from __future__ import annotations
@@ -153,3 +154,27 @@ class LossTracker:
             del self.last_heard[instance]
             del self.instance_stage[instance]
         return lost
+
+
+class ViewObjects:
+    """The objects each view has had published (view_to_meshes' ids, `<view id>/object_<k>`),
+    named in the NODE_DIED summary of a view whose node died. Readers of separate topics
+    get a view and its objects in no set order (a mesh may come before its view's cloud),
+    so arrival does not reset anything; a view's objects are forgotten once it is answered.
+    A view sent again publishes the same ids, kept once each (a dict as an ordered set)."""
+
+    def __init__(self, capacity: int = 10_000) -> None:
+        self.capacity = capacity
+        self.views: OrderedDict[str, dict[str, None]] = OrderedDict()
+
+    def published(self, object_id: str) -> None:
+        view, slash, _ = object_id.partition("/")
+        if not (slash and view.startswith("view_")):
+            return  # not an object of a view
+        self.views.setdefault(view, {})[object_id] = None
+        while len(self.views) > self.capacity:
+            self.views.popitem(last=False)
+
+    def answered(self, view: str) -> list[str]:
+        """The view's objects, forgotten."""
+        return list(self.views.pop(view, {}))

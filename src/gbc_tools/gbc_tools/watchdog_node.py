@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import time
 import traceback
-from collections import OrderedDict
 
 from rclpy.node import Node
 from rclpy.qos_overriding_options import QoSOverridingOptions
@@ -36,7 +35,7 @@ from gbc_ros.depth_image import view_id
 from gbc_ros.heartbeat import PROGRESS_QOS, PROGRESS_TOPIC
 from gbc_ros.pointcloud import cloud_object_id
 from gbc_ros.stage_node import INPUT_QOS, PIPELINE_QOS, DeclaredParams, spin_node
-from gbc_tools.loss_tracker import Key, LossTracker, WatchdogParams
+from gbc_tools.loss_tracker import Key, LossTracker, ViewObjects, WatchdogParams
 from gbc_tools.node_table import PIPELINE_NODES
 
 # The stages in order (node names are stage names), from the node table.
@@ -45,7 +44,6 @@ ENTRIES = {"gbc/cloud": "cloud_to_mesh", "gbc/mesh": "segmentation"}
 # A depth view has a chain of its own: view_to_meshes answers it with its summary.
 VIEW_STAGE = "view_to_meshes"
 VIEW_ENTRIES = {"gbc/view/depth": VIEW_STAGE, "gbc/view/cloud": VIEW_STAGE}
-VIEWS_REMEMBERED = 10_000  # views whose published objects are remembered (the oldest go)
 CHECK_PERIOD = 0.2  # s between looks for lost inputs
 
 
@@ -61,9 +59,7 @@ class WatchdogNode(Node):
         self._declared = DeclaredParams(self, WatchdogParams, prefix="watchdog.")
         self.tracker = LossTracker(CHAIN, ENTRIES)
         self.views = LossTracker((VIEW_STAGE,), VIEW_ENTRIES)
-        # view id -> its published object ids (a dict as an ordered set: a view sent again
-        # publishes the same ids)
-        self._view_objects: OrderedDict[str, dict[str, None]] = OrderedDict()
+        self.view_objects = ViewObjects()
         self.list_publisher = self.create_publisher(GraspListMsg, "gbc/grasps", PIPELINE_QOS)
         self.best_publisher = self.create_publisher(GraspMsg, "gbc/grasp", PIPELINE_QOS)
         self.summary_publisher = self.create_publisher(ViewSummary, "gbc/view/summary", PIPELINE_QOS)
@@ -94,11 +90,7 @@ class WatchdogNode(Node):
 
     def _on_mesh(self, msg: ObjectMeshMsg) -> None:
         self.tracker.sent("gbc/mesh", message_key(msg, msg.object_id), msg.header, time.monotonic())
-        view, slash, _ = msg.object_id.partition("/")
-        if slash and view.startswith("view_"):  # an object of a view (view_to_meshes' id)
-            self._view_objects.setdefault(view, {})[msg.object_id] = None
-            while len(self._view_objects) > VIEWS_REMEMBERED:
-                self._view_objects.popitem(last=False)
+        self.view_objects.published(msg.object_id)
 
     def _on_view(self, msg: Image | PointCloud2) -> None:
         topic = "gbc/view/depth" if isinstance(msg, Image) else "gbc/view/cloud"
@@ -123,7 +115,7 @@ class WatchdogNode(Node):
         self.tracker.finish(message_key(msg, msg.object_id))
 
     def _on_summary(self, msg: ViewSummary) -> None:
-        self._view_objects.pop(msg.view_id, None)
+        self.view_objects.answered(msg.view_id)
         self.views.finish(message_key(msg, msg.view_id))
 
     def _check(self) -> None:
@@ -133,7 +125,7 @@ class WatchdogNode(Node):
             for lost in self.views.due(now):
                 error = GbcError(ErrorCode.NODE_DIED, f"{lost.stage}: no answer: {lost.reason}")
                 summary = ViewSummary(header=lost.header, view_id=lost.key[0],
-                                      object_ids=list(self._view_objects.pop(lost.key[0], {})),
+                                      object_ids=self.view_objects.answered(lost.key[0]),
                                       status=convert.status_to_msg(Status.failure(error, stage=lost.stage)))
                 self.summary_publisher.publish(summary)
                 self.get_logger().warning(f"answered view {lost.key[0]!r} for the pipeline: {error}")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from gbc_tools.loss_tracker import LossTracker
+from gbc_tools.loss_tracker import LossTracker, ViewObjects
 
 CHAIN = ("cloud_to_mesh", "segmentation", "superquadric", "handle", "grasp")
 ENTRIES = {"gbc/cloud": "cloud_to_mesh", "gbc/mesh": "segmentation"}
@@ -127,3 +127,23 @@ def test_memory_is_bounded_whatever_never_gets_answered():
         tracker.finish(key(n + 100_000))
     assert len(tracker.tracked) == 1000 and len(tracker.finished) == 1000
     assert key(4999) in tracker.tracked and key(0) not in tracker.tracked
+
+
+def test_a_views_objects_are_named_whatever_order_the_topics_deliver_them_in():
+    views = ViewObjects()
+    views.published("view_7_000000000/object_0")  # read before the view's cloud
+    views.published("view_7_000000000/object_1")
+    views.published("view_7_000000000/object_0")  # the view sent again
+    views.published("view_8_000000000/object_0")
+    views.published("scanner_object")  # not a view's
+    assert views.answered("view_7_000000000") == ["view_7_000000000/object_0", "view_7_000000000/object_1"]
+    assert views.answered("view_7_000000000") == []  # forgotten once answered
+    assert views.answered("view_9_000000000") == []
+    assert list(views.views) == ["view_8_000000000"]
+
+
+def test_view_memory_is_bounded():
+    views = ViewObjects(capacity=100)
+    for n in range(1000):
+        views.published(f"view_{n}_000000000/object_0")
+    assert len(views.views) == 100 and "view_999_000000000" in views.views
