@@ -13,7 +13,8 @@ each case, so both see the same drift; it prints the medians and their ratio.
 where they are; only the cases both checkouts have are timed.)
 
 Cases: the procedural mug at 629, 1,725 and 7,613 vertices with the suite's parameters
-(bench_pipeline's), and the shared real meshes with the library defaults (bench_real's).
+(bench_pipeline's), and the shared real meshes with the library defaults (bench_real's);
+with --psb also the 27 Princeton meshes of ../shared/data/psb-dev (library defaults).
 """
 
 from __future__ import annotations
@@ -39,6 +40,9 @@ shared = default_shared_directory()
 for name in ("golf_club", "hammer", "metaworld_mug", "pybullet_mug", "thermos"):
     if (shared / f"{name}.ply").is_file():
         cases[name] = (load_mesh(shared / f"{name}.ply"), library)
+if "--psb" in sys.argv:
+    from bench.psb_meshes import psb_meshes
+    cases.update({p.name: (p.mesh, library) for p in psb_meshes()})
 for mesh, config in cases.values():
     run_pipeline(mesh, config)  # warm-up: imports, caches
 print(json.dumps(sorted(cases)), flush=True)
@@ -51,8 +55,10 @@ for line in sys.stdin:
 STAGES = ("segmentation", "superquadric", "grasp", "total")
 
 
-def start(checkout: Path) -> tuple[subprocess.Popen, list[str]]:
+def start(checkout: Path, psb: bool = False) -> tuple[subprocess.Popen, list[str]]:
     command = f"source scripts/env.sh >/dev/null 2>&1 && exec python -c {shlex.quote(WORKER)}"
+    if psb:
+        command += " --psb"
     process = subprocess.Popen(["bash", "-c", command], cwd=checkout, stdin=subprocess.PIPE,
                                stdout=subprocess.PIPE, text=True)
     return process, json.loads(process.stdout.readline())
@@ -72,8 +78,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("baseline", type=Path, help="checkout to compare against (built)")
     parser.add_argument("candidate", type=Path, help="checkout being measured (built)")
     parser.add_argument("--rounds", type=int, default=15)
+    parser.add_argument("--psb", action="store_true",
+                        help="also the Princeton meshes of ../shared/data/psb-dev (library defaults)")
     args = parser.parse_args(argv)
-    (baseline, baseline_cases), (candidate, candidate_cases) = start(args.baseline), start(args.candidate)
+    (baseline, baseline_cases) = start(args.baseline, args.psb)
+    (candidate, candidate_cases) = start(args.candidate, args.psb)
     cases = [case for case in baseline_cases if case in candidate_cases]
     skipped = sorted(set(baseline_cases) ^ set(candidate_cases))
     if skipped:
