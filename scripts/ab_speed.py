@@ -14,7 +14,8 @@ where they are; only the cases both checkouts have are timed.)
 
 Cases: the procedural mug at 629, 1,725 and 7,613 vertices with the suite's parameters
 (bench_pipeline's), and the shared real meshes with the library defaults (bench_real's);
-with --psb also the 27 Princeton meshes of ../shared/data/psb-dev (library defaults).
+with --psb also the 27 Princeton meshes of psb-dev beside the shared objects' folder
+(../shared/data/psb-dev, or $GBC_SHARED_OBJECTS/../psb-dev; library defaults).
 """
 
 from __future__ import annotations
@@ -79,11 +80,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("candidate", type=Path, help="checkout being measured (built)")
     parser.add_argument("--rounds", type=int, default=15)
     parser.add_argument("--psb", action="store_true",
-                        help="also the Princeton meshes of ../shared/data/psb-dev (library defaults)")
+                        help="also the Princeton meshes of psb-dev beside the shared objects (library defaults)")
     args = parser.parse_args(argv)
     (baseline, baseline_cases) = start(args.baseline, args.psb)
     (candidate, candidate_cases) = start(args.candidate, args.psb)
     cases = [case for case in baseline_cases if case in candidate_cases]
+    if args.psb and not any(case[:1].isupper() for case in cases):
+        print("--psb: no Princeton meshes found (psb-dev beside the shared objects' folder, "
+              "$GBC_SHARED_OBJECTS/../psb-dev)", file=sys.stderr)
     skipped = sorted(set(baseline_cases) ^ set(candidate_cases))
     if skipped:
         print(f"only one checkout has {skipped} (the shared meshes? set GBC_SHARED_OBJECTS): skipped",

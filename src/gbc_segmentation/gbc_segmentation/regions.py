@@ -157,7 +157,7 @@ def _cuts(graph: DualGraph, labels: np.ndarray) -> tuple[np.ndarray, np.ndarray,
     across = np.flatnonzero(labels[a] != labels[b])
     la, lb = labels[a[across]], labels[b[across]]
     # One integer per (low, high) pair sorts as the pairs do (a 1-D unique is much faster
-    # than a row-wise one).
+    # than a row-wise one); labels are never negative (regions are bincount indices).
     span = np.int64(labels.max()) + 1 if labels.size else np.int64(1)
     low, high = np.minimum(la, lb).astype(np.int64), np.maximum(la, lb).astype(np.int64)
     codes, inverse = np.unique(low * span + high, return_inverse=True)
@@ -480,8 +480,8 @@ def merge_regions(
     such as the bottom inside a cup, lies in the plane of its cut); then regions below the
     size criterion join the neighbour with the longest shared boundary; last, pairs whose
     union is about as convex as its parts fold together (merge_convex_unions). Raises
-    GbcError(TIMEOUT) once `deadline` has passed (checked every merge round and every
-    CHECK_EVERY pairs within one).
+    GbcError(TIMEOUT) once `deadline` has passed (checked every merge round, and every
+    CHECK_EVERY pairs of the lining test and hulls of the convex unions).
     """
     deadline = as_deadline(deadline)
     labels = labels.copy()

@@ -39,7 +39,7 @@ CameraPose = tuple[np.ndarray, np.ndarray]
 @dataclass
 class SceneObject:
     object_id: str
-    points: np.ndarray  # (n, 3) optical frame (the view's frame once meshed: mesh_seen_sides)
+    points: np.ndarray  # (n, 3) optical frame (a MeshedObject's: the view's frame)
     normals: np.ndarray  # (n, 3) unit, towards the camera
     indices: np.ndarray  # (n,) its rows of the input, flattened (pixels of an organized cloud)
 
@@ -52,7 +52,7 @@ class SceneSplit:
     table_points: int = 0
     noise_points: int = 0  # in clusters too small to be objects
     dropped_objects: int = 0  # beyond max_objects
-    grid: np.ndarray | None = None  # (H, W, 3) the organized view; None: an unorganized cloud
+    grid: np.ndarray | None = None  # (H, W, 3) the organized view, optical frame; None: a cloud
     camera_pose: CameraPose | None = None  # None: the view is in the optical frame
 
     def view_plane(self) -> np.ndarray | None:
@@ -222,10 +222,12 @@ def mesh_seen_sides(split: SceneSplit, params: CloudToMeshParams,
 
 def _place_meshed(meshed: MeshedObject, camera_pose: CameraPose) -> None:
     """The meshed object (its points, normals, mesh and viewpoint) moved from the optical
-    frame into the view's frame, in place."""
+    frame into the view's frame."""
     rotation, translation = camera_pose
     found = meshed.found
-    found.points = found.points @ rotation.T + translation
-    found.normals = found.normals @ rotation.T
+    # A new SceneObject: the split's own stay in the optical frame (meshing it again, or
+    # reading it after a cancelled loop, sees one frame).
+    meshed.found = dataclasses.replace(found, points=found.points @ rotation.T + translation,
+                                       normals=found.normals @ rotation.T)
     if meshed.mesh is not None:
         meshed.mesh = placed(meshed.mesh, rotation, translation)

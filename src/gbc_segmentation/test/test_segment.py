@@ -224,20 +224,48 @@ def test_hull_depth_is_the_deepest_points_distance_to_the_hull_boundary(seed):
 def test_protrusions_of_several_cuts_at_once_match_their_geometry():
     """Cut 0: a unit circle in z = 0, regions 2 above and 0.5 below it: separation 0.5 over
     the cut's radius sqrt(0.5 + 0.5) = 1. Cut 1: a circle of radius 2 in x = 3, both
-    regions on one side: 0. Cut 2: a segment along x (a flat cut), regions 1 apart across
-    it in y: the better of the two normals, over the radius of the segment's spread."""
+    regions on one side: 0. Cut 2: a segment along x (a flat cut, a little spread in z,
+    none in y), regions 1 apart across it in y: the better of its two normals (y, not z),
+    over the radius of the segment's spread."""
     angles = np.linspace(0.0, 2.0 * np.pi, 64, endpoint=False)
     circle = np.c_[np.cos(angles), np.sin(angles), np.zeros(64)]
     wide = np.c_[np.full(64, 3.0), 2.0 * np.cos(angles), 2.0 * np.sin(angles)]
-    line = np.c_[np.linspace(-1.0, 1.0, 21), np.zeros(21), np.zeros(21)]
+    line = np.c_[np.linspace(-1.0, 1.0, 21), np.zeros(21), 0.01 * np.cos(np.arange(21))]
     midpoints = np.vstack([circle, wide, line])
     cut = np.repeat([0, 1, 2], [64, 64, 21])
     centroids = np.array([[[0.0, 0.0, 2.0], [0.0, 0.0, -0.5]],
                           [[4.0, 0.0, 0.0], [5.0, 1.0, 0.0]],
                           [[0.0, 0.5, 0.1], [0.0, -0.5, 0.1]]])
     found = _protrusions(centroids, midpoints, np.ones(len(cut)), cut)
-    line_radius = np.sqrt(np.mean(line[:, 0] ** 2))
+    line_radius = np.sqrt(np.var(line[:, 0]) + np.var(line[:, 2]))
     np.testing.assert_allclose(found, [0.5, 0.0, 0.5 / line_radius], atol=1e-9)
+
+
+def test_region_pairs_with_a_cache_kept_across_a_merge_match_a_fresh_computation():
+    """The protrusion cache of a merge round (the cuts of the merged regions dropped) gives
+    the statistics a fresh computation gives: the cached cuts and the new ones, numbered
+    apart, end up in the right rows."""
+    from gbc_common.geometry import face_normals
+    from gbc_segmentation.cleanup import clean_mesh
+    from gbc_segmentation.regions import build_dual_graph, merge_into, region_pairs
+
+    clean = clean_mesh(make_object("mug", seed=101).mesh)
+    normals = face_normals(ObjectMesh(clean.vertices, clean.faces))
+    graph = build_dual_graph(clean.vertices, clean.faces, clean.face_pairs, clean.pair_edges, normals)
+    centres = clean.vertices[clean.faces].mean(axis=1)
+    areas = face_areas(ObjectMesh(clean.vertices, clean.faces))
+    sector = np.floor((np.arctan2(centres[:, 1], centres[:, 0]) + np.pi) / (np.pi / 4)).astype(np.int64)
+    labels = 2 * np.minimum(sector, 7) + (centres[:, 2] > np.median(centres[:, 2]))
+    cache: dict = {}
+    first = region_pairs(graph, labels, areas, centres, protrusions=cache)
+    assert len(cache) == first.keys.shape[0] >= 8
+    keep, drop = (int(k) for k in first.keys[len(first.keys) // 2])
+    cache = merge_into(labels, keep, drop, cache)
+    cached = region_pairs(graph, labels, areas, centres, protrusions=cache)
+    fresh = region_pairs(graph, labels, areas, centres)
+    np.testing.assert_array_equal(cached.keys, fresh.keys)
+    np.testing.assert_allclose(cached.protrusion, fresh.protrusion, rtol=1e-12, atol=0.0)
+    np.testing.assert_allclose(cached.length, fresh.length, rtol=1e-12)
 
 
 @pytest.mark.parametrize("seed", [0, 1])

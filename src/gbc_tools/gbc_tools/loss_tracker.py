@@ -159,22 +159,31 @@ class LossTracker:
 class ViewObjects:
     """The objects each view has had published (view_to_meshes' ids, `<view id>/object_<k>`),
     named in the NODE_DIED summary of a view whose node died. Readers of separate topics
-    get a view and its objects in no set order (a mesh may come before its view's cloud),
-    so arrival does not reset anything; a view's objects are forgotten once it is answered.
-    A view sent again publishes the same ids, kept once each (a dict as an ordered set)."""
+    get a view, its objects and its summary in no set order (a mesh may come before its
+    view's cloud, or after its summary), so a view's arrival resets nothing, and a mesh of
+    a view already answered is not kept (until the view is sent again). A view sent again
+    publishes the same ids, kept once each (a dict as an ordered set)."""
 
     def __init__(self, capacity: int = 10_000) -> None:
         self.capacity = capacity
         self.views: OrderedDict[str, dict[str, None]] = OrderedDict()
+        self.done: OrderedDict[str, None] = OrderedDict()  # answered views, the latest
+
+    def sent(self, view: str) -> None:
+        """The view came in (again): its meshes count from now on."""
+        self.done.pop(view, None)
 
     def published(self, object_id: str) -> None:
         view, slash, _ = object_id.partition("/")
-        if not (slash and view.startswith("view_")):
-            return  # not an object of a view
+        if not (slash and view.startswith("view_")) or view in self.done:
+            return  # not an object of a view, or a late one of a view answered
         self.views.setdefault(view, {})[object_id] = None
         while len(self.views) > self.capacity:
             self.views.popitem(last=False)
 
     def answered(self, view: str) -> list[str]:
         """The view's objects, forgotten."""
+        self.done[view] = None
+        while len(self.done) > self.capacity:
+            self.done.popitem(last=False)
         return list(self.views.pop(view, {}))

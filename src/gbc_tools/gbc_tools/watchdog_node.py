@@ -95,6 +95,7 @@ class WatchdogNode(Node):
     def _on_view(self, msg: Image | PointCloud2) -> None:
         topic = "gbc/view/depth" if isinstance(msg, Image) else "gbc/view/cloud"
         name = view_id(msg.header)
+        self.view_objects.sent(name)
         self.views.sent(topic, message_key(msg, name), msg.header, time.monotonic())
 
     def _on_progress(self, msg: StageProgress) -> None:

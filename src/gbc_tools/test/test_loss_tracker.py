@@ -132,8 +132,8 @@ def test_memory_is_bounded_whatever_never_gets_answered():
 def test_a_views_objects_are_named_whatever_order_the_topics_deliver_them_in():
     views = ViewObjects()
     views.published("view_7_000000000/object_0")  # read before the view's cloud
+    views.sent("view_7_000000000")
     views.published("view_7_000000000/object_1")
-    views.published("view_7_000000000/object_0")  # the view sent again
     views.published("view_8_000000000/object_0")
     views.published("scanner_object")  # not a view's
     assert views.answered("view_7_000000000") == ["view_7_000000000/object_0", "view_7_000000000/object_1"]
@@ -142,8 +142,24 @@ def test_a_views_objects_are_named_whatever_order_the_topics_deliver_them_in():
     assert list(views.views) == ["view_8_000000000"]
 
 
+def test_a_mesh_read_after_its_views_answer_is_not_kept_until_the_view_is_sent_again():
+    views = ViewObjects()
+    views.sent("view_7_000000000")
+    views.published("view_7_000000000/object_0")
+    assert views.answered("view_7_000000000") == ["view_7_000000000/object_0"]
+    views.published("view_7_000000000/object_1")  # late: its summary was read first
+    assert "view_7_000000000" not in views.views
+    views.sent("view_7_000000000")  # sent again: publishes the same ids once each
+    views.published("view_7_000000000/object_0")
+    views.published("view_7_000000000/object_0")
+    assert views.answered("view_7_000000000") == ["view_7_000000000/object_0"]
+
+
 def test_view_memory_is_bounded():
     views = ViewObjects(capacity=100)
     for n in range(1000):
         views.published(f"view_{n}_000000000/object_0")
     assert len(views.views) == 100 and "view_999_000000000" in views.views
+    for n in range(1000):
+        views.answered(f"view_{n}_000000000")
+    assert len(views.done) == 100 and not views.views
