@@ -80,7 +80,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("candidate", type=Path, help="checkout being measured (built)")
     parser.add_argument("--rounds", type=int, default=15)
     parser.add_argument("--psb", action="store_true",
-                        help="also the Princeton meshes of psb-dev beside the shared objects (library defaults)")
+                        help="also the Princeton meshes of psb-dev beside the shared objects")
     args = parser.parse_args(argv)
     (baseline, baseline_cases) = start(args.baseline, args.psb)
     (candidate, candidate_cases) = start(args.candidate, args.psb)
