@@ -29,8 +29,11 @@ from gbc_common.params import StageParams, param
 
 @dataclass(frozen=True)
 class WatchdogParams(StageParams):
+    # Long enough for a stage's work to hold the GIL from its heartbeat thread on a slow
+    # machine: open3d's Poisson meshing of a 20,000-point cloud held it for 1.8 s, and the
+    # shared machine's speed halves at times.
     lease: float = param(
-        3.0,
+        6.0,
         "seconds a stage node may be silent on gbc/progress (it says ALIVE every "
         "node.heartbeat_period) before it counts as dead and the inputs it took are answered "
         "NODE_DIED",
@@ -73,7 +76,7 @@ class LossTracker:
     chain: Sequence[str]  # stage names in order, e.g. cloud_to_mesh ... grasp
     entries: dict[str, str]  # entry topic -> the stage that takes it
     take_timeout: float = 5.0
-    lease: float = 3.0
+    lease: float = 6.0
     capacity: int = 10_000  # inputs tracked at most, and answered ones remembered (the oldest go)
     tracked: OrderedDict[Key, Tracked] = field(default_factory=OrderedDict)
     # Inputs answered: a stage's event that arrives after the answer (events of different
