@@ -112,7 +112,6 @@ def test_the_inside_of_a_bowl_seen_through_its_opening_is_not_counted_against_th
     """The camera looks into a hemispherical bowl: the cavity is seen empty, yet a solid fit
     of the bowl must cover it. Free points inside the convex hull of the part's surface are
     left out; those around the bowl stay."""
-
     radius, centre = 0.05, np.array([0.0, 0.0, 0.5])
     vertices, faces = superquadric_mesh(Superquadric(a1=radius, a2=radius, a3=radius, e1=1.0, e2=1.0,
                                                      position=centre), 32)
