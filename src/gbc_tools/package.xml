@@ -28,7 +28,7 @@
   <exec_depend>shape_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
-  <!-- pip-only, no rosdep key (requirements/python.txt): pyarrow, ray, rosbags -->
+  <!-- pip-only, no rosdep key (requirements/python.txt): open3d-cpu (preloaded by a batch task), pyarrow, ray, rosbags -->
 
   <test_depend>geometry_msgs</test_depend>
   <test_depend>python3-pytest</test_depend>

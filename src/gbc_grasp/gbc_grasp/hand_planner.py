@@ -162,8 +162,15 @@ def plan_hand_grasps(
             grasps = [_to_grasp(search.grasps[i], rank, hand, segmented, part, params, forces[i])
                       for rank, i in enumerate(order)]
             return HandPlan(grasps, part, search, ranked)
+        if deadline.expired():
+            # The request's deadline cut the search short: that, not the part, is the answer.
+            failures.append((part, *_cut_short(hand, part, search, deadline)))
+            continue
         reason = search.failure_reason()
-        failures.append((part, REASON_CODES[reason], _explain(hand, part, reason, search)))
+        explained = _explain(hand, part, reason, search)
+        if search_deadline.expired():
+            explained += f"; the search's own budget of {params.time_budget} s ran out"
+        failures.append((part, REASON_CODES[reason], explained))
     if deadline.expired() and not failures:
         raise GbcError(ErrorCode.TIMEOUT, f"{STAGE}: time budget used up before a hand grasp",
                        stage=STAGE)
@@ -173,11 +180,23 @@ def plan_hand_grasps(
     handle = [f for f in failures if f[0] == segmented.handle_part]
     part, code, message = (handle or failures)[0]
     others = "" if len(failures) == 1 else f"; {len(failures) - 1} other part(s) failed too"
-    raise GbcError(code, message + others)
+    raise GbcError(code, message + others, stage=STAGE)
+
+
+def _cut_short(hand: Hand, part: int, search: HandSearchResult, deadline: Deadline) -> tuple[ErrorCode, str]:
+    """The code and message of a part whose search the request's deadline (or a cancel) stopped."""
+    tried = f"after {search.poses_tried} wrist poses; rejections {_rejections(search)}"
+    if deadline.cancelled:
+        return ErrorCode.CANCELED, f"{STAGE}: the {hand.name} search on part {part} was cancelled ({tried})"
+    return ErrorCode.TIMEOUT, (f"{STAGE}: the request's time budget ran out during the {hand.name} "
+                               f"search on part {part} ({tried})")
+
+
+def _rejections(search: HandSearchResult) -> str:
+    return ", ".join(f"{k}: {v}" for k, v in sorted(search.rejections.items())) or "none"
 
 
 def _explain(hand: Hand, part: int, reason: str, search: HandSearchResult) -> str:
-    counts = ", ".join(f"{k}: {v}" for k, v in sorted(search.rejections.items()))
     what = {
         "aperture": f"no antipodal pair on part {part} fits the {hand.name} jaw's aperture "
                     f"{hand.spec.aperture}",
@@ -186,7 +205,7 @@ def _explain(hand: Hand, part: int, reason: str, search: HandSearchResult) -> st
                      "puts a link into the object or into the hand",
         "no_force_closure": f"no contacts the {hand.name} reaches on part {part} are force-closure",
     }[reason]
-    return f"{what} ({search.poses_tried} wrist poses; rejections {counts or 'none'})"
+    return f"{what} ({search.poses_tried} wrist poses; rejections {_rejections(search)})"
 
 
 def payload_of(segmented: SegmentedObject, params: GraspParams) -> Payload:

@@ -11,12 +11,15 @@ rejected; a part wider than the jaw answers HAND_APERTURE; a bad hand name is re
 from __future__ import annotations
 
 import dataclasses
+import threading
+import time
 
 import numpy as np
 import pytest
 import trimesh
 from scipy.spatial.transform import Rotation
 
+from gbc_common.deadline import Deadline
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.model import ObjectMesh, SegmentedObject
 from gbc_grasp.closure import lp_force_closure
@@ -116,6 +119,27 @@ def test_a_part_wider_than_the_jaw_answers_hand_aperture() -> None:
         plan_grasps(segmented, dataclasses.replace(PARAMS, hand="franka_hand", time_budget=2.0))
     assert raised.value.code == ErrorCode.HAND_APERTURE
     assert "aperture" in str(raised.value)
+
+
+@pytest.mark.parametrize("stop", ["deadline", "cancel"])
+def test_a_search_the_request_stops_answers_timeout_or_canceled(mug: SegmentedObject, stop: str) -> None:
+    # Friction 0.01 gives the Barrett hand no force closure on the mug (600 wrist poses take
+    # about 3 s): with no cap on the poses, only the request can end this 30 s search.
+    fruitless = dataclasses.replace(PARAMS, hand="barrett_bh282", friction_coefficient=0.01,
+                                    hand_poses=1_000_000)
+    load_hand("barrett_bh282")  # loaded before the clock starts: the deadline falls in the search
+    if stop == "deadline":
+        deadline = Deadline(0.5)
+    else:
+        deadline = Deadline(None)
+        threading.Timer(0.5, deadline.cancel).start()
+    started = time.monotonic()
+    with pytest.raises(GbcError) as raised:
+        plan_grasps(mug, fruitless, deadline)
+    assert time.monotonic() - started < 10.0
+    expected = ErrorCode.TIMEOUT if stop == "deadline" else ErrorCode.CANCELED
+    assert raised.value.code == expected and raised.value.stage == "grasp", str(raised.value)
+    assert "barrett_bh282" in str(raised.value) and "wrist poses" in str(raised.value)
 
 
 def test_a_bad_hand_name_is_refused(mug: SegmentedObject) -> None:

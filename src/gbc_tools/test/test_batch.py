@@ -120,8 +120,11 @@ def _plan_tasks() -> list[int]:
 def _batch_killing_one_task(folder: Path, out: Path, *options: str) -> list[dict]:
     """`gbc batch` in its own process, SIGKILLing the first worker seen running an
     object's task; the table's rows once it is done."""
+    # SETTINGS' budget: a retried task starts in a fresh worker, and its first search loads
+    # what the dead one had (1 s of it was spent before the first wrist pose, in CI).
     batch = subprocess.Popen([sys.executable, "-m", "gbc_tools.cli", "batch", str(folder), "--out", str(out),
-                              "--hands", "none", "franka_hand", "--time-budget", "1", *options],
+                              "--hands", "none", "franka_hand", "--time-budget", str(SETTINGS.time_budget),
+                              *options],
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     killed = None
     deadline = time.monotonic() + 120
@@ -142,7 +145,9 @@ def _batch_killing_one_task(folder: Path, out: Path, *options: str) -> list[dict
 
 def test_a_killed_worker_loses_no_object(folder, tmp_path):
     rows = _batch_killing_one_task(folder, tmp_path / "killed", "--workers", "2")
-    assert all(r["success"] for r in rows if r["object_id"] != "broken")
+    failed = [(r["object_id"], r["hand"], r["code"], r["message"]) for r in rows
+              if r["object_id"] != "broken" and not r["success"]]
+    assert not failed
 
 
 def test_an_object_whose_retries_run_out_is_recorded_and_the_batch_goes_on(folder, tmp_path):

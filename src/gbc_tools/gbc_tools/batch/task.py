@@ -25,7 +25,7 @@ from gbc_tools.batch.manifest import BatchItem
 from gbc_tools.batch.memory_cap import memory_cap, out_of_memory
 
 # What the pipeline imports lazily, loaded before a task's memory cap (`_preload`).
-PRELOADED = ("scipy.linalg", "scipy.sparse.linalg", "scipy.spatial", "trimesh", "gbc_segmentation",
+PRELOADED = ("scipy.linalg", "scipy.sparse.linalg", "scipy.spatial", "trimesh", "open3d", "gbc_segmentation",
              "gbc_superquadric", "gbc_handle", "gbc_grasp.hand_planner")
 RECORD_FRAME = "object"  # frame_id of the stored grasps: the mesh's own (posed) frame
 
