@@ -14,7 +14,10 @@ Per object and view, against the object's true mesh placed where it stood:
 - contacts on the true surface: every contact within CONTACT_TOLERANCE of the true mesh;
 - force closure on the true mesh: the contacts moved to their nearest true-surface points,
   with the true normals, re-checked by the LP (soft pads);
-- time per object view: split share plus meshing and the pipeline.
+- time per object view: split share plus meshing and the pipeline;
+- simulated hold: the best grasp, moved from the camera's frame to the table's, simulated
+  on the object's true mesh (gbc_physics, the physics benchmark's protocol and defaults:
+  lift and shake, six gravity directions), outside the timing.
 Against, in the same run: the same pipeline on the complete mesh (the upper bound), and an
 antipodal baseline on the raw view (the best-aligned pair of seen points whose normals
 oppose within the friction cone and whose width fits the jaw).
@@ -69,6 +72,28 @@ def _true_checks(points: np.ndarray, surface, mu: float) -> tuple[bool, bool]:
     return bool(distance.max() <= CONTACT_TOLERANCE), bool(lp_force_closure(wrenches.reshape(-1, 6)))
 
 
+def _simulated_hold(simulator, true_mesh, grasp, camera_pose: np.ndarray | None = None) -> bool | None:
+    """Whether the best grasp holds the true object in the physics check; None for an
+    object the simulator refuses (an open surface has no mass: objects/pybullet_mug)."""
+    from gbc_common.errors import ErrorCode, GbcError
+    from gbc_common.geometry import placed_grasp
+    from gbc_physics import SimulationParams
+
+    # The grasp is in the camera's optical frame; the true mesh stands in the table's.
+    moved = grasp if camera_pose is None else placed_grasp(grasp, camera_pose[:3, :3], camera_pose[:3, 3])
+    try:
+        return bool(simulator.simulate(true_mesh, moved, SimulationParams()).held)
+    except GbcError as error:
+        if error.code is ErrorCode.INVALID_INPUT:
+            return None
+        raise
+
+
+def _held_share(rows: list[dict]) -> str:
+    """Simulated holds over the rows whose object the simulator takes."""
+    return _share(bool(r["held"]) for r in rows if r["held"] is not None)
+
+
 def _antipodal_baseline(points: np.ndarray, normals: np.ndarray, rng: np.random.Generator,
                         mu: float, aperture: float) -> np.ndarray | None:
     """The best-aligned antipodal pair of seen points (2, 3), or None."""
@@ -116,9 +141,10 @@ def _objects(quick: bool):
     return objects
 
 
-def _run_view(placed, labelled, camera_pose, rng, config):
+def _run_view(placed, labelled, camera_pose, rng, config, simulator):
     """Render one view, run it, and score each object against its truth."""
     from gbc_common.camera import depth_to_points
+    from gbc_common.model import ObjectMesh
     from gbc_hands import load_hand
     from gbc_objects.views import DepthNoise, render_view
     from gbc_tools.view_pipeline import run_view_pipeline
@@ -141,6 +167,7 @@ def _run_view(placed, labelled, camera_pose, rng, config):
         row = {"seen_points": int(seen.sum()),
                "handle_pixels": int(sum(f in handle for f in pixel_face[seen])),
                "found": False, "grasp": False, "handle_right": False, "on_true": False, "fc_true": False,
+               "held": False,
                "baseline_on_true": False, "baseline_fc_true": False, "baseline_on_handle": False}
         surface = _true_surface(placed[index], labelled_object.mesh.faces, camera_pose)
         # The object the split found for it: the one most of whose points are its.
@@ -159,6 +186,9 @@ def _run_view(placed, labelled, camera_pose, rng, config):
                 row["grasp"] = True
                 row["completed"] = not all(c.seen for c in grasps[0].contacts)
                 row["on_true"], row["fc_true"] = _true_checks(contacts, surface, mu)
+                true_mesh = ObjectMesh(placed[index], labelled_object.mesh.faces,
+                                       labelled_object.mesh.object_id)
+                row["held"] = _simulated_hold(simulator, true_mesh, grasps[0], camera_pose)
             pair = _antipodal_baseline(item.points, item.normals, rng, mu, aperture)
             if pair is not None:
                 row["baseline_on_true"], row["baseline_fc_true"] = _true_checks(pair, surface, mu)
@@ -168,14 +198,16 @@ def _run_view(placed, labelled, camera_pose, rng, config):
     return rows, wall
 
 
-def _complete_mesh_row(labelled, config) -> dict:
+def _complete_mesh_row(labelled, config, simulator) -> dict:
     """The same pipeline on the whole true mesh: the upper bound."""
     from gbc_tools.pipeline import run_pipeline
 
     started = time.perf_counter()
     result = run_pipeline(labelled.mesh, config)
     row = {"seconds": time.perf_counter() - started, "grasp": bool(result.status.success and result.grasps),
-           "handle_right": False}
+           "handle_right": False, "held": False}
+    if row["grasp"]:
+        row["held"] = _simulated_hold(simulator, labelled.mesh, result.grasps[0])
     segmented = result.segmented
     if segmented is not None and segmented.handle_part >= 0:
         chosen = segmented.part_faces(segmented.handle_part)
@@ -196,11 +228,13 @@ def run(report) -> None:
     from gbc_grasp import GraspParams
     from gbc_objects import make_object
     from gbc_objects.views import camera_poses_around, place_on_table, scene_layout
+    from gbc_physics import Simulator
     from gbc_tools.pipeline import PipelineConfig
 
     config = PipelineConfig(grasp=GraspParams(hand=HAND), seed=SEED)
     rng = np.random.default_rng(SEED)
     single, walls, upper = [], [], {}
+    simulator = Simulator(cache_size=4)  # one true mesh per object (per scene: per object placed)
     objects = _objects(report.quick)
     for number, (name, labelled) in enumerate(objects, 1):
         report.progress(f"views: object {number}/{len(objects)} {name}")
@@ -208,10 +242,10 @@ def run(report) -> None:
         radius = float(np.linalg.norm(placed[:, :2], axis=1).max())
         target = np.array([0.0, 0.0, 0.5 * placed[:, 2].max()])
         for pose in camera_poses_around(target, _camera_distance(radius), VIEWS, rng=rng):
-            rows, wall = _run_view([placed], [labelled], pose, rng, config)
+            rows, wall = _run_view([placed], [labelled], pose, rng, config, simulator)
             single += [{"object": name, **r} for r in rows]
             walls.append(wall)
-        upper[name] = _complete_mesh_row(labelled, dataclasses.replace(config))
+        upper[name] = _complete_mesh_row(labelled, dataclasses.replace(config), simulator)
     scenes = []
     for number, names in enumerate(SCENES[:1] if report.quick else SCENES, 1):
         report.progress(f"views: scene {number} {'+'.join(names)}")
@@ -220,7 +254,7 @@ def run(report) -> None:
         radius = max(float(np.linalg.norm(v[:, :2], axis=1).max()) for v in placed)
         target = np.array([0.0, 0.0, 0.05])
         for pose in camera_poses_around(target, _camera_distance(radius), VIEWS, rng=rng):
-            rows, wall = _run_view(placed, labelled, pose, rng, config)
+            rows, wall = _run_view(placed, labelled, pose, rng, config, simulator)
             scenes += [{"object": f"scene{number}/{n}", "objects_in_scene": len(names), **r}
                        for n, r in zip(names, rows, strict=True)]
     _report(report, single, scenes, upper, walls)
@@ -237,6 +271,7 @@ def _rows_for(rows: list[dict], label: str) -> list:
         _share(r["on_true"] for r in grasped), _share(r["fc_true"] for r in grasped),
         _share(r["fc_true"] and r["on_true"] for r in rows),
         _share(r["baseline_on_true"] and r["baseline_fc_true"] for r in rows),
+        _held_share(grasped), _held_share(rows),
         f"{statistics.median(seconds):.2f}" if seconds else "-",
     ]
 
@@ -248,13 +283,16 @@ def _report(report, single: list[dict], scenes: list[dict], upper: dict, walls: 
         "structured-light noise (gbc_objects.views.DepthNoise). Hand: the Franka jaw. "
         f"Handle right over the views showing >= {HANDLE_VISIBLE} handle pixels; contacts within "
         f"{CONTACT_TOLERANCE * 1e3:.0f} mm of the true mesh and force closure re-checked there, over "
-        "the views with a grasp; the last two columns over all views. Targets: handle right >= 80 %, "
+        "the views with a grasp; simulated hold: the best grasp on the true object in the physics "
+        "check (docs/physics.md). Targets: handle right >= 80 %, "
         "contacts on the true surface >= 95 %, force closure on the true mesh >= 90 %, <= 0.5 s per "
         "object view.**")
     headers = ["views of", "object views", "object found", "handle right (handle visible)",
                "a grasp", "contacts on the true surface", "force closure on the true mesh",
                "grasp on true surface and force-closure (all views)",
-               "antipodal baseline on the raw view: same (all views)", "median s per object view"]
+               "antipodal baseline on the raw view: same (all views)",
+               "simulated hold, Franka jaw (views with a grasp)", "simulated hold (all views)",
+               "median s per object view"]
     report.table(headers, [_rows_for(single, "one object"), _rows_for(scenes, "scenes of 2-4")])
     by_side = []
     for label, completed in (("every contact on seen surface", False),
@@ -262,9 +300,9 @@ def _report(report, single: list[dict], scenes: list[dict], upper: dict, walls: 
         grasped = [r for r in single + scenes if r["grasp"] and r.get("completed", False) == completed]
         by_side.append([label, len(grasped), _share(r["on_true"] for r in grasped),
                         _share(r["fc_true"] for r in grasped),
-                        _share(r["on_true"] and r["fc_true"] for r in grasped)])
+                        _share(r["on_true"] and r["fc_true"] for r in grasped), _held_share(grasped)])
     report.table(["best grasp", "views", "contacts on the true surface", "force closure on the true mesh",
-                  "both"], by_side,
+                  "both", "simulated hold"], by_side,
                  caption="Where the best grasp's contacts lie (all object views): seen surface, or the "
                          "hidden side completed by the parts' superquadrics when the seen side gave no "
                          "grasp (planned with friction x grasp.hidden_side_friction_share).")
@@ -272,6 +310,7 @@ def _report(report, single: list[dict], scenes: list[dict], upper: dict, walls: 
     report.text(
         f"Upper bound, the same pipeline on each complete mesh: handle right "
         f"{_share(r['handle_right'] for r in upper_rows)}, a grasp {_share(r['grasp'] for r in upper_rows)}, "
+        f"simulated hold {_held_share(upper_rows)}, "
         f"median {statistics.median(r['seconds'] for r in upper_rows):.2f} s per object. Median wall time "
         f"per single-object view (split, meshing, pipeline): {statistics.median(walls):.2f} s.")
     per_object = {}
@@ -282,9 +321,10 @@ def _report(report, single: list[dict], scenes: list[dict], upper: dict, walls: 
         visible = [r for r in rows if r["handle_pixels"] >= HANDLE_VISIBLE]
         table.append([name, len(rows), _share(r["handle_right"] for r in visible),
                       _share(r["grasp"] for r in rows), _share(r["fc_true"] and r["on_true"] for r in rows),
+                      _held_share(rows), {True: "yes", False: "no", None: "-"}[upper[name]["held"]],
                       "yes" if upper[name]["handle_right"] else "no",
                       ", ".join(sorted({r.get("status", "not found") for r in rows}))])
     report.table(["object", "views", "handle right (visible)", "grasp", "on true surface and force-closure",
-                  "complete mesh: handle right", "statuses"], table,
+                  "simulated hold", "complete mesh: held", "complete mesh: handle right", "statuses"], table,
                  caption="Per object (single-object views).")
     report.result("views", {"single": single, "scenes": scenes, "upper": upper, "walls": walls})

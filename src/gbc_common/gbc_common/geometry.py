@@ -7,12 +7,13 @@ same way.
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 
 import numpy as np
 
 from gbc_common.errors import ErrorCode, GbcError
-from gbc_common.model import ObjectMesh, quaternion_to_matrix
+from gbc_common.model import Grasp, ObjectMesh, Pose, matrix_to_quaternion, quaternion_to_matrix
 
 
 def face_cross(mesh: ObjectMesh) -> np.ndarray:
@@ -108,6 +109,21 @@ def placed(mesh: ObjectMesh, rotation: np.ndarray, translation: np.ndarray) -> O
     vertices = mesh.vertices @ np.asarray(rotation).T + np.asarray(translation)
     viewpoint = None if mesh.viewpoint is None else np.asarray(rotation) @ mesh.viewpoint + translation
     return ObjectMesh(vertices, mesh.faces.copy(), mesh.object_id, mesh.frame_id, viewpoint)
+
+
+def placed_grasp(grasp: Grasp, rotation: np.ndarray, translation: np.ndarray) -> Grasp:
+    """A copy of `grasp` with its wrist pose, contacts and approach and retreat directions
+    mapped as `placed` maps the mesh it was planned on; postures and forces are frame-free."""
+    rotation, translation = np.asarray(rotation, dtype=np.float64), np.asarray(translation, dtype=np.float64)
+    moved = copy.deepcopy(grasp)
+    wrist = rotation @ quaternion_to_matrix(grasp.grasp_pose.orientation)
+    moved.grasp_pose = Pose(rotation @ grasp.grasp_pose.position + translation, matrix_to_quaternion(wrist))
+    for contact in moved.contacts:
+        contact.position = rotation @ contact.position + translation
+        contact.normal = rotation @ contact.normal
+    for motion in (moved.pre_grasp_approach, moved.post_grasp_retreat):
+        motion.direction = rotation @ motion.direction
+    return moved
 
 
 @dataclass

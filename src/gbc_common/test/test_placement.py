@@ -59,3 +59,40 @@ def test_a_bad_viewpoint_is_invalid_input(viewpoint):
     with pytest.raises(GbcError) as caught:
         ObjectMesh(np.eye(3), [[0, 1, 2]], viewpoint=viewpoint)
     assert caught.value.code == ErrorCode.INVALID_INPUT and "viewpoint" in str(caught.value)
+
+
+def test_a_placed_grasp_keeps_its_contacts_where_the_hand_holds_them():
+    from scipy.spatial.transform import Rotation
+
+    from gbc_common.geometry import placed_grasp
+    from gbc_common.model import Contact, Grasp, GripperTranslation, Pose, Posture
+
+    rng = np.random.default_rng(3)
+    wrist = Rotation.from_rotvec(rng.normal(size=3))
+    contacts = [Contact(rng.normal(size=3), np.array([0.0, 0.6, 0.8]), finger=i) for i in range(2)]
+    grasp = Grasp(contacts=contacts,
+                  grasp_pose=Pose(rng.normal(size=3), wrist.as_quat()),
+                  grasp_posture=Posture(["j"], [0.02]),
+                  pre_grasp_approach=GripperTranslation(np.array([0.0, 0.0, 1.0]), 0.1, 0.05),
+                  post_grasp_retreat=GripperTranslation(np.array([0.0, 0.0, -1.0]), 0.1, 0.05),
+                  max_contact_force=7.0)
+    turn = Rotation.from_rotvec([0.3, -1.1, 0.4])
+    shift = np.array([0.5, -0.2, 0.9])
+    moved = placed_grasp(grasp, turn.as_matrix(), shift)
+    # Each contact, seen from the wrist, is where it was: the hand holds the same grasp.
+    for before, after in zip(grasp.contacts, moved.contacts, strict=True):
+        local_before = wrist.inv().apply(before.position - grasp.grasp_pose.position)
+        local_after = Rotation.from_quat(moved.grasp_pose.orientation).inv().apply(
+            after.position - moved.grasp_pose.position)
+        np.testing.assert_allclose(local_after, local_before, atol=1e-12)
+        np.testing.assert_allclose(after.normal, turn.apply(before.normal), atol=1e-12)
+    np.testing.assert_allclose(moved.pre_grasp_approach.direction, turn.apply([0.0, 0.0, 1.0]), atol=1e-12)
+    np.testing.assert_allclose(moved.post_grasp_retreat.direction, turn.apply([0.0, 0.0, -1.0]), atol=1e-12)
+    assert moved.grasp_posture.positions == [0.02] and moved.max_contact_force == 7.0
+    assert moved.pre_grasp_approach.desired_distance == 0.1
+    # The inverse placement gives the grasp back; the original is untouched.
+    back = placed_grasp(moved, turn.inv().as_matrix(), -turn.inv().apply(shift))
+    np.testing.assert_allclose(back.grasp_pose.position, grasp.grasp_pose.position, atol=1e-12)
+    assert abs(abs(back.grasp_pose.orientation @ grasp.grasp_pose.orientation) - 1.0) < 1e-12
+    np.testing.assert_allclose(back.contacts[1].position, grasp.contacts[1].position, atol=1e-12)
+    assert moved.contacts[0] is not grasp.contacts[0]
