@@ -8,6 +8,7 @@
   <license>Apache-2.0</license>
 
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-trimesh-pip</exec_depend>
   <!-- pip-only, no rosdep key (requirements/python.txt): open3d-cpu (gbc_common.rays) -->
 

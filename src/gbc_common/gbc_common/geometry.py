@@ -11,6 +11,7 @@ import copy
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial import ConvexHull, QhullError
 
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.model import Grasp, ObjectMesh, Pose, matrix_to_quaternion, quaternion_to_matrix
@@ -109,6 +110,22 @@ def placed(mesh: ObjectMesh, rotation: np.ndarray, translation: np.ndarray) -> O
     vertices = mesh.vertices @ np.asarray(rotation).T + np.asarray(translation)
     viewpoint = None if mesh.viewpoint is None else np.asarray(rotation) @ mesh.viewpoint + translation
     return ObjectMesh(vertices, mesh.faces.copy(), mesh.object_id, mesh.frame_id, viewpoint)
+
+
+def convex_hull(points: np.ndarray) -> ConvexHull | None:
+    """qhull's convex hull of `points` (facet planes n.x + d <= 0 inside, `equations`), or
+    None when they span no volume (flat, collinear, too few)."""
+    try:
+        return ConvexHull(points)
+    except (QhullError, ValueError):
+        return None
+
+
+def hull_planes(points: np.ndarray) -> np.ndarray | None:
+    """The facet planes (n, d) of the convex hull of `points`, n.x + d <= 0 inside; None
+    when they span no volume."""
+    hull = convex_hull(points)
+    return None if hull is None else hull.equations
 
 
 def placed_grasp(grasp: Grasp, rotation: np.ndarray, translation: np.ndarray) -> Grasp:

@@ -18,10 +18,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components, dijkstra
-from scipy.spatial import ConvexHull, QhullError
 
 from gbc_common.deadline import Deadline, as_deadline
-from gbc_common.geometry import bounding_diagonal
+from gbc_common.geometry import bounding_diagonal, convex_hull, hull_planes
 from gbc_segmentation.params import SegmentationParams
 
 STAGE = "segmentation"  # the stage a TIMEOUT of segmentation names
@@ -298,26 +297,12 @@ def _spread_subset(faces: np.ndarray, count: int) -> np.ndarray:
     return faces[:: max(1, faces.size // count)]
 
 
-def _hull(points: np.ndarray) -> ConvexHull | None:
-    """The convex hull (facet planes n.x + d <= 0 inside); None when flat."""
-    try:
-        return ConvexHull(points)
-    except (QhullError, ValueError):
-        return None
-
-
-def _hull_planes(points: np.ndarray) -> np.ndarray | None:
-    """Facet planes (n, d) of the convex hull, n.x + d <= 0 inside; None when flat."""
-    hull = _hull(points)
-    return None if hull is None else hull.equations
-
-
 def hull_depth(points: np.ndarray) -> float:
     """How deep the deepest of `points` lies inside their convex hull (0 when flat or
     fewer than four; points may be 2-D, then the hull is a polygon). The hull's own
     vertices lie on it (depth 0), so only the others are measured against its facets:
     on a nearly convex region that is few of them."""
-    hull = _hull(points)
+    hull = convex_hull(points)
     if hull is None:
         return 0.0
     inside = np.ones(points.shape[0], dtype=bool)
@@ -354,7 +339,7 @@ def _lining_pair(
 
     def planes(label: int) -> np.ndarray | None:
         if label not in hulls:
-            hulls[label] = _hull_planes(centres[subset(label)])
+            hulls[label] = hull_planes(centres[subset(label)])
         return hulls[label]
 
     # Bounding boxes of all regions in one sorted pass.

@@ -19,9 +19,9 @@ from __future__ import annotations
 from functools import cached_property
 
 import numpy as np
-from scipy.spatial import ConvexHull, QhullError
 
 from gbc_common.errors import ErrorCode, GbcError
+from gbc_common.geometry import hull_planes
 from gbc_common.model import ObjectMesh, Superquadric
 from gbc_common.rays import RayScene
 from gbc_superquadric.mesh import superquadric_mesh
@@ -112,10 +112,7 @@ class PartHull:
 
     def __init__(self, points: np.ndarray) -> None:
         self.points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-        try:
-            self._planes: np.ndarray | None = ConvexHull(self.points).equations
-        except (QhullError, ValueError):  # flat or too few points: no inside
-            self._planes = None
+        self._planes = hull_planes(self.points)  # None when flat or too few points: no inside
 
     def beyond(self, points: np.ndarray) -> np.ndarray:
         """Mask of `points` outside the hull."""
