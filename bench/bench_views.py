@@ -72,25 +72,19 @@ def _true_checks(points: np.ndarray, surface, mu: float) -> tuple[bool, bool]:
     return bool(distance.max() <= CONTACT_TOLERANCE), bool(lp_force_closure(wrenches.reshape(-1, 6)))
 
 
-def _simulated_hold(simulator, true_mesh, grasp, camera_pose: np.ndarray | None = None) -> bool | None:
-    """Whether the best grasp holds the true object in the physics check; None for an
-    object the simulator refuses (an open surface has no mass: objects/pybullet_mug)."""
-    from gbc_common.errors import ErrorCode, GbcError
+def _simulated_hold(simulator, true_mesh, grasp, camera_pose: np.ndarray | None = None) -> bool:
+    """Whether the best grasp holds the true object in the physics check."""
     from gbc_common.geometry import placed_grasp
     from gbc_physics import SimulationParams
 
     # The grasp is in the camera's optical frame; the true mesh stands in the table's.
     moved = grasp if camera_pose is None else placed_grasp(grasp, camera_pose[:3, :3], camera_pose[:3, 3])
-    try:
-        return bool(simulator.simulate(true_mesh, moved, SimulationParams()).held)
-    except GbcError as error:
-        if error.code is ErrorCode.INVALID_INPUT:
-            return None
-        raise
+    return bool(simulator.simulate(true_mesh, moved, SimulationParams()).held)
 
 
 def _held_share(rows: list[dict]) -> str:
-    """Simulated holds over the rows whose object the simulator takes."""
+    """Simulated holds over the rows whose object the simulator takes (held None: an open
+    surface, no mass to simulate: objects/pybullet_mug)."""
     return _share(bool(r["held"]) for r in rows if r["held"] is not None)
 
 
@@ -147,6 +141,7 @@ def _run_view(placed, labelled, camera_pose, rng, config, simulator):
     from gbc_common.model import ObjectMesh
     from gbc_hands import load_hand
     from gbc_objects.views import DepthNoise, render_view
+    from gbc_physics.convex import is_closed_solid
     from gbc_tools.view_pipeline import run_view_pipeline
 
     view = render_view([(v, o.mesh.faces) for v, o in zip(placed, labelled, strict=True)], camera_pose,
@@ -164,10 +159,11 @@ def _run_view(placed, labelled, camera_pose, rng, config, simulator):
         on_handle = np.isin(labelled_object.face_part, labelled_object.handle_labels)
         handle = set(np.flatnonzero(on_handle).tolist())
         seen = pixel_object == index
+        simulable = is_closed_solid(placed[index], labelled_object.mesh.faces)
         row = {"seen_points": int(seen.sum()),
                "handle_pixels": int(sum(f in handle for f in pixel_face[seen])),
                "found": False, "grasp": False, "handle_right": False, "on_true": False, "fc_true": False,
-               "held": False,
+               "held": False if simulable else None,
                "baseline_on_true": False, "baseline_fc_true": False, "baseline_on_handle": False}
         surface = _true_surface(placed[index], labelled_object.mesh.faces, camera_pose)
         # The object the split found for it: the one most of whose points are its.
@@ -188,7 +184,8 @@ def _run_view(placed, labelled, camera_pose, rng, config, simulator):
                 row["on_true"], row["fc_true"] = _true_checks(contacts, surface, mu)
                 true_mesh = ObjectMesh(placed[index], labelled_object.mesh.faces,
                                        labelled_object.mesh.object_id)
-                row["held"] = _simulated_hold(simulator, true_mesh, grasps[0], camera_pose)
+                if simulable:
+                    row["held"] = _simulated_hold(simulator, true_mesh, grasps[0], camera_pose)
             pair = _antipodal_baseline(item.points, item.normals, rng, mu, aperture)
             if pair is not None:
                 row["baseline_on_true"], row["baseline_fc_true"] = _true_checks(pair, surface, mu)
@@ -200,13 +197,15 @@ def _run_view(placed, labelled, camera_pose, rng, config, simulator):
 
 def _complete_mesh_row(labelled, config, simulator) -> dict:
     """The same pipeline on the whole true mesh: the upper bound."""
+    from gbc_physics.convex import is_closed_solid
     from gbc_tools.pipeline import run_pipeline
 
     started = time.perf_counter()
     result = run_pipeline(labelled.mesh, config)
+    simulable = is_closed_solid(labelled.mesh.vertices, labelled.mesh.faces)
     row = {"seconds": time.perf_counter() - started, "grasp": bool(result.status.success and result.grasps),
-           "handle_right": False, "held": False}
-    if row["grasp"]:
+           "handle_right": False, "held": False if simulable else None}
+    if row["grasp"] and simulable:
         row["held"] = _simulated_hold(simulator, labelled.mesh, result.grasps[0])
     segmented = result.segmented
     if segmented is not None and segmented.handle_part >= 0:

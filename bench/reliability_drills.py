@@ -48,8 +48,10 @@ def fuzz(report, examples: int = FUZZ_EXAMPLES) -> tuple[list[list], dict]:
     env.pop("ROS_DOMAIN_ID", None)  # the test run picks a domain of its own
     report.progress(f"fuzzing: {examples} cases per entry point")
     start = time.perf_counter()
-    done = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:warnings", str(FUZZ_TEST)],
-                          cwd=ROOT, env=env, capture_output=True, text=True)
+    # No whole-test time limit: a thousand cases of one entry point take longer than the
+    # suite's 600 s on a slow machine, and each case is bounded (and counted) on its own.
+    done = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:warnings", "--timeout=0",
+                           str(FUZZ_TEST)], cwd=ROOT, env=env, capture_output=True, text=True)
     seconds = time.perf_counter() - start
     rows = [json.loads(line) for line in records.read_text().splitlines()] if records.exists() else []
     records.unlink(missing_ok=True)

@@ -113,8 +113,8 @@ def placed(mesh: ObjectMesh, rotation: np.ndarray, translation: np.ndarray) -> O
 
 
 def convex_hull(points: np.ndarray) -> ConvexHull | None:
-    """qhull's convex hull of `points` (facet planes n.x + d <= 0 inside, `equations`), or
-    None when they span no volume (flat, collinear, too few)."""
+    """qhull's convex hull of `points` (2-D or 3-D; facet planes n.x + d <= 0 inside,
+    `equations`), or None when it is not full-dimensional (flat, collinear, too few)."""
     try:
         return ConvexHull(points)
     except (QhullError, ValueError):
@@ -123,7 +123,7 @@ def convex_hull(points: np.ndarray) -> ConvexHull | None:
 
 def hull_planes(points: np.ndarray) -> np.ndarray | None:
     """The facet planes (n, d) of the convex hull of `points`, n.x + d <= 0 inside; None
-    when they span no volume."""
+    when the hull is not full-dimensional."""
     hull = convex_hull(points)
     return None if hull is None else hull.equations
 

@@ -5,7 +5,9 @@ the handle, then (params.fallback_to_next_part) the other parts by handle score,
 fails with the status naming why the last tried part gave no grasp when none did:
 HAND_APERTURE (no antipodal pair fits the jaw), HAND_UNREACHABLE (no wrist pose let
 every finger reach a contact), HAND_COLLISION (every reaching pose put a link into the
-object or the hand into itself), NO_FORCE_CLOSURE, or TIMEOUT.
+object or the hand into itself), NO_FORCE_CLOSURE, or TIMEOUT (CANCELED) when the
+request's deadline (a cancel) cut the search short, or its own budget ran out before a
+single wrist pose was tried: such a search proves nothing about the part.
 
 Hand grasps are ranked by grasp_quality: epsilon, times the share of the payload's
 weight the hand's finger force limit can hold (1 when the LP force against the weight,
@@ -168,12 +170,16 @@ def plan_hand_grasps(
             continue
         reason = search.failure_reason()
         explained = _explain(hand, part, reason, search)
+        if search_deadline.expired() and search.poses_tried == 0:
+            failures.append((part, ErrorCode.TIMEOUT, f"{STAGE}: the {hand.name} search's budget of "
+                             f"{params.time_budget} s ran out on part {part} before any wrist pose"))
+            continue
         if search_deadline.expired():
             explained += f"; the search's own budget of {params.time_budget} s ran out"
         failures.append((part, REASON_CODES[reason], explained))
     if deadline.expired() and not failures:
-        raise GbcError(ErrorCode.TIMEOUT, f"{STAGE}: time budget used up before a hand grasp",
-                       stage=STAGE)
+        raise GbcError(ErrorCode.TIMEOUT, f"{STAGE}: time budget used up before the {hand.name} "
+                       "search began", stage=STAGE)
     if not failures:
         raise GbcError(ErrorCode.TIMEOUT, f"{STAGE}: hand search budget of {params.time_budget} s "
                        "used up with no part tried", stage=STAGE)

@@ -22,9 +22,11 @@ from scipy.spatial.transform import Rotation
 from gbc_common.deadline import Deadline
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.model import ObjectMesh, SegmentedObject
+from gbc_grasp import hand_planner
 from gbc_grasp.closure import lp_force_closure
 from gbc_grasp.hand_placement import check_placement, tip_links
 from gbc_grasp.hand_planner import plan_grasps, plan_hand_grasps
+from gbc_grasp.hand_result import HandSearchResult
 from gbc_grasp.params import GraspParams
 from gbc_hands import ObjectCollider, hand_names, load_hand
 from gbc_objects import make_object
@@ -124,15 +126,16 @@ def test_a_part_wider_than_the_jaw_answers_hand_aperture() -> None:
 @pytest.mark.parametrize("stop", ["deadline", "cancel"])
 def test_a_search_the_request_stops_answers_timeout_or_canceled(mug: SegmentedObject, stop: str) -> None:
     # Friction 0.01 gives the Barrett hand no force closure on the mug (600 wrist poses take
-    # about 3 s): with no cap on the poses, only the request can end this 30 s search.
+    # about 3 s): with no cap on the poses, only the request can end this 30 s search, and
+    # 2 s leaves the search room to start however slow the machine.
     fruitless = dataclasses.replace(PARAMS, hand="barrett_bh282", friction_coefficient=0.01,
                                     hand_poses=1_000_000)
     load_hand("barrett_bh282")  # loaded before the clock starts: the deadline falls in the search
     if stop == "deadline":
-        deadline = Deadline(0.5)
+        deadline = Deadline(2.0)
     else:
         deadline = Deadline(None)
-        threading.Timer(0.5, deadline.cancel).start()
+        threading.Timer(2.0, deadline.cancel).start()
     started = time.monotonic()
     with pytest.raises(GbcError) as raised:
         plan_grasps(mug, fruitless, deadline)
@@ -140,6 +143,29 @@ def test_a_search_the_request_stops_answers_timeout_or_canceled(mug: SegmentedOb
     expected = ErrorCode.TIMEOUT if stop == "deadline" else ErrorCode.CANCELED
     assert raised.value.code == expected and raised.value.stage == "grasp", str(raised.value)
     assert "barrett_bh282" in str(raised.value) and "wrist poses" in str(raised.value)
+
+
+@pytest.mark.parametrize("poses", [0, 5])
+def test_a_search_whose_own_budget_runs_out_says_what_it_tried(mug: SegmentedObject, monkeypatch,
+                                                                 poses: int) -> None:
+    # A jaw search that spends its whole budget, having tried `poses` wrist poses.
+    def spent(hand, target, candidates, params, deadline, on_part=None):
+        while not deadline.expired():
+            time.sleep(0.01)
+        result = HandSearchResult(poses_tried=poses)
+        result.rejections["unreachable"] += poses
+        return result
+
+    monkeypatch.setattr(hand_planner, "search_jaw_grasps", spent)
+    params = dataclasses.replace(PARAMS, hand="franka_hand", time_budget=0.05, fallback_to_next_part=False)
+    with pytest.raises(GbcError) as raised:
+        plan_grasps(mug, params)
+    if poses == 0:  # nothing tried proves nothing about the part
+        assert raised.value.code == ErrorCode.TIMEOUT and "before any wrist pose" in str(raised.value)
+    else:
+        assert raised.value.code == ErrorCode.HAND_UNREACHABLE
+        assert "5 wrist poses" in str(raised.value) and "own budget of 0.05 s ran out" in str(raised.value)
+    assert raised.value.stage == "grasp"
 
 
 def test_a_bad_hand_name_is_refused(mug: SegmentedObject) -> None:

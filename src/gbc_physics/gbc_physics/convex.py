@@ -140,6 +140,12 @@ def prune_disk_cache(directory: Path, keep: int) -> int:
     return deleted
 
 
+def is_closed_solid(vertices: np.ndarray, faces: np.ndarray) -> bool:
+    """Whether the mesh is a closed surface with a volume: what the simulation can take."""
+    mesh = trimesh.Trimesh(vertices, faces, process=False)
+    return len(mesh.faces) > 0 and mesh.is_watertight and mesh.volume > 0
+
+
 def convex_pieces(
     vertices: np.ndarray, faces: np.ndarray, settings: DecompositionSettings | None = None
 ) -> list[np.ndarray]:
@@ -150,7 +156,7 @@ def convex_pieces(
     """
     settings = settings or DecompositionSettings()
     mesh = trimesh.Trimesh(vertices, faces, process=False)
-    if len(mesh.faces) == 0 or not mesh.is_watertight or not mesh.volume > 0:
+    if not is_closed_solid(mesh.vertices, mesh.faces):
         raise GbcError(
             ErrorCode.INVALID_INPUT,
             f"the object is not a closed surface with a volume (watertight: {mesh.is_watertight}, "

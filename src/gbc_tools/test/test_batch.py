@@ -120,8 +120,8 @@ def _plan_tasks() -> list[int]:
 def _batch_killing_one_task(folder: Path, out: Path, *options: str) -> list[dict]:
     """`gbc batch` in its own process, SIGKILLing the first worker seen running an
     object's task; the table's rows once it is done."""
-    # SETTINGS' budget: a retried task starts in a fresh worker, and its first search loads
-    # what the dead one had (1 s of it was spent before the first wrist pose, in CI).
+    # SETTINGS' budget, which no search reaches: a retried task's fresh worker starts with
+    # its libraries and hands to load.
     batch = subprocess.Popen([sys.executable, "-m", "gbc_tools.cli", "batch", str(folder), "--out", str(out),
                               "--hands", "none", "franka_hand", "--time-budget", str(SETTINGS.time_budget),
                               *options],

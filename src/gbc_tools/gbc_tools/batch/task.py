@@ -66,8 +66,9 @@ def plan_object(work: ObjectInput, settings: BatchSettings, memory_mib: float | 
     try:
         mesh = _load(work)  # within the segmentation's size limits, checked on the file's header
         digest = _mesh_digest(mesh)
-        if memory_mib:
-            _preload(settings)
+        # Loaded before the cap (mapping a library under it can fail) and before the
+        # stages' budgets start (a fresh worker's first hand search would spend them loading).
+        _preload(settings)
         with memory_cap(memory_mib):
             handled = _handled(mesh, settings)
             for hand in settings.hands:
@@ -88,8 +89,9 @@ def plan_object(work: ObjectInput, settings: BatchSettings, memory_mib: float | 
 
 
 def _preload(settings: BatchSettings) -> None:
-    """Load the native libraries and the hands before the memory cap: a shared library
-    mapped, or OpenBLAS starting, under the cap can fail or spin rather than raise."""
+    """Load the native libraries and the hands before the memory cap (a shared library
+    mapped, or OpenBLAS starting, under the cap can fail or spin rather than raise) and
+    before the stages' time budgets start."""
     from gbc_hands import NO_HAND, load_hand
 
     for module in PRELOADED + (("gbc_grasp.validation",) if settings.simulate else ()):
