@@ -717,8 +717,11 @@ def drills(report, domain: int) -> None:
     report.result("soak", {k: v for k, v in summary.items() if k != "samples"})
     _soak_plot(report, summary["samples"])
 
+    from gbc_tools.loss_tracker import WatchdogParams
+
     burst = 30 if quick else drill.BURST
     rows = drill.faults((domain + 19) % 230, report, burst)
+    watchdog = WatchdogParams()  # the suite's defaults, which the drill runs with
     report.table(
         ["killed (SIGKILL)", "inputs sent", "answered once", "lost", "duplicated", "grasps",
          "NODE_DIED (watchdog)", "restarted", "next burst", "s / when", "ids never answered"], rows,
@@ -726,7 +729,8 @@ def drills(report, domain: int) -> None:
                 f"the kill): clouds of {drill.CLOUD_POINTS} points with normals on gbc/cloud for "
                 "cloud_to_mesh, meshes of 400 vertices on gbc/mesh for the others; the watchdog "
                 "answers NODE_DIED for what the dead process held "
-                "(watchdog.lease 3 s, watchdog.take_timeout 5 s) and the suite restarts it")
+                f"(watchdog.lease {watchdog.lease:g} s, watchdog.take_timeout {watchdog.take_timeout:g} s) "
+                "and the suite restarts it")
     report.result("faults", rows)
 
 
