@@ -182,9 +182,9 @@ def _run_view(placed, labelled, camera_pose, rng, config, simulator):
                 row["grasp"] = True
                 row["completed"] = not all(c.seen for c in grasps[0].contacts)
                 row["on_true"], row["fc_true"] = _true_checks(contacts, surface, mu)
-                true_mesh = ObjectMesh(placed[index], labelled_object.mesh.faces,
-                                       labelled_object.mesh.object_id)
                 if simulable:
+                    true_mesh = ObjectMesh(placed[index], labelled_object.mesh.faces,
+                                           labelled_object.mesh.object_id)
                     row["held"] = _simulated_hold(simulator, true_mesh, grasps[0], camera_pose)
             pair = _antipodal_baseline(item.points, item.normals, rng, mu, aperture)
             if pair is not None:

@@ -170,11 +170,11 @@ def plan_hand_grasps(
             continue
         reason = search.failure_reason()
         explained = _explain(hand, part, reason, search)
-        if search_deadline.expired() and search.poses_tried == 0:
-            failures.append((part, ErrorCode.TIMEOUT, f"{STAGE}: the {hand.name} search's budget of "
-                             f"{params.time_budget} s ran out on part {part} before any wrist pose"))
-            continue
         if search_deadline.expired():
+            if search.poses_tried == 0:  # nothing tried proves nothing about the part
+                failures.append((part, ErrorCode.TIMEOUT, f"{STAGE}: the {hand.name} search's budget of "
+                                 f"{params.time_budget} s ran out on part {part} before any wrist pose"))
+                continue
             explained += f"; the search's own budget of {params.time_budget} s ran out"
         failures.append((part, REASON_CODES[reason], explained))
     if deadline.expired() and not failures:
