@@ -39,6 +39,7 @@ PAD_OFFSET = 0.005  # m: the ray behind a pad starts this far outside its contac
 TILTED_RAYS = 4  # rays per candidate besides its normal, round the friction cone
 TILT_SHARE = 0.7  # of the cone's half-angle, off the normal: inside the cone, clear of its edge
 PAD_EDGE_MARGIN = 0.005  # m: a contact stays this far inside the end of the fingertip link
+THIN_SHARE = 0.7  # a part's thinnest axis is special when its spread is below this of the next
 MIN_PULL_BACK = 0.001  # m: a shorter pull-back is not worth a second placement check
 
 
@@ -145,26 +146,62 @@ def _link_offsets(hand: Hand, jaw: JawClosure, back: float) -> np.ndarray:
 def antipodal_pairs(
     target: ObjectCollider, candidates: ContactCandidates, mu: float, width: tuple[float, float],
     rng: np.random.Generator, on_part: np.ndarray | None = None,
-) -> list[Pair]:
-    """(candidate index, opposite point, opposite normal, opposite face) of antipodal pairs;
-    with `on_part` (a mask over the object's faces) the opposite face must be on the part.
+) -> tuple[list[Pair], int]:
+    """(candidate index, opposite point, opposite normal, opposite face) of antipodal pairs,
+    and how many of them (the first) close along the part's thinnest axis; with `on_part`
+    (a mask over the object's faces) the opposite face must be on the part.
 
-    Rays go along each candidate's inward normal. Only when none finds a pair (a part seen
+    Rays go along the part's thinnest axis from the candidates whose cones hold it, first,
+    then along each candidate's inward normal. Only when none finds a pair (a part seen
     from one side: no opposite surface along any normal) do rays round each candidate's
     friction cone follow: TILTED_RAYS rays TILT_SHARE of its half-angle off
     the normal, which hold a cylinder seen from one side across its visible flanks.
     """
     picks = rng.permutation(candidates.count)[:RAYS]
     inward = -candidates.normals[picks]
-    pairs = _pairs_along(target, candidates, picks, inward, mu, width, on_part)
+    pairs = thin_axis_pairs(target, candidates, picks, mu, width, on_part)
+    thin = len(pairs)
+    pairs += _pairs_along(target, candidates, picks, inward, mu, width, on_part)
     if pairs:
-        return pairs
+        return pairs, thin
     tilt = TILT_SHARE * np.arctan(mu)
     first, second = tangent_frames(inward)
     azimuths = rng.uniform(0.0, 2.0 * np.pi) + 2.0 * np.pi * np.arange(TILTED_RAYS) / TILTED_RAYS
     round_cone = [np.cos(a) * first + np.sin(a) * second for a in azimuths]
     directions = np.concatenate([np.cos(tilt) * inward + np.sin(tilt) * across for across in round_cone])
-    return _pairs_along(target, candidates, np.tile(picks, TILTED_RAYS), directions, mu, width, on_part)
+    return _pairs_along(target, candidates, np.tile(picks, TILTED_RAYS), directions, mu, width, on_part), 0
+
+
+def _search_order(pairs: int, thin: int, rng: np.random.Generator) -> np.ndarray:
+    """The order the pairs are tried in: the thin-axis ones first, each group shuffled."""
+    return np.concatenate([rng.permutation(thin), thin + rng.permutation(pairs - thin)])
+
+
+def thin_axis(points: np.ndarray) -> np.ndarray | None:
+    """The unit direction of least spread of `points` (N, 3), None when the next axis is
+    about as thin (a round bar: no direction across it is special)."""
+    centred = points - points.mean(axis=0)
+    moments, axes = np.linalg.eigh(centred.T @ centred)
+    if np.sqrt(max(moments[0], 0.0)) > THIN_SHARE * np.sqrt(max(moments[1], 0.0)):
+        return None
+    return axes[:, 0]
+
+
+def thin_axis_pairs(target: ObjectCollider, candidates: ContactCandidates, picks: np.ndarray,
+                    mu: float, width: tuple[float, float], on_part: np.ndarray | None) -> list[Pair]:
+    """Pairs closing along the part's thinnest axis, from candidates `picks` whose friction
+    cones hold it. Flat pads lie flat only on a pair closing across a flat part (a ring
+    handle closed on across its plane): on a round bar the pairs along the normals close
+    along every diameter, and a pad tilted off the ring's plane cuts into the ring's curve."""
+    axis = thin_axis(candidates.points)
+    if axis is None:
+        return []
+    facing = -candidates.normals[picks] @ axis
+    held = np.abs(facing) >= np.cos(np.arctan(mu))
+    if not held.any():
+        return []
+    directions = np.sign(facing[held])[:, None] * axis
+    return _pairs_along(target, candidates, picks[held], directions, mu, width, on_part)
 
 
 def _pairs_along(target: ObjectCollider, candidates: ContactCandidates, picks: np.ndarray,
@@ -212,14 +249,14 @@ def search_jaw_grasps(
     result = HandSearchResult()
     rng = np.random.default_rng(params.seed)
     spec = hand.spec
-    pairs = antipodal_pairs(target, candidates, params.friction_coefficient, pair_widths(hand), rng,
-                            on_part)
+    pairs, thin = antipodal_pairs(target, candidates, params.friction_coefficient, pair_widths(hand),
+                                  rng, on_part)
     if not pairs:
         result.rejections["aperture"] += 1
         return result
     torsion = pad_torsion(hand, params.friction_coefficient)
     depth = abs(float(spec.tcp @ spec.approach_axis))  # TCP to wrist origin along the approach
-    for pair_index in rng.permutation(len(pairs)):
+    for pair_index in _search_order(len(pairs), thin, rng):
         if (len(result.grasps) >= params.hand_grasps or result.poses_tried >= params.hand_poses
                 or deadline.expired()):
             break

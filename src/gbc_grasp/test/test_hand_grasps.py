@@ -27,6 +27,7 @@ from gbc_grasp.closure import lp_force_closure
 from gbc_grasp.hand_placement import check_placement, tip_links
 from gbc_grasp.hand_planner import plan_grasps, plan_hand_grasps
 from gbc_grasp.hand_result import HandSearchResult
+from gbc_grasp.jaw_search import thin_axis
 from gbc_grasp.params import GraspParams
 from gbc_hands import ObjectCollider, hand_names, load_hand
 from gbc_objects import make_object
@@ -225,6 +226,53 @@ def _bar_before_a_wall(gap: float, radius: float = 0.008) -> SegmentedObject:
     labels = np.r_[np.zeros(len(bar.faces), dtype=np.int64), np.ones(len(wall.faces), dtype=np.int64)]
     return SegmentedObject(mesh=ObjectMesh(mesh.vertices, mesh.faces, object_id="bar"),
                            face_labels=labels, parts=[], handle_part=0)
+
+
+def _ring_beside_a_cup() -> SegmentedObject:
+    """A ring handle (4.2 cm across, 1 cm thick, in the x-z plane) on a cup's side."""
+    ring = trimesh.creation.torus(major_radius=0.016, minor_radius=0.005, major_sections=48,
+                                  minor_sections=16)
+    ring.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [1.0, 0.0, 0.0]))
+    ring.apply_translation((0.040, 0.0, 0.04))
+    cup = trimesh.creation.cylinder(radius=0.027, height=0.07, sections=64)
+    cup.apply_translation((0.0, 0.0, 0.035))
+    mesh = trimesh.util.concatenate([ring, cup])
+    labels = np.r_[np.zeros(len(ring.faces), dtype=np.int64), np.ones(len(cup.faces), dtype=np.int64)]
+    return SegmentedObject(mesh=ObjectMesh(mesh.vertices, mesh.faces, object_id="ring"),
+                           face_labels=labels, parts=[], handle_part=0)
+
+
+@pytest.mark.parametrize("name", ["franka_hand", "robotiq_2f85"])
+def test_a_ring_handle_is_closed_on_across_its_plane(name: str, monkeypatch) -> None:
+    """Pads flat on the ring: every grasp closes along the ring's normal (the part's
+    thinnest axis). The pairs along the candidates' normals alone close along any diameter
+    of the bar's section, tilted pads cut into the ring's curve, and the search needs
+    several times the wrist poses for its grasps."""
+    import gbc_grasp.jaw_search as jaw_search
+
+    segmented = _ring_beside_a_cup()
+    params = dataclasses.replace(PARAMS, hand=name, hand_grasps=6, fallback_to_next_part=False, seed=0)
+
+    def closings(plan) -> np.ndarray:
+        return np.array([abs(c.points[1] - c.points[0])[1] / np.linalg.norm(c.points[1] - c.points[0])
+                         for c in plan.candidates])
+
+    plan = plan_hand_grasps(segmented, params)
+    assert len(plan.grasps) == 6 and plan.part == 0
+    assert closings(plan).min() > np.cos(np.radians(1.0)), closings(plan)
+    for candidate in plan.candidates:
+        assert lp_force_closure(candidate.wrenches.reshape(-1, 6))
+    monkeypatch.setattr(jaw_search, "thin_axis_pairs", lambda *args: [])
+    along_normals = plan_hand_grasps(segmented, params)
+    assert closings(along_normals).min() < np.cos(np.radians(5.0))
+    assert along_normals.search.poses_tried > 3 * plan.search.poses_tried
+
+
+def test_a_round_bar_has_no_thin_axis() -> None:
+    bar = trimesh.creation.cylinder(radius=0.008, height=0.3, sections=48).sample(2000, seed=0)
+    plate = trimesh.creation.box(extents=(0.1, 0.05, 0.01)).sample(2000, seed=0)
+    assert thin_axis(bar) is None
+    np.testing.assert_allclose(np.abs(thin_axis(plate)), [0.0, 0.0, 1.0], atol=1e-2)
 
 
 @pytest.mark.parametrize("name", ["franka_hand", "robotiq_2f85"])
