@@ -2,8 +2,11 @@
 
 For each wrist pose (the approach against the normal of a random anchor contact, the
 part's middle where the pads squeeze, the fingers curling across the part's local axis
-or at a random roll), the fingers are placed one after another, the most constrained
-first, with the joints an earlier finger fixed (the Barrett's shared spread) held:
+or at a random roll; on a flat part, PINCH_SHARE of the poses instead pinch it: the
+fingers close along its thinnest axis through an anchor facing that way, the pads' pinch
+point in the part's middle, the hand approaching from outside the object), the fingers
+are placed one after another, the most constrained first, with the joints an earlier
+finger fixed (the Barrett's shared spread) held:
 - a finger with fewer than IK_DOF free joints cannot choose its contact: it closes from
   the open toward the closed posture until its fingertip link touches the object;
 - a finger that can choose is offered only the contacts inside its reachable workspace
@@ -27,7 +30,7 @@ import numpy as np
 from gbc_common.deadline import Deadline
 from gbc_grasp import sufficient
 from gbc_grasp.closure import ferrari_canny_epsilon
-from gbc_grasp.hand_placement import any_perpendicular, check_placement, cross, frame_from_axes
+from gbc_grasp.hand_placement import any_perpendicular, check_placement, cross, frame_from_axes, thin_axis
 from gbc_grasp.hand_result import HandGraspCandidate, HandSearchResult
 from gbc_grasp.params import GraspParams
 from gbc_grasp.sampler import ContactCandidates
@@ -46,6 +49,8 @@ IK_DOF = 3  # a finger with fewer free joints cannot choose a contact: it closes
 DEPTH_JITTER = (-0.02, 0.02)  # m, the TCP's offset along the approach from the part's middle
 BAR_SHARE = 0.75  # share of wrist poses aligned with the part's local axis
 BAR_RADIUS = 0.06  # m, the neighbourhood whose contacts give the part's local axis
+PINCH_SHARE = 0.75  # share of wrist poses pinching a flat part across its thinnest axis
+PINCH_TURN = np.pi / 2  # rad: a pinch's approach turns up to this off the inward direction
 
 
 def curl_axis(hand: Hand) -> np.ndarray:
@@ -84,6 +89,17 @@ def squeeze_centre(hand: Hand) -> np.ndarray:
     return 0.5 * (best.min(axis=0) + best.max(axis=0))
 
 
+def pinch_centre(hand: Hand) -> np.ndarray:
+    """Wrist-frame point where the pads pinch a thin part: their mean at the first posture
+    on the way from open to closed where they are closest together."""
+    model = hand.model
+    open_posture, closed_posture = hand.spec.posture("open"), hand.spec.posture("closed")
+    frames = [model.pad_frames(open_posture + s * (closed_posture - open_posture))[0]
+              for s in np.linspace(0.0, 1.0, 41)]
+    spreads = [np.linalg.norm(pads[:, None] - pads[None], axis=2).max() for pads in frames]
+    return frames[int(np.argmin(np.round(spreads, 4)))].mean(axis=0)
+
+
 def _bar_axis(candidates: ContactCandidates, anchor: int, approach: np.ndarray) -> np.ndarray | None:
     """The part's local long axis at the anchor (PCA of the contacts around it), across the
     approach; None where the part is no bar there."""
@@ -120,12 +136,53 @@ def _wrist_pose(hand: Hand, target: ObjectCollider, candidates: ContactCandidate
         bar = np.cos(roll) * reference + np.sin(roll) * cross(approach, reference)
     elif rng.random() < 0.5:
         bar = -bar
-    spec = hand.spec
-    rotation = frame_from_axes(approach, bar) @ frame_from_axes(spec.approach_axis, curl).T
+    return _placed(hand, approach, bar, centre, curl, squeeze), approach
+
+
+class _Pinch:
+    """Pinches across a flat part (a ring handle): the candidates whose friction cones hold
+    the part's thinnest axis, the anchors of wrist poses that close the fingers along it."""
+
+    def __init__(self, candidates: ContactCandidates, mu: float) -> None:
+        self.axis = thin_axis(candidates.points)
+        self.anchors = np.zeros(0, dtype=int)
+        if self.axis is not None:
+            facing = np.abs(candidates.normals @ self.axis)
+            self.anchors = np.flatnonzero(facing >= np.cos(np.arctan(mu)))
+
+    def pose(self, hand: Hand, target: ObjectCollider, candidates: ContactCandidates,
+             rng: np.random.Generator, curl: np.ndarray, pinch: np.ndarray
+             ) -> tuple[np.ndarray, np.ndarray]:
+        """A wrist pose whose fingers close along the thin axis through a random anchor,
+        the pads' pinch point (`pinch_centre`) in the part's middle there, approaching across
+        the axis from outside."""
+        anchor = int(rng.choice(self.anchors))
+        point, normal = candidates.points[anchor], candidates.normals[anchor]
+        distance, _ = target.first_hits((point - 1e-6 * normal)[None], -normal[None])
+        depth = float(distance[0]) if np.isfinite(distance[0]) else 0.0
+        # From outside: against the direction from the object's middle to the anchor, across
+        # the axis, turned by up to PINCH_TURN about it (a handle is pinched from beyond
+        # its cup, or from above or below it).
+        outward = point - target.mesh.vertices.mean(axis=0)
+        outward -= (outward @ self.axis) * self.axis
+        length = np.linalg.norm(outward)
+        reference = outward / length if length > 1e-9 else any_perpendicular(self.axis)
+        turn = rng.uniform(-PINCH_TURN, PINCH_TURN)
+        approach = -(np.cos(turn) * reference + np.sin(turn) * cross(self.axis, reference))
+        centre = point - 0.5 * depth * normal + approach * rng.uniform(*DEPTH_JITTER)
+        # The fingers curl about the hand's curl axis: across the approach and the thin axis.
+        return _placed(hand, approach, cross(approach, self.axis), centre, curl, pinch), approach
+
+
+def _placed(hand: Hand, approach: np.ndarray, bar: np.ndarray, centre: np.ndarray,
+            curl: np.ndarray, squeeze: np.ndarray) -> np.ndarray:
+    """The wrist pose with the hand's approach along `approach`, its curl axis along `bar`
+    and its squeeze centre at `centre`."""
+    rotation = frame_from_axes(approach, bar) @ frame_from_axes(hand.spec.approach_axis, curl).T
     wrist = np.eye(4)
     wrist[:3, :3] = rotation
     wrist[:3, 3] = centre - rotation @ squeeze
-    return wrist, approach
+    return wrist
 
 
 def _certified(
@@ -242,11 +299,15 @@ def search_finger_grasps(
     model = hand.model
     count = len(hand.spec.fingers)
     open_posture = hand.spec.posture("open")
-    curl, squeeze = curl_axis(hand), squeeze_centre(hand)
+    curl, squeeze, pinch_point = curl_axis(hand), squeeze_centre(hand), pinch_centre(hand)
+    pinch = _Pinch(candidates, params.friction_coefficient)
     while (len(result.grasps) < params.hand_grasps and result.poses_tried < params.hand_poses
            and not deadline.expired()):
         result.poses_tried += 1
-        wrist, approach = _wrist_pose(hand, target, candidates, rng, curl, squeeze)
+        if pinch.anchors.size and rng.random() < PINCH_SHARE:
+            wrist, approach = pinch.pose(hand, target, candidates, rng, curl, pinch_point)
+        else:
+            wrist, approach = _wrist_pose(hand, target, candidates, rng, curl, squeeze)
         inverse = wrist[:3, :3].T
         points = (candidates.points - wrist[:3, 3]) @ inverse.T
         normals = candidates.normals @ inverse.T

@@ -21,6 +21,7 @@ from gbc_grasp.wrench import tangent_frames
 from gbc_hands import Hand, ObjectCollider
 
 BACK_OFF_STEPS = (0.0, 0.25, 0.5, 1.0)  # shares of max_penetration tried, smallest first
+THIN_SHARE = 0.7  # a part's thinnest axis is special when its spread is below this of the next
 
 
 @dataclass
@@ -117,3 +118,13 @@ def frame_from_axes(first: np.ndarray, second: np.ndarray) -> np.ndarray:
 def any_perpendicular(axis: np.ndarray) -> np.ndarray:
     """A unit vector across `axis`: the first tangent of the friction-cone frames."""
     return tangent_frames(axis)[0][0]
+
+
+def thin_axis(points: np.ndarray) -> np.ndarray | None:
+    """The unit direction of least spread of `points` (N, 3), None when the next axis is
+    about as thin (a round bar: no direction across it is special)."""
+    centred = points - points.mean(axis=0)
+    moments, axes = np.linalg.eigh(centred.T @ centred)
+    if np.sqrt(max(moments[0], 0.0)) > THIN_SHARE * np.sqrt(max(moments[1], 0.0)):
+        return None
+    return axes[:, 0]

@@ -23,7 +23,7 @@ import numpy as np
 
 from gbc_common.deadline import Deadline
 from gbc_grasp.closure import ferrari_canny_epsilon
-from gbc_grasp.hand_placement import any_perpendicular, check_placement, cross, frame_from_axes
+from gbc_grasp.hand_placement import any_perpendicular, check_placement, cross, frame_from_axes, thin_axis
 from gbc_grasp.hand_result import HandGraspCandidate, HandSearchResult
 from gbc_grasp.params import GraspParams
 from gbc_grasp.sampler import ContactCandidates
@@ -39,7 +39,6 @@ PAD_OFFSET = 0.005  # m: the ray behind a pad starts this far outside its contac
 TILTED_RAYS = 4  # rays per candidate besides its normal, round the friction cone
 TILT_SHARE = 0.7  # of the cone's half-angle, off the normal: inside the cone, clear of its edge
 PAD_EDGE_MARGIN = 0.005  # m: a contact stays this far inside the end of the fingertip link
-THIN_SHARE = 0.7  # a part's thinnest axis is special when its spread is below this of the next
 MIN_PULL_BACK = 0.001  # m: a shorter pull-back is not worth a second placement check
 
 
@@ -173,18 +172,13 @@ def antipodal_pairs(
 
 
 def _search_order(pairs: int, thin: int, rng: np.random.Generator) -> np.ndarray:
-    """The order the pairs are tried in: the thin-axis ones first, each group shuffled."""
-    return np.concatenate([rng.permutation(thin), thin + rng.permutation(pairs - thin)])
-
-
-def thin_axis(points: np.ndarray) -> np.ndarray | None:
-    """The unit direction of least spread of `points` (N, 3), None when the next axis is
-    about as thin (a round bar: no direction across it is special)."""
-    centred = points - points.mean(axis=0)
-    moments, axes = np.linalg.eigh(centred.T @ centred)
-    if np.sqrt(max(moments[0], 0.0)) > THIN_SHARE * np.sqrt(max(moments[1], 0.0)):
-        return None
-    return axes[:, 0]
+    """The order the pairs are tried in: the thin-axis ones (the first `thin`) and the others
+    taken in turn, each group shuffled. Both kinds reach the ranking: a pinch across a ring
+    handle reaches where pairs in its plane collide, but holds a cup's weight, whose torque
+    is about the closing axis, only by the pads' torsional friction."""
+    groups = [rng.permutation(thin), thin + rng.permutation(pairs - thin)]
+    turns = np.concatenate([np.arange(group.size) for group in groups])
+    return np.concatenate(groups)[np.argsort(turns, kind="stable")]
 
 
 def thin_axis_pairs(target: ObjectCollider, candidates: ContactCandidates, picks: np.ndarray,

@@ -146,8 +146,11 @@ def test_hand_grasps_are_ranked_by_epsilon_times_the_weight_held(payload_mass):
         if payload_mass:
             assert force > limit and grasp.grasp_quality < grasp.epsilon
             assert grasp.max_contact_force == pytest.approx(limit)
-    if not payload_mass:  # a mug of water-dense ceramic needs far less than the Franka's 70 N
-        assert all(g.max_contact_force < limit for g in plan.grasps)
+    if not payload_mass:
+        # A mug of water-dense ceramic needs far less than the Franka's 70 N when held in
+        # the handle's plane; pinched across the ring, its weight's torque about the closing
+        # axis meets only the pads' torsional friction, and such a grasp ranks lower.
+        assert plan.grasps[0].max_contact_force < limit
 
 
 def test_a_set_payload_mass_replaces_the_weighed_one():

@@ -24,10 +24,9 @@ from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.model import ObjectMesh, SegmentedObject
 from gbc_grasp import hand_planner
 from gbc_grasp.closure import lp_force_closure
-from gbc_grasp.hand_placement import check_placement, tip_links
+from gbc_grasp.hand_placement import check_placement, thin_axis, tip_links
 from gbc_grasp.hand_planner import plan_grasps, plan_hand_grasps
 from gbc_grasp.hand_result import HandSearchResult
-from gbc_grasp.jaw_search import thin_axis
 from gbc_grasp.params import GraspParams
 from gbc_hands import ObjectCollider, hand_names, load_hand
 from gbc_objects import make_object
@@ -228,14 +227,15 @@ def _bar_before_a_wall(gap: float, radius: float = 0.008) -> SegmentedObject:
                            face_labels=labels, parts=[], handle_part=0)
 
 
-def _ring_beside_a_cup() -> SegmentedObject:
-    """A ring handle (4.2 cm across, 1 cm thick, in the x-z plane) on a cup's side."""
-    ring = trimesh.creation.torus(major_radius=0.016, minor_radius=0.005, major_sections=48,
+def _ring_beside_a_cup(major: float = 0.016, minor: float = 0.005, cup_radius: float = 0.027,
+                      height: float = 0.07) -> SegmentedObject:
+    """A ring handle (by default 4.2 cm across, 1 cm thick) in the x-z plane on a cup's side."""
+    ring = trimesh.creation.torus(major_radius=major, minor_radius=minor, major_sections=48,
                                   minor_sections=16)
     ring.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [1.0, 0.0, 0.0]))
-    ring.apply_translation((0.040, 0.0, 0.04))
-    cup = trimesh.creation.cylinder(radius=0.027, height=0.07, sections=64)
-    cup.apply_translation((0.0, 0.0, 0.035))
+    ring.apply_translation((cup_radius + major - minor / 2, 0.0, height / 2 + 0.005))
+    cup = trimesh.creation.cylinder(radius=cup_radius, height=height, sections=64)
+    cup.apply_translation((0.0, 0.0, height / 2))
     mesh = trimesh.util.concatenate([ring, cup])
     labels = np.r_[np.zeros(len(ring.faces), dtype=np.int64), np.ones(len(cup.faces), dtype=np.int64)]
     return SegmentedObject(mesh=ObjectMesh(mesh.vertices, mesh.faces, object_id="ring"),
@@ -243,11 +243,10 @@ def _ring_beside_a_cup() -> SegmentedObject:
 
 
 @pytest.mark.parametrize("name", ["franka_hand", "robotiq_2f85"])
-def test_a_ring_handle_is_closed_on_across_its_plane(name: str, monkeypatch) -> None:
-    """Pads flat on the ring: every grasp closes along the ring's normal (the part's
-    thinnest axis). The pairs along the candidates' normals alone close along any diameter
-    of the bar's section, tilted pads cut into the ring's curve, and the search needs
-    several times the wrist poses for its grasps."""
+def test_a_ring_handle_is_also_closed_on_across_its_plane(name: str, monkeypatch) -> None:
+    """Pads flat on the ring: some grasps close along the ring's normal (the part's thinnest
+    axis). The pairs along the candidates' normals alone close along diameters of the bar's
+    section, none of them square to the ring."""
     import gbc_grasp.jaw_search as jaw_search
 
     segmented = _ring_beside_a_cup()
@@ -259,13 +258,36 @@ def test_a_ring_handle_is_closed_on_across_its_plane(name: str, monkeypatch) -> 
 
     plan = plan_hand_grasps(segmented, params)
     assert len(plan.grasps) == 6 and plan.part == 0
-    assert closings(plan).min() > np.cos(np.radians(1.0)), closings(plan)
+    assert closings(plan).max() > np.cos(np.radians(1.0)), closings(plan)
     for candidate in plan.candidates:
         assert lp_force_closure(candidate.wrenches.reshape(-1, 6))
     monkeypatch.setattr(jaw_search, "thin_axis_pairs", lambda *args: [])
     along_normals = plan_hand_grasps(segmented, params)
-    assert closings(along_normals).min() < np.cos(np.radians(5.0))
-    assert along_normals.search.poses_tried > 3 * plan.search.poses_tried
+    assert closings(along_normals).max() < np.cos(np.radians(5.0)), closings(along_normals)
+
+
+def test_a_multi_finger_hand_pinches_a_ring_handle_across_its_plane(monkeypatch) -> None:
+    """The Allegro on a 6 cm ring beside an 8 cm cup: the pinch poses (fingers closing along
+    the ring's normal, approaching from beyond the cup) hold it; the RLG poses alone, against
+    a contact's normal with the fingers curling round the bar, find nothing in as many poses."""
+    import gbc_grasp.finger_search as finger_search
+
+    segmented = _ring_beside_a_cup(major=0.025, minor=0.006, cup_radius=0.04, height=0.12)
+    params = dataclasses.replace(PARAMS, hand="allegro_right", fallback_to_next_part=False, seed=0,
+                                 time_budget=120.0)
+    plan = plan_hand_grasps(segmented, params)
+    assert plan.part == 0 and plan.grasps
+    for grasp, candidate in zip(plan.grasps, plan.candidates, strict=True):
+        assert np.all(segmented.face_labels[[c.face for c in grasp.contacts]] == 0)
+        assert lp_force_closure(candidate.wrenches.reshape(-1, 6))
+        # Contacts on both faces of the ring: the fingers oppose each other along its normal.
+        sides = np.sign(candidate.points[:, 1] - segmented.mesh.vertices[:, 1].mean())
+        assert sides.min() < 0 < sides.max()
+    monkeypatch.setattr(finger_search, "PINCH_SHARE", 0.0)
+    with pytest.raises(GbcError) as error:
+        plan_hand_grasps(segmented, params)
+    assert error.value.code == ErrorCode.HAND_UNREACHABLE
+    assert f"{params.hand_poses} wrist poses" in str(error.value)
 
 
 def test_a_round_bar_has_no_thin_axis() -> None:
