@@ -61,7 +61,9 @@ def _ranked_pairs(hand: Hand, target: ObjectCollider, candidates: ContactCandida
                   params: GraspParams, rng: np.random.Generator):
     """Up to PAIRS random antipodal pairs (points, normals, faces, soft wrenches, epsilon),
     force-closure ones only, best epsilon first."""
-    pairs = antipodal_pairs(target, candidates, params.friction_coefficient, pair_widths(hand), rng)
+    # Dex-Net's pairs: along the contacts' normals, without the search's thin-axis pairs.
+    pairs, thin = antipodal_pairs(target, candidates, params.friction_coefficient, pair_widths(hand), rng)
+    pairs = pairs[thin:]
     torsion = pad_torsion(hand, params.friction_coefficient)
     scored = []
     for index, opposite, opposite_normal, opposite_face in pairs[:PAIRS]:

@@ -150,25 +150,24 @@ def antipodal_pairs(
     and how many of them (the first) close along the part's thinnest axis; with `on_part`
     (a mask over the object's faces) the opposite face must be on the part.
 
-    Rays go along the part's thinnest axis from the candidates whose cones hold it, first,
-    then along each candidate's inward normal. Only when none finds a pair (a part seen
-    from one side: no opposite surface along any normal) do rays round each candidate's
-    friction cone follow: TILTED_RAYS rays TILT_SHARE of its half-angle off
+    Rays go along the part's thinnest axis from the candidates whose cones hold it (those
+    pairs first), and along each candidate's inward normal. Only when no normal finds a
+    pair (a part seen from one side: no opposite surface along any normal) do rays round
+    each candidate's friction cone follow: TILTED_RAYS rays TILT_SHARE of its half-angle off
     the normal, which hold a cylinder seen from one side across its visible flanks.
     """
     picks = rng.permutation(candidates.count)[:RAYS]
     inward = -candidates.normals[picks]
-    pairs = thin_axis_pairs(target, candidates, picks, mu, width, on_part)
-    thin = len(pairs)
-    pairs += _pairs_along(target, candidates, picks, inward, mu, width, on_part)
-    if pairs:
-        return pairs, thin
-    tilt = TILT_SHARE * np.arctan(mu)
-    first, second = tangent_frames(inward)
-    azimuths = rng.uniform(0.0, 2.0 * np.pi) + 2.0 * np.pi * np.arange(TILTED_RAYS) / TILTED_RAYS
-    round_cone = [np.cos(a) * first + np.sin(a) * second for a in azimuths]
-    directions = np.concatenate([np.cos(tilt) * inward + np.sin(tilt) * across for across in round_cone])
-    return _pairs_along(target, candidates, np.tile(picks, TILTED_RAYS), directions, mu, width, on_part), 0
+    thin = thin_axis_pairs(target, candidates, picks, mu, width, on_part)
+    pairs = _pairs_along(target, candidates, picks, inward, mu, width, on_part)
+    if not pairs:
+        tilt = TILT_SHARE * np.arctan(mu)
+        first, second = tangent_frames(inward)
+        azimuths = rng.uniform(0.0, 2.0 * np.pi) + 2.0 * np.pi * np.arange(TILTED_RAYS) / TILTED_RAYS
+        round_cone = [np.cos(a) * first + np.sin(a) * second for a in azimuths]
+        directions = np.concatenate([np.cos(tilt) * inward + np.sin(tilt) * across for across in round_cone])
+        pairs = _pairs_along(target, candidates, np.tile(picks, TILTED_RAYS), directions, mu, width, on_part)
+    return thin + pairs, len(thin)
 
 
 def _search_order(pairs: int, thin: int, rng: np.random.Generator) -> np.ndarray:
