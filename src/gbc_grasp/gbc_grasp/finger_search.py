@@ -125,8 +125,7 @@ def _wrist_pose(hand: Hand, target: ObjectCollider, candidates: ContactCandidate
     """
     anchor = int(rng.integers(candidates.count))
     point, normal = candidates.points[anchor], candidates.normals[anchor]
-    distance, _ = target.first_hits((point - 1e-6 * normal)[None], -normal[None])
-    depth = float(distance[0]) if np.isfinite(distance[0]) else 0.0
+    depth = _depth_below(target, point, normal)
     approach = -normal
     centre = point - normal * depth * rng.uniform(0.3, 0.7) + approach * rng.uniform(*DEPTH_JITTER)
     bar = _bar_axis(candidates, anchor, approach) if rng.random() < BAR_SHARE else None
@@ -143,7 +142,8 @@ class _Pinch:
     """Pinches across a flat part (a ring handle): the candidates whose friction cones hold
     the part's thinnest axis, the anchors of wrist poses that close the fingers along it."""
 
-    def __init__(self, candidates: ContactCandidates, mu: float) -> None:
+    def __init__(self, target: ObjectCollider, candidates: ContactCandidates, mu: float) -> None:
+        self.middle = target.mesh.vertices.mean(axis=0)  # the object's: "outside" is away from it
         self.axis = thin_axis(candidates.points)
         self.anchors = np.zeros(0, dtype=int)
         if self.axis is not None:
@@ -158,12 +158,11 @@ class _Pinch:
         the axis from outside."""
         anchor = int(rng.choice(self.anchors))
         point, normal = candidates.points[anchor], candidates.normals[anchor]
-        distance, _ = target.first_hits((point - 1e-6 * normal)[None], -normal[None])
-        depth = float(distance[0]) if np.isfinite(distance[0]) else 0.0
+        depth = _depth_below(target, point, normal)
         # From outside: against the direction from the object's middle to the anchor, across
         # the axis, turned by up to PINCH_TURN about it (a handle is pinched from beyond
         # its cup, or from above or below it).
-        outward = point - target.mesh.vertices.mean(axis=0)
+        outward = point - self.middle
         outward -= (outward @ self.axis) * self.axis
         length = np.linalg.norm(outward)
         reference = outward / length if length > 1e-9 else any_perpendicular(self.axis)
@@ -172,6 +171,12 @@ class _Pinch:
         centre = point - 0.5 * depth * normal + approach * rng.uniform(*DEPTH_JITTER)
         # The fingers curl about the hand's curl axis: across the approach and the thin axis.
         return _placed(hand, approach, cross(approach, self.axis), centre, curl, pinch), approach
+
+
+def _depth_below(target: ObjectCollider, point: np.ndarray, normal: np.ndarray) -> float:
+    """How far the object reaches under a surface point, against its normal (0 if open)."""
+    distance, _ = target.first_hits((point - 1e-6 * normal)[None], -normal[None])
+    return float(distance[0]) if np.isfinite(distance[0]) else 0.0
 
 
 def _placed(hand: Hand, approach: np.ndarray, bar: np.ndarray, centre: np.ndarray,
@@ -300,7 +305,7 @@ def search_finger_grasps(
     count = len(hand.spec.fingers)
     open_posture = hand.spec.posture("open")
     curl, squeeze, pinch_point = curl_axis(hand), squeeze_centre(hand), pinch_centre(hand)
-    pinch = _Pinch(candidates, params.friction_coefficient)
+    pinch = _Pinch(target, candidates, params.friction_coefficient)
     while (len(result.grasps) < params.hand_grasps and result.poses_tried < params.hand_poses
            and not deadline.expired()):
         result.poses_tried += 1
