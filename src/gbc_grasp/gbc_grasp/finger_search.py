@@ -4,8 +4,9 @@ For each wrist pose (the approach against the normal of a random anchor contact,
 part's middle where the pads squeeze, the fingers curling across the part's local axis
 or at a random roll; on a flat part, PINCH_SHARE of the poses instead pinch it: the
 fingers close along its thinnest axis through an anchor facing that way, the pads' pinch
-point in the part's middle, the hand approaching from outside the object), the fingers
-are placed one after another, the most constrained first, with the joints an earlier
+point in the part's middle, the hand approaching from outside the object; once a pose
+has given a grasp, REFINE_SHARE of the poses instead perturb a grasp's pose slightly,
+which fills the ranked list sooner), the fingers are placed one after another, the most constrained first, with the joints an earlier
 finger fixed (the Barrett's shared spread) held:
 - a finger with fewer than IK_DOF free joints cannot choose its contact: it closes from
   the open toward the closed posture until its fingertip link touches the object;
@@ -26,6 +27,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from gbc_common.deadline import Deadline
 from gbc_grasp import sufficient
@@ -51,6 +53,10 @@ BAR_SHARE = 0.75  # share of wrist poses aligned with the part's local axis
 BAR_RADIUS = 0.06  # m, the neighbourhood whose contacts give the part's local axis
 PINCH_SHARE = 0.75  # share of wrist poses pinching a flat part across its thinnest axis
 PINCH_TURN = np.pi / 2  # rad: a pinch's approach turns up to this off the inward direction
+REFINE_SHARE = 0.5  # share of wrist poses that perturb an earlier grasp's, once there is one
+REFINE_USES = 6  # perturbations of one grasp's wrist pose at most
+REFINE_TURN = 0.15  # rad: standard deviation of a perturbation's turn
+REFINE_SHIFT = 0.005  # m: standard deviation of its shift along each axis
 
 
 def curl_axis(hand: Hand) -> np.ndarray:
@@ -171,6 +177,34 @@ class _Pinch:
         centre = point - 0.5 * depth * normal + approach * rng.uniform(*DEPTH_JITTER)
         # The fingers curl about the hand's curl axis: across the approach and the thin axis.
         return _placed(hand, approach, cross(approach, self.axis), centre, curl, pinch), approach
+
+
+class _Refinable:
+    """Wrist poses that gave a grasp, to perturb (a local search beside the random one: a
+    pose near a grasp's more often gives one than a random pose does, which fills the
+    ranked list). Each is perturbed at most REFINE_USES times, the latest first, about the
+    middle of its contacts."""
+
+    def __init__(self) -> None:
+        self.entries: list[list] = []  # [wrist, approach, pivot, uses]
+
+    def add(self, wrist: np.ndarray, approach: np.ndarray, pivot: np.ndarray) -> None:
+        self.entries.insert(0, [wrist, approach, pivot, 0])
+
+    def pick(self) -> list | None:
+        return next((entry for entry in self.entries if entry[3] < REFINE_USES), None)
+
+    @staticmethod
+    def perturbed(entry: list, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+        """The entry's wrist pose turned about its pivot by a random small rotation and
+        shifted, and its approach turned alike."""
+        entry[3] += 1
+        wrist, approach, pivot, _ = entry
+        turn = Rotation.from_rotvec(rng.normal(0.0, REFINE_TURN, 3)).as_matrix()
+        moved = np.eye(4)
+        moved[:3, :3] = turn @ wrist[:3, :3]
+        moved[:3, 3] = pivot + turn @ (wrist[:3, 3] - pivot) + rng.normal(0.0, REFINE_SHIFT, 3)
+        return moved, turn @ approach
 
 
 def _depth_below(target: ObjectCollider, point: np.ndarray, normal: np.ndarray) -> float:
@@ -306,10 +340,14 @@ def search_finger_grasps(
     open_posture = hand.spec.posture("open")
     curl, squeeze, pinch_point = curl_axis(hand), squeeze_centre(hand), pinch_centre(hand)
     pinch = _Pinch(target, candidates, params.friction_coefficient)
+    refinable = _Refinable()
     while (len(result.grasps) < params.hand_grasps and result.poses_tried < params.hand_poses
            and not deadline.expired()):
         result.poses_tried += 1
-        if pinch.anchors.size and rng.random() < PINCH_SHARE:
+        found = refinable.pick() if REFINE_SHARE > 0 else None
+        if found is not None and rng.random() < REFINE_SHARE:
+            wrist, approach = refinable.perturbed(found, rng)
+        elif pinch.anchors.size and rng.random() < PINCH_SHARE:
             wrist, approach = pinch.pose(hand, target, candidates, rng, curl, pinch_point)
         else:
             wrist, approach = _wrist_pose(hand, target, candidates, rng, curl, squeeze)
@@ -359,6 +397,7 @@ def search_finger_grasps(
         if not check.ok:
             result.rejections[check.reason] += 1
             continue
+        refinable.add(wrist, approach, contact_points.mean(axis=0))
         now = time.perf_counter() - start
         result.grasps.append(HandGraspCandidate(
             wrist=wrist, posture=posture.copy(), points=contact_points, normals=contact_normals,

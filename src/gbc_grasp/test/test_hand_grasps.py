@@ -328,3 +328,47 @@ def test_a_bar_close_to_a_wall_is_held_nearer_the_fingertips(name: str, monkeypa
     with pytest.raises(GbcError) as error:
         plan_hand_grasps(segmented, params)
     assert error.value.code == ErrorCode.HAND_COLLISION
+
+
+def test_a_found_grasps_pose_is_perturbed_about_its_contacts_middle() -> None:
+    from gbc_grasp.finger_search import REFINE_USES, _Refinable
+
+    wrist = np.eye(4)
+    wrist[:3, :3] = Rotation.from_rotvec([0.3, -0.2, 0.1]).as_matrix()
+    wrist[:3, 3] = [0.1, 0.0, 0.2]
+    approach, pivot = wrist[:3, 2].copy(), np.array([0.1, 0.0, 0.3])
+    refinable = _Refinable()
+    refinable.add(wrist, approach, pivot)
+    rng = np.random.default_rng(0)
+    for _ in range(REFINE_USES):
+        entry = refinable.pick()
+        moved, turned = _Refinable.perturbed(entry, rng)
+        turn = moved[:3, :3] @ wrist[:3, :3].T
+        # A rigid motion near the grasp: the approach turns with the hand, and the hand's
+        # offset from the contacts' middle keeps its length up to the shift.
+        np.testing.assert_allclose(turned, turn @ approach, atol=1e-12)
+        assert np.linalg.norm(Rotation.from_matrix(turn).as_rotvec()) < 1.0
+        offset = np.linalg.norm(moved[:3, 3] - pivot) - np.linalg.norm(wrist[:3, 3] - pivot)
+        assert abs(offset) < 0.05
+    assert refinable.pick() is None  # each found pose is perturbed REFINE_USES times at most
+
+
+def test_perturbing_found_grasps_fills_the_list_in_fewer_wrist_poses(hammer: SegmentedObject,
+                                                                     monkeypatch) -> None:
+    """The Allegro on the hammer's handle: with half the poses perturbing found grasps, the
+    list of 8 fills in fewer wrist poses than with random poses only; every grasp re-checks."""
+    import gbc_grasp.finger_search as finger_search
+
+    params = dataclasses.replace(PARAMS, hand="allegro_right", hand_grasps=8, hand_poses=600,
+                                 fallback_to_next_part=False, time_budget=120.0)
+    refined = plan_hand_grasps(hammer, params)
+    assert len(refined.grasps) == 8
+    for candidate in refined.candidates:
+        assert lp_force_closure(candidate.wrenches.reshape(-1, 6))
+    wrists = np.array([c.wrist for c in refined.candidates])
+    assert len(np.unique(np.round(wrists, 9), axis=0)) == 8  # distinct poses, not one repeated
+    monkeypatch.setattr(finger_search, "REFINE_SHARE", 0.0)
+    random_only = plan_hand_grasps(hammer, params)
+    assert len(random_only.grasps) == 8
+    assert refined.search.poses_tried < 0.75 * random_only.search.poses_tried, (
+        refined.search.poses_tried, random_only.search.poses_tried)
