@@ -6,8 +6,9 @@ or at a random roll; on a flat part, PINCH_SHARE of the poses instead pinch it: 
 fingers close along its thinnest axis through an anchor facing that way, the pads' pinch
 point in the part's middle, the hand approaching from outside the object; once a pose
 has given a grasp, REFINE_SHARE of the poses instead perturb a grasp's pose slightly,
-which fills the ranked list sooner), the fingers are placed one after another, the most constrained first, with the joints an earlier
-finger fixed (the Barrett's shared spread) held:
+which fills the ranked list sooner), the fingers are placed one after another, the most
+constrained first, with the joints an earlier finger fixed (the Barrett's shared spread)
+held:
 - a finger with fewer than IK_DOF free joints cannot choose its contact: it closes from
   the open toward the closed posture until its fingertip link touches the object;
 - a finger that can choose is offered only the contacts inside its reachable workspace
@@ -57,6 +58,7 @@ REFINE_SHARE = 0.5  # share of wrist poses that perturb an earlier grasp's, once
 REFINE_USES = 6  # perturbations of one grasp's wrist pose at most
 REFINE_TURN = 0.15  # rad: standard deviation of a perturbation's turn
 REFINE_SHIFT = 0.005  # m: standard deviation of its shift along each axis
+REFINE_NARROW = 0.7  # a perturbation that gives no grasp scales the next ones by this
 
 
 def curl_axis(hand: Hand) -> np.ndarray:
@@ -183,27 +185,34 @@ class _Refinable:
     """Wrist poses that gave a grasp, to perturb (a local search beside the random one: a
     pose near a grasp's more often gives one than a random pose does, which fills the
     ranked list). Each is perturbed at most REFINE_USES times, the latest first, about the
-    middle of its contacts."""
+    middle of its contacts; a perturbation that gives no grasp narrows the next ones from
+    that pose by REFINE_NARROW (a thin ring's grasps lie closer together than a bar's), and
+    a grasp found by one inherits its scale."""
 
     def __init__(self) -> None:
-        self.entries: list[list] = []  # [wrist, approach, pivot, uses]
+        self.entries: list[list] = []  # [wrist, approach, pivot, uses, scale]
 
-    def add(self, wrist: np.ndarray, approach: np.ndarray, pivot: np.ndarray) -> None:
-        self.entries.insert(0, [wrist, approach, pivot, 0])
+    def add(self, wrist: np.ndarray, approach: np.ndarray, pivot: np.ndarray, parent: list | None) -> None:
+        self.entries.insert(0, [wrist, approach, pivot, 0, 1.0 if parent is None else parent[4]])
 
     def pick(self) -> list | None:
         return next((entry for entry in self.entries if entry[3] < REFINE_USES), None)
+
+    @staticmethod
+    def missed(parent: list | None) -> None:
+        if parent is not None:
+            parent[4] *= REFINE_NARROW
 
     @staticmethod
     def perturbed(entry: list, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         """The entry's wrist pose turned about its pivot by a random small rotation and
         shifted, and its approach turned alike."""
         entry[3] += 1
-        wrist, approach, pivot, _ = entry
-        turn = Rotation.from_rotvec(rng.normal(0.0, REFINE_TURN, 3)).as_matrix()
+        wrist, approach, pivot, _, scale = entry
+        turn = Rotation.from_rotvec(rng.normal(0.0, scale * REFINE_TURN, 3)).as_matrix()
         moved = np.eye(4)
         moved[:3, :3] = turn @ wrist[:3, :3]
-        moved[:3, 3] = pivot + turn @ (wrist[:3, 3] - pivot) + rng.normal(0.0, REFINE_SHIFT, 3)
+        moved[:3, 3] = pivot + turn @ (wrist[:3, 3] - pivot) + rng.normal(0.0, scale * REFINE_SHIFT, 3)
         return moved, turn @ approach
 
 
@@ -344,9 +353,11 @@ def search_finger_grasps(
     while (len(result.grasps) < params.hand_grasps and result.poses_tried < params.hand_poses
            and not deadline.expired()):
         result.poses_tried += 1
-        found = refinable.pick() if REFINE_SHARE > 0 else None
-        if found is not None and rng.random() < REFINE_SHARE:
-            wrist, approach = refinable.perturbed(found, rng)
+        parent = refinable.pick() if REFINE_SHARE > 0 else None
+        if parent is not None and rng.random() >= REFINE_SHARE:
+            parent = None  # a random pose this time
+        if parent is not None:
+            wrist, approach = refinable.perturbed(parent, rng)
         elif pinch.anchors.size and rng.random() < PINCH_SHARE:
             wrist, approach = pinch.pose(hand, target, candidates, rng, curl, pinch_point)
         else:
@@ -381,6 +392,7 @@ def search_finger_grasps(
             fixed[free] = True
         if len(placed) + len(skipped) < count:
             result.rejections["unreachable"] += 1
+            refinable.missed(parent)
             continue
         used = sorted(placed)
         contacts = [placed[f] for f in used]
@@ -391,13 +403,15 @@ def search_finger_grasps(
         epsilon = ferrari_canny_epsilon(wrenches.reshape(-1, 6))  # qhull: > 0 iff force-closure
         if epsilon <= 0:
             result.rejections["no_force_closure"] += 1
+            refinable.missed(parent)
             continue
         check = check_placement(hand, target, wrist, posture, approach, params.clearance,
                                 params.max_penetration)
         if not check.ok:
             result.rejections[check.reason] += 1
+            refinable.missed(parent)
             continue
-        refinable.add(wrist, approach, contact_points.mean(axis=0))
+        refinable.add(wrist, approach, contact_points.mean(axis=0), parent)
         now = time.perf_counter() - start
         result.grasps.append(HandGraspCandidate(
             wrist=wrist, posture=posture.copy(), points=contact_points, normals=contact_normals,

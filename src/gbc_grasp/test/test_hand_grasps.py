@@ -330,19 +330,20 @@ def test_a_bar_close_to_a_wall_is_held_nearer_the_fingertips(name: str, monkeypa
     assert error.value.code == ErrorCode.HAND_COLLISION
 
 
-def test_a_found_grasps_pose_is_perturbed_about_its_contacts_middle() -> None:
-    from gbc_grasp.finger_search import REFINE_USES, _Refinable
+def test_a_found_grasps_pose_is_perturbed_about_its_contacts_middle_ever_narrower() -> None:
+    from gbc_grasp.finger_search import REFINE_NARROW, REFINE_USES, _Refinable
 
     wrist = np.eye(4)
     wrist[:3, :3] = Rotation.from_rotvec([0.3, -0.2, 0.1]).as_matrix()
     wrist[:3, 3] = [0.1, 0.0, 0.2]
     approach, pivot = wrist[:3, 2].copy(), np.array([0.1, 0.0, 0.3])
     refinable = _Refinable()
-    refinable.add(wrist, approach, pivot)
+    refinable.add(wrist, approach, pivot, None)
     rng = np.random.default_rng(0)
     for _ in range(REFINE_USES):
         entry = refinable.pick()
         moved, turned = _Refinable.perturbed(entry, rng)
+        _Refinable.missed(entry)
         turn = moved[:3, :3] @ wrist[:3, :3].T
         # A rigid motion near the grasp: the approach turns with the hand, and the hand's
         # offset from the contacts' middle keeps its length up to the shift.
@@ -351,6 +352,11 @@ def test_a_found_grasps_pose_is_perturbed_about_its_contacts_middle() -> None:
         offset = np.linalg.norm(moved[:3, 3] - pivot) - np.linalg.norm(wrist[:3, 3] - pivot)
         assert abs(offset) < 0.05
     assert refinable.pick() is None  # each found pose is perturbed REFINE_USES times at most
+    # Each perturbation that gave no grasp narrowed the next; a grasp found by the last one
+    # would start from that narrower scale.
+    assert entry[4] == pytest.approx(REFINE_NARROW ** REFINE_USES)
+    refinable.add(moved, turned, pivot, entry)
+    assert refinable.pick()[4] == entry[4]
 
 
 def test_perturbing_found_grasps_fills_the_list_in_fewer_wrist_poses(hammer: SegmentedObject,
