@@ -26,6 +26,7 @@ finger (IK from the open posture), for the benchmark's ratio.
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -181,6 +182,17 @@ class _Pinch:
         return _placed(hand, approach, cross(approach, self.axis), centre, curl, pinch), approach
 
 
+@dataclass
+class _FoundPose:
+    """A wrist pose that gave a grasp, as the perturbations from it see it."""
+
+    wrist: np.ndarray
+    approach: np.ndarray
+    pivot: np.ndarray  # the middle of its contacts: what a perturbation turns about
+    uses: int = 0
+    scale: float = 1.0  # of REFINE_TURN and REFINE_SHIFT
+
+
 class _Refinable:
     """Wrist poses that gave a grasp, to perturb (a local search beside the random one: a
     pose near a grasp's more often gives one than a random pose does, which fills the
@@ -190,30 +202,32 @@ class _Refinable:
     a grasp found by one inherits its scale."""
 
     def __init__(self) -> None:
-        self.entries: list[list] = []  # [wrist, approach, pivot, uses, scale]
+        self.found: list[_FoundPose] = []  # the latest first
 
-    def add(self, wrist: np.ndarray, approach: np.ndarray, pivot: np.ndarray, parent: list | None) -> None:
-        self.entries.insert(0, [wrist, approach, pivot, 0, 1.0 if parent is None else parent[4]])
+    def add(self, wrist: np.ndarray, approach: np.ndarray, pivot: np.ndarray,
+            parent: _FoundPose | None) -> None:
+        scale = 1.0 if parent is None else parent.scale
+        self.found.insert(0, _FoundPose(wrist, approach, pivot, scale=scale))
 
-    def pick(self) -> list | None:
-        return next((entry for entry in self.entries if entry[3] < REFINE_USES), None)
+    def pick(self) -> _FoundPose | None:
+        return next((pose for pose in self.found if pose.uses < REFINE_USES), None)
 
     @staticmethod
-    def missed(parent: list | None) -> None:
+    def missed(parent: _FoundPose | None) -> None:
         if parent is not None:
-            parent[4] *= REFINE_NARROW
+            parent.scale *= REFINE_NARROW
 
     @staticmethod
-    def perturbed(entry: list, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-        """The entry's wrist pose turned about its pivot by a random small rotation and
-        shifted, and its approach turned alike."""
-        entry[3] += 1
-        wrist, approach, pivot, _, scale = entry
-        turn = Rotation.from_rotvec(rng.normal(0.0, scale * REFINE_TURN, 3)).as_matrix()
+    def perturbed(pose: _FoundPose, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+        """The pose's wrist turned about its pivot by a random small rotation and shifted,
+        and its approach turned alike."""
+        pose.uses += 1
+        turn = Rotation.from_rotvec(rng.normal(0.0, pose.scale * REFINE_TURN, 3)).as_matrix()
         moved = np.eye(4)
-        moved[:3, :3] = turn @ wrist[:3, :3]
-        moved[:3, 3] = pivot + turn @ (wrist[:3, 3] - pivot) + rng.normal(0.0, scale * REFINE_SHIFT, 3)
-        return moved, turn @ approach
+        moved[:3, :3] = turn @ pose.wrist[:3, :3]
+        moved[:3, 3] = (pose.pivot + turn @ (pose.wrist[:3, 3] - pose.pivot)
+                        + rng.normal(0.0, pose.scale * REFINE_SHIFT, 3))
+        return moved, turn @ pose.approach
 
 
 def _depth_below(target: ObjectCollider, point: np.ndarray, normal: np.ndarray) -> float:

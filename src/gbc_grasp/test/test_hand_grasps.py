@@ -354,9 +354,9 @@ def test_a_found_grasps_pose_is_perturbed_about_its_contacts_middle_ever_narrowe
     assert refinable.pick() is None  # each found pose is perturbed REFINE_USES times at most
     # Each perturbation that gave no grasp narrowed the next; a grasp found by the last one
     # would start from that narrower scale.
-    assert entry[4] == pytest.approx(REFINE_NARROW ** REFINE_USES)
+    assert entry.scale == pytest.approx(REFINE_NARROW ** REFINE_USES)
     refinable.add(moved, turned, pivot, entry)
-    assert refinable.pick()[4] == entry[4]
+    assert refinable.pick().scale == entry.scale
 
 
 def test_perturbing_found_grasps_fills_the_list_in_fewer_wrist_poses(hammer: SegmentedObject,
