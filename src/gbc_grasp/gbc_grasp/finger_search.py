@@ -364,9 +364,17 @@ def search_finger_grasps(
     curl, squeeze, pinch_point = curl_axis(hand), squeeze_centre(hand), pinch_centre(hand)
     pinch = _Pinch(target, candidates, params.friction_coefficient)
     refinable = _Refinable()
+    parent: _FoundPose | None = None  # the found pose this wrist pose perturbs, if any
+
+    def rejected(reason: str) -> None:
+        result.rejections[reason] += 1
+        refinable.missed(parent)
+
     while (len(result.grasps) < params.hand_grasps and result.poses_tried < params.hand_poses
            and not deadline.expired()):
         result.poses_tried += 1
+        # With REFINE_SHARE 0 no draw is made: the search's random stream is the one of a
+        # search without perturbation.
         parent = refinable.pick() if REFINE_SHARE > 0 else None
         if parent is not None and rng.random() >= REFINE_SHARE:
             parent = None  # a random pose this time
@@ -405,8 +413,7 @@ def search_finger_grasps(
             posture, placed[finger], residuals[finger] = reached
             fixed[free] = True
         if len(placed) + len(skipped) < count:
-            result.rejections["unreachable"] += 1
-            refinable.missed(parent)
+            rejected("unreachable")
             continue
         used = sorted(placed)
         contacts = [placed[f] for f in used]
@@ -416,14 +423,12 @@ def search_finger_grasps(
                                       params.cone_edges, candidates.center, candidates.length)
         epsilon = ferrari_canny_epsilon(wrenches.reshape(-1, 6))  # qhull: > 0 iff force-closure
         if epsilon <= 0:
-            result.rejections["no_force_closure"] += 1
-            refinable.missed(parent)
+            rejected("no_force_closure")
             continue
         check = check_placement(hand, target, wrist, posture, approach, params.clearance,
                                 params.max_penetration)
         if not check.ok:
-            result.rejections[check.reason] += 1
-            refinable.missed(parent)
+            rejected(check.reason)
             continue
         refinable.add(wrist, approach, contact_points.mean(axis=0), parent)
         now = time.perf_counter() - start
