@@ -15,12 +15,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import mujoco
 import numpy as np
 
 from gbc_common.errors import ErrorCode, GbcError
+from gbc_common.headless import import_mujoco
 from gbc_hands.spec import HandSpec
 from gbc_hands.urdf import MOVING_TYPES, UrdfModel, parse_urdf
+
+mujoco = import_mujoco()
 
 IK_ITERATIONS = 60
 IK_DAMPING = 1e-5  # damped least squares lambda^2, in m^2

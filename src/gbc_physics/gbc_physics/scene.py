@@ -15,14 +15,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import mujoco
 import numpy as np
 import trimesh
 
 from gbc_common.errors import ErrorCode, GbcError
+from gbc_common.headless import import_mujoco
 from gbc_hands.catalog import Hand
 from gbc_hands.collision import load_link_mesh
 from gbc_physics.params import SimulationParams
+
+mujoco = import_mujoco()
 
 HAND_GROUP, OBJECT_GROUP = 1, 2  # contype / conaffinity bits: hand-object pairs only
 ROLLING_FRICTION = 1e-4

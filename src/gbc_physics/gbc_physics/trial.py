@@ -28,12 +28,14 @@ from collections.abc import Callable
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 
-import mujoco
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from gbc_common.headless import import_mujoco
 from gbc_physics.params import GRAVITY
 from gbc_physics.scene import Scene
+
+mujoco = import_mujoco()
 
 GRAVITY_TESTS = {
     "gravity+x": (1.0, 0.0, 0.0), "gravity-x": (-1.0, 0.0, 0.0),

@@ -4,18 +4,20 @@ from __future__ import annotations
 
 import dataclasses
 
-import mujoco
 import numpy as np
 import pytest
 import trimesh
 
 from gbc_common.errors import ErrorCode, GbcError
+from gbc_common.headless import import_mujoco
 from gbc_common.model import ObjectMesh, Posture
 from gbc_hands.catalog import load_hand
 from gbc_physics import SimulationParams, Simulator
 from gbc_physics.params import GRAVITY
 from gbc_physics.trial import TEST_NAMES, simulate_grasp
 from gbc_physics.validate import grasp_to_simulate
+
+mujoco = import_mujoco()
 
 
 @pytest.fixture(scope="module")
