@@ -34,7 +34,14 @@ from scipy.spatial.transform import Rotation
 from gbc_common.deadline import Deadline
 from gbc_grasp import sufficient
 from gbc_grasp.closure import ferrari_canny_epsilon
-from gbc_grasp.hand_placement import any_perpendicular, check_placement, cross, frame_from_axes, thin_axis
+from gbc_grasp.hand_placement import (
+    any_perpendicular,
+    check_placement,
+    cross,
+    frame_from_axes,
+    open_hand_touches,
+    thin_axis,
+)
 from gbc_grasp.hand_result import HandGraspCandidate, HandSearchResult
 from gbc_grasp.params import GraspParams
 from gbc_grasp.sampler import ContactCandidates
@@ -60,6 +67,7 @@ REFINE_USES = 6  # perturbations of one grasp's wrist pose at most
 REFINE_TURN = 0.15  # rad: standard deviation of a perturbation's turn
 REFINE_SHIFT = 0.005  # m: standard deviation of its shift along each axis
 REFINE_NARROW = 0.7  # a perturbation that gives no grasp scales the next ones by this
+PRECHECK_OPEN_HAND = 1  # the open hand's collision test before any finger is placed (0: after)
 
 
 def curl_axis(hand: Hand) -> np.ndarray:
@@ -384,6 +392,9 @@ def search_finger_grasps(
             wrist, approach = pinch.pose(hand, target, candidates, rng, curl, pinch_point)
         else:
             wrist, approach = _wrist_pose(hand, target, candidates, rng, curl, squeeze)
+        if PRECHECK_OPEN_HAND and open_hand_touches(hand, target, wrist, approach) is not None:
+            rejected("collision")  # a grasp needs the open hand clear: no finger placed
+            continue
         inverse = wrist[:3, :3].T
         points = (candidates.points - wrist[:3, 3]) @ inverse.T
         normals = candidates.normals @ inverse.T
@@ -514,11 +525,13 @@ def _ik_contact(hand: Hand, finger: int, posture: np.ndarray, free: np.ndarray, 
         offered = offered[np.lexsort((rng.random(offered.size), np.round(distance, 3)))]
     else:
         offered = rng.permutation(offered)
-    for index in offered[:IK_TRIES]:
+    tries = offered[:IK_TRIES]
+    if pruning and tries.size:
+        starts = hand.workspaces[finger].nearest_postures(points[tries])
+    for k, index in enumerate(tries):
         start = posture.copy()
         if pruning:
-            nearest = hand.workspaces[finger].nearest(points[index])[1]
-            start[free] = hand.workspaces[finger].postures[nearest][free]
+            start[free] = starts[k][free]
         spec = hand.spec.fingers[finger]
         if spec.tip_radius > 0:
             # A spherical tip touches where its surface faces the contact: its centre goes

@@ -90,6 +90,18 @@ def check_placement(
     pairs = collider.self_collisions()
     if pairs:
         return PlacementCheck(False, "collision", f"links {pairs[0][0]} and {pairs[0][1]} intersect")
+    touching = open_hand_touches(hand, target, wrist, approach)
+    if touching is not None:
+        return PlacementCheck(False, "collision", touching)
+    return PlacementCheck(True, "", clearance=float(smallest), penetration=penetration)
+
+
+def open_hand_touches(hand: Hand, target: ObjectCollider, wrist: np.ndarray, approach: np.ndarray
+                      ) -> str | None:
+    """How the open hand at `wrist`, or at its pre-grasp (backed off along `approach`),
+    touches the object, or None when it is clear: a verdict on the wrist pose alone, whatever
+    the fingers then do, so a search can test it before placing any finger."""
+    collider = hand.collider
     open_posture = hand.spec.posture("open")
     for back_off in (0.0, hand.spec.pre_grasp_approach.desired):
         moved = wrist.copy()
@@ -98,8 +110,8 @@ def check_placement(
         hit = collider.intersects(target)
         if hit is not None:
             where = "at the grasp pose" if back_off == 0 else "at the pre-grasp"
-            return PlacementCheck(False, "collision", f"open hand {where}: link {hit} touches the object")
-    return PlacementCheck(True, "", clearance=float(smallest), penetration=penetration)
+            return f"open hand {where}: link {hit} touches the object"
+    return None
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:

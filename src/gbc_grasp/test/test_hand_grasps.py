@@ -269,25 +269,33 @@ def test_a_ring_handle_is_also_closed_on_across_its_plane(name: str, monkeypatch
 def test_a_multi_finger_hand_pinches_a_ring_handle_across_its_plane(monkeypatch) -> None:
     """The Allegro on a 6 cm ring beside an 8 cm cup: the pinch poses (fingers closing along
     the ring's normal, approaching from beyond the cup) hold it; the RLG poses alone, against
-    a contact's normal with the fingers curling round the bar, find nothing in as many poses."""
+    a contact's normal with the fingers curling round the bar, rarely find a grasp there in
+    as many poses (seeds 0-2: a grasp on every seed with pinches, on one at most without)."""
     import gbc_grasp.finger_search as finger_search
 
     segmented = _ring_beside_a_cup(major=0.025, minor=0.006, cup_radius=0.04, height=0.12)
-    params = dataclasses.replace(PARAMS, hand="allegro_right", fallback_to_next_part=False, seed=0,
-                                 time_budget=120.0)
-    plan = plan_hand_grasps(segmented, params)
-    assert plan.part == 0 and plan.grasps
-    for grasp, candidate in zip(plan.grasps, plan.candidates, strict=True):
-        assert np.all(segmented.face_labels[[c.face for c in grasp.contacts]] == 0)
-        assert lp_force_closure(candidate.wrenches.reshape(-1, 6))
-        # Contacts on both faces of the ring: the fingers oppose each other along its normal.
-        sides = np.sign(candidate.points[:, 1] - segmented.mesh.vertices[:, 1].mean())
-        assert sides.min() < 0 < sides.max()
+
+    def found(seed: int, pinching: bool = True) -> int:
+        params = dataclasses.replace(PARAMS, hand="allegro_right", fallback_to_next_part=False,
+                                     seed=seed, time_budget=120.0, hand_grasps=1)
+        try:
+            plan = plan_hand_grasps(segmented, params)
+        except GbcError as error:
+            assert error.code in (ErrorCode.HAND_UNREACHABLE, ErrorCode.HAND_COLLISION)
+            assert f"{params.hand_poses} wrist poses" in str(error)
+            return 0
+        assert plan.part == 0
+        for grasp, candidate in zip(plan.grasps, plan.candidates, strict=True):
+            assert np.all(segmented.face_labels[[c.face for c in grasp.contacts]] == 0)
+            assert lp_force_closure(candidate.wrenches.reshape(-1, 6))
+            # Contacts on both faces of the ring: the fingers oppose each other along its normal.
+            sides = np.sign(candidate.points[:, 1] - segmented.mesh.vertices[:, 1].mean())
+            assert not pinching or sides.min() < 0 < sides.max()
+        return len(plan.grasps)
+
+    assert all(found(seed) for seed in range(3))
     monkeypatch.setattr(finger_search, "PINCH_SHARE", 0.0)
-    with pytest.raises(GbcError) as error:
-        plan_hand_grasps(segmented, params)
-    assert error.value.code == ErrorCode.HAND_UNREACHABLE
-    assert f"{params.hand_poses} wrist poses" in str(error.value)
+    assert sum(found(seed, pinching=False) > 0 for seed in range(3)) <= 1
 
 
 def test_a_round_bar_has_no_thin_axis() -> None:

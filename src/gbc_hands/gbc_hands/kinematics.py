@@ -26,6 +26,8 @@ mujoco = import_mujoco()
 
 IK_ITERATIONS = 60
 IK_DAMPING = 1e-5  # damped least squares lambda^2, in m^2
+_DAMPING = IK_DAMPING * np.eye(3)
+PINV_RCOND = 1e-15  # numpy.linalg.pinv's default cut-off, relative to the largest singular value
 IK_TOLERANCE = 2e-4  # m: stop once the pad is this close
 NORMAL_GAIN = 0.3  # step on the pad-normal error, in the position task's null space
 
@@ -36,6 +38,16 @@ class IkResult:
     residual: float  # m, pad point to target
     normal_angle: float  # rad, between the pad normal and the wanted one
     iterations: int
+
+
+def pseudo_inverse(matrix: np.ndarray) -> np.ndarray:
+    """numpy.linalg.pinv of a small matrix, the same operations without its general-purpose
+    wrapper (a third of an IK step's time)."""
+    u, singular, vt = np.linalg.svd(matrix, full_matrices=False)
+    large = singular > PINV_RCOND * singular[0]  # svd sorts them, largest first
+    inverse = np.zeros_like(singular)
+    inverse[large] = 1.0 / singular[large]
+    return vt.T @ (inverse[:, None] * u.T)
 
 
 def _fail(spec: HandSpec, message: str) -> GbcError:
@@ -64,7 +76,10 @@ class HandModel:
         self.full_lower = np.array([self.urdf.joints[j].lower for j in self.moving_joints])
         self.full_upper = np.array([self.urdf.joints[j].upper for j in self.moving_joints])
         self._qpos = np.array([self.model.jnt_qposadr[self._joint_id(j)] for j in self.moving_joints])
-        self._dof = np.array([self.model.jnt_dofadr[self._joint_id(j)] for j in self.moving_joints])
+        dof = np.array([self.model.jnt_dofadr[self._joint_id(j)] for j in self.moving_joints], dtype=int)
+        # d(dof velocities)/d(actuated): a Jacobian's columns map to the actuated joints in one product.
+        self._dof_coupling = np.zeros((self.model.nv, self.coupling.shape[1]))
+        np.add.at(self._dof_coupling, dof, self.coupling)
         self.wrist_body = self._body_id(spec.wrist_link)
         # A wrist on a joint chain moves with it: pad velocities are then taken relative to it.
         self._wrist_moves = self._moves(self.wrist_body)
@@ -222,23 +237,21 @@ class HandModel:
         local = spec.pad_point if local_point is None else local_point
         point_world = self.data.xpos[body] + rotation @ local
         normal_world = rotation @ spec.pad_normal
-        jacp = np.zeros((3, self.model.nv))
-        jacr = np.zeros((3, self.model.nv))
+        jacp = np.empty((3, self.model.nv))  # mj_jac writes every entry
+        jacr = np.empty((3, self.model.nv))
         mujoco.mj_jac(self.model, self.data, jacp, jacr, point_world, body)
         if self._wrist_moves:
-            wrist_p = np.zeros((3, self.model.nv))
-            wrist_r = np.zeros((3, self.model.nv))
+            wrist_p = np.empty((3, self.model.nv))
+            wrist_r = np.empty((3, self.model.nv))
             mujoco.mj_jac(self.model, self.data, wrist_p, wrist_r, point_world, self.wrist_body)
             jacp, jacr = jacp - wrist_p, jacr - wrist_r
         rotation_t, origin = self._wrist_inverse()
-        joint_p = jacp[:, self._dof] @ self.coupling
-        joint_r = jacr[:, self._dof] @ self.coupling
-        # Each column's rate crossed with the normal (np.cross costs more than this for 3 rows).
-        normal_rate = np.array([
-            joint_r[1] * normal_world[2] - joint_r[2] * normal_world[1],
-            joint_r[2] * normal_world[0] - joint_r[0] * normal_world[2],
-            joint_r[0] * normal_world[1] - joint_r[1] * normal_world[0],
-        ])
+        joint_p = jacp @ self._dof_coupling
+        joint_r = jacr @ self._dof_coupling
+        # Each column's rate w crossed with the normal n: w x n = -[n]x w (one product, where
+        # np.cross and row-by-row products cost more for 3 rows).
+        n0, n1, n2 = normal_world
+        normal_rate = np.array(((0.0, n2, -n1), (-n2, 0.0, n0), (n1, -n0, 0.0))) @ joint_r
         return (
             rotation_t @ (point_world - origin),
             rotation_t @ normal_world,
@@ -262,6 +275,8 @@ class HandModel:
         position task's null space; joints clamped to their limits every step.
         """
         free = self.finger_joints[finger] if free is None else np.asarray(free)
+        lower, upper = self.lower[free], self.upper[free]
+        identity = np.eye(free.size)
         actuated = self.clip(np.array(start, dtype=np.float64))
         target = np.asarray(target, dtype=np.float64)
         target_normal = np.asarray(target_normal, dtype=np.float64)
@@ -271,7 +286,7 @@ class HandModel:
             used += 1
             point, normal, jac_p, jac_n = self.pad_jacobian(actuated, finger, local_point)
             error = target - point
-            residual = float(np.linalg.norm(error))
+            residual = float(np.sqrt(error @ error))
             if residual < IK_TOLERANCE:
                 break
             # Pinned against a limit or out of reach: stop once it no longer gets closer.
@@ -280,12 +295,12 @@ class HandModel:
             if stalled >= 3:
                 break
             jp = jac_p[:, free]
-            inverse = jp.T @ np.linalg.inv(jp @ jp.T + IK_DAMPING * np.eye(3))
+            inverse = np.linalg.solve(jp @ jp.T + _DAMPING, jp).T  # jp^T (jp jp^T + lambda^2)^-1
             step = inverse @ error
-            null = np.eye(free.size) - inverse @ jp
             if local_point is None:  # a flat pad also turns to face the surface
-                step += NORMAL_GAIN * null @ (np.linalg.pinv(jac_n[:, free]) @ (target_normal - normal))
-            actuated[free] = np.clip(actuated[free] + step, self.lower[free], self.upper[free])
+                null = identity - inverse @ jp
+                step += NORMAL_GAIN * null @ (pseudo_inverse(jac_n[:, free]) @ (target_normal - normal))
+            actuated[free] = np.minimum(np.maximum(actuated[free] + step, lower), upper)
         point, normal, _, _ = self.pad_jacobian(actuated, finger, local_point)
         residual = float(np.linalg.norm(target - point))
         cosine = float(np.clip(normal @ target_normal, -1.0, 1.0))

@@ -36,6 +36,11 @@ class FingerWorkspace:
         distance, index = self.tree.query(point)
         return float(distance), int(index)
 
+    def nearest_postures(self, points: np.ndarray) -> np.ndarray:
+        """(M, A) the sampled postures whose pads lie nearest each of `points` (M, 3): the IK
+        starts of several tries, in one query."""
+        return self.postures[self.tree.query(points)[1]]
+
 
 def finger_workspaces(model: HandModel, samples: int = SAMPLES_PER_FINGER) -> list[FingerWorkspace]:
     """Sample every finger's joints uniformly within limits (others in the open posture)."""

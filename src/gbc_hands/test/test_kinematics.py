@@ -8,6 +8,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from gbc_hands import hand_names, load_hand
+from gbc_hands.kinematics import pseudo_inverse
 from gbc_hands.urdf import MOVING_TYPES
 
 HANDS = hand_names()
@@ -104,3 +105,19 @@ def test_ik_reaches_sampled_reachable_targets_and_reports_unreachable_ones(name:
             unreachable = model.solve_finger(finger, far, normals[finger], start)
             assert unreachable.residual > 0.1
     assert reached >= 0.9 * len(targets) * len(hand.spec.fingers)
+
+
+def test_pseudo_inverse_is_numpys_pinv() -> None:
+    rng = np.random.default_rng(5)
+    normal = rng.normal(size=3)
+    rates = np.cross(rng.normal(size=(4, 3)), normal).T  # a pad normal's rates: rank 2
+    for matrix in (rng.normal(size=(3, 4)), rng.normal(size=(3, 2)), rates, np.zeros((3, 4))):
+        np.testing.assert_array_equal(pseudo_inverse(matrix), np.linalg.pinv(matrix))
+
+
+def test_nearest_postures_are_each_points_nearest_sample() -> None:
+    hand = load_hand("allegro_right")
+    workspace = hand.workspaces[0]
+    points = workspace.center + np.random.default_rng(6).normal(scale=0.03, size=(7, 3))
+    expected = [workspace.postures[workspace.nearest(point)[1]] for point in points]
+    np.testing.assert_array_equal(workspace.nearest_postures(points), expected)
