@@ -6,7 +6,8 @@ or at a random roll; on a flat part, PINCH_SHARE of the poses instead pinch it: 
 fingers close along its thinnest axis through an anchor facing that way, the pads' pinch
 point in the part's middle, the hand approaching from outside the object; once a pose
 has given a grasp, REFINE_SHARE of the poses instead perturb a grasp's pose slightly,
-which fills the ranked list sooner), the fingers are placed one after another, the most
+which fills the ranked list sooner; a pose whose open hand touches the object, there or
+at its pre-grasp, is dropped at once), the fingers are placed one after another, the most
 constrained first, with the joints an earlier finger fixed (the Barrett's shared spread)
 held:
 - a finger with fewer than IK_DOF free joints cannot choose its contact: it closes from
@@ -17,6 +18,9 @@ held:
   those the paper's sufficient condition certifies come first; each try is a fingertip
   IK within joint limits and couplings (a spherical tip touches where its surface faces
   the contact). A hand of more than MIN_CONTACTS fingers may leave some open.
+A finger's contact counts only when the links it settles (those no joint left free moves
+any more) clear the object: else the finger tries its next contact, or a closing finger
+none, since the placement check would reject the grasp anyway.
 The placed contacts then pass the qhull force-closure test (the planner verifies every
 returned grasp with the LP) and the exact collision checks of `gbc_grasp.hand_placement`.
 
@@ -26,6 +30,7 @@ finger (IK from the open posture), for the benchmark's ratio.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -39,7 +44,10 @@ from gbc_grasp.hand_placement import (
     check_placement,
     cross,
     frame_from_axes,
+    links_moved_by_joints,
+    links_touch,
     open_hand_touches,
+    settled_links,
     thin_axis,
 )
 from gbc_grasp.hand_result import HandGraspCandidate, HandSearchResult
@@ -67,7 +75,6 @@ REFINE_USES = 6  # perturbations of one grasp's wrist pose at most
 REFINE_TURN = 0.15  # rad: standard deviation of a perturbation's turn
 REFINE_SHIFT = 0.005  # m: standard deviation of its shift along each axis
 REFINE_NARROW = 0.7  # a perturbation that gives no grasp scales the next ones by this
-PRECHECK_OPEN_HAND = 1  # the open hand's collision test before any finger is placed (0: after)
 
 
 def curl_axis(hand: Hand) -> np.ndarray:
@@ -371,6 +378,7 @@ def search_finger_grasps(
     open_posture = hand.spec.posture("open")
     curl, squeeze, pinch_point = curl_axis(hand), squeeze_centre(hand), pinch_centre(hand)
     pinch = _Pinch(target, candidates, params.friction_coefficient)
+    moved = links_moved_by_joints(hand)
     refinable = _Refinable()
     parent: _FoundPose | None = None  # the found pose this wrist pose perturbs, if any
 
@@ -392,7 +400,7 @@ def search_finger_grasps(
             wrist, approach = pinch.pose(hand, target, candidates, rng, curl, pinch_point)
         else:
             wrist, approach = _wrist_pose(hand, target, candidates, rng, curl, squeeze)
-        if PRECHECK_OPEN_HAND and open_hand_touches(hand, target, wrist, approach) is not None:
+        if open_hand_touches(hand, target, wrist, approach) is not None:
             rejected("collision")  # a grasp needs the open hand clear: no finger placed
             continue
         inverse = wrist[:3, :3].T
@@ -408,12 +416,18 @@ def search_finger_grasps(
             finger, offered = _next_finger(hand, fixed, placed, skipped, reachable, candidates, params)
             free = model.finger_joints[finger]
             free = free[~fixed[free]]
+            settled = settled_links(moved, free, fixed | np.isin(np.arange(fixed.size), free))
+
+            def clear(actuated: np.ndarray, settled: list[str] = settled, wrist: np.ndarray = wrist) -> bool:
+                # The links this finger settles must clear the object, wherever its tip lands.
+                return not (settled and links_touch(hand, target, wrist, actuated, settled))
+
             if offered is None:
                 reached = _closed_contact(hand, target, finger, posture, free, wrist, rng, params,
-                                          on_part)
+                                          on_part, clear)
             else:
                 reached = _ik_contact(hand, finger, posture, free, points, normals, candidates,
-                                      offered, list(placed.values()), rng, params, pruning)
+                                      offered, list(placed.values()), rng, params, pruning, clear)
             if reached is None:
                 # A hand of more than three fingers may grasp with some of them (a precision
                 # grasp): the others stay open, and must clear the object like the palm.
@@ -474,7 +488,8 @@ def _next_finger(hand: Hand, fixed: np.ndarray, placed: dict, skipped: set, reac
 
 def _closed_contact(hand: Hand, target: ObjectCollider, finger: int, posture: np.ndarray,
                     free: np.ndarray, wrist: np.ndarray, rng: np.random.Generator,
-                    params: GraspParams, on_part: np.ndarray | None = None):
+                    params: GraspParams, on_part: np.ndarray | None = None,
+                    clear: Callable[[np.ndarray], bool] = lambda actuated: True):
     """A finger with too few joints to choose its contact: its joints that do not close
     (a spread) are drawn within limits, the others close until the fingertip touches."""
     model = hand.model
@@ -498,12 +513,15 @@ def _closed_contact(hand: Hand, target: ObjectCollider, finger: int, posture: np
     # The touching side must be the pad's: its normal against the surface's.
     if gap > IK_RESIDUAL or -(pad_normal @ normal) < np.cos(params.pad_alignment):
         return None
+    if not clear(touching):
+        return None
     return touching, (point, normal, face, local), gap
 
 
 def _ik_contact(hand: Hand, finger: int, posture: np.ndarray, free: np.ndarray, points: np.ndarray,
                 normals: np.ndarray, candidates: ContactCandidates, offered: np.ndarray,
-                placed: list, rng: np.random.Generator, params: GraspParams, pruning: bool):
+                placed: list, rng: np.random.Generator, params: GraspParams, pruning: bool,
+                clear: Callable[[np.ndarray], bool] = lambda actuated: True):
     """A finger that can choose: IK to the offered contacts, the most promising first."""
     model = hand.model
     if offered.size and len(placed) >= 2:
@@ -542,7 +560,7 @@ def _ik_contact(hand: Hand, finger: int, posture: np.ndarray, free: np.ndarray, 
         else:
             ik = model.solve_finger(finger, points[index], -normals[index], start, free, IK_STEPS)
         if (ik.residual <= IK_RESIDUAL and ik.normal_angle <= params.pad_alignment
-                and model.within_limits(ik.actuated)):
+                and model.within_limits(ik.actuated) and clear(ik.actuated)):
             local = spec.pad_point
             if spec.tip_radius > 0:
                 link = model.link_poses_of(ik.actuated, [spec.tip_link])[spec.tip_link]

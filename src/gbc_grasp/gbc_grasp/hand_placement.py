@@ -47,6 +47,39 @@ def body_links(hand: Hand) -> list[str]:
     return [name for name in sorted(hand.collider.bodies) if name not in tips]
 
 
+def links_moved_by_joints(hand: Hand) -> list[set[str]]:
+    """Per actuated joint, the body links (collision links but the fingertips) it moves, found
+    by moving it from the open posture (as `HandModel.finger_joints` finds the fingers')."""
+    model = hand.model
+    open_posture = hand.spec.posture("open")
+    still = model.link_poses(open_posture)
+    body = body_links(hand)
+    moved = []
+    for joint in range(open_posture.size):
+        probe = open_posture.copy()
+        probe[joint] += 1e-2 if probe[joint] + 1e-2 <= model.upper[joint] else -1e-2
+        poses = model.link_poses(probe)
+        moved.append({name for name in body if not np.allclose(poses[name], still[name])})
+    return moved
+
+
+def settled_links(moved: list[set[str]], placed: np.ndarray, fixed: np.ndarray) -> list[str]:
+    """The body links that joints `placed` move and no joint still free (not in `fixed`,
+    a mask over the actuated joints) moves: where they are now is where the grasp has them."""
+    links = set().union(*(moved[j] for j in placed))
+    links -= set().union(*(moved[j] for j in np.flatnonzero(~fixed)))
+    return sorted(links)
+
+
+def links_touch(hand: Hand, target: ObjectCollider, wrist: np.ndarray, posture: np.ndarray,
+                links: list[str]) -> bool:
+    """Whether any of `links`, at `posture` with the wrist at `wrist`, touches the object."""
+    collider = hand.collider
+    for name, pose in hand.model.link_poses_of(posture, links).items():
+        collider.set_link_pose(name, wrist @ pose)
+    return collider.intersects(target, links) is not None
+
+
 def check_placement(
     hand: Hand,
     target: ObjectCollider,

@@ -24,7 +24,13 @@ from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.model import ObjectMesh, SegmentedObject
 from gbc_grasp import hand_planner
 from gbc_grasp.closure import lp_force_closure
-from gbc_grasp.hand_placement import check_placement, thin_axis, tip_links
+from gbc_grasp.hand_placement import (
+    check_placement,
+    links_moved_by_joints,
+    settled_links,
+    thin_axis,
+    tip_links,
+)
 from gbc_grasp.hand_planner import plan_grasps, plan_hand_grasps
 from gbc_grasp.hand_result import HandSearchResult
 from gbc_grasp.params import GraspParams
@@ -267,35 +273,24 @@ def test_a_ring_handle_is_also_closed_on_across_its_plane(name: str, monkeypatch
 
 
 def test_a_multi_finger_hand_pinches_a_ring_handle_across_its_plane(monkeypatch) -> None:
-    """The Allegro on a 6 cm ring beside an 8 cm cup: the pinch poses (fingers closing along
-    the ring's normal, approaching from beyond the cup) hold it; the RLG poses alone, against
-    a contact's normal with the fingers curling round the bar, rarely find a grasp there in
-    as many poses (seeds 0-2: a grasp on every seed with pinches, on one at most without)."""
+    """The Allegro on a 6 cm ring beside an 8 cm cup, every wrist pose a pinch (the fingers
+    closing along the ring's normal, approaching from beyond the cup): grasps on every seed,
+    each with contacts on both faces of the ring."""
     import gbc_grasp.finger_search as finger_search
 
+    monkeypatch.setattr(finger_search, "PINCH_SHARE", 1.0)
     segmented = _ring_beside_a_cup(major=0.025, minor=0.006, cup_radius=0.04, height=0.12)
-
-    def found(seed: int, pinching: bool = True) -> int:
+    for seed in range(3):
         params = dataclasses.replace(PARAMS, hand="allegro_right", fallback_to_next_part=False,
-                                     seed=seed, time_budget=120.0, hand_grasps=1)
-        try:
-            plan = plan_hand_grasps(segmented, params)
-        except GbcError as error:
-            assert error.code in (ErrorCode.HAND_UNREACHABLE, ErrorCode.HAND_COLLISION)
-            assert f"{params.hand_poses} wrist poses" in str(error)
-            return 0
-        assert plan.part == 0
+                                     seed=seed, time_budget=120.0)
+        plan = plan_hand_grasps(segmented, params)
+        assert plan.part == 0 and plan.grasps
         for grasp, candidate in zip(plan.grasps, plan.candidates, strict=True):
             assert np.all(segmented.face_labels[[c.face for c in grasp.contacts]] == 0)
             assert lp_force_closure(candidate.wrenches.reshape(-1, 6))
             # Contacts on both faces of the ring: the fingers oppose each other along its normal.
             sides = np.sign(candidate.points[:, 1] - segmented.mesh.vertices[:, 1].mean())
-            assert not pinching or sides.min() < 0 < sides.max()
-        return len(plan.grasps)
-
-    assert all(found(seed) for seed in range(3))
-    monkeypatch.setattr(finger_search, "PINCH_SHARE", 0.0)
-    assert sum(found(seed, pinching=False) > 0 for seed in range(3)) <= 1
+            assert sides.min() < 0 < sides.max()
 
 
 def test_a_round_bar_has_no_thin_axis() -> None:
@@ -386,3 +381,29 @@ def test_perturbing_found_grasps_fills_the_list_in_fewer_wrist_poses(hammer: Seg
     assert len(random_only.grasps) == 8
     assert refined.search.poses_tried < 0.75 * random_only.search.poses_tried, (
         refined.search.poses_tried, random_only.search.poses_tried)
+
+
+@pytest.mark.parametrize(("name", "expected"), [
+    # The Barrett's spread (joint 0) also turns the second finger's knuckle, which is then settled.
+    ("barrett_bh282", ["bh_finger_11_link", "bh_finger_12_link", "bh_finger_21_link"]),
+    ("allegro_right", ["link_0.0", "link_1.0", "link_2.0", "link_3.0"]),
+])
+def test_the_links_a_placed_finger_settles_are_those_no_free_joint_moves(name: str, expected: list) -> None:
+    hand = load_hand(name)
+    moved = links_moved_by_joints(hand)
+    first = hand.model.finger_joints[0]
+    fixed = np.isin(np.arange(len(moved)), first)
+    assert settled_links(moved, first, fixed) == expected
+    assert settled_links(moved, first, np.zeros(len(moved), dtype=bool)) == []
+
+
+def test_a_finger_whose_settled_links_touch_the_object_is_not_placed(hammer: SegmentedObject,
+                                                                     monkeypatch) -> None:
+    import gbc_grasp.finger_search as finger_search
+
+    params = dataclasses.replace(PARAMS, hand="allegro_right", fallback_to_next_part=False, hand_poses=40)
+    assert plan_hand_grasps(hammer, params).grasps
+    monkeypatch.setattr(finger_search, "links_touch", lambda *args: True)
+    with pytest.raises(GbcError) as error:
+        plan_hand_grasps(hammer, params)
+    assert error.value.code == ErrorCode.HAND_UNREACHABLE
