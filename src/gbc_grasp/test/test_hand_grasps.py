@@ -407,3 +407,20 @@ def test_a_finger_whose_settled_links_touch_the_object_is_not_placed(hammer: Seg
     with pytest.raises(GbcError) as error:
         plan_hand_grasps(hammer, params)
     assert error.value.code == ErrorCode.HAND_UNREACHABLE
+
+
+def test_a_pose_whose_open_hand_touches_the_object_places_no_finger(hammer: SegmentedObject,
+                                                                     monkeypatch) -> None:
+    import gbc_grasp.finger_search as finger_search
+
+    def no_ik(*args, **kwargs):
+        raise AssertionError("a finger was placed for a pose whose open hand touches the object")
+
+    monkeypatch.setattr(finger_search, "open_hand_touches", lambda *args: "open hand touches")
+    monkeypatch.setattr(finger_search, "_ik_contact", no_ik)
+    monkeypatch.setattr(finger_search, "_closed_contact", no_ik)
+    params = dataclasses.replace(PARAMS, hand="allegro_right", fallback_to_next_part=False, hand_poses=40)
+    with pytest.raises(GbcError) as error:
+        plan_hand_grasps(hammer, params)
+    assert error.value.code == ErrorCode.HAND_COLLISION
+    assert "40 wrist poses" in str(error.value)
