@@ -19,8 +19,9 @@ held:
   IK within joint limits and couplings (a spherical tip touches where its surface faces
   the contact). A hand of more than MIN_CONTACTS fingers may leave some open.
 A finger's contact counts only when the links it settles (those no joint left free moves
-any more) clear the object: else the finger tries its next contact, or a closing finger
-none, since the placement check would reject the grasp anyway.
+any more) do not intersect the object: else the finger tries its next contact, or a
+closing finger gives none, since the placement check would reject the grasp anyway (a
+pose lost that way counts as a collision).
 The placed contacts then pass the qhull force-closure test (the planner verifies every
 returned grasp with the LP) and the exact collision checks of `gbc_grasp.hand_placement`.
 
@@ -311,6 +312,22 @@ class _Reachable:
         return REACH_SAMPLES * workspace.spacing + IK_RESIDUAL
 
 
+class _SettledLinks:
+    """A test of one finger's contacts at one wrist pose: the links the finger settles (no
+    joint left free moves them any more) must not intersect the object. Counts the contacts
+    it refused: a pose lost to them is lost to a collision, not to the fingers' reach."""
+
+    def __init__(self, hand: Hand, target: ObjectCollider, wrist: np.ndarray, links: list[str]) -> None:
+        self.hand, self.target, self.wrist, self.links = hand, target, wrist, links
+        self.refused = 0
+
+    def __call__(self, actuated: np.ndarray) -> bool:
+        if self.links and links_touch(self.hand, self.target, self.wrist, actuated, self.links):
+            self.refused += 1
+            return False
+        return True
+
+
 def _apart(candidates: ContactCandidates, rows: np.ndarray, placed: list, params: GraspParams
            ) -> np.ndarray:
     """`rows` without the candidates closer than min_contact_distance to a placed contact."""
@@ -409,6 +426,7 @@ def search_finger_grasps(
         posture = open_posture.copy()
         fixed = np.zeros(posture.size, dtype=bool)
         placed: dict[int, tuple] = {}  # finger -> (point, normal, face, point on its link)
+        lost_to_links = False
         residuals: dict[int, float] = {}
         skipped: set[int] = set()
         reachable = _Reachable(hand, points, normals, params, pruning)
@@ -416,19 +434,16 @@ def search_finger_grasps(
             finger, offered = _next_finger(hand, fixed, placed, skipped, reachable, candidates, params)
             free = model.finger_joints[finger]
             free = free[~fixed[free]]
-            settled = settled_links(moved, free, fixed | np.isin(np.arange(fixed.size), free))
-
-            def clear(actuated: np.ndarray, settled: list[str] = settled, wrist: np.ndarray = wrist) -> bool:
-                # The links this finger settles must clear the object, wherever its tip lands.
-                return not (settled and links_touch(hand, target, wrist, actuated, settled))
-
+            guard = _SettledLinks(hand, target, wrist,
+                                  settled_links(moved, free, fixed | np.isin(np.arange(fixed.size), free)))
             if offered is None:
                 reached = _closed_contact(hand, target, finger, posture, free, wrist, rng, params,
-                                          on_part, clear)
+                                          on_part, guard)
             else:
                 reached = _ik_contact(hand, finger, posture, free, points, normals, candidates,
-                                      offered, list(placed.values()), rng, params, pruning, clear)
+                                      offered, list(placed.values()), rng, params, pruning, guard)
             if reached is None:
+                lost_to_links = guard.refused > 0
                 # A hand of more than three fingers may grasp with some of them (a precision
                 # grasp): the others stay open, and must clear the object like the palm.
                 if count - len(skipped) - 1 < MIN_CONTACTS or free.size < IK_DOF:
@@ -438,7 +453,8 @@ def search_finger_grasps(
             posture, placed[finger], residuals[finger] = reached
             fixed[free] = True
         if len(placed) + len(skipped) < count:
-            rejected("unreachable")
+            # The finger that ended the pose reached a contact only with a link in the object.
+            rejected("collision" if lost_to_links else "unreachable")
             continue
         used = sorted(placed)
         contacts = [placed[f] for f in used]

@@ -52,21 +52,21 @@ def links_moved_by_joints(hand: Hand) -> list[set[str]]:
     by moving it from the open posture (as `HandModel.finger_joints` finds the fingers')."""
     model = hand.model
     open_posture = hand.spec.posture("open")
-    still = model.link_poses(open_posture)
     body = body_links(hand)
+    still = model.link_poses_of(open_posture, body)
     moved = []
     for joint in range(open_posture.size):
         probe = open_posture.copy()
         probe[joint] += 1e-2 if probe[joint] + 1e-2 <= model.upper[joint] else -1e-2
-        poses = model.link_poses(probe)
+        poses = model.link_poses_of(probe, body)
         moved.append({name for name in body if not np.allclose(poses[name], still[name])})
     return moved
 
 
-def settled_links(moved: list[set[str]], placed: np.ndarray, fixed: np.ndarray) -> list[str]:
-    """The body links that joints `placed` move and no joint still free (not in `fixed`,
-    a mask over the actuated joints) moves: where they are now is where the grasp has them."""
-    links = set().union(*(moved[j] for j in placed))
+def settled_links(moved: list[set[str]], joints: np.ndarray, fixed: np.ndarray) -> list[str]:
+    """The body links that `joints` move and no joint still free moves (`fixed`: a mask over
+    the actuated joints, `joints` among them): where they are now is where the grasp has them."""
+    links = set().union(*(moved[j] for j in joints))
     links -= set().union(*(moved[j] for j in np.flatnonzero(~fixed)))
     return sorted(links)
 

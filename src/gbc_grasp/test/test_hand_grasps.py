@@ -394,7 +394,6 @@ def test_the_links_a_placed_finger_settles_are_those_no_free_joint_moves(name: s
     first = hand.model.finger_joints[0]
     fixed = np.isin(np.arange(len(moved)), first)
     assert settled_links(moved, first, fixed) == expected
-    assert settled_links(moved, first, np.zeros(len(moved), dtype=bool)) == []
 
 
 def test_a_finger_whose_settled_links_touch_the_object_is_not_placed(hammer: SegmentedObject,
@@ -406,7 +405,41 @@ def test_a_finger_whose_settled_links_touch_the_object_is_not_placed(hammer: Seg
     monkeypatch.setattr(finger_search, "links_touch", lambda *args: True)
     with pytest.raises(GbcError) as error:
         plan_hand_grasps(hammer, params)
-    assert error.value.code == ErrorCode.HAND_UNREACHABLE
+    # Fingers that reach contacts only with a link in the object: a collision.
+    assert error.value.code == ErrorCode.HAND_COLLISION
+
+
+def test_a_finger_whose_settled_links_touch_tries_its_next_contact(hammer: SegmentedObject,
+                                                                  monkeypatch) -> None:
+    """Each finger's first reached contact is refused (as if a link sank into the object):
+    fingers go on to their next contacts, and some still reach one."""
+    import gbc_grasp.finger_search as finger_search
+
+    state = {"refuse": False, "refused": False}
+    outcomes = []
+    real_touch, real_ik = finger_search.links_touch, finger_search._ik_contact
+
+    def refusing_touch(*args) -> bool:
+        if state["refuse"]:
+            state.update(refuse=False, refused=True)
+            return True
+        return real_touch(*args)
+
+    def refusing_first(*args, **kwargs):
+        state.update(refuse=True, refused=False)
+        reached = real_ik(*args, **kwargs)
+        outcomes.append((state["refused"], reached is not None))
+        state["refuse"] = False
+        return reached
+
+    monkeypatch.setattr(finger_search, "links_touch", refusing_touch)
+    monkeypatch.setattr(finger_search, "_ik_contact", refusing_first)
+    params = dataclasses.replace(PARAMS, hand="allegro_right", fallback_to_next_part=False, hand_poses=60)
+    try:
+        plan_hand_grasps(hammer, params)
+    except GbcError:
+        pass  # whether a whole grasp is found does not matter here
+    assert (True, True) in outcomes  # a contact refused, then another one reached
 
 
 def test_a_pose_whose_open_hand_touches_the_object_places_no_finger(hammer: SegmentedObject,

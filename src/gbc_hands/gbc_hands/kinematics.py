@@ -43,6 +43,8 @@ class IkResult:
 def pseudo_inverse(matrix: np.ndarray) -> np.ndarray:
     """numpy.linalg.pinv of a small matrix, the same operations without its general-purpose
     wrapper (a third of an IK step's time)."""
+    if matrix.size == 0:
+        return np.zeros(matrix.shape[::-1])
     u, singular, vt = np.linalg.svd(matrix, full_matrices=False)
     large = singular > PINV_RCOND * singular[0]  # svd sorts them, largest first
     inverse = np.zeros_like(singular)

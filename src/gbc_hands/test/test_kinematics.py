@@ -111,7 +111,8 @@ def test_pseudo_inverse_is_numpys_pinv() -> None:
     rng = np.random.default_rng(5)
     normal = rng.normal(size=3)
     rates = np.cross(rng.normal(size=(4, 3)), normal).T  # a pad normal's rates: rank 2
-    for matrix in (rng.normal(size=(3, 4)), rng.normal(size=(3, 2)), rates, np.zeros((3, 4))):
+    matrices = (rng.normal(size=(3, 4)), rng.normal(size=(3, 2)), rates, np.zeros((3, 4)), np.zeros((3, 0)))
+    for matrix in matrices:
         np.testing.assert_array_equal(pseudo_inverse(matrix), np.linalg.pinv(matrix))
 
 
