@@ -9,7 +9,9 @@ of the chain that has heard of it:
 - sent on (by the stage before, or by the sender) to a stage that has not taken it within
   `take_timeout` seconds, though nodes of that stage have been seen alive: it was published
   while no node of the stage listened (dead, or restarting), and volatile topics keep
-  nothing for a node that joins later.
+  nothing for a node that joins later. The wait counts only while no live node of the stage
+  holds an input, and from the stage's last answer: a node that works on one input leaves
+  the next one queued, untaken, for as long as that work takes.
 `due(now)` returns those, once each; the watchdog answers them with NODE_DIED. An input
 the stage itself answers, or drops as a repeat of one it took (DROPPED), is never
 returned, and a live instance's input is never judged: a slow stage is not a dead one.
@@ -87,6 +89,7 @@ class LossTracker:
     # Stages a node of which has been seen: one runs here (a dead one is awaited back), so an
     # input sent to it and not taken is lost. An input for a stage never seen is not judged.
     stages_seen: set[str] = field(default_factory=set)
+    freed: dict[str, float] = field(default_factory=dict)  # stage -> when a node of it last answered
 
     def sent(self, topic: str, key: Key, header: Any, now: float) -> None:
         """An input on an entry topic."""
@@ -101,6 +104,7 @@ class LossTracker:
 
     def answered(self, stage: str, instance: str, key: Key, header: Any, now: float) -> None:
         self.alive(stage, instance, now)
+        self.freed[stage] = now
         position = self.chain.index(stage)
         if position == len(self.chain) - 1:
             self.finish(key)
@@ -110,6 +114,7 @@ class LossTracker:
     def dropped(self, stage: str, instance: str, key: Key, now: float) -> None:
         """A stage dropped the input as a repeat of one it took (answered on its own)."""
         self.alive(stage, instance, now)
+        self.freed[stage] = now
         item = self.tracked.get(key)
         if item is not None and item.holder is None and item.position == self.chain.index(stage):
             self.finish(key)
@@ -139,14 +144,16 @@ class LossTracker:
     def due(self, now: float) -> list[Lost]:
         """Inputs that no stage will answer, each returned once (then finished)."""
         dead = {i for i, heard in self.last_heard.items() if now - heard > self.lease}
+        busy = {self.chain[item.position] for item in self.tracked.values()
+                if item.holder is not None and item.holder not in dead}
         lost = []
         for item in list(self.tracked.values()):
             stage = self.chain[item.position]
             if item.holder is not None and item.holder in dead:
                 reason = (f"the {stage} node that took it died (no sign of life for "
                           f"{self.lease:g} s)")
-            elif (item.holder is None and stage in self.stages_seen
-                  and now - item.since > self.take_timeout):
+            elif (item.holder is None and stage in self.stages_seen and stage not in busy
+                  and now - max(item.since, self.freed.get(stage, item.since)) > self.take_timeout):
                 reason = (f"no {stage} node took it within {self.take_timeout:g} s of its sending "
                           "(no node of it listened: dead, restarting, or not yet matched)")
             else:

@@ -78,6 +78,19 @@ def test_inputs_sent_while_no_node_of_the_stage_listened_are_due_after_the_timeo
     assert "within 5 s" in lost[key(0)].reason
 
 
+def test_an_input_queued_behind_a_busy_live_node_waits_for_it(tracker):
+    through(tracker, 0, 1.0, upto="segmentation")  # a long segmentation: held until 20 s
+    tracker.sent("gbc/mesh", key(1), None, 1.5)  # queued behind it, not taken
+    heartbeats(tracker, 20.0)
+    assert tracker.due(20.0) == []
+    tracker.answered("segmentation", "segmentation#1", key(0), None, 20.0)
+    tracker.taken("superquadric", "superquadric#1", key(0), None, 20.0)
+    heartbeats(tracker, 24.9)
+    assert tracker.due(24.9) == []  # the node is free, but not for 5 s yet
+    lost = tracker.due(25.1)  # free for 5 s and still not taken: it never got it
+    assert [item.key for item in lost] == [key(1)] and lost[0].stage == "segmentation"
+
+
 def test_a_stage_never_seen_is_not_judged(tracker):
     tracker.sent("gbc/cloud", key(0), None, 1.0)  # no cloud_to_mesh node runs
     heartbeats(tracker, 100.0)
