@@ -434,8 +434,7 @@ def search_finger_grasps(
             finger, offered = _next_finger(hand, fixed, placed, skipped, reachable, candidates, params)
             free = model.finger_joints[finger]
             free = free[~fixed[free]]
-            guard = _SettledLinks(hand, target, wrist,
-                                  settled_links(moved, free, fixed | np.isin(np.arange(fixed.size), free)))
+            guard = _SettledLinks(hand, target, wrist, settled_links(moved, free, fixed))
             if offered is None:
                 reached = _closed_contact(hand, target, finger, posture, free, wrist, rng, params,
                                           on_part, guard)

@@ -48,26 +48,19 @@ def body_links(hand: Hand) -> list[str]:
 
 
 def links_moved_by_joints(hand: Hand) -> list[set[str]]:
-    """Per actuated joint, the body links (collision links but the fingertips) it moves, found
-    by moving it from the open posture (as `HandModel.finger_joints` finds the fingers')."""
-    model = hand.model
-    open_posture = hand.spec.posture("open")
-    body = body_links(hand)
-    still = model.link_poses_of(open_posture, body)
-    moved = []
-    for joint in range(open_posture.size):
-        probe = open_posture.copy()
-        probe[joint] += 1e-2 if probe[joint] + 1e-2 <= model.upper[joint] else -1e-2
-        poses = model.link_poses_of(probe, body)
-        moved.append({name for name in body if not np.allclose(poses[name], still[name])})
-    return moved
+    """Per actuated joint, the body links (collision links but the fingertips) it moves."""
+    body = set(body_links(hand))
+    return [set(moved & body) for moved in hand.model.joint_links]
 
 
 def settled_links(moved: list[set[str]], joints: np.ndarray, fixed: np.ndarray) -> list[str]:
-    """The body links that `joints` move and no joint still free moves (`fixed`: a mask over
-    the actuated joints, `joints` among them): where they are now is where the grasp has them."""
+    """The body links that `joints` move and that no joint still free moves once `joints` are
+    fixed too (`fixed`: a mask over the actuated joints, those fixed before): where they are
+    now is where the grasp has them."""
+    still_free = ~fixed
+    still_free[joints] = False
     links = set().union(*(moved[j] for j in joints))
-    links -= set().union(*(moved[j] for j in np.flatnonzero(~fixed)))
+    links -= set().union(*(moved[j] for j in np.flatnonzero(still_free)))
     return sorted(links)
 
 

@@ -392,8 +392,7 @@ def test_the_links_a_placed_finger_settles_are_those_no_free_joint_moves(name: s
     hand = load_hand(name)
     moved = links_moved_by_joints(hand)
     first = hand.model.finger_joints[0]
-    fixed = np.isin(np.arange(len(moved)), first)
-    assert settled_links(moved, first, fixed) == expected
+    assert settled_links(moved, first, np.zeros(len(moved), dtype=bool)) == expected
 
 
 def test_a_finger_whose_settled_links_touch_the_object_is_not_placed(hammer: SegmentedObject,

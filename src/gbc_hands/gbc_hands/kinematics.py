@@ -91,6 +91,7 @@ class HandModel:
             if not self.within_limits(values):
                 raise _fail(spec, f"posture {name!r} {posture} is outside the joint limits")
         self.finger_joints = self._finger_joints()
+        self.joint_links = self._joint_links()
         self._link_pose_cache: dict[bytes, dict[str, np.ndarray]] = {}
 
     def _moves(self, body: int) -> bool:
@@ -166,6 +167,20 @@ class HandModel:
             if not moved[i].any():
                 raise _fail(self.spec, f"no actuated joint moves finger {finger.name!r}")
         return [np.flatnonzero(row) for row in moved]
+
+    def _joint_links(self) -> list[frozenset[str]]:
+        """Per actuated joint, the URDF links it moves (by a probe from the open posture, as
+        `_finger_joints`): once per hand, since a grasp search asks it for every finger."""
+        open_posture = self.spec.posture("open")
+        links = list(self.urdf.links)
+        still = self.link_poses_of(open_posture, links)
+        moved = []
+        for k in range(len(open_posture)):
+            probe = open_posture.copy()
+            probe[k] += 1e-2 if probe[k] + 1e-2 <= self.upper[k] else -1e-2
+            poses = self.link_poses_of(probe, links)
+            moved.append(frozenset(name for name in links if not np.allclose(poses[name], still[name])))
+        return moved
 
     def full_positions(self, actuated: np.ndarray) -> np.ndarray:
         """Every moving joint's value (order of `moving_joints`)."""
