@@ -42,6 +42,7 @@ from gbc_grasp.hand_result import REASON_CODES, HandGraspCandidate, HandSearchRe
 from gbc_grasp.jaw_search import search_jaw_grasps
 from gbc_grasp.params import GraspParams
 from gbc_grasp.planner import STAGE, part_order, plan_grasp
+from gbc_grasp.pre_shape import pre_shape_posture
 from gbc_grasp.sampler import sample_candidates
 from gbc_hands import NO_HAND, Hand, ObjectCollider, load_hand
 
@@ -161,7 +162,7 @@ def plan_hand_grasps(
             qualities = [g.epsilon * held_share(hand, f) for g, f in zip(search.grasps, forces, strict=True)]
             order = sorted(range(len(forces)), key=lambda i: -qualities[i])
             ranked = [search.grasps[i] for i in order]
-            grasps = [_to_grasp(search.grasps[i], rank, hand, segmented, part, params, forces[i])
+            grasps = [_to_grasp(search.grasps[i], rank, hand, segmented, part, params, forces[i], target)
                       for rank, i in enumerate(order)]
             return HandPlan(grasps, part, search, ranked)
         if deadline.expired():
@@ -230,10 +231,16 @@ def held_share(hand: Hand, force: float) -> float:
 
 
 def _to_grasp(found: HandGraspCandidate, rank: int, hand: Hand, segmented: SegmentedObject,
-              part: int, params: GraspParams, force: float) -> Grasp:
-    """The grasp message of a candidate; `force` (N) is its LP force for the payload."""
+              part: int, params: GraspParams, force: float, target: ObjectCollider) -> Grasp:
+    """The grasp message of a candidate; `force` (N) is its LP force for the payload. A jaw
+    opens fully before it closes; a multi-finger hand from its pre-shape (`gbc_grasp.pre_shape`)."""
     spec = hand.spec
     names = list(spec.actuated_joints)
+    if spec.parallel_jaw:
+        pre_grasp = spec.posture("open")
+    else:
+        pre_grasp = pre_shape_posture(hand, target, found.wrist, found.approach, found.posture,
+                                      found.normals, found.finger_indices())
     return Grasp(
         contacts=[Contact(p, n, finger=int(i), face=int(f)) for i, p, n, f in zip(
             found.finger_indices(), found.points, found.normals, found.faces, strict=True)],
@@ -247,7 +254,7 @@ def _to_grasp(found: HandGraspCandidate, rank: int, hand: Hand, segmented: Segme
         hand_name=spec.name,
         id=f"{segmented.object_id}/{rank}",
         grasp_pose=Pose(found.wrist[:3, 3], Rotation.from_matrix(found.wrist[:3, :3]).as_quat()),
-        pre_grasp_posture=Posture(names, [float(v) for v in spec.posture("open")]),
+        pre_grasp_posture=Posture(names, [float(v) for v in pre_grasp]),
         grasp_posture=Posture(names, [float(v) for v in found.posture]),
         pre_grasp_approach=GripperTranslation(found.approach, spec.pre_grasp_approach.desired,
                                               spec.pre_grasp_approach.min),

@@ -456,3 +456,41 @@ def test_a_pose_whose_open_hand_touches_the_object_places_no_finger(hammer: Segm
         plan_hand_grasps(hammer, params)
     assert error.value.code == ErrorCode.HAND_COLLISION
     assert "40 wrist poses" in str(error.value)
+
+
+@pytest.mark.parametrize("name", ["allegro_right", "barrett_bh282"])
+def test_a_multi_finger_grasp_closes_from_a_pre_shape_clear_of_the_object(hammer: SegmentedObject,
+                                                                          name: str) -> None:
+    """The pre-grasp posture backs each pad off its contact along the normal, and the hand
+    there, at the pre-grasp pose and all along its closing motion, touches nothing (trimesh's
+    collision manager, at other fractions of the motion than the planner's)."""
+    hand = load_hand(name)
+    plan = plan_hand_grasps(hammer, dataclasses.replace(PARAMS, hand=name))
+    assert plan.grasps, "no grasp"
+    reference = trimesh.collision.CollisionManager()
+    reference.add_object("object", trimesh.Trimesh(hammer.mesh.vertices, hammer.mesh.faces, process=False))
+    open_posture = np.asarray(hand.spec.posture("open"))
+    shaped = 0
+    for grasp in plan.grasps:
+        shape = np.array(grasp.pre_grasp_posture.positions)
+        closed = np.array(grasp.grasp_posture.positions)
+        assert hand.model.within_limits(shape)
+        if np.allclose(shape, open_posture):
+            continue
+        shaped += 1
+        wrist = _wrist(grasp)
+        pre_grasp = wrist.copy()
+        approach = grasp.pre_grasp_approach
+        pre_grasp[:3, 3] -= approach.desired_distance * np.asarray(approach.direction)
+        sweep = [(wrist, shape + s * (closed - shape)) for s in np.linspace(0, 0.7, 8)]
+        placements = [(pre_grasp, shape), *sweep]
+        for pose, posture in placements:
+            links = hand.model.link_poses(posture)
+            for link, mesh in hand.collider.meshes.items():
+                assert not reference.in_collision_single(mesh, transform=pose @ links[link]), link
+        pads, _ = hand.model.pad_frames(shape)
+        for contact in grasp.contacts:
+            pad = (wrist @ np.append(pads[contact.finger], 1.0))[:3]
+            away = np.dot(pad - np.asarray(contact.position), contact.normal)
+            assert away >= 0.005, f"finger {contact.finger}'s pad is {away * 1e3:.1f} mm out along its normal"
+    assert shaped >= len(plan.grasps) / 2, f"{shaped} of {len(plan.grasps)} grasps pre-shaped"

@@ -36,6 +36,11 @@ COUPLING_IMPEDANCE = (0.99, 0.999, 0.001, 0.5, 2.0)
 # limit (an object slowly turning in the pads); the noslip pass removes that creep.
 NOSLIP_ITERATIONS = 10
 MIN_LEVER = 0.01  # m: a joint whose pad lever is shorter is capped as if it were this long
+# Contacts as stiff as the step allows. MuJoCo's default (a 20 ms time constant, impedance
+# 0.9-0.95) lets a finger servo sink millimetres into a light object (a 6 g spoon: 6 mm
+# under a 4 N thumb), deeper than a thin handle is wide; these keep it to a few tenths.
+CONTACT_TIME_CONSTANT = 0.005  # s, at least two steps (MuJoCo's stability rule)
+CONTACT_IMPEDANCE = (0.95, 0.99, 0.001, 0.5, 2.0)
 
 
 @dataclass
@@ -53,6 +58,11 @@ class Scene:
     link_bodies: dict[str, int]  # link name -> body id (links with geometry)
     object_com: np.ndarray  # (3,) centre of mass in the object's frame
     params: SimulationParams
+
+
+def contact_solref(params: SimulationParams) -> list[float]:
+    """Time constant and damping ratio of every hand-object contact."""
+    return [max(CONTACT_TIME_CONSTANT, 2.0 * params.timestep), 1.0]
 
 
 def _pad_levers(hand: Hand, posture: np.ndarray) -> np.ndarray:
@@ -85,6 +95,7 @@ def _add_hand_geometry(spec: mujoco.MjSpec, hand: Hand, params: SimulationParams
             body.add_geom(
                 type=mujoco.mjtGeom.mjGEOM_MESH, meshname=name, contype=HAND_GROUP,
                 conaffinity=OBJECT_GROUP, condim=4, friction=friction, density=0.0,
+                solref=contact_solref(params), solimp=list(CONTACT_IMPEDANCE),
             )
         with_geometry.append(link)
     return with_geometry
@@ -136,7 +147,8 @@ def _add_object(spec: mujoco.MjSpec, pieces: list[np.ndarray], mesh: trimesh.Tri
         name = f"object/piece_{index}"
         spec.add_mesh(name=name, uservert=np.asarray(vertices).reshape(-1).tolist())
         body.add_geom(type=mujoco.mjtGeom.mjGEOM_MESH, meshname=name, contype=OBJECT_GROUP,
-                      conaffinity=HAND_GROUP, condim=4, friction=friction, density=0.0)
+                      conaffinity=HAND_GROUP, condim=4, friction=friction, density=0.0,
+                      solref=contact_solref(params), solimp=list(CONTACT_IMPEDANCE))
     # Mass and inertia of the exact closed mesh (the pieces overlap and over-cover it).
     mesh.density = params.density
     inertia = mesh.moment_inertia

@@ -34,6 +34,7 @@ from scipy.spatial.transform import Rotation
 from gbc_common.headless import import_mujoco
 from gbc_physics.params import GRAVITY
 from gbc_physics.scene import Scene
+from gbc_physics.squeeze import balanced_forces
 
 mujoco = import_mujoco()
 
@@ -134,9 +135,20 @@ def _object_in_hand(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
 
 
 def squeeze_targets(scene: Scene, grasp: GraspToSimulate) -> np.ndarray:
-    """Joint targets that drive every contact's pad `squeeze_depth` into the surface."""
+    """Joint targets for the squeeze: the pads push with balanced forces
+    (`gbc_physics.squeeze`) up to the trial's force limit, or, when the contacts admit no
+    internal force, every pad is driven `squeeze_depth` into the surface."""
     model = scene.hand.model
     rotation_t = grasp.wrist[:3, :3].T
+    limit = min(grasp.finger_force, scene.hand.spec.max_finger_force)
+    forces = balanced_forces(grasp.contact_points, grasp.contact_normals, scene.params.friction, limit)
+    if forces is not None:
+        torques = np.zeros(len(grasp.grasp_posture))
+        for force, finger in zip(forces, grasp.contact_fingers, strict=True):
+            _, _, jac_p, _ = model.pad_jacobian(grasp.grasp_posture, int(finger))
+            torques += jac_p.T @ (rotation_t @ force)
+        # The trial's gains (`_finger_force` has scaled them): error = torque / gain.
+        return grasp.grasp_posture + torques / scene.model.actuator_gainprm[:, 0]
     rows, goals = [], []
     for normal, finger in zip(grasp.contact_normals, grasp.contact_fingers, strict=True):
         _, _, jac_p, _ = model.pad_jacobian(grasp.grasp_posture, int(finger))

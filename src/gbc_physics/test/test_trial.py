@@ -208,3 +208,18 @@ def test_only_a_parallel_jaw_squeezes_with_the_grasps_force(pinch):
     assert squeeze_force(pinch(), jaw) == jaw.spec.max_finger_force  # no force given
     assert squeeze_force(dataclasses.replace(asked, hand_name="barrett_bh282"), fingers) == \
         fingers.spec.max_finger_force
+
+
+def _deepest_penetration(scene) -> float:
+    data = scene.data
+    return max((-float(c.dist) for c in data.contact[: data.ncon]), default=0.0)
+
+
+def test_a_light_object_squeezed_at_full_force_is_not_sunk_into(box, pinch):
+    """A 16 g box pinched at the Franka Hand's 70 N. With MuJoCo's default contact softness
+    the pads sink 2.4 mm into it and push with 5 N; the scene's contacts: 0.7 mm, 52 N."""
+    hand = load_hand("franka_hand")
+    scene = Simulator().scene(box, hand, SimulationParams(density=100.0))
+    forces = _squeezed_finger_forces(scene, grasp_to_simulate(pinch(), hand))
+    assert len(forces) == 2 and all(f > 0.5 * hand.spec.max_finger_force for f in forces), forces
+    assert _deepest_penetration(scene) < 1e-3
