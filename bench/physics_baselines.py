@@ -54,7 +54,8 @@ def _assemble(found: HandGraspCandidate, hand: Hand, segmented: SegmentedObject,
               params: GraspParams, candidates: ContactCandidates) -> Grasp:
     force = required_normal_force(found.wrenches, payload_of(segmented, params), candidates.center,
                                   candidates.length)
-    return _to_grasp(found, 0, hand, segmented, part, params, force)
+    target = ObjectCollider(segmented.mesh.vertices, segmented.mesh.faces)
+    return _to_grasp(found, 0, hand, segmented, part, params, force, target)
 
 
 def _ranked_pairs(hand: Hand, target: ObjectCollider, candidates: ContactCandidates,

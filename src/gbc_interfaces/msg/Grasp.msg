@@ -19,7 +19,7 @@ float64 grasp_quality          # what to rank by, as moveit_msgs/Grasp: epsilon 
 # With a hand: the wrist (the hand's wrist_link, MoveIt's end-effector parent link) pose in
 # header.frame_id. With hand "none": the contact centroid, identity orientation.
 geometry_msgs/PoseStamped grasp_pose   # wrist pose (hand) or contact centroid (hand "none"), in header.frame_id
-trajectory_msgs/JointTrajectory pre_grasp_posture   # open hand: the actuated joints, one point at time_from_start 1 s; no points with hand "none"
+trajectory_msgs/JointTrajectory pre_grasp_posture   # the actuated joints before closing: a jaw fully open, a multi-finger hand pre-shaped (pads backed off their contacts); one point at time_from_start 1 s; no points with hand "none"
 trajectory_msgs/JointTrajectory grasp_posture       # closed on the contacts (pads on them), one point at 1 s
 GripperTranslation pre_grasp_approach    # direction the wrist moves to reach grasp_pose
 GripperTranslation post_grasp_retreat    # direction it moves away after closing
