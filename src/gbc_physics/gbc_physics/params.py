@@ -38,12 +38,12 @@ class SimulationParams:
     friction: float = 0.5  # Coulomb mu between pads and object (the planner's default)
     density: float = 1000.0  # kg/m^3 of the object's closed volume (MuJoCo's default, water)
     timestep: float = 0.002  # s
-    approach_time: float = 0.3  # s: wrist from pre-grasp to grasp pose, hand open
+    approach_time: float = 0.3  # s: wrist from pre-grasp to grasp pose, fingers in the pre-grasp posture
     # Fingers close about as fast as real ones (the Barrett's 1 s, the Franka Hand's
     # 0.05 m/s): a faster ramp than the force-capped servos can track makes them lag, then
     # strike the object and knock it out of the hand.
-    close_time: float = 1.0  # s: fingers from the open to the grasp posture
-    squeeze_time: float = 0.6  # s: targets pushed past the contacts, forces capped by the hand
+    close_time: float = 1.0  # s: fingers from the pre-grasp to the grasp posture
+    squeeze_time: float = 0.6  # s: the balanced squeeze (gbc_physics.squeeze), forces capped by the hand
     squeeze_depth: float = 0.01  # m the pads are driven past the surface
     force_error: float = 0.005  # m of pad error at which a finger reaches its force limit
     lift_height: float = 0.10  # m, along -gravity
