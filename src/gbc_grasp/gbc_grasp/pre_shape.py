@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from gbc_grasp.hand_placement import world_poses
 from gbc_hands import Hand, ObjectCollider
 
 PRE_SHAPE_DISTANCES = (0.02, 0.01)  # m the pads back off, most open first
@@ -31,8 +32,8 @@ def backed_off_posture(hand: Hand, posture: np.ndarray, normals: np.ndarray, fin
     """`posture` (actuated joints) with each of `fingers`' pads moved `distance` along its
     contact's outward normal (`normals`, wrist frame), as near as the joint limits allow."""
     model = hand.model
-    goals = {int(f): model.pad_jacobian(posture, int(f))[0] + distance * np.asarray(n)
-             for n, f in zip(normals, fingers, strict=True)}
+    pads, _ = model.pad_frames(posture)
+    goals = {int(f): pads[int(f)] + distance * np.asarray(n) for n, f in zip(normals, fingers, strict=True)}
     current = np.array(posture, dtype=np.float64)
     for _ in range(IK_STEPS):
         rows, errors = [], []
@@ -47,9 +48,8 @@ def backed_off_posture(hand: Hand, posture: np.ndarray, normals: np.ndarray, fin
 
 
 def _hand_touches(hand: Hand, target: ObjectCollider, wrist: np.ndarray, posture: np.ndarray) -> bool:
-    collider = hand.collider
-    collider.set_poses({name: wrist @ pose for name, pose in hand.model.link_poses(posture).items()})
-    return collider.intersects(target) is not None
+    hand.collider.set_poses(world_poses(hand, wrist, posture))
+    return hand.collider.intersects(target) is not None
 
 
 def clear_pre_shape(hand: Hand, target: ObjectCollider, wrist: np.ndarray, pre_grasp_wrist: np.ndarray,

@@ -138,24 +138,18 @@ def squeeze_targets(scene: Scene, grasp: GraspToSimulate) -> np.ndarray:
     """Joint targets for the squeeze: the pads push with balanced forces
     (`gbc_physics.squeeze`) up to the trial's force limit, or, when the contacts admit no
     internal force, every pad is driven `squeeze_depth` into the surface."""
-    model = scene.hand.model
     rotation_t = grasp.wrist[:3, :3].T
+    jacobians = [scene.hand.model.pad_jacobian(grasp.grasp_posture, int(finger))[2]
+                 for finger in grasp.contact_fingers]
     limit = min(grasp.finger_force, scene.hand.spec.max_finger_force)
     forces = balanced_forces(grasp.contact_points, grasp.contact_normals, scene.params.friction, limit)
     if forces is not None:
-        torques = np.zeros(len(grasp.grasp_posture))
-        for force, finger in zip(forces, grasp.contact_fingers, strict=True):
-            _, _, jac_p, _ = model.pad_jacobian(grasp.grasp_posture, int(finger))
-            torques += jac_p.T @ (rotation_t @ force)
+        torques = sum(jac_p.T @ (rotation_t @ force) for jac_p, force in zip(jacobians, forces, strict=True))
         # The trial's gains (`_finger_force` has scaled them): error = torque / gain.
         return grasp.grasp_posture + torques / scene.model.actuator_gainprm[:, 0]
-    rows, goals = [], []
-    for normal, finger in zip(grasp.contact_normals, grasp.contact_fingers, strict=True):
-        _, _, jac_p, _ = model.pad_jacobian(grasp.grasp_posture, int(finger))
-        rows.append(jac_p)
-        goals.append(-scene.params.squeeze_depth * (rotation_t @ normal))
-    jac = np.concatenate(rows)
-    goal = np.concatenate(goals)
+    jac = np.concatenate(jacobians)
+    depth = scene.params.squeeze_depth
+    goal = np.concatenate([-depth * (rotation_t @ normal) for normal in grasp.contact_normals])
     step = jac.T @ np.linalg.solve(jac @ jac.T + SQUEEZE_DAMPING * np.eye(len(goal)), goal)
     return grasp.grasp_posture + step
 
