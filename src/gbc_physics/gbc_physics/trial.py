@@ -4,11 +4,12 @@ The protocol (docs/physics.md states it too), all in the object's frame, gravity
 the tests:
 1. the hand, open (pre-grasp posture), at the pre-grasp pose; the wrist moves along the
    approach to the grasp pose (`approach_time`);
-2. the fingers move to the grasp posture (`close_time`), then their targets are pushed
-   `squeeze_depth` past the contacts along the surface normals (`squeeze_time`), each
-   actuator's force capped so no pad pushes harder than `finger_force` (for a parallel
-   jaw the grasp's `max_contact_force`, else the hand's `max_finger_force`:
-   `gbc_physics.validate.squeeze_force`);
+2. the fingers move to the grasp posture (`close_time`), then squeeze (`squeeze_time`):
+   a parallel jaw's pads are driven `squeeze_depth` past the contacts along the surface
+   normals, a multi-finger hand's pads push with balanced internal forces
+   (`squeeze_targets`); each actuator's force capped so no pad pushes harder than
+   `finger_force` (for a parallel jaw the grasp's `max_contact_force`, else the hand's
+   `max_finger_force`: `gbc_physics.validate.squeeze_force`);
 3. reference: the object's pose in the hand's wrist frame (the wrist link where the
    simulated hand is, so the arm's give under the load does not count as a slip), and the
    fingers touching it;
@@ -135,14 +136,20 @@ def _object_in_hand(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
 
 
 def squeeze_targets(scene: Scene, grasp: GraspToSimulate) -> np.ndarray:
-    """Joint targets for the squeeze: the pads push with balanced forces
-    (`gbc_physics.squeeze`) up to the trial's force limit, or, when the contacts admit no
-    internal force, every pad is driven `squeeze_depth` into the surface."""
+    """Joint targets for the squeeze. A multi-finger hand's pads push with balanced forces
+    (`gbc_physics.squeeze`) up to the trial's force limit. A parallel jaw, and contacts
+    that admit no internal force, drive every pad `squeeze_depth` into the surface under
+    the force cap: a force-controlled gripper closes until its force limit, wherever the
+    surface really is (a jaw's two pads are balanced by construction, and a target that
+    stops just past the planned contacts leaves a grip on a surface seen a few millimetres
+    off loose)."""
     rotation_t = grasp.wrist[:3, :3].T
     jacobians = [scene.hand.model.pad_jacobian(grasp.grasp_posture, int(finger))[2]
                  for finger in grasp.contact_fingers]
-    limit = min(grasp.finger_force, scene.hand.spec.max_finger_force)
-    forces = balanced_forces(grasp.contact_points, grasp.contact_normals, scene.params.friction, limit)
+    forces = None
+    if not scene.hand.spec.parallel_jaw:
+        limit = min(grasp.finger_force, scene.hand.spec.max_finger_force)
+        forces = balanced_forces(grasp.contact_points, grasp.contact_normals, scene.params.friction, limit)
     if forces is not None:
         torques = sum(jac_p.T @ (rotation_t @ force) for jac_p, force in zip(jacobians, forces, strict=True))
         # The trial's gains (`_finger_force` has scaled them): error = torque / gain.
