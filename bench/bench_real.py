@@ -44,7 +44,8 @@ from gbc_handle.dataset import SHIPPED_FEATURES, load_training_set
 from gbc_handle.train import SHIPPED_CONFIG, TrainConfig, train
 from gbc_objects.catalog import shared_objects
 from gbc_segmentation import CloudToMeshParams, cloud_to_mesh, segment
-from gbc_tools.pipeline import PipelineConfig, run_pipeline
+from gbc_tools.pipeline import PipelineConfig, load_config, run_pipeline
+from gbc_tools.suite import default_params_file
 
 TITLE = "Real meshes: the handle a person holds, segmentation and speed"
 REPEATS = 3
@@ -110,14 +111,16 @@ def _weights(model, directory: Path, name: str) -> HandleParams:
     return HandleParams(weights_path=str(model.save(directory / f"{name}.json")))
 
 
-def _run_object(name, group, mesh, labels, handle, config) -> dict:
+def _run_object(name, group, mesh, labels, handle, config, service_config) -> dict:
     runs = [run_pipeline(mesh, config) for _ in range(REPEATS)]
     result = runs[0]
     timings = {key: statistics.median(r.timings.get(key, float("nan")) for r in runs)
                for key in ("segmentation", "superquadric", "handle", "grasp", "total")}
+    service_total = statistics.median(run_pipeline(mesh, service_config).timings["total"]
+                                      for _ in range(REPEATS))
     row = {"name": name, "group": group, "faces": mesh.face_count, "vertices": mesh.vertex_count,
            "success": result.status.success, "status": result.status.message, "timings": timings,
-           "segmented": result.segmented, "handle_mask": handle}
+           "service_total": service_total, "segmented": result.segmented, "handle_mask": handle}
     if result.segmented is None:
         return row
     row["parts"] = len(result.segmented.parts)
@@ -146,9 +149,10 @@ def run(report) -> None:
     names = [o[0] for o in objects if o[1] == "psb"]
     dev, held = split(names)
     config = PipelineConfig()
+    service_config = load_config(default_params_file())
     results = {}
     for index, (name, group, mesh, labels, handle) in enumerate(objects, 1):
-        results[name] = _run_object(name, group, mesh, labels, handle, config)
+        results[name] = _run_object(name, group, mesh, labels, handle, config, service_config)
         report.progress(f"real {index}/{len(objects)} {name}")
 
     data = load_training_set(SHIPPED_FEATURES)
@@ -182,15 +186,21 @@ def run(report) -> None:
             "yes" if row.get("contacts_on_handle") else "NO",
             row.get("rand_error", float("nan")), t["segmentation"],
             1e4 * t["segmentation"] / row["faces"], t["total"],
-            paper_seconds(row["vertices"]) / t["total"],
+            paper_seconds(row["vertices"]) / t["total"], row["service_total"],
+            paper_seconds(row["vertices"]) / row["service_total"],
         ])
     report.table(
         ["object", "split", "faces", "parts", "fitted classes", "handle right (shipped)",
          "chosen part's handle share", "handle right (paper's net)", "contacts on the handle",
          "1 - Rand index", "segmentation (s)", "segmentation per 10k faces (s)",
-         "pipeline (s)", "speed-up over the paper"],
+         "pipeline (s)", "speed-up over the paper", "pipeline, the suite's parameters (s)",
+         "speed-up, the suite's parameters"],
         table,
-        caption=f"Default pipeline (4 fingers), median of {REPEATS} runs per object.",
+        caption=f"Default pipeline (4 fingers), median of {REPEATS} runs per object. The suite's "
+        "parameters: the pipeline as the full-grasp service and the topic pipeline run it "
+        "(src/gbc_bringup/config/gbc.yaml: 8 certified grasps ranked and 2 refined, against the "
+        "library's 32 and 4; the whole-pipeline benchmark's setting): the same parts and handle, "
+        "the grasp search stopped after 8 certified grasps.",
     )
 
     def share(selected: list[dict], key: str) -> str:
@@ -206,19 +216,20 @@ def run(report) -> None:
                 continue
             seg = [1e4 * r["timings"]["segmentation"] / r["faces"] for r in selected]
             speed = [paper_seconds(r["vertices"]) / r["timings"]["total"] for r in selected]
+            service_speed = [paper_seconds(r["vertices"]) / r["service_total"] for r in selected]
             summary.append([
                 category, part_name, len(selected), share(selected, "right"),
                 share(selected, "paper_right"),
                 share(selected, "real_right") if members is held else "-",
                 share(selected, "contacts_on_handle"),
                 float(np.mean([r.get("rand_error", 1.0) for r in selected])),
-                max(seg), min(speed),
+                max(seg), min(speed), min(service_speed),
             ])
     report.table(
         ["category", "objects", "n", "handle right: shipped", "paper's net (baseline)",
          f"shipped recipe + dev-split real pairs x{REAL_COPIES}", "contacts all on the handle",
          "mean 1 - Rand index", "worst segmentation per 10k faces (s)",
-         "smallest speed-up over the paper"],
+         "smallest speed-up over the paper", "the same, the suite's parameters"],
         summary,
         caption="Targets: handle right >= 85 % on cups, vases and the shared objects; "
         "segmentation <= 0.1 s per 10k faces on every mesh; speed-up >= 20x on every real mesh.",
@@ -247,4 +258,6 @@ def run(report) -> None:
                       + [c[3] for c in clouds]))
     report.result("smallest_real_speedup",
                   min(paper_seconds(r["vertices"]) / r["timings"]["total"] for r in rows))
+    report.result("smallest_real_speedup_suite_parameters",
+                  min(paper_seconds(r["vertices"]) / r["service_total"] for r in rows))
 

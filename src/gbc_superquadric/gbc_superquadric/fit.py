@@ -81,7 +81,7 @@ from gbc_superquadric.completion import hidden_side
 from gbc_superquadric.free_space import PartHull, SeenFreeSpace
 from gbc_superquadric.model import unbend_points
 from gbc_superquadric.params import FitParams
-from gbc_superquadric.selection import coverage_distance, first_order_distance
+from gbc_superquadric.selection import coverage_distances, first_order_distance
 
 DEFAULT_PARAMS = FitParams()
 STAGE = "superquadric"  # the stage name a TIMEOUT names
@@ -668,10 +668,9 @@ def _surface_scores(
         solver.local_points(vectors, frames, points), vectors[:, solver.SHAPE]
     )
     fitted = first_order_distance(residual, gradient).mean(axis=1)
-    return [
-        (float(fitted[i]), coverage_distance(_unit_superquadric(vectors[i], frames[i]), tree))
-        for i in range(len(candidates))
-    ]
+    covered = coverage_distances(
+        [_unit_superquadric(vectors[i], frames[i]) for i in range(len(candidates))], tree)
+    return [(float(fitted[i]), float(covered[i])) for i in range(len(candidates))]
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,7 @@ import numpy as np
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.geometry import sample_surface
 from gbc_common.model import ObjectMesh, Superquadric
-from gbc_superquadric.model import outward_normals, parametric_points
+from gbc_superquadric.model import bend_points, outward_normals, parametric_points, signed_power, taper
 
 
 def _latitudes(count: int, e1: float) -> np.ndarray:
@@ -39,15 +39,52 @@ def superquadric_mesh(sq: Superquadric, resolution: int = 24) -> tuple[np.ndarra
     `resolution` is the number of uniform latitude rows; the longitude count is twice it.
     About 8 resolution^2 triangles.
     """
+    eta, omega, faces = _grid(sq, resolution)
+    return parametric_points(sq, eta, omega), faces
+
+
+def superquadric_meshes(
+    superquadrics: list[Superquadric], resolution: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The meshes of several superquadrics at once, one numpy evaluation for all of them
+    (the model choice scores a dozen candidates a part; per candidate, the evaluation's
+    fixed cost is most of its time): (vertices (V, 3), faces (F, 3) into them, owner (F,)
+    the index of each face's superquadric). Each mesh is `superquadric_mesh`'s."""
+    grids = [_grid(sq, resolution) for sq in superquadrics]
+    sizes = np.array([eta.size for eta, _, _ in grids])
+    starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+    owner_of_vertex = np.repeat(np.arange(len(grids)), sizes)
+
+    def per_vertex(values) -> np.ndarray:
+        return np.asarray(values, dtype=np.float64)[owner_of_vertex]
+
+    eta = np.concatenate([eta for eta, _, _ in grids])
+    omega = np.concatenate([omega for _, omega, _ in grids])
+    a1, a2, a3, e1, e2, kx, ky, bend = (
+        per_vertex([getattr(sq, name) for sq in superquadrics])
+        for name in ("a1", "a2", "a3", "e1", "e2", "kx", "ky", "bend")
+    )
+    ce = signed_power(np.cos(eta), e1)
+    x = a1 * ce * signed_power(np.cos(omega), e2)
+    y = a2 * ce * signed_power(np.sin(omega), e2)
+    z = a3 * signed_power(np.sin(eta), e1)
+    X, Y, Z = bend_points(*taper(x, y, z, a3, kx, ky), a3, bend)
+    rotations = np.stack([sq.rotation_matrix() for sq in superquadrics])[owner_of_vertex]
+    positions = np.stack([np.asarray(sq.position, dtype=np.float64) for sq in superquadrics])
+    vertices = np.einsum("vij,vj->vi", rotations, np.stack([X, Y, Z], axis=-1)) + positions[owner_of_vertex]
+    faces = np.concatenate([f + start for (_, _, f), start in zip(grids, starts, strict=True)])
+    owner = np.repeat(np.arange(len(grids)), [f.shape[0] for _, _, f in grids])
+    return vertices, faces, owner
+
+
+def _grid(sq: Superquadric, resolution: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The mesh's parameters: (eta (V,), omega (V,), faces (F, 3)), the two poles last."""
     if resolution < 3:
         raise GbcError(ErrorCode.INVALID_PARAMETER, f"mesh resolution must be >= 3, got {resolution}")
     eta = _latitudes(resolution, sq.e1)
     omega = _longitudes(2 * resolution, sq.e2)
     rows, cols = eta.size, omega.size
     grid_eta, grid_omega = np.meshgrid(eta, omega, indexing="ij")
-    ring = parametric_points(sq, grid_eta.ravel(), grid_omega.ravel())
-    poles = parametric_points(sq, np.array([-np.pi / 2, np.pi / 2]), np.zeros(2))
-    vertices = np.concatenate([ring, poles])
     south, north = rows * cols, rows * cols + 1
 
     index = np.arange(rows * cols).reshape(rows, cols)
@@ -60,7 +97,9 @@ def superquadric_mesh(sq: Superquadric, resolution: int = 24) -> tuple[np.ndarra
     faces = [quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]]
     faces.append(np.stack([np.full(cols, south), nxt[0], index[0]], axis=-1))
     faces.append(np.stack([np.full(cols, north), index[-1], nxt[-1]], axis=-1))
-    return vertices, np.concatenate(faces).astype(np.int64)
+    return (np.concatenate([grid_eta.ravel(), [-np.pi / 2, np.pi / 2]]),
+            np.concatenate([grid_omega.ravel(), [0.0, 0.0]]),
+            np.concatenate(faces).astype(np.int64))
 
 
 def surface_points(

@@ -15,7 +15,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from gbc_common.model import Superquadric
-from gbc_superquadric.mesh import superquadric_mesh
+from gbc_superquadric.mesh import superquadric_meshes
 
 # Coarse meshes suffice: the samples only have to cover the surface evenly.
 MESH_RESOLUTION = 7
@@ -28,20 +28,26 @@ def first_order_distance(residual: np.ndarray, gradient: np.ndarray) -> np.ndarr
     return np.abs(residual) / np.maximum(norm, 1e-12)
 
 
-def coverage_distance(sq: Superquadric, tree: cKDTree) -> float:
-    """Area-weighted mean distance from the surface of `sq` to the data (`tree`): large
-    where the model has surface with no data near it.
+def coverage_distances(superquadrics: list[Superquadric], tree: cKDTree) -> np.ndarray:
+    """Per superquadric, the area-weighted mean distance from its surface to the data
+    (`tree`): large where the model has surface with no data near it (inf for a surface of
+    no area or not finite).
 
     The surface is the coarse mesh's face centroids weighted by face area (deterministic,
     no sampling noise: random surface samples made the score of equally good models differ
-    by as much as the first-order distances being compared).
+    by as much as the first-order distances being compared). All meshes are built and
+    queried at once (`superquadric_meshes`).
     """
-    vertices, faces = superquadric_mesh(sq, MESH_RESOLUTION)
+    count = len(superquadrics)
+    if count == 0:
+        return np.zeros(0)
+    vertices, faces, owner = superquadric_meshes(superquadrics, MESH_RESOLUTION)
     corners = vertices[faces]
     areas = np.linalg.norm(np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]), axis=1)
-    total = areas.sum()
-    if not np.isfinite(total) or total <= 0.0:
-        return float("inf")
-    distance = tree.query(corners.mean(axis=1))[0]
-    value = float(distance @ areas / total)
-    return value if np.isfinite(value) else float("inf")
+    total = np.bincount(owner, areas, count)
+    usable = np.isfinite(corners).all(axis=(1, 2))
+    distance = np.full(faces.shape[0], np.inf)
+    distance[usable] = tree.query(corners[usable].mean(axis=1))[0]
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        value = np.bincount(owner, distance * areas, count) / total
+    return np.where(np.isfinite(value) & np.isfinite(total) & (total > 0.0), value, np.inf)
