@@ -383,10 +383,12 @@ def _close_finger(
 def search_finger_grasps(
     hand: Hand, target: ObjectCollider, candidates: ContactCandidates, params: GraspParams,
     deadline: Deadline, on_part: np.ndarray | None = None, pruning: bool = True,
+    first_grasp_by: Deadline | None = None,
 ) -> HandSearchResult:
     """Multi-finger grasps whose contacts are all on the part (`on_part`: mask over the
     object's faces; None: anywhere on the object); `pruning` False offers every contact to
-    every finger (the RLG-off comparison)."""
+    every finger (the RLG-off comparison). The search gives up at `first_grasp_by` if it
+    has found no grasp by then."""
     start = time.perf_counter()
     result = HandSearchResult()
     rng = np.random.default_rng(params.seed)
@@ -404,7 +406,7 @@ def search_finger_grasps(
         refinable.missed(parent)
 
     while (len(result.grasps) < params.hand_grasps and result.poses_tried < params.hand_poses
-           and not deadline.expired()):
+           and not deadline.expired() and not result.gives_up(first_grasp_by)):
         result.poses_tried += 1
         # With REFINE_SHARE 0 no draw is made: the search's random stream is the one of a
         # search without perturbation.

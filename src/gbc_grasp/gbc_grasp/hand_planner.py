@@ -1,7 +1,9 @@
 """Ranked grasps for one object: point contacts (hand "none") or a real hand (7.4.2).
 
 `plan_grasps(segmented, params)` returns the grasps best first. With a hand it tries
-the handle, then (params.fallback_to_next_part) the other parts by handle score, and
+the handle, then (params.fallback_to_next_part) the other parts by handle score (a part
+that gives no grasp within `first_grasp_share` of the time left gives way to the next;
+the last part searches to the end of the budget), and
 fails with the status naming why the last tried part gave no grasp when none did:
 HAND_APERTURE (no antipodal pair fits the jaw), HAND_UNREACHABLE (no wrist pose let
 every finger reach a contact), HAND_COLLISION (every reaching pose put a link into the
@@ -134,9 +136,15 @@ def plan_hand_grasps(
     target = ObjectCollider(segmented.mesh.vertices, segmented.mesh.faces)
     payload = payload_of(segmented, params)
     failures = []
-    for part in part_order(segmented, params):
+    parts = part_order(segmented, params)
+    for index, part in enumerate(parts):
         if search_deadline.expired():
             break
+        # A part that gives no grasp in its share of the time gives way to the next one,
+        # so an unreachable handle still leaves time to grasp the object elsewhere.
+        last = index == len(parts) - 1
+        first_grasp_by = None if last else search_deadline.within(
+            params.first_grasp_share * max(search_deadline.remaining(), 0.0))
         faces = segmented.part_faces(part)
         try:
             candidates = sample_candidates(segmented.mesh, faces, params.candidate_count,
@@ -147,10 +155,11 @@ def plan_hand_grasps(
         on_part = np.zeros(segmented.mesh.face_count, dtype=bool)
         on_part[faces] = True  # every contact on the part: a grasp of the handle holds the handle
         if hand.spec.parallel_jaw:
-            search = search_jaw_grasps(hand, target, candidates, params, search_deadline, on_part)
+            search = search_jaw_grasps(hand, target, candidates, params, search_deadline, on_part,
+                                       first_grasp_by)
         else:
             search = search_finger_grasps(hand, target, candidates, params, search_deadline, on_part,
-                                          reachability_pruning)
+                                          reachability_pruning, first_grasp_by)
         # The exact LP re-checks every grasp the search certified (qhull or the sufficient
         # condition); one it rejects is dropped and counted, never returned.
         verified = [g for g in search.grasps if lp_force_closure(g.wrenches.reshape(-1, 6))]
@@ -177,6 +186,9 @@ def plan_hand_grasps(
                                  f"{params.time_budget} s ran out on part {part} before any wrist pose"))
                 continue
             explained += f"; the search's own budget of {params.time_budget} s ran out"
+        elif search.gives_up(first_grasp_by):
+            explained += (f"; no grasp within its share ({params.first_grasp_share}) of the search's "
+                          "time, the next part was tried")
         failures.append((part, REASON_CODES[reason], explained))
     if deadline.expired() and not failures:
         raise GbcError(ErrorCode.TIMEOUT, f"{STAGE}: time budget used up before the {hand.name} "

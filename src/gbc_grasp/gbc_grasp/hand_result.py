@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from gbc_common.deadline import Deadline
 from gbc_common.errors import ErrorCode
 
 # Why a wrist pose was rejected, mapped to the status a caller gets when every pose fails.
@@ -45,6 +46,10 @@ class HandSearchResult:
     rejections: Counter = field(default_factory=Counter)  # reason -> count
     verification_failures: int = 0  # certified, then rejected by the exact LP: must stay 0
     time_to_first: float = float("nan")  # s from the search's start to its first grasp
+
+    def gives_up(self, first_grasp_by: Deadline | None) -> bool:
+        """No grasp found by `first_grasp_by` (None: the search never gives up)."""
+        return first_grasp_by is not None and not self.grasps and first_grasp_by.expired()
 
     def failure_reason(self) -> str:
         """The reason that stopped the most wrist poses ("unreachable" when none tried)."""

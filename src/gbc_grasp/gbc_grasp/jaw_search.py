@@ -234,10 +234,11 @@ def _clear_rolls(target: ObjectCollider, points: np.ndarray, normals: np.ndarray
 
 def search_jaw_grasps(
     hand: Hand, target: ObjectCollider, candidates: ContactCandidates, params: GraspParams,
-    deadline: Deadline, on_part: np.ndarray | None = None,
+    deadline: Deadline, on_part: np.ndarray | None = None, first_grasp_by: Deadline | None = None,
 ) -> HandSearchResult:
     """Parallel-jaw grasps whose pads both touch the part (`on_part`: mask over the object's
-    faces; None: anywhere on the object)."""
+    faces; None: anywhere on the object). The search gives up at `first_grasp_by` if it has
+    found no grasp by then."""
     start = time.perf_counter()
     result = HandSearchResult()
     rng = np.random.default_rng(params.seed)
@@ -251,7 +252,7 @@ def search_jaw_grasps(
     depth = abs(float(spec.tcp @ spec.approach_axis))  # TCP to wrist origin along the approach
     for pair_index in _search_order(len(pairs), thin, rng):
         if (len(result.grasps) >= params.hand_grasps or result.poses_tried >= params.hand_poses
-                or deadline.expired()):
+                or deadline.expired() or result.gives_up(first_grasp_by)):
             break
         index, opposite, opposite_normal, opposite_face = pairs[pair_index]
         points = np.array([candidates.points[index], opposite])
@@ -276,7 +277,7 @@ def search_jaw_grasps(
         # behind its handle), the hand backed off as far as its fingertips allow.
         backs = (0.0, jaw.pull_back) if jaw.pull_back >= MIN_PULL_BACK else (0.0,)
         for approach in approaches[clear]:
-            if deadline.expired():
+            if deadline.expired() or result.gives_up(first_grasp_by):
                 break
             for back in backs:
                 result.poses_tried += 1

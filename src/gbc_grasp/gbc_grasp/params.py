@@ -76,6 +76,14 @@ class GraspParams(StageParams):
     hand_poses: int = param(
         600, "wrist poses tried at most per part by the hand search", 1, 1000000
     )
+    first_grasp_share: float = param(
+        0.75,
+        "share of the hand search's remaining time budget a part may search before its "
+        "first grasp: a part with none by then gives way to the next part by handle score "
+        "(with fallback_to_next_part; the last part searches to the end of the budget)",
+        0.01,
+        1.0,
+    )
     clearance: float = param(
         0.002, "smallest distance (m) every link but the fingertip pads keeps from the object",
         0.0, 0.1,

@@ -21,7 +21,7 @@ from scipy.spatial.transform import Rotation
 
 from gbc_common.deadline import Deadline
 from gbc_common.errors import ErrorCode, GbcError
-from gbc_common.model import ObjectMesh, SegmentedObject
+from gbc_common.model import ObjectMesh, Part, SegmentedObject
 from gbc_grasp import hand_planner
 from gbc_grasp.closure import lp_force_closure
 from gbc_grasp.hand_placement import (
@@ -155,7 +155,7 @@ def test_a_search_the_request_stops_answers_timeout_or_canceled(mug: SegmentedOb
 def test_a_search_whose_own_budget_runs_out_says_what_it_tried(mug: SegmentedObject, monkeypatch,
                                                                  poses: int) -> None:
     # A jaw search that spends its whole budget, having tried `poses` wrist poses.
-    def spent(hand, target, candidates, params, deadline, on_part=None):
+    def spent(hand, target, candidates, params, deadline, on_part=None, first_grasp_by=None):
         while not deadline.expired():
             time.sleep(0.01)
         result = HandSearchResult(poses_tried=poses)
@@ -172,6 +172,52 @@ def test_a_search_whose_own_budget_runs_out_says_what_it_tried(mug: SegmentedObj
         assert raised.value.code == ErrorCode.HAND_UNREACHABLE
         assert "5 wrist poses" in str(raised.value) and "own budget of 0.05 s ran out" in str(raised.value)
     assert raised.value.stage == "grasp"
+
+
+def test_a_handle_with_no_grasp_in_its_share_of_the_budget_gives_way_to_the_next_part(
+        mug: SegmentedObject, monkeypatch) -> None:
+    # The handle's search finds nothing (it runs until it gives up); the next part's is the
+    # real search. The next part must get time left to find its grasps.
+    labels = np.unique(mug.face_labels)
+    mug = dataclasses.replace(mug, parts=[
+        Part(int(label), int((mug.face_labels == label).sum()),
+             handle_score=1.0 if label == mug.handle_part else 0.0) for label in labels])
+    real_search = hand_planner.search_jaw_grasps
+    calls = []
+
+    def search(hand, target, candidates, params, deadline, on_part=None, first_grasp_by=None):
+        handle = bool(on_part[mug.part_faces(mug.handle_part)].all())
+        calls.append(handle)
+        if not handle:
+            return real_search(hand, target, candidates, params, deadline, on_part, first_grasp_by)
+        result = HandSearchResult(poses_tried=1)
+        result.rejections["unreachable"] += 1
+        while not (deadline.expired() or result.gives_up(first_grasp_by)):
+            time.sleep(0.005)
+        calls.append(deadline.remaining())
+        return result
+
+    monkeypatch.setattr(hand_planner, "search_jaw_grasps", search)
+    params = dataclasses.replace(PARAMS, hand="franka_hand", time_budget=4.0, first_grasp_share=0.5)
+    plan = plan_hand_grasps(mug, params)
+    assert calls[0] is True and calls[2] is False
+    assert 1.0 < calls[1] <= 2.0  # it gave up with about half the budget left, not at its end
+    assert plan.part != mug.handle_part and plan.grasps
+    assert all(plan.part == mug.face_labels[c.face] for g in plan.grasps for c in g.contacts)
+
+
+def test_the_last_part_searches_to_the_end_of_the_budget(mug: SegmentedObject, monkeypatch) -> None:
+    given = []
+
+    def search(hand, target, candidates, params, deadline, on_part=None, first_grasp_by=None):
+        given.append(first_grasp_by)
+        return HandSearchResult()
+
+    monkeypatch.setattr(hand_planner, "search_jaw_grasps", search)
+    params = dataclasses.replace(PARAMS, hand="franka_hand", time_budget=1.0, fallback_to_next_part=False)
+    with pytest.raises(GbcError):
+        plan_hand_grasps(mug, params)
+    assert given == [None]
 
 
 def test_a_bad_hand_name_is_refused(mug: SegmentedObject) -> None:
