@@ -150,6 +150,7 @@ def run(report) -> None:
             hand_name, load_hand(hand_name).spec.kind, len(rows),
             f"{_share(rows, 'on_handle'):.1f} %", f">= {targets.get(hand_name, 80)} %",
             " / ".join(f"{_share(groups[g], 'on_handle'):.0f}" for g in groups),
+            f"{_share(rows, 'ok'):.1f} %",
             f"{np.median(residuals):.3f} / {np.percentile(residuals, 95):.3f}" if residuals.size else "-",
             f"{max((r['penetration'] for r in done), default=0) * 1e3:.2f}",
             f"{min((r['clearance'] for r in done), default=float('nan')) * 1e3:.2f}",
@@ -178,7 +179,7 @@ def run(report) -> None:
             report.result(f"{hand_name}_rlg_off_rows", off)
     report.table(
         ["hand", "kind", "objects", "grasp on the handle", "target", "library / objects / psb (%)",
-         "IK residual median / p95 (mm)", "deepest pad penetration (mm, bound)",
+         "a grasp (any part)", "IK residual median / p95 (mm)", "deepest pad penetration (mm, bound)",
          "smallest link clearance (mm, bound)", "median time to first (s)", "median time to list (s)",
          f"whole pipeline at {SPEED_VERTICES} vertices, to the list (s)", "to the first (s)",
          "LP rejections", "hand load (s)"],
