@@ -136,6 +136,9 @@ def _with_executor(node: Node, run: Callable[[SingleThreadedExecutor], Any]) -> 
 # s the server may be missing from the graph before a pending call counts as lost (without
 # heartbeats, a killed server leaves the graph once the middleware's lease runs out).
 SERVER_GONE_S = 1.0
+# s of spinning after a goal's result: feedback and result travel on different topics, and
+# the last feedback (the ranked grasps) may be waiting behind the result.
+FEEDBACK_DRAIN_S = 0.2
 
 
 class ServerGoneError(Exception):
@@ -262,6 +265,10 @@ class ActionGraspClient:
                 _spin_until(executor, handle.cancel_goal_async(), 5.0)
                 error = GbcError(ErrorCode.TIMEOUT, f"no result from {SERVICE_NAME} within {timeout:g} s")
                 return PipelineResult(status=Status.failure(error))
+            if on_feedback is not None:
+                drained = time.monotonic() + FEEDBACK_DRAIN_S
+                while time.monotonic() < drained:
+                    executor.spin_once(timeout_sec=max(drained - time.monotonic(), 0.0))
         except KeyboardInterrupt:
             if handle is not None:  # the server stops its work too
                 self._cancel(executor, handle)
