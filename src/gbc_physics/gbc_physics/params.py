@@ -43,7 +43,7 @@ class SimulationParams:
     # 0.05 m/s): a faster ramp than the force-capped servos can track makes them lag, then
     # strike the object and knock it out of the hand.
     close_time: float = 1.0  # s: fingers from the pre-grasp to the grasp posture
-    squeeze_time: float = 0.6  # s: the balanced squeeze (gbc_physics.squeeze), forces capped by the hand
+    squeeze_time: float = 0.6  # s: the squeeze (trial.squeeze_targets), forces capped by the hand
     squeeze_depth: float = 0.01  # m the pads are driven past the surface
     force_error: float = 0.005  # m of pad error at which a finger reaches its force limit
     lift_height: float = 0.10  # m, along -gravity

@@ -2,8 +2,8 @@
 
 The protocol (docs/physics.md states it too), all in the object's frame, gravity off until
 the tests:
-1. the hand, open (pre-grasp posture), at the pre-grasp pose; the wrist moves along the
-   approach to the grasp pose (`approach_time`);
+1. the hand in its pre-grasp posture (a jaw open, a multi-finger hand pre-shaped) at the
+   pre-grasp pose; the wrist moves along the approach to the grasp pose (`approach_time`);
 2. the fingers move to the grasp posture (`close_time`), then squeeze (`squeeze_time`):
    a parallel jaw's pads are driven `squeeze_depth` past the contacts along the surface
    normals, a multi-finger hand's pads push with balanced internal forces

@@ -13,7 +13,7 @@ import numpy as np
 from gbc_common.errors import ErrorCode, GbcError
 from gbc_common.geometry import sample_surface
 from gbc_common.model import ObjectMesh, Superquadric
-from gbc_superquadric.model import bend_points, outward_normals, parametric_points, signed_power, taper
+from gbc_superquadric.model import canonical_surface, outward_normals, parametric_points, taper_and_bend
 
 
 def _latitudes(count: int, e1: float) -> np.ndarray:
@@ -64,11 +64,7 @@ def superquadric_meshes(
         per_vertex([getattr(sq, name) for sq in superquadrics])
         for name in ("a1", "a2", "a3", "e1", "e2", "kx", "ky", "bend")
     )
-    ce = signed_power(np.cos(eta), e1)
-    x = a1 * ce * signed_power(np.cos(omega), e2)
-    y = a2 * ce * signed_power(np.sin(omega), e2)
-    z = a3 * signed_power(np.sin(eta), e1)
-    X, Y, Z = bend_points(*taper(x, y, z, a3, kx, ky), a3, bend)
+    X, Y, Z = taper_and_bend(*canonical_surface(a1, a2, a3, e1, e2, eta, omega), a3, kx, ky, bend)
     rotations = np.stack([sq.rotation_matrix() for sq in superquadrics])[owner_of_vertex]
     positions = np.stack([np.asarray(sq.position, dtype=np.float64) for sq in superquadrics])
     vertices = np.einsum("vij,vj->vi", rotations, np.stack([X, Y, Z], axis=-1)) + positions[owner_of_vertex]

@@ -140,18 +140,28 @@ def inside_outside(sq: Superquadric, points: np.ndarray) -> np.ndarray:
 
 def deform(sq: Superquadric, x, y, z) -> np.ndarray:
     """Canonical undeformed points -> object frame (taper, bend, rotate, translate), (N, 3)."""
-    X, Y, Z = taper(x, y, z, sq.a3, sq.kx, sq.ky)
-    X, Y, Z = bend_points(X, Y, Z, sq.a3, sq.bend)
+    X, Y, Z = taper_and_bend(x, y, z, sq.a3, sq.kx, sq.ky, sq.bend)
     return np.stack([X, Y, Z], axis=-1) @ sq.rotation_matrix().T + sq.position
+
+
+def taper_and_bend(x, y, z, a3, kx, ky, bend):
+    """Canonical undeformed points -> the deformed canonical frame (X, Y, Z)."""
+    return bend_points(*taper(x, y, z, a3, kx, ky), a3, bend)
+
+
+def canonical_surface(a1, a2, a3, e1, e2, eta: np.ndarray, omega: np.ndarray):
+    """Undeformed canonical surface points (x, y, z) at latitudes eta in [-pi/2, pi/2] and
+    longitudes omega (parameters scalars, or arrays broadcasting against the angles)."""
+    ce = signed_power(np.cos(eta), e1)
+    x = a1 * ce * signed_power(np.cos(omega), e2)
+    y = a2 * ce * signed_power(np.sin(omega), e2)
+    z = a3 * signed_power(np.sin(eta), e1)
+    return x, y, z
 
 
 def parametric_points(sq: Superquadric, eta: np.ndarray, omega: np.ndarray) -> np.ndarray:
     """Surface points at latitudes eta in [-pi/2, pi/2] and longitudes omega, object frame."""
-    ce = signed_power(np.cos(eta), sq.e1)
-    x = sq.a1 * ce * signed_power(np.cos(omega), sq.e2)
-    y = sq.a2 * ce * signed_power(np.sin(omega), sq.e2)
-    z = sq.a3 * signed_power(np.sin(eta), sq.e1)
-    return deform(sq, x, y, z)
+    return deform(sq, *canonical_surface(sq.a1, sq.a2, sq.a3, sq.e1, sq.e2, eta, omega))
 
 
 def outward_normals(sq: Superquadric, points: np.ndarray) -> np.ndarray:
